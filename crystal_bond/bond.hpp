@@ -1,0 +1,203 @@
+// crystal_bond/bond.hpp -- formation and elastic response of one anisotropic bond.
+//
+// Kinematics (total Lagrangian, no time integration in the bond):
+//   At formation each particle gets a material point at the contact point c0, stored as an
+//   arm (c0 - x) in the global frame of that instant. Later, with D_a, D_b the rotations of
+//   the particles since formation, the material points are
+//       c_a = x_a + D_a arm_a,   c_b = x_b + D_b arm_b,   d = c_b - c_a   (zero at formation).
+//   The bond (and the crystal lattice around it) rotates with R = geodesic midpoint of D_a
+//   and D_b. The elastic energy is
+//       E = 1/2 (R^T d) . K (R^T d)  +  1/2 psi_r . K_rot psi_r,
+//   with K the 3x3 bond stiffness at formation (global frame of that instant), psi the
+//   rotation vector of D_b D_a^-1 and psi_r = R^T psi split into twist (along the formation
+//   normal) and bending.
+// Why this form:
+//   * a rigid rotation P of the pair maps d -> P d and R -> P R exactly, so forces rotate
+//     with the body (objectivity to round-off, at any rotation angle, no drift);
+//   * forces are the exact gradient of E, and torques taken about the midpoint of c_a and
+//     c_b are the exact gradient too up to O(|psi|) -- the midpoint falls out of the
+//     derivative of the mid-rotation R -- so energy is conserved and the pair conserves
+//     linear and angular momentum;
+//   * the full tensor acts on the full relative displacement, keeping the normal/shear
+//     coupling of the imposed formulation.
+// Everything an engine must keep per bond is in BondState (a plain aggregate, so the
+// LIGGGHTS adapter can pack it into contact history). An engine may use its own storage
+// with the same member names: evaluate() is a template over the bond type.
+#pragma once
+
+#include "stiffness.hpp"
+
+namespace crystal_bond {
+
+struct BondState {
+	Mat3   stiffness = Mat3::Zero(); // K (N/m), global frame at formation
+	Vec3   armA      = Vec3::Zero(); // c0 - x_a at formation
+	Vec3   armB      = Vec3::Zero(); // c0 - x_b at formation
+	Vec3   normal0   = Vec3::UnitX(); // branch unit vector at formation
+	double kBend     = 0;            // bending stiffness (N m / rad)
+	double kTwist    = 0;            // twisting stiffness (N m / rad)
+	double length0   = 0;            // L_b
+	double area      = 0;            // A_b
+};
+
+struct BondGeometryOptions {
+	double radiusFactor = 1.0; // bond radius = radiusFactor * harmonic mean of the radii
+};
+
+// Throws when an orientation cannot be used (NaN, zero quaternion).
+inline Quat checkedOrientation(const Quat& q, const char* who)
+{
+	const double n = q.norm();
+	if (!std::isfinite(n) || n < 1e-12)
+		throw std::invalid_argument(std::string(who) + ": crystal orientation is not a valid quaternion (NaN or zero)");
+	return Quat(q.coeffs() / n);
+}
+
+// Form a bond between particles a and b (xb already includes any periodic shift).
+// Qa, Qb: crystal orientations (crystal -> global) of the two grains at formation.
+template <class Bond = BondState>
+Bond formBond(
+        const BondMaterial& matA,
+        const BondMaterial& matB,
+        const Vec3&         xa,
+        const Vec3&         xb,
+        double              ra,
+        double              rb,
+        const Quat&         Qa_,
+        const Quat&         Qb_,
+        const BondGeometryOptions& opt = BondGeometryOptions())
+{
+	const Quat Qa = checkedOrientation(Qa_, "formBond(particle a)");
+	const Quat Qb = checkedOrientation(Qb_, "formBond(particle b)");
+	if (!(ra > 0) || !(rb > 0)) throw std::invalid_argument("formBond: radii must be > 0");
+	const Vec3   l = xb - xa;
+	const double L = l.norm();
+	if (!(L > 0) || !std::isfinite(L)) throw std::invalid_argument("formBond: coincident or non-finite particle positions");
+	const Vec3   n  = l / L;
+	const double Rc = opt.radiusFactor * 2.0 * ra * rb / (ra + rb);
+	const double A  = M_PI * Rc * Rc;
+
+	const Mat3 Ta = globalModulusTensor(matA, Qa.toRotationMatrix(), n);
+	const Mat3 Tb = globalModulusTensor(matB, Qb.toRotationMatrix(), n);
+	const Mat3 T  = seriesCombination(Ta, Tb);
+	const double lmin = minEigenvalue(T);
+	if (!(lmin > 0)) {
+		std::ostringstream msg;
+		msg << "bond stiffness is not positive definite (smallest eigenvalue " << lmin
+		    << " Pa of the bond modulus tensor along n=(" << n.transpose() << ")); check C11, C12, C44 of the materials";
+		throw std::invalid_argument(msg.str());
+	}
+	Bond b;
+	b.stiffness        = (A / L) * T;
+	const Vec3 c0      = xa + (ra / (ra + rb)) * l;
+	b.armA             = c0 - xa;
+	b.armB             = c0 - xb;
+	b.normal0          = n;
+	b.length0          = L;
+	b.area             = A;
+	const double kAxis = n.dot(b.stiffness * n);
+	const double kShr  = 0.5 * (b.stiffness.trace() - kAxis);
+	// Euler-Bernoulli bar of circular section: k_bend = E I / L = k_axial R^2 / 4,
+	// circular shaft: k_twist = G J / L = k_shear R^2 / 2.
+	const double fb = 0.5 * (matA.bendingFactor + matB.bendingFactor);
+	const double ft = 0.5 * (matA.twistingFactor + matB.twistingFactor);
+	b.kBend         = fb * kAxis * Rc * Rc / 4.0;
+	b.kTwist        = ft * kShr * Rc * Rc / 2.0;
+	return b;
+}
+
+struct BondResponse {
+	Vec3   force;        // force on particle b (particle a gets -force)
+	Vec3   torqueA;      // total torque on a (force couple about the midpoint + moments)
+	Vec3   torqueB;
+	Vec3   normalForce;  // component of force along the current bond axis
+	Vec3   shearForce;   // the rest
+	Vec3   moment;       // bending+twisting moment acting on b (a gets -moment)
+	Vec3   contactPoint; // midpoint of the two material points
+	Vec3   axis;         // current bond axis R n0
+	Vec3   relDisp;      // d in the bond's reference frame (R^T d)
+	Vec3   relRot;       // psi in the bond's reference frame
+	double energy;       // elastic energy stored in the bond
+};
+
+// Geodesic midpoint of two unit quaternions: the normalised sum (after aligning signs).
+// Left-equivariant: mid(P a, P b) = P mid(a, b), which is what makes the law objective.
+inline Quat midRotation(const Quat& a, const Quat& b)
+{
+	const double s = (a.coeffs().dot(b.coeffs()) >= 0) ? 1.0 : -1.0;
+	return Quat((a.coeffs() + s * b.coeffs()).normalized());
+}
+
+// Rotation vector (axis * angle, angle in [0, pi]) of a unit quaternion.
+inline Vec3 rotationVector(const Quat& q_)
+{
+	Quat         q  = (q_.w() < 0) ? Quat(-q_.coeffs()) : q_;
+	const Vec3   v  = q.vec();
+	const double sn = v.norm();
+	if (sn < 1e-12) return 2.0 * v; // small-angle limit, exact to O(angle^3)
+	return (2.0 * std::atan2(sn, q.w()) / sn) * v;
+}
+
+// (D - I) v for a unit quaternion D = (w, u), without cancellation for small rotations:
+// D v D* - v = 2 w (u x v) + 2 u x (u x v).
+inline Vec3 rotationIncrement(const Quat& D, const Vec3& v)
+{
+	const Vec3 uv = D.vec().cross(v);
+	return 2.0 * (D.w() * uv + D.vec().cross(uv));
+}
+
+// Elastic response. Da, Db: rotations of the particles since the bond formed.
+template <class Bond>
+void evaluate(const Bond& b, const Vec3& xa, const Vec3& xb, const Quat& Da, const Quat& Db, BondResponse& out)
+{
+	const Mat3 R  = midRotation(Da, Db).toRotationMatrix();
+	// d = c_b - c_a written as (l - l0) + (D_b - I) arm_b - (D_a - I) arm_a, so that the
+	// small relative displacement is not the difference of two absolute positions: its
+	// round-off is eps*L instead of eps*|x| (matters far from the origin).
+	const Vec3 l  = xb - xa;
+	const Vec3 ua = rotationIncrement(Da, b.armA), ub = rotationIncrement(Db, b.armB);
+	const Vec3 d  = (l - (b.armA - b.armB)) + (ub - ua);
+	const Vec3 ca = xa + b.armA + ua;
+	const Vec3 cb = xb + b.armB + ub;
+	const Vec3 dr = R.transpose() * d;
+	const Vec3 fr = b.stiffness * dr; // force on a, reference frame
+	out.relDisp   = dr;
+	out.force     = -(R * fr);
+	out.axis      = R * b.normal0;
+	out.normalForce  = out.force.dot(out.axis) * out.axis;
+	out.shearForce   = out.force - out.normalForce;
+	out.contactPoint = 0.5 * (ca + cb);
+
+	const Vec3   psi   = R.transpose() * rotationVector(Db * Da.conjugate());
+	const double twist = psi.dot(b.normal0);
+	const Vec3   bend  = psi - twist * b.normal0;
+	const Vec3   mr    = b.kTwist * twist * b.normal0 + b.kBend * bend; // restoring moment on a
+	out.relRot         = psi;
+	out.moment         = -(R * mr);
+	out.torqueA        = (out.contactPoint - xa).cross(-out.force) - out.moment;
+	out.torqueB        = (out.contactPoint - xb).cross(out.force) + out.moment;
+	out.energy         = 0.5 * dr.dot(fr) + 0.5 * psi.dot(mr);
+}
+
+// Upper bound on the largest squared eigenfrequency contributed by one bond, accumulated
+// per particle row (Gershgorin's theorem on the mass-normalised 12x12 bond Hessian, with
+// block spectral norms). rowsA/rowsB[0] collect translational rows, [1] rotational rows.
+// After summing over all bonds, omega_max^2 <= max over particles and rows; the explicit
+// (leapfrog) integrator is stable for dt < 2 / omega_max. The bound is rigorous for the
+// linearised bond, so the resulting dt is safe, and typically 1.2-2x below the true limit.
+template <class Bond>
+void accumulateFrequencyBound(const Bond& b, double ma, double Ia, double mb, double Ib, double rowsA[2], double rowsB[2])
+{
+	const double lam = maxEigenvalue(b.stiffness);
+	const double kr  = std::max(b.kBend, b.kTwist);
+	const double aa = b.armA.norm(), ab = b.armB.norm();
+	const double sma = std::sqrt(ma), smb = std::sqrt(mb), sIa = std::sqrt(Ia), sIb = std::sqrt(Ib);
+	rowsA[0] += lam / ma + lam * aa / (sma * sIa) + lam / (sma * smb) + lam * ab / (sma * sIb);
+	rowsA[1] += lam * aa / (sIa * sma) + (lam * aa * aa + kr) / Ia + lam * aa / (sIa * smb) + (lam * aa * ab + kr) / (sIa * sIb);
+	rowsB[0] += lam / mb + lam * ab / (smb * sIb) + lam / (smb * sma) + lam * aa / (smb * sIa);
+	rowsB[1] += lam * ab / (sIb * smb) + (lam * ab * ab + kr) / Ib + lam * ab / (sIb * sma) + (lam * aa * ab + kr) / (sIa * sIb);
+}
+
+inline double criticalTimeStepFromBound(double omega2max) { return omega2max > 0 ? 2.0 / std::sqrt(omega2max) : INFINITY; }
+
+} // namespace crystal_bond

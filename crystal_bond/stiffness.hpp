@@ -1,0 +1,108 @@
+// crystal_bond/stiffness.hpp -- the 3x3 stiffness of one bond, in both formulations.
+//
+// A bond of cross-section A_b and length L_b is a short bar of the crystal: its stiffness
+// tensor is  K = (A_b / L_b) * T(m)  with T a "modulus tensor" (Pa) depending on the bond
+// direction m in the crystal frame. The two formulations differ only in T:
+//
+//   imposed : T(m) = Gamma(m; C*), the Christoffel tensor of the contact-level constants C*.
+//             Normal and shear are coupled off <100>/<111>; one bond has distinct soft and
+//             stiff shear directions.
+//   emergent: T(m) = kn(m) m m^T + ks(m) (I - m m^T), scalar normal and shear moduli shaped
+//             by spheroids: kn from four spheroids along <111> (aspect a_n), ks from three
+//             along <100> (aspect a_s), each of unit volume:
+//                 r(m; d, a) = a^(2/3) / sqrt((m.d)^2 + (1 - (m.d)^2) a^2)
+//                 kn = C11* max_j r(m; d_j, a_n),   ks = C44* max_i r(m; e_i, a_s)
+//             With a_n = a_s = 1 this is an isotropic normal/shear spring pair (C11*, C44*);
+//             C12* plays no role in this formulation (its anisotropy only comes from the
+//             collection of bonds). See shared/docs/physics.md sections 2-3.
+#pragma once
+
+#include "cubic.hpp"
+
+#include <algorithm>
+#include <array>
+
+namespace crystal_bond {
+
+enum class Formulation { Imposed, Emergent };
+
+inline Formulation parseFormulation(const std::string& s)
+{
+	if (s == "imposed") return Formulation::Imposed;
+	if (s == "emergent") return Formulation::Emergent;
+	throw std::invalid_argument("formulation must be 'imposed' or 'emergent', got '" + s + "'");
+}
+
+struct BondMaterial {
+	CubicConstants C;                         // contact-level constants C* (Pa)
+	Formulation    formulation = Formulation::Imposed;
+	double         aspectN     = 1.0;         // emergent: aspect of the <111> normal spheroids
+	double         aspectS     = 1.0;         // emergent: aspect of the <100> shear spheroids
+	double         bendingFactor  = 1.0;      // bending stiffness / Euler-Bernoulli value
+	double         twistingFactor = 1.0;      // twisting stiffness / circular-shaft value
+};
+
+inline void validate(const BondMaterial& m, const std::string& who = "CubicCrystalMat")
+{
+	validate(m.C, who);
+	if (!(m.aspectN > 0) || !(m.aspectS > 0) || !std::isfinite(m.aspectN) || !std::isfinite(m.aspectS))
+		throw std::invalid_argument(who + ": spheroid aspects aspectN, aspectS must be finite and > 0");
+	if (!(m.bendingFactor >= 0) || !(m.twistingFactor >= 0))
+		throw std::invalid_argument(who + ": bendingFactor and twistingFactor must be >= 0");
+}
+
+// Radius, in direction m (unit), of a unit-volume spheroid with axis d (unit) and aspect a.
+inline double spheroidRadius(const Vec3& m, const Vec3& d, double a)
+{
+	const double c2 = std::min(1.0, std::pow(m.dot(d), 2));
+	return std::pow(a, 2.0 / 3.0) / std::sqrt(c2 + (1.0 - c2) * a * a);
+}
+
+inline const std::array<Vec3, 4>& dirs111()
+{
+	static const double               s = 1.0 / std::sqrt(3.0);
+	static const std::array<Vec3, 4> d{ Vec3(s, s, s), Vec3(-s, s, s), Vec3(s, -s, s), Vec3(s, s, -s) };
+	return d;
+}
+
+// Emergent scalar moduli (Pa) for unit bond direction m (crystal frame).
+inline void emergentModuli(const BondMaterial& mat, const Vec3& m, double& kn, double& ks)
+{
+	double rn = 0, rs = 0;
+	for (const Vec3& d : dirs111())
+		rn = std::max(rn, spheroidRadius(m, d, mat.aspectN));
+	for (int i = 0; i < 3; ++i)
+		rs = std::max(rs, spheroidRadius(m, Vec3::Unit(i), mat.aspectS));
+	kn = mat.C.C11 * rn;
+	ks = mat.C.C44 * rs;
+}
+
+// Modulus tensor T(m) (Pa) in the crystal frame for unit direction m.
+inline Mat3 crystalModulusTensor(const BondMaterial& mat, const Vec3& m)
+{
+	if (mat.formulation == Formulation::Imposed) return christoffel(mat.C, m);
+	double kn, ks;
+	emergentModuli(mat, m, kn, ks);
+	const Mat3 P = m * m.transpose();
+	return kn * P + ks * (Mat3::Identity() - P);
+}
+
+// Modulus tensor in the global frame for a crystal of orientation Q (crystal -> global)
+// and a bond along global unit direction n:  Q T(Q^T n) Q^T.
+inline Mat3 globalModulusTensor(const BondMaterial& mat, const Mat3& Q, const Vec3& n)
+{
+	return Q * crystalModulusTensor(mat, Q.transpose() * n) * Q.transpose();
+}
+
+// Grain-boundary combination: each particle owns half of the bond (length L/2), so the
+// bond is two half-bars in series, each of stiffness 2 K_side:
+//     K = ((2 Ka)^-1 + (2 Kb)^-1)^-1 = 2 (Ka^-1 + Kb^-1)^-1.
+// Symmetric in a and b, positive definite when both are, and K = Ka when Ka = Kb.
+inline Mat3 seriesCombination(const Mat3& Ka, const Mat3& Kb)
+{
+	if ((Ka - Kb).norm() <= 1e-14 * Ka.norm()) return Ka;
+	const Mat3 K = 2.0 * (Ka.inverse() + Kb.inverse()).inverse();
+	return 0.5 * (K + K.transpose()); // remove round-off asymmetry
+}
+
+} // namespace crystal_bond
