@@ -181,21 +181,21 @@ void evaluate(const Bond& b, const Vec3& xa, const Vec3& xb, const Quat& Da, con
 
 // Upper bound on the largest squared eigenfrequency contributed by one bond, accumulated
 // per particle row (Gershgorin's theorem on the mass-normalised 12x12 bond Hessian, with
-// block spectral norms). rowsA/rowsB[0] collect translational rows, [1] rotational rows.
-// After summing over all bonds, omega_max^2 <= max over particles and rows; the explicit
-// (leapfrog) integrator is stable for dt < 2 / omega_max. The bound is rigorous for the
-// linearised bond, so the resulting dt is safe, and typically 1.2-2x below the true limit.
+// block spectral norms: |K| <= lambda_max(K), |[arm x]| = |arm|). Masses enter as inverse
+// square roots (ima = 1/sqrt(m_a), iIa = 1/sqrt(I_a)), so a fixed particle is simply 0.
+// rowsA/rowsB[0] collect translational rows, [1] rotational rows. After summing over all
+// bonds, omega_max^2 <= the largest row; the explicit (leapfrog) integrator is stable for
+// dt < 2 / omega_max. The bound is rigorous for the linearised bond, so that dt is safe.
 template <class Bond>
-void accumulateFrequencyBound(const Bond& b, double ma, double Ia, double mb, double Ib, double rowsA[2], double rowsB[2])
+void accumulateFrequencyBound(const Bond& b, double ima, double iIa, double imb, double iIb, double rowsA[2], double rowsB[2])
 {
 	const double lam = maxEigenvalue(b.stiffness);
 	const double kr  = std::max(b.kBend, b.kTwist);
 	const double aa = b.armA.norm(), ab = b.armB.norm();
-	const double sma = std::sqrt(ma), smb = std::sqrt(mb), sIa = std::sqrt(Ia), sIb = std::sqrt(Ib);
-	rowsA[0] += lam / ma + lam * aa / (sma * sIa) + lam / (sma * smb) + lam * ab / (sma * sIb);
-	rowsA[1] += lam * aa / (sIa * sma) + (lam * aa * aa + kr) / Ia + lam * aa / (sIa * smb) + (lam * aa * ab + kr) / (sIa * sIb);
-	rowsB[0] += lam / mb + lam * ab / (smb * sIb) + lam / (smb * sma) + lam * aa / (smb * sIa);
-	rowsB[1] += lam * ab / (sIb * smb) + (lam * ab * ab + kr) / Ib + lam * ab / (sIb * sma) + (lam * aa * ab + kr) / (sIa * sIb);
+	rowsA[0] += lam * ima * (ima + aa * iIa + imb + ab * iIb);
+	rowsA[1] += iIa * (lam * aa * ima + (lam * aa * aa + kr) * iIa + lam * aa * imb + (lam * aa * ab + kr) * iIb);
+	rowsB[0] += lam * imb * (imb + ab * iIb + ima + aa * iIa);
+	rowsB[1] += iIb * (lam * ab * imb + (lam * ab * ab + kr) * iIb + lam * ab * ima + (lam * aa * ab + kr) * iIa);
 }
 
 inline double criticalTimeStepFromBound(double omega2max) { return omega2max > 0 ? 2.0 / std::sqrt(omega2max) : INFINITY; }

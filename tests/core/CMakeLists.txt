@@ -1,5 +1,5 @@
 find_package(GTest REQUIRED)
-add_executable(test_crystal_bond test_core.cpp)
+add_executable(test_crystal_bond test_core.cpp test_volumetric.cpp)
 target_link_libraries(test_crystal_bond PRIVATE crystal_bond GTest::gtest GTest::gtest_main)
 include(GoogleTest)
 gtest_discover_tests(test_crystal_bond)

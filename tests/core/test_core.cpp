@@ -328,7 +328,7 @@ TEST(TimeStep, BoundIsAboveTrueMaximumFrequency)
 		        * w.cwiseSqrt().cwiseInverse().asDiagonal();
 		double trueMax = Eigen::SelfAdjointEigenSolver<decltype(Hn)>(Hn).eigenvalues().maxCoeff();
 		double ra[2] = { 0, 0 }, rb[2] = { 0, 0 };
-		accumulateFrequencyBound(p.bond, m, I, m, I, ra, rb);
+		accumulateFrequencyBound(p.bond, 1 / std::sqrt(m), 1 / std::sqrt(I), 1 / std::sqrt(m), 1 / std::sqrt(I), ra, rb);
 		double bound = std::max({ ra[0], ra[1], rb[0], rb[1] });
 		EXPECT_GE(bound, trueMax * (1 - 1e-6));
 		EXPECT_LT(bound, 6 * trueMax) << "bound uselessly loose";

@@ -1,0 +1,59 @@
+// crystal_bond/volumetric.hpp -- many-body volumetric term per particle.
+//
+// Why: pairwise bonds under affine strain can never give a positive Cauchy pressure
+// (C12 > C44), which nickel has (shared/docs/physics.md section 4). In metals the positive
+// Cauchy pressure comes from the many-body, volume-dependent part of the cohesive energy
+// (the embedding term of EAM potentials). This is its DEM analogue: each particle i gets
+//     E_i = 1/2 lambda_v V_i (ln J_i)^2,
+// where J_i = det F_i and F_i is the least-squares deformation gradient of the particle's
+// bond vectors:  F_i = (sum_j l_j (x) l0_j) A_i^-1,  A_i = sum_j l0_j (x) l0_j.
+// F_i is exact for affine motion, so the term adds exactly lambda_v (sum V_i / V) to C11 and
+// C12 and nothing to C44. J is invariant under rigid rotation (objective) and the forces
+// are central sums that conserve linear and angular momentum (sum l_j x f_j = 0 because
+// dE/dF F^T is symmetric). Scenes that do not need it do not pay for it.
+#pragma once
+
+#include "cubic.hpp"
+
+#include <vector>
+
+namespace crystal_bond {
+
+// Precompute g_j = A^-1 l0_j for a particle's reference bond vectors. Returns false when
+// the neighbours do not span 3D (fewer than 3 non-coplanar bonds): no volumetric term then.
+inline bool prepareVolumetricSite(const std::vector<Vec3>& l0, std::vector<Vec3>& g)
+{
+	Mat3 A = Mat3::Zero();
+	for (const Vec3& l : l0) A += l * l.transpose();
+	g.clear();
+	if (l0.size() < 3) return false;
+	const double scale = A.trace();
+	if (!(scale > 0) || !(std::abs(A.determinant()) > 1e-9 * scale * scale * scale)) return false;
+	const Mat3 Ai = A.inverse();
+	for (const Vec3& l : l0) g.push_back(Ai * l);
+	return true;
+}
+
+struct VolumetricResult {
+	double J      = 1; // det F
+	double energy = 0;
+};
+
+// Forces on the neighbours (fNeighbour[j]) of one site; the site's own particle gets minus
+// their sum. coeff = lambda_v V_i. Throws if the site is inverted (J <= 0).
+inline VolumetricResult evaluateVolumetricSite(const std::vector<Vec3>& l, const std::vector<Vec3>& g, double coeff, std::vector<Vec3>& fNeighbour)
+{
+	Mat3 F = Mat3::Zero();
+	for (size_t j = 0; j < l.size(); ++j) F += l[j] * g[j].transpose();
+	VolumetricResult r;
+	r.J = F.determinant();
+	if (!(r.J > 0)) throw std::runtime_error("volumetric term: particle neighbourhood inverted or degenerate (det F <= 0)");
+	const double e = std::log(r.J);
+	r.energy       = 0.5 * coeff * e * e;
+	const Mat3 P   = coeff * e * F.inverse().transpose(); // dE/dF
+	fNeighbour.resize(l.size());
+	for (size_t j = 0; j < l.size(); ++j) fNeighbour[j] = -(P * g[j]);
+	return r;
+}
+
+} // namespace crystal_bond

@@ -1,0 +1,35 @@
+# Bad input gives clear Python errors, and the process survives to run a valid scene.
+import math
+import numpy as np
+from common import *
+
+out = {}
+
+
+def expect(fn, name):
+    try:
+        fn()
+        out[name] = "no error"
+    except Exception as e:
+        out[name] = f"{type(e).__name__}: {e}"
+
+
+expect(lambda: ys.material(100e9, 120e9, 50e9), "C12_above_C11")
+expect(lambda: ys.material(221e9, 145e9, -1e9), "negative_C44")
+expect(lambda: ys.material(221e9, -150e9, 102e9), "negative_bulk")
+expect(lambda: ys.material(float("nan"), 145e9, 102e9), "nan_constant")
+expect(lambda: ys.material(*NI600, formulation="isotropic"), "bad_formulation")
+expect(lambda: ys.material(*NI600, formulation="emergent", aspectN=-2), "bad_aspect")
+
+
+def nan_orientation():
+    pair_scene(np.array([1.0, 0, 0]), Quaternion(math.nan, 0, 0, 0), Quaternion(1, 0, 0, 0))
+
+
+expect(nan_orientation, "nan_orientation")
+# a valid scene still runs afterwards
+ids = pair_scene(np.array([0.0, 0, 1]), Quaternion(1, 0, 0, 0), Quaternion(1, 0, 0, 0))
+O.bodies[1].state.pos = O.bodies[1].state.pos + Vector3(0, 0, 1e-9)
+O.step()
+out["after_force_z"] = O.forces.f(1)[2]
+write(out)

@@ -1,0 +1,71 @@
+"""Shared bits of the YADE test cases (run inside YADE through scripts/yade)."""
+import json
+import os
+
+import numpy as np
+from yade import O, utils, Quaternion, Vector3
+
+from crystal_dem import yadescene as ys
+from crystal_dem import cubic
+
+NI600 = (221e9, 145e9, 102e9)  # Pa, Ni at 600 C (reference.toml)
+R = 1e-3
+
+
+def write(result):
+    """Write the case's measured figures to $CASE_OUT (JSON) for pytest to judge."""
+    with open(os.environ["CASE_OUT"], "w") as f:
+        json.dump(result, f, indent=1)
+
+
+def random_unit(rng):
+    v = rng.normal(size=3)
+    return v / np.linalg.norm(v)
+
+
+def random_quat(rng):
+    q = rng.normal(size=4)
+    q /= np.linalg.norm(q)
+    return Quaternion(*q)  # (w, x, y, z)
+
+
+def mat3(m):
+    return np.array([[m[i, j] for j in range(3)] for i in range(3)])
+
+
+def qmat(q):
+    return mat3(q.toRotationMatrix())
+
+
+def vec(v):
+    return np.array([v[0], v[1], v[2]])
+
+
+def pair_scene(n, qa, qb, mat_kwargs=None, fixed=True, constants=NI600, r=R):
+    """Two spheres of radius r touching along unit n, bonded; returns their ids."""
+    O.reset()
+    mat = O.materials.append(ys.material(*constants, **(mat_kwargs or {})))
+    a = utils.sphere((0, 0, 0), r, material=mat, fixed=fixed)
+    b = utils.sphere(tuple(2 * r * np.asarray(n)), r, material=mat, fixed=fixed)
+    ids = O.bodies.append([a, b])
+    O.bodies[ids[0]].state.ori = qa
+    O.bodies[ids[1]].state.ori = qb
+    O.engines = ys.engines()
+    O.dt = 1e-9
+    nb = ys.bond_now()
+    assert nb == 1, nb
+    return ids
+
+
+def fcc_cluster(a0, cells=1):
+    """Positions of an FCC block (lattice constant a0) with nearest neighbours 2R apart."""
+    base = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
+    pts = []
+    for i in range(cells + 1):
+        for j in range(cells + 1):
+            for k in range(cells + 1):
+                for b in base:
+                    p = (np.array([i, j, k]) + b)
+                    if np.all(p <= cells + 1e-9):
+                        pts.append(p * a0)
+    return np.unique(np.round(np.array(pts), 12), axis=0)

@@ -1,0 +1,31 @@
+# Our YADE plugin library, compiled against a YADE built by engines/yade.sh (never part of
+# YADE's own build, so editing a plugin recompiles only this library).
+# The ABI-relevant flags (Real type, OpenMP, logger, Eigen options, include paths) are
+# the ones YADE used for its own pkg/dem plugins, recorded at YADE build time.
+file(STRINGS "${YADE_PREFIX}/yade-plugin-flags.txt" YADE_PLUGIN_FLAGS)
+file(GLOB_RECURSE _yade_core_lib "${YADE_PREFIX}/lib*/libyade.so")
+if(NOT _yade_core_lib)
+  message(FATAL_ERROR "libyade.so not found under ${YADE_PREFIX}; rebuild YADE with engines/yade.sh")
+endif()
+list(GET _yade_core_lib 0 YADE_CORE_LIB)
+get_filename_component(YADE_LIB_DIR "${YADE_CORE_LIB}" DIRECTORY)
+get_filename_component(YADE_LIB_DIR_NAME "${YADE_LIB_DIR}" NAME)           # yade-2026.1.0
+file(RELATIVE_PATH YADE_LIB_REL "${YADE_PREFIX}" "${YADE_LIB_DIR}")      # lib/.../yade-2026.1.0
+
+add_library(crystal_dem_yade SHARED CubicCrystal.cpp)
+target_compile_options(crystal_dem_yade PRIVATE ${YADE_PLUGIN_FLAGS})
+target_link_libraries(crystal_dem_yade PRIVATE crystal_bond
+  "${YADE_LIB_DIR}/libpkg_dem.so" "${YADE_LIB_DIR}/libpkg_common.so" "${YADE_CORE_LIB}")
+set_target_properties(crystal_dem_yade PROPERTIES BUILD_RPATH "${YADE_LIB_DIR}")
+
+# An overlay prefix: YADE's install mirrored as symlinks plus our library, so that YADE's
+# plugin scan (every lib*.so under its lib dir) finds ours without touching the cache.
+set(OVERLAY "${CMAKE_BINARY_DIR}/yade-overlay")
+add_custom_command(TARGET crystal_dem_yade POST_BUILD
+  COMMAND ${CMAKE_COMMAND} -DSRC=${YADE_PREFIX} -DDST=${OVERLAY} -P ${CMAKE_CURRENT_SOURCE_DIR}/mirror.cmake
+  COMMAND ${CMAKE_COMMAND} -E create_symlink $<TARGET_FILE:crystal_dem_yade> "${OVERLAY}/${YADE_LIB_REL}/libcrystal_dem_yade.so"
+  VERBATIM)
+file(GLOB _launcher "${YADE_PREFIX}/bin/yade-*")
+list(GET _launcher 0 YADE_LAUNCHER)
+get_filename_component(YADE_LAUNCHER_NAME "${YADE_LAUNCHER}" NAME)
+file(WRITE "${CMAKE_BINARY_DIR}/yade-launcher.txt" "${OVERLAY}/bin/${YADE_LAUNCHER_NAME}\n")

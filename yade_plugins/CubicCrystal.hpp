@@ -1,0 +1,124 @@
+// YADE adapter of the anisotropic crystal bond. All physics lives in crystal_bond/ (the
+// engine-neutral core); these classes only move data between YADE and the core.
+//
+//   CubicCrystalMat                            material: contact-level C11, C12, C44, formulation
+//   AnisoBondPhys                              one bond: stiffness tensor, reference state, forces
+//   Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys   forms bonds (bondNow / bondOnNewContacts)
+//   Law2_ScGeom6D_AnisoBondPhys_AnisoBond      elastic force and moments of formed bonds
+//   AnisoBondGuard                             serial checks: errors raised inside the parallel
+//                                              interaction loop, critical time step, NaN forces
+#pragma once
+
+#include <crystal_bond/bond.hpp>
+
+#include <core/GlobalEngine.hpp>
+#include <core/Material.hpp>
+#include <pkg/common/Dispatching.hpp>
+#include <pkg/common/NormShearPhys.hpp>
+#include <pkg/dem/ScGeom.hpp>
+
+namespace yade {
+
+class CubicCrystalMat : public Material {
+public:
+	crystal_bond::BondMaterial core; // validated copy used by the Ip2 functor
+	void                       postLoad(CubicCrystalMat&);
+	virtual ~CubicCrystalMat() {};
+	// clang-format off
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR(CubicCrystalMat,Material,"Cubic single-crystal material for bonded spheres. Each sphere is a meso-scale domain of one crystal whose orientation (crystal -> global) is the body's :yref:`State.ori` at the moment a bond forms. The constants are *contact-level* constants $C^*$ (they are not the assembly's constants; see calibration/). Bonds are formed by :yref:`Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys` and act through :yref:`Law2_ScGeom6D_AnisoBondPhys_AnisoBond`. Invalid constants (not finite, or violating C44>0, C11-C12>0, C11+2C12>0) raise ValueError at construction.",
+		((Real,C11,221e9,Attr::triggerPostLoad,"contact-level C11* [Pa]; in the emergent formulation the normal modulus scale"))
+		((Real,C12,145e9,Attr::triggerPostLoad,"contact-level C12* [Pa]; used by the imposed formulation only"))
+		((Real,C44,102e9,Attr::triggerPostLoad,"contact-level C44* [Pa]; in the emergent formulation the shear modulus scale"))
+		((string,formulation,"imposed",Attr::triggerPostLoad,"'imposed' (full 3x3 Christoffel tensor of C* along the bond) or 'emergent' (scalar normal/shear moduli shaped by spheroids along <111> and <100>)"))
+		((Real,aspectN,1.0,Attr::triggerPostLoad,"emergent: aspect ratio of the four unit-volume normal-stiffness spheroids along <111> (1 = isotropic)"))
+		((Real,aspectS,1.0,Attr::triggerPostLoad,"emergent: aspect ratio of the three unit-volume shear-stiffness spheroids along <100> (1 = isotropic)"))
+		((Real,bendingFactor,1.0,Attr::triggerPostLoad,"bending stiffness relative to an Euler-Bernoulli bar of the bond's section (k_axial R^2/4)"))
+		((Real,twistingFactor,1.0,Attr::triggerPostLoad,"twisting stiffness relative to a circular shaft of the bond's section (k_shear R^2/2)"))
+		,
+		createIndex(); density = 8400;
+	);
+	// clang-format on
+	REGISTER_CLASS_INDEX(CubicCrystalMat, Material);
+};
+REGISTER_SERIALIZABLE(CubicCrystalMat);
+
+class AnisoBondPhys : public NormShearPhys {
+public:
+	virtual ~AnisoBondPhys() = default;
+	// clang-format off
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR(AnisoBondPhys,NormShearPhys,"Anisotropic elastic bond between two :yref:`CubicCrystalMat` spheres. Forces are computed by the engine-neutral core from the relative displacement of the two material points that coincided at the contact point when the bond formed, in a frame rotating with the mean rotation of the particles (objective at any rotation). :yref:`NormPhys.kn` and :yref:`NormShearPhys.ks` hold the axial and mean shear stiffness for tools that expect them; the law uses the full :yref:`stiffness<AnisoBondPhys.stiffness>`.",
+		((bool,bonded,false,Attr::readonly,"whether the bond exists (an unbonded contact carries no force in this elastic law)"))
+		((Matrix3r,stiffness,Matrix3r::Zero(),Attr::readonly,"bond stiffness tensor K [N/m], global frame at formation: force on body 2 = -R K R^T d"))
+		((Vector3r,armA,Vector3r::Zero(),Attr::readonly,"contact point minus centre of body 1 at formation (global frame then)"))
+		((Vector3r,armB,Vector3r::Zero(),Attr::readonly,"contact point minus centre of body 2 at formation"))
+		((Vector3r,normal0,Vector3r::UnitX(),Attr::readonly,"bond axis (unit branch vector 1->2) at formation"))
+		((Quaternionr,invOriA0,Quaternionr::Identity(),Attr::readonly,"inverse orientation of body 1 at formation"))
+		((Quaternionr,invOriB0,Quaternionr::Identity(),Attr::readonly,"inverse orientation of body 2 at formation"))
+		((Real,kBend,0,Attr::readonly,"bending stiffness [N m/rad]"))
+		((Real,kTwist,0,Attr::readonly,"twisting stiffness [N m/rad]"))
+		((Real,length0,0,Attr::readonly,"bond length L_b (centre distance at formation) [m]"))
+		((Real,area,0,Attr::readonly,"bond cross-section A_b [m^2]"))
+		((Vector3r,moment,Vector3r::Zero(),Attr::readonly,"bending+twisting moment on body 2 [N m] (body 1 gets the opposite)"))
+		,
+		createIndex();
+	);
+	// clang-format on
+	REGISTER_CLASS_INDEX(AnisoBondPhys, NormShearPhys);
+};
+REGISTER_SERIALIZABLE(AnisoBondPhys);
+
+class Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys : public IPhysFunctor {
+	long bondNowIter = -1;
+	void formBond(const shared_ptr<Material>& m1, const shared_ptr<Material>& m2, const shared_ptr<Interaction>& I, AnisoBondPhys* phys);
+
+public:
+	void go(const shared_ptr<Material>& m1, const shared_ptr<Material>& m2, const shared_ptr<Interaction>& I) override;
+	// clang-format off
+	YADE_CLASS_BASE_DOC_ATTRS(Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys,IPhysFunctor,"Creates :yref:`AnisoBondPhys` for :yref:`CubicCrystalMat` pairs and forms bonds between spheres within the interaction distance (set the detection factors of the bounding and geometry functors). Bond length L_b is the centre distance, the bond radius R_c = radiusFactor * 2 R1 R2/(R1+R2), area A_b = pi R_c^2, stiffness K = (A_b/L_b) T(m) with T the material's modulus tensor along the bond. When the two bodies have different orientations (a grain boundary) the two half-bonds act in series: K = 2 (K1^-1 + K2^-1)^-1. Errors (non-positive-definite stiffness, NaN orientation) are raised by :yref:`AnisoBondGuard`, since they happen inside the parallel interaction loop.",
+		((bool,bondNow,false,,"form bonds on all current interactions during the next step (then turned off automatically)"))
+		((bool,bondOnNewContacts,false,,"form a bond on every new interaction"))
+		((Real,radiusFactor,1.0,,"bond radius relative to the harmonic mean of the two radii"))
+	);
+	// clang-format on
+	FUNCTOR2D(CubicCrystalMat, CubicCrystalMat);
+};
+REGISTER_SERIALIZABLE(Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys);
+
+class Law2_ScGeom6D_AnisoBondPhys_AnisoBond : public LawFunctor {
+public:
+	bool go(shared_ptr<IGeom>& ig, shared_ptr<IPhys>& ip, Interaction* I) override;
+	Real elasticEnergy();
+	// clang-format off
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(Law2_ScGeom6D_AnisoBondPhys_AnisoBond,LawFunctor,"Elastic law of :yref:`AnisoBondPhys` bonds: force = -R K R^T d on body 2 (normal and shear together, so the off-diagonal coupling of the imposed tensor is kept), bending and twisting moments from the relative rotation of the bodies, torques about the midpoint of the bond's material points. Exactly objective under rigid rotations; forces are the gradient of the stored energy. Elastic only: nothing is stored or computed for failure or creep. Unbonded contacts carry no force and are dropped once the spheres separate.",
+		,
+		,
+		.def("elasticEnergy",&Law2_ScGeom6D_AnisoBondPhys_AnisoBond::elasticEnergy,"Elastic energy stored in all bonds [J] (computed on demand, not during steps).")
+	);
+	// clang-format on
+	FUNCTOR2D(ScGeom6D, AnisoBondPhys);
+};
+REGISTER_SERIALIZABLE(Law2_ScGeom6D_AnisoBondPhys_AnisoBond);
+
+class AnisoBondGuard : public GlobalEngine {
+	long checkedGeneration = -1;
+	Real checkedDt         = -1;
+
+public:
+	void action() override;
+	Real computeCriticalDt();
+	// clang-format off
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(AnisoBondGuard,GlobalEngine,"Serial checks for anisotropic bond scenes; put it right after the :yref:`InteractionLoop`. (1) Raises, as a Python exception, any error met while forming bonds inside the parallel interaction loop (non-positive-definite stiffness, NaN orientation). (2) Computes the critical time step of the bonded system (a rigorous Gershgorin upper bound of the largest eigenfrequency, translations and rotations, so the value is safe) whenever bonds are formed or O.dt changes, and refuses to run with O.dt above it (policy 'error'), or warns ('warn'). (3) Every nanCheckPeriod steps, raises if a force or torque is not finite.",
+		((Real,criticalDt,-1,Attr::readonly,"critical time step of the bonded system [s] (2/omega_max, omega_max from the Gershgorin bound); -1 before the first check"))
+		((long,bondCount,0,Attr::readonly,"number of bonds at the last check"))
+		((string,timeStepPolicy,"error",,"what to do when O.dt > criticalDt: 'error' (raise), 'warn' (log once per change), 'off'"))
+		((int,nanCheckPeriod,100,,"check forces and torques for NaN/inf every this many steps (0 = never)"))
+		,
+		,
+		.def("computeCriticalDt",&AnisoBondGuard::computeCriticalDt,"Recompute :yref:`criticalDt<AnisoBondGuard.criticalDt>` now and return it.")
+	);
+	// clang-format on
+	DECLARE_LOGGER;
+};
+REGISTER_SERIALIZABLE(AnisoBondGuard);
+
+} // namespace yade
