@@ -1,0 +1,257 @@
+/* cohesion model aniso_bond -- anisotropic crystal bonds for LIGGGHTS 3.8 (crystal-dem).
+
+   A thin adapter over crystal_bond/ (engine-neutral core): bonds are formed with
+   crystal_bond::formBond and evaluated with crystal_bond::evaluate; this file only moves
+   data between LIGGGHTS and the core. No bond physics lives here.
+
+   Use (granular pair style, normal/tangential models off so the bond is the only force):
+     fix ori all property/atom crystalOrientation vector yes yes no 1 0 0 0   (w x y z)
+     fix mat all crystal/material type 1 C11 221e9 C12 145e9 C44 102e9 formulation imposed
+     pair_style gran model off tangential off cohesion aniso_bond &
+                bond_step 0 bond_distance_factor 1.001 contact_distance_factor 1.2 radius_factor 1
+     pair_coeff * *
+     comm_modify vel yes        (required by pair gran anyway: ghost omega is used)
+
+   Settings (pair_style line, after the model names; any order):
+     bond_step N               bonds form at the force evaluation(s) of time step N (default 0)
+     bond_distance_factor f    between particles with centre distance r <= f (ri + rj) (1.001)
+     contact_distance_factor c neighbour cutoff factor (registered with the neighbour list):
+                               a bond is only seen, and its history only kept across neighbour
+                               rebuilds, while r < c (ri + rj). A bond that reaches 0.99 c (ri+rj)
+                               stops the run with an error instead of being lost silently (1.2)
+     radius_factor k           bond radius = k * harmonic mean of the radii (1)
+
+   Per bond, the contact history holds (all symmetric, newton flag 0): the bonded flag, the
+   step of the last rotation update, and crystal_bond::history's 30 doubles (BondState and the
+   two particle rotations since formation D_a, D_b). Particle a is always the atom with the
+   lower tag, so both processors that see a bond across their boundary compute the same
+   numbers. D <- exp(omega dt) D once per time step, with the mid-step omega of
+   velocity-Verlet (the one that moved the positions); setup/compute-only passes
+   (shearupdate = 0) do not advance D. */
+
+#ifdef COHESION_MODEL
+COHESION_MODEL(COHESION_ANISO_BOND,aniso_bond,20)
+#else
+
+#ifndef COHESION_MODEL_ANISO_BOND_H_
+#define COHESION_MODEL_ANISO_BOND_H_
+
+#include <crystal_bond/bond.hpp>
+#include <crystal_bond/history.hpp>
+
+#include "atom.h"
+#include "cohesion_model_base.h"
+#include "comm.h"
+#include "contact_models.h"
+#include "error.h"
+#include "fix_crystal_material.h"
+#include "fix_property_atom.h"
+#include "modify.h"
+#include "neighbor.h"
+#include "update.h"
+
+#include <mpi.h>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+namespace LIGGGHTS {
+namespace ContactModels {
+
+template <>
+class CohesionModel<COHESION_ANISO_BOND> : public CohesionModelBase {
+	// history slots (relative to histOffset_)
+	enum { kFlag = 0, kStep = 1, kCore = 2, kSize = 2 + crystal_bond::history::kDoubles };
+
+public:
+	CohesionModel(LAMMPS* lmp, IContactHistorySetup* hsetup, class ContactModelBase* cmb)
+	    : CohesionModelBase(lmp, hsetup, cmb)
+	{
+		static const char* names[kSize] = { "abond_flag", "abond_step",
+			"abond_K00", "abond_K01", "abond_K02", "abond_K10", "abond_K11", "abond_K12", "abond_K20", "abond_K21", "abond_K22",
+			"abond_armA0", "abond_armA1", "abond_armA2", "abond_armB0", "abond_armB1", "abond_armB2",
+			"abond_n0", "abond_n1", "abond_n2", "abond_kBend", "abond_kTwist", "abond_L0", "abond_area",
+			"abond_DAw", "abond_DAx", "abond_DAy", "abond_DAz", "abond_DBw", "abond_DBx", "abond_DBy", "abond_DBz" };
+		static_assert(sizeof(names) / sizeof(names[0]) == kSize, "history names");
+		for (int k = 0; k < kSize; ++k) {
+			const int off = hsetup->add_history_value(names[k], "0"); // symmetric: a/b are chosen by tag
+			if (k == 0) histOffset_ = off;
+			else if (off != histOffset_ + k) error->all(FLERR, "cohesion model aniso_bond: contact history offsets are not contiguous");
+		}
+		isWall_ = cmb->is_wall();
+		if (isWall_) error->warning(FLERR, "cohesion model aniso_bond does not bond particles to walls (no force from walls)");
+	}
+
+	void registerSettings(Settings& settings)
+	{
+		settings.registerDoubleSetting("bond_step", bondStep_, 0.0);
+		settings.registerDoubleSetting("bond_distance_factor", bondDistance_, 1.001);
+		settings.registerDoubleSetting("contact_distance_factor", contactDistance_, 1.2);
+		settings.registerDoubleSetting("radius_factor", radiusFactor_, 1.0);
+	}
+
+	void postSettings(IContactHistorySetup*, ContactModelBase*) {}
+
+	void connectToProperties(PropertyRegistry&)
+	{
+		if (isWall_) return;
+		const char* caller = "cohesion model aniso_bond";
+		if (!atom->tag_enable) error->all(FLERR, "cohesion model aniso_bond needs atom IDs (atom_modify id yes)");
+		if (!atom->omega_flag || !atom->radius_flag) error->all(FLERR, "cohesion model aniso_bond needs atom_style sphere (radius, omega, torque)");
+		if (!(radiusFactor_ > 0)) error->all(FLERR, "cohesion model aniso_bond: radius_factor must be > 0");
+		if (!(bondDistance_ > 0)) error->all(FLERR, "cohesion model aniso_bond: bond_distance_factor must be > 0");
+		if (!(contactDistance_ >= 1.0) || !(contactDistance_ > bondDistance_))
+			error->all(FLERR, "cohesion model aniso_bond: contact_distance_factor must be >= 1 and > bond_distance_factor (bonds are only seen within it)");
+		neighbor->register_contact_dist_factor(contactDistance_);
+
+		fixOri_ = static_cast<FixPropertyAtom*>(modify->find_fix_property("crystalOrientation", "property/atom", "vector", 4, 0, caller, false));
+		if (!fixOri_) fixOri_ = static_cast<FixPropertyAtom*>(modify->find_fix_property("crystalOrientation", "property/atom", "quaternion", 4, 0, caller, false));
+		if (!fixOri_)
+			error->all(FLERR, "cohesion model aniso_bond needs the crystal orientation of each atom: "
+			                  "fix ID all property/atom crystalOrientation vector yes yes no 1 0 0 0 (quaternion w x y z, crystal -> global)");
+		if (fixOri_->comm_forward < 4)
+			error->all(FLERR, "cohesion model aniso_bond: fix property/atom crystalOrientation must communicate ghost values "
+			                  "(6th argument 'yes'): bonds across processors need the partner's orientation");
+
+		fixMat_ = static_cast<FixCrystalMaterial*>(modify->find_fix_style("crystal/material", 0));
+		if (!fixMat_)
+			error->all(FLERR, "cohesion model aniso_bond needs the crystal constants: fix ID all crystal/material type 1 C11 v C12 v C44 v [formulation imposed|emergent] ...");
+		if (fixMat_->ntypes() < atom->ntypes)
+			error->all(FLERR, "cohesion model aniso_bond: fix crystal/material was defined for fewer atom types than exist now");
+		if (modify->find_fix_style("crystal/material", 1))
+			error->all(FLERR, "cohesion model aniso_bond: define only one fix crystal/material (it takes several 'type T ...' blocks)");
+	}
+
+	void beginPass(SurfacesIntersectData&, ForceData&, ForceData&)
+	{
+		nFormedLocal_ = 0;
+		formingNow_   = !isWall_ && update->ntimestep == static_cast<bigint>(bondStep_);
+		// every processor calls beginPass, so this collective call is safe: ghosts get the
+		// partner's orientation before bonds form
+		if (formingNow_) fixOri_->do_forward_comm();
+	}
+
+	void endPass(SurfacesIntersectData&, ForceData&, ForceData&)
+	{
+		if (!formingNow_) return;
+		bigint mine = nFormedLocal_, all = 0;
+		MPI_Allreduce(&mine, &all, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+		if (all > 0 && comm->me == 0) {
+			char msg[200];
+			snprintf(msg, sizeof(msg), "aniso_bond: %lld bonds formed at step %lld\n", (long long)all, (long long)update->ntimestep);
+			if (screen) fputs(msg, screen);
+			if (logfile) fputs(msg, logfile);
+		}
+	}
+
+	void endSurfacesIntersect(SurfacesIntersectData&, ForceData&, ForceData&) {}
+
+	void surfacesIntersect(SurfacesIntersectData& sidata, ForceData& i_forces, ForceData& j_forces)
+	{
+		bondForce(sidata, i_forces, j_forces);
+	}
+
+	void surfacesClose(SurfacesCloseData& scdata, ForceData& i_forces, ForceData& j_forces)
+	{
+		if (bondForce(scdata, i_forces, j_forces)) scdata.has_force_update = true;
+	}
+
+private:
+	int                 histOffset_ = 0;
+	bool                isWall_     = false;
+	double              bondStep_ = 0, bondDistance_ = 1.001, contactDistance_ = 1.2, radiusFactor_ = 1.0;
+	FixPropertyAtom*    fixOri_ = nullptr;
+	FixCrystalMaterial* fixMat_ = nullptr;
+	bool                formingNow_   = false;
+	bigint              nFormedLocal_ = 0;
+
+	static crystal_bond::Vec3 vec(const double* v) { return crystal_bond::Vec3(v[0], v[1], v[2]); }
+
+	void fail(int ta, int tb, const char* what)
+	{
+		char msg[1200];
+		snprintf(msg, sizeof(msg), "cohesion model aniso_bond, bond %d-%d: %s", ta, tb, what);
+		error->one(FLERR, msg);
+	}
+
+	// returns true when the pair is bonded (and its force/torque were added)
+	bool bondForce(SurfacesCloseData& sd, ForceData& i_forces, ForceData& j_forces)
+	{
+		using namespace crystal_bond;
+		if (sd.is_wall || !sd.contact_history) return false;
+		double* const h   = &sd.contact_history[histOffset_];
+		const int     i   = sd.i, j = sd.j;
+		const int*    tag = atom->tag;
+		const bool    iIsA = tag[i] < tag[j];
+		const int     a = iIsA ? i : j, b = iIsA ? j : i;
+		double**      x = atom->x;
+
+		if (h[kFlag] != 1.0) {
+			const double rf = bondDistance_ * sd.radsum;
+			if (!formingNow_ || sd.rsq > rf * rf) {
+				if (sd.contact_flags) *sd.contact_flags &= ~CONTACT_COHESION_MODEL;
+				return false;
+			}
+			const int* type = atom->type;
+			if (!fixMat_->has(type[a]) || !fixMat_->has(type[b]))
+				fail(tag[a], tag[b], ("no fix crystal/material block for atom type " + std::to_string(fixMat_->has(type[a]) ? type[b] : type[a])).c_str());
+			double** q = fixOri_->array_atom;
+			try {
+				BondGeometryOptions opt;
+				opt.radiusFactor = radiusFactor_;
+				const BondState bs = formBond(fixMat_->material(type[a]), fixMat_->material(type[b]), vec(x[a]), vec(x[b]),
+				                              atom->radius[a], atom->radius[b], Quat(q[a][0], q[a][1], q[a][2], q[a][3]),
+				                              Quat(q[b][0], q[b][1], q[b][2], q[b][3]), opt);
+				history::pack(bs, Quat::Identity(), Quat::Identity(), h + kCore);
+			} catch (const std::invalid_argument& e) {
+				fail(tag[a], tag[b], e.what());
+			}
+			h[kFlag] = 1.0;
+			h[kStep] = static_cast<double>(update->ntimestep);
+			if (a < atom->nlocal) ++nFormedLocal_; // counted once per bond over all processors
+		}
+		if (sd.contact_flags) *sd.contact_flags |= CONTACT_COHESION_MODEL;
+
+		BondState bs;
+		Quat      Da, Db;
+		history::unpack(h + kCore, bs, Da, Db);
+		const double now = static_cast<double>(update->ntimestep);
+		if (sd.shearupdate && now > h[kStep]) {
+			const double dt = update->dt * (now - h[kStep]);
+			Da = history::advanceRotation(Da, vec(atom->omega[a]), dt);
+			Db = history::advanceRotation(Db, vec(atom->omega[b]), dt);
+			history::packQuat(Da, h + kCore + history::kRotA);
+			history::packQuat(Db, h + kCore + history::kRotB);
+			h[kStep] = now;
+		}
+
+		const double rmax = 0.99 * contactDistance_ * sd.radsum;
+		if (sd.rsq > rmax * rmax) {
+			char what[300];
+			snprintf(what, sizeof(what), "stretched to r = %g > 0.99 * contact_distance_factor * (ri+rj) = %g; beyond the "
+			         "neighbour cutoff the bond would be lost. Increase contact_distance_factor (pair_style ... aniso_bond contact_distance_factor c)",
+			         std::sqrt(sd.rsq), rmax);
+			fail(tag[a], tag[b], what);
+		}
+
+		BondResponse out;
+		evaluate(bs, vec(x[a]), vec(x[b]), Da, Db, out);
+		// force on b is out.force, on a -out.force
+		const Vec3 fB = out.force, fA = -out.force;
+		const Vec3 fI = iIsA ? fA : fB, fJ = iIsA ? fB : fA;
+		const Vec3 tI = iIsA ? out.torqueA : out.torqueB, tJ = iIsA ? out.torqueB : out.torqueA;
+		for (int k = 0; k < 3; ++k) {
+			i_forces.delta_F[k] += fI[k];
+			i_forces.delta_torque[k] += tI[k];
+			j_forces.delta_F[k] += fJ[k];
+			j_forces.delta_torque[k] += tJ[k];
+		}
+		return true;
+	}
+};
+
+} // namespace ContactModels
+} // namespace LIGGGHTS
+
+#endif // COHESION_MODEL_ANISO_BOND_H_
+#endif

@@ -1,0 +1,109 @@
+/* fix crystal/material -- per-atom-type cubic crystal constants for the aniso_bond
+   cohesion model (liggghts_models/cohesion_model_aniso_bond.h). Header-only; part of the
+   crystal-dem project, not of LIGGGHTS.
+
+   Syntax:
+     fix ID all crystal/material type T C11 v C12 v C44 v [formulation imposed|emergent]
+                                 [aspectN a] [aspectS a] [bending_factor f] [twisting_factor f]
+                                 [type T2 ...]
+   Constants are contact-level C* in Pa (see crystal_bond/stiffness.hpp). Every atom type
+   that takes part in a bond needs a block. The constants are validated by crystal_bond
+   (Born criteria, finite aspects) and an invalid set stops the run with crystal_bond's
+   message. Not stored in restart files: repeat the fix after read_restart. */
+
+#ifdef FIX_CLASS
+
+FixStyle(crystal/material,FixCrystalMaterial)
+
+#else
+
+#ifndef LMP_FIX_CRYSTAL_MATERIAL_H
+#define LMP_FIX_CRYSTAL_MATERIAL_H
+
+#include <crystal_bond/stiffness.hpp>
+
+#include "atom.h"
+#include "error.h"
+#include "fix.h"
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+namespace LAMMPS_NS {
+
+class FixCrystalMaterial : public Fix {
+public:
+	FixCrystalMaterial(class LAMMPS* lmp, int narg, char** arg) : Fix(lmp, narg, arg)
+	{
+		const int ntypes = atom->ntypes;
+		mats_.assign(ntypes + 1, crystal_bond::BondMaterial());
+		set_.assign(ntypes + 1, 0);
+		int iarg = 3;
+		if (iarg >= narg) error->all(FLERR, "fix crystal/material: expected 'type T C11 v C12 v C44 v ...'");
+		while (iarg < narg) {
+			if (strcmp(arg[iarg], "type") != 0 || iarg + 1 >= narg)
+				error->all(FLERR, (std::string("fix crystal/material: expected 'type T', got '") + arg[iarg] + "'").c_str());
+			const int t = static_cast<int>(number(arg[iarg + 1], "type"));
+			if (t < 1 || t > ntypes)
+				error->all(FLERR, (std::string("fix crystal/material: atom type ") + arg[iarg + 1] + " out of range 1.." + std::to_string(ntypes)).c_str());
+			iarg += 2;
+			crystal_bond::BondMaterial m;
+			bool got[3] = { false, false, false };
+			while (iarg < narg && strcmp(arg[iarg], "type") != 0) {
+				const std::string key = arg[iarg];
+				if (iarg + 1 >= narg) error->all(FLERR, ("fix crystal/material: keyword '" + key + "' needs a value").c_str());
+				const char* val = arg[iarg + 1];
+				if (key == "C11") { m.C.C11 = number(val, "C11"); got[0] = true; }
+				else if (key == "C12") { m.C.C12 = number(val, "C12"); got[1] = true; }
+				else if (key == "C44") { m.C.C44 = number(val, "C44"); got[2] = true; }
+				else if (key == "aspectN") m.aspectN = number(val, "aspectN");
+				else if (key == "aspectS") m.aspectS = number(val, "aspectS");
+				else if (key == "bending_factor") m.bendingFactor = number(val, "bending_factor");
+				else if (key == "twisting_factor") m.twistingFactor = number(val, "twisting_factor");
+				else if (key == "formulation") {
+					try { m.formulation = crystal_bond::parseFormulation(val); }
+					catch (const std::invalid_argument& e) { error->all(FLERR, (std::string("fix crystal/material: ") + e.what()).c_str()); }
+				} else
+					error->all(FLERR, ("fix crystal/material: unknown keyword '" + key + "' (C11 C12 C44 formulation aspectN aspectS bending_factor twisting_factor)").c_str());
+				iarg += 2;
+			}
+			if (!got[0] || !got[1] || !got[2])
+				error->all(FLERR, ("fix crystal/material: type " + std::to_string(t) + " needs all of C11, C12, C44").c_str());
+			try {
+				crystal_bond::validate(m, "fix crystal/material type " + std::to_string(t));
+			} catch (const std::invalid_argument& e) {
+				error->all(FLERR, e.what());
+			}
+			mats_[t] = m;
+			set_[t]  = 1;
+		}
+	}
+
+	int setmask() override { return 0; }
+
+	bool has(int type) const { return type >= 1 && type < (int)set_.size() && set_[type]; }
+	const crystal_bond::BondMaterial& material(int type) const { return mats_[type]; }
+	int ntypes() const { return (int)mats_.size() - 1; }
+
+private:
+	std::vector<crystal_bond::BondMaterial> mats_;
+	std::vector<char>                       set_;
+
+	double number(const char* s, const char* what)
+	{
+		char* end = nullptr;
+		errno     = 0;
+		const double v = strtod(s, &end);
+		if (end == s || *end != '\0' || errno == ERANGE)
+			error->all(FLERR, (std::string("fix crystal/material: value of ") + what + " is not a number: '" + s + "'").c_str());
+		return v;
+	}
+};
+
+} // namespace LAMMPS_NS
+
+#endif
+#endif
