@@ -56,4 +56,21 @@ inline VolumetricResult evaluateVolumetricSite(const std::vector<Vec3>& l, const
 	return r;
 }
 
+// Gershgorin contribution of one site to the translational rows of the mass-normalised
+// Hessian (see accumulateFrequencyBound in bond.hpp). At the reference state the Hessian of
+// E_i with respect to the bond vectors is coeff g_j g_k^T, and x_i enters every bond vector
+// with -1, i.e. as a neighbour with g_i = -sum_j g_j. ism: 1/sqrt(mass), 0 for fixed bodies.
+// rowCentre / rowNb[j] receive the sums of block norms (|g_a| |g_b| coeff ism_a ism_b).
+inline void accumulateVolumetricFrequencyBound(
+        const std::vector<Vec3>& g, double coeff, double ismCentre, const std::vector<double>& ismNb, double& rowCentre, std::vector<double*>& rowNb)
+{
+	Vec3 G = Vec3::Zero();
+	for (const Vec3& v : g) G -= v;
+	double sumNb = 0; // sum_k |g_k| ism_k
+	for (size_t k = 0; k < g.size(); ++k) sumNb += g[k].norm() * ismNb[k];
+	const double all = sumNb + G.norm() * ismCentre;
+	rowCentre += coeff * G.norm() * ismCentre * all;
+	for (size_t j = 0; j < g.size(); ++j) *rowNb[j] += coeff * g[j].norm() * ismNb[j] * all;
+}
+
 } // namespace crystal_bond

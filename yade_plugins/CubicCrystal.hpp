@@ -5,11 +5,13 @@
 //   AnisoBondPhys                              one bond: stiffness tensor, reference state, forces
 //   Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys   forms bonds (bondNow / bondOnNewContacts)
 //   Law2_ScGeom6D_AnisoBondPhys_AnisoBond      elastic force and moments of formed bonds
+//   AnisoBondVolumetric                        optional many-body volumetric term (Cauchy pressure)
 //   AnisoBondGuard                             serial checks: errors raised inside the parallel
 //                                              interaction loop, critical time step, NaN forces
 #pragma once
 
 #include <crystal_bond/bond.hpp>
+#include <crystal_bond/volumetric.hpp>
 
 #include <core/GlobalEngine.hpp>
 #include <core/Material.hpp>
@@ -98,6 +100,40 @@ public:
 	FUNCTOR2D(ScGeom6D, AnisoBondPhys);
 };
 REGISTER_SERIALIZABLE(Law2_ScGeom6D_AnisoBondPhys_AnisoBond);
+
+class AnisoBondVolumetric : public GlobalEngine {
+	struct Neighbour {
+		Body::id_t id;
+		Vector3i   cellDist; // shift of the neighbour relative to this body
+	};
+	struct Site {
+		Body::id_t                              id;
+		Real                                    coeff; // lambdaV * V_i
+		std::vector<Neighbour>                  nb;
+		std::vector<crystal_bond::Vec3>         g;     // A^-1 l0_j
+	};
+	std::vector<Site> sites;
+	long              builtGeneration = -1;
+	void              build();
+
+public:
+	void action() override;
+	// adds this term's stiffness to the guard's per-body Gershgorin rows (2 per body)
+	void addFrequencyBound(std::vector<double>& rows, const std::vector<double>& ism);
+	// clang-format off
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(AnisoBondVolumetric,GlobalEngine,"Many-body volumetric term: each bonded particle i stores E_i = 1/2 lambdaV V_i (ln J_i)^2, J_i the determinant of the least-squares deformation gradient of its bond vectors (engine-neutral core: crystal_bond/volumetric.hpp). Under affine strain it adds lambdaV (sum V_i / V) to C11 and C12 and nothing to C44, which is how the model reaches nickel's positive Cauchy pressure C12 - C44 that pairwise bonds cannot give. Objective, momentum-conserving, periodic-cell aware. Put it in the engine list (after the InteractionLoop) only in scenes that need it. Neighbour lists are rebuilt whenever bonds are formed.",
+		((Real,lambdaV,0,,"volumetric modulus lambda_v [Pa]"))
+		((Real,volumeFactor,1.0,,"V_i = volumeFactor * 4/3 pi r_i^3 (use 1/solid fraction so that sum V_i = cell volume)"))
+		((long,siteCount,0,Attr::readonly,"particles carrying the term (those with >= 3 non-coplanar bonds)"))
+		((Matrix3r,stress,Matrix3r::Zero(),Attr::readonly,"contribution of the term to the Cauchy stress (tension positive) in a periodic cell [Pa], updated every step"))
+		((Real,energy,0,Attr::readonly,"energy stored in the term [J], updated every step"))
+		,
+		,
+	);
+	// clang-format on
+	DECLARE_LOGGER;
+};
+REGISTER_SERIALIZABLE(AnisoBondVolumetric);
 
 class AnisoBondGuard : public GlobalEngine {
 	long checkedGeneration = -1;

@@ -2,6 +2,7 @@
 #include <crystal_bond/volumetric.hpp>
 
 #include <gtest/gtest.h>
+#include <algorithm>
 #include <random>
 
 using namespace crystal_bond;
@@ -88,4 +89,43 @@ TEST(Volumetric, CoplanarNeighboursAreRejected)
 	ASSERT_TRUE(prepareVolumetricSite(l0b, g));
 	std::vector<Vec3> f;
 	EXPECT_THROW(evaluateVolumetricSite(inverted, g, 1.0, f), std::runtime_error);
+}
+
+TEST(Volumetric, FrequencyBoundIsAboveTrueMaximum)
+{
+	std::mt19937 gen(5);
+	Site         s = randomSite(gen, 7);
+	const size_t n = s.l0.size();
+	const double coeff = 1e11 * 1e-8, m = 3e-5;
+	// positions: centre at 0, neighbours at l0; numerical Hessian of the site energy
+	const int dim = 3 * (int)(n + 1);
+	Eigen::MatrixXd H(dim, dim);
+	auto forces = [&](const Eigen::VectorXd& u) {
+		std::vector<Vec3> l(n), f;
+		for (size_t j = 0; j < n; ++j) l[j] = s.l0[j] + u.segment<3>(3 * (j + 1)) - u.segment<3>(0);
+		evaluateVolumetricSite(l, s.g, coeff, f);
+		Eigen::VectorXd F = Eigen::VectorXd::Zero(dim);
+		for (size_t j = 0; j < n; ++j) {
+			F.segment<3>(3 * (j + 1)) += f[j];
+			F.segment<3>(0) -= f[j];
+		}
+		return F;
+	};
+	const double h = 1e-10;
+	for (int c = 0; c < dim; ++c) {
+		Eigen::VectorXd up = Eigen::VectorXd::Zero(dim), um = up;
+		up(c) = h;
+		um(c) = -h;
+		H.col(c) = -(forces(up) - forces(um)) / (2 * h);
+	}
+	H = 0.5 * (H + H.transpose()) / m;
+	const double trueMax = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(H).eigenvalues().maxCoeff();
+	std::vector<double>  ism(n, 1 / std::sqrt(m)), rows(n, 0.0);
+	std::vector<double*> rp;
+	for (auto& r : rows) rp.push_back(&r);
+	double rowC = 0;
+	accumulateVolumetricFrequencyBound(s.g, coeff, 1 / std::sqrt(m), ism, rowC, rp);
+	const double bound = std::max(rowC, *std::max_element(rows.begin(), rows.end()));
+	EXPECT_GE(bound, trueMax * (1 - 1e-6));
+	EXPECT_LT(bound, 20 * trueMax);
 }

@@ -1,0 +1,101 @@
+# Elasticity virtual test: C11, C12, C44 of a periodic bonded RVE against a target.
+#   scripts/yade scripts/elasticity.py [--material ni_600C] [--formulation imposed]
+#        [--n 2000] [--seed 1] [--orientation w,x,y,z|random] [--params FILE] [--affine]
+#        [--strain 1e-5] [--tol 1e-4] [--out results/elasticity.json] [--no-plot]
+# Contact parameters come from --params, else calibration/params/<material>_<formulation>.json
+# (written by calibration/calibrate.py), else the affine estimate for the target.
+import argparse
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+from crystal_dem import calibrate, reference, rve
+
+ROOT = reference.REPO_ROOT
+argv = sys.argv[1:] if sys.argv and sys.argv[0].endswith(".py") else sys.argv
+ap = argparse.ArgumentParser(prog="elasticity.py")
+ap.add_argument("--material", default="ni_600C", help="target entry of shared/data/reference.toml [elastic.*]")
+ap.add_argument("--formulation", default="imposed", choices=["imposed", "emergent"])
+ap.add_argument("--n", type=int, default=2000, help="number of spheres")
+ap.add_argument("--seed", type=int, default=1)
+ap.add_argument("--orientation", default="1,0,0,0", help="crystal orientation quaternion w,x,y,z, or 'random'")
+ap.add_argument("--params", help="JSON file with contact parameters")
+ap.add_argument("--affine", action="store_true", help="skip relaxation (affine response only)")
+ap.add_argument("--strain", type=float, default=1e-5)
+ap.add_argument("--tol", type=float, default=1e-4, help="relaxation tolerance (relative stress change per 100 steps)")
+ap.add_argument("--out", default=os.path.join(ROOT, "results", "elasticity.json"))
+ap.add_argument("--no-plot", action="store_true")
+args = ap.parse_args(argv)
+
+target = np.array(reference.elastic_target(args.material)) * 1e9
+if args.orientation == "random":
+    q = np.random.default_rng(args.seed).normal(size=4)
+    orientation = tuple(q / np.linalg.norm(q))
+else:
+    orientation = tuple(float(v) for v in args.orientation.split(","))
+
+pfile = args.params or os.path.join(ROOT, "calibration", "params", f"{args.material}_{args.formulation}.json")
+if os.path.exists(pfile):
+    params = json.load(open(pfile))
+    source = os.path.relpath(pfile, ROOT)
+else:
+    if args.formulation != "imposed":
+        sys.exit(f"no calibrated parameters in {pfile}; run calibration/calibrate.py --formulation {args.formulation}")
+    rho = 4.06  # sum A L / V of the default packing; refined by calibration
+    cs, lam = calibrate.solve_imposed(target, rho)
+    params = dict(C11=cs[0], C12=cs[1], C44=cs[2], lambdaV=lam, formulation="imposed")
+    source = "affine estimate (uncalibrated)"
+print(f"target {args.material}: C11={target[0]/1e9:.1f} C12={target[1]/1e9:.1f} C44={target[2]/1e9:.1f} GPa")
+print(f"contact parameters ({source}): " + ", ".join(
+    f"{k}={v/1e9:.2f} GPa" if k in ("C11", "C12", "C44", "lambdaV") else f"{k}={v}" for k, v in params.items()
+    if not isinstance(v, (dict, list))))
+
+t0 = time.time()
+r = rve.RVE(params, n=args.n, seed=args.seed, orientation=orientation)
+t_setup = time.time() - t0
+C, Ca, steps = r.stiffness(amp=args.strain, tol=None if args.affine else args.tol)
+wall = time.time() - t0
+res = r.crystal_constants(C)
+aff = r.crystal_constants(Ca)
+
+print(f"\n{'':6s}{'model':>9s}{'target':>9s}{'error':>9s}{'affine':>9s}   (GPa; {r.n} spheres, {r.nbonds} bonds, {steps} steps, {wall:.0f} s)")
+errors = {}
+for k, t in zip(("C11", "C12", "C44"), target):
+    errors[k] = res[k] / t - 1
+    print(f"{k:6s}{res[k]/1e9:9.1f}{t/1e9:9.1f}{100*errors[k]:8.1f}%{aff[k]/1e9:9.1f}")
+tz = 2 * target[2] / (target[0] - target[1])
+print(f"{'Zener':6s}{res['zener']:9.2f}{tz:9.2f}{100*(res['zener']/tz-1):8.1f}%{aff['zener']:9.2f}")
+print(f"non-cubic remainder {100*res['noncubic']:.2f} % of the tensor norm; C12-C44 = {(res['C12']-res['C44'])/1e9:+.1f} GPa "
+      f"(target {(target[1]-target[2])/1e9:+.1f})")
+
+out = dict(material=args.material, formulation=args.formulation, n=r.n, bonds=r.nbonds, coordination=r.coordination,
+           seed=args.seed, orientation=orientation, strain=args.strain, tol=None if args.affine else args.tol,
+           params=params, params_source=source, target=dict(zip(("C11", "C12", "C44"), target.tolist())),
+           result={k: res[k] for k in ("C11", "C12", "C44", "zener", "noncubic")},
+           affine={k: aff[k] for k in ("C11", "C12", "C44", "zener", "noncubic")},
+           errors=errors, C6x6_crystal=res["C6x6_crystal"], C6x6_global=C.tolist(),
+           rho=float(sum(i.phys.area * i.phys.length0 for i in rve.ys.bonds()) / rve.O.cell.volume),
+           steps=steps, wall_s=wall, setup_s=t_setup)
+os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+json.dump(out, open(args.out, "w"), indent=1)
+print(f"wrote {args.out}")
+if not args.no_plot:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(5, 3.2))
+    x = np.arange(3)
+    ax.bar(x - 0.27, target / 1e9, 0.27, label="target")
+    ax.bar(x, [res[k] / 1e9 for k in ("C11", "C12", "C44")], 0.27, label="DEM (relaxed)")
+    ax.bar(x + 0.27, [aff[k] / 1e9 for k in ("C11", "C12", "C44")], 0.27, label="affine")
+    ax.set_xticks(x, ["C11", "C12", "C44"])
+    ax.set_ylabel("GPa")
+    ax.set_title(f"{args.material}, {args.formulation}, {r.n} spheres")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    png = os.path.splitext(args.out)[0] + ".png"
+    fig.savefig(png, dpi=120)
+    print(f"wrote {png}")
