@@ -1,0 +1,305 @@
+#!/usr/bin/python3
+"""Cross-check the anisotropic crystal bond between engines and between MPI layouts.
+
+One packing (positions, radii, crystal orientations, bond list) is run
+  * in LIGGGHTS with 1 process and with 2 processes (domain split along x, so bonds cross
+    the processor boundary): after one small imposed displacement field the per-bond forces
+    must agree to --tol-np (default 1e-10, relative to the largest bond force), and after a
+    dynamic run with drift (atoms migrate between processors and through the periodic
+    boundary, neighbour lists are rebuilt) as well; no bond may be lost;
+  * in YADE (through scripts/yade, only if YADE and our plugin are built: build/yade-launcher.txt)
+    with the same displacement field: per-bond forces must agree to --tol-yade (1e-6).
+Prints a table; exits non-zero when a tolerance fails. --json FILE writes the figures.
+
+    scripts/crosscheck.py [--cells 3] [--no-yade] [--no-dynamic] [--json out.json]
+Run inside YADE (internal): CROSSCHECK_IN=in.json CROSSCHECK_OUT=out.json scripts/yade crosscheck.py
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DECK = os.path.join(ROOT, "scripts", "liggghts_decks", "packing.in")
+NI600 = dict(C11=221e9, C12=145e9, C44=102e9)
+
+# ----------------------------------------------------------------------------- packing
+
+def random_quat(rng):
+    q = rng.normal(size=4)
+    return q / np.linalg.norm(q)
+
+
+def fcc_packing(cells=3, R=0.5e-3, grains=2, periodic=True, seed=1, factor=1.001):
+    """FCC block (nearest neighbours touching, 2R apart) of cells^3 unit cells, split into
+    `grains` slabs along y with random crystal orientations (so bonds across grain
+    boundaries exist). The box is periodic in all directions (or not)."""
+    rng = np.random.default_rng(seed)
+    a0 = 2.0 * np.sqrt(2.0) * R
+    base = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]]) + 0.25
+    pos = np.array([(np.array([i, j, k]) + b) * a0 for i in range(cells) for j in range(cells)
+                    for k in range(cells) for b in base])
+    L = cells * a0
+    box = [[0.0, L]] * 3
+    qs = [random_quat(rng) for _ in range(grains)]
+    grain = np.minimum((pos[:, 1] / L * grains).astype(int), grains - 1)
+    ori = np.array([qs[g] for g in grain])
+    p = dict(box=box, periodic=[periodic] * 3, pos=pos.tolist(), radius=[R] * len(pos),
+             ori=ori.tolist(), density=8400.0, factor=factor)
+    p["bonds"] = bond_list(p)
+    return p
+
+
+def min_image(p, d):
+    d = np.array(d, float)
+    for k in range(3):
+        if p["periodic"][k]:
+            Lk = p["box"][k][1] - p["box"][k][0]
+            d[..., k] -= Lk * np.round(d[..., k] / Lk)
+    return d
+
+
+def bond_list(p):
+    x = np.asarray(p["pos"]); r = np.asarray(p["radius"])
+    out = []
+    for i in range(len(x)):
+        d = min_image(p, x[i + 1:] - x[i])
+        dist = np.linalg.norm(d, axis=1)
+        for j in np.nonzero(dist <= p["factor"] * (r[i] + r[i + 1:]))[0]:
+            out.append([i + 1, int(i + 1 + j)])  # tags (1-based), a < b
+    return out
+
+
+def displacement_field(p, strain=1e-6, noise=0.3, seed=2):
+    """u(x) = E x + random part (noise * |E| * R per particle); E a general (non-symmetric)
+    small gradient, so bonds see normal and shear stretch and a rigid-rotation part."""
+    rng = np.random.default_rng(seed)
+    x = np.asarray(p["pos"])
+    E = strain * rng.uniform(-1, 1, size=(3, 3))
+    c = np.array([0.5 * (lo + hi) for lo, hi in p["box"]])
+    u = (x - c) @ E.T + noise * strain * np.asarray(p["radius"])[:, None] * rng.uniform(-1, 1, size=x.shape)
+    return u
+
+# ----------------------------------------------------------------------------- LIGGGHTS
+
+def g(v):
+    return repr(float(v))
+
+
+def write_liggghts_inputs(p, mat, d, newpos=None, vel=None, omega=None):
+    bnd = " ".join("p" if per else "f" for per in p["periodic"])
+    box = " ".join(f"{g(lo)} {g(hi)}" for lo, hi in p["box"])
+    mats = mat if isinstance(mat, list) else [mat]  # one dict per atom type
+    kw = " ".join(f"type {t + 1} " + " ".join(f"{k} {v}" for k, v in m.items()) for t, m in enumerate(mats))
+    lines = [f"boundary {bnd}", f"region box block {box} units box", f"create_box {len(mats)} box",
+             "fix ori all property/atom crystalOrientation vector yes yes no 1 0 0 0",
+             f"fix mat all crystal/material {kw}"]
+    types = p.get("type", [1] * len(p["pos"]))
+    for x, t in zip(p["pos"], types):
+        lines.append(f"create_atoms {t} single {g(x[0])} {g(x[1])} {g(x[2])} units box")
+    for i, r in enumerate(p["radius"]):
+        lines.append(f"set atom {i + 1} diameter {g(2 * r)} density {g(p['density'])}")
+    open(os.path.join(d, "scene.in"), "w").write("\n".join(lines) + "\n")
+    lines = [f"set atom {i + 1} property/atom crystalOrientation {' '.join(g(c) for c in q)}" for i, q in enumerate(p["ori"])]
+    open(os.path.join(d, "orient.in"), "w").write("\n".join(lines) + "\n")
+    lines = []
+    if newpos is not None:
+        lines += [f"set atom {i + 1} x {g(x[0])} y {g(x[1])} z {g(x[2])}" for i, x in enumerate(newpos)]
+    if vel is not None:
+        lines += [f"set atom {i + 1} vx {g(v[0])} vy {g(v[1])} vz {g(v[2])}" for i, v in enumerate(vel)]
+    if omega is not None:
+        lines += [f"set atom {i + 1} omegax {g(w[0])} omegay {g(w[1])} omegaz {g(w[2])}" for i, w in enumerate(omega)]
+    open(os.path.join(d, "disp.in"), "w").write("\n".join(lines) + "\n")
+
+
+def read_dump(path):
+    """Rows of a LAMMPS text dump (atoms or local) as a float array."""
+    with open(path) as f:
+        lines = f.read().splitlines()
+    k = next(i for i, l in enumerate(lines) if l.startswith("ITEM: ATOMS") or l.startswith("ITEM: ENTRIES"))
+    rows = [list(map(float, l.split())) for l in lines[k + 1:] if l.strip()]
+    return np.array(rows) if rows else np.zeros((0, 1))
+
+
+def canonical_bonds(rows):
+    """{(a, b): dict(force_b, torque_i, i, hist)} with a < b tags; force on b (a gets -)."""
+    out = {}
+    for r in rows:
+        ti, tj = int(r[0]), int(r[1])
+        a, b = min(ti, tj), max(ti, tj)
+        f_i = r[3:6]
+        out[(a, b)] = dict(force=(-f_i if ti == a else f_i), torque_i=r[6:9], i=ti, hist=r[9:])
+    return out
+
+
+def run_liggghts(p, mat, workdir, nproc=1, steps=0, dt=1e-9, newpos=None, vel=None, omega=None,
+                 bondopts=None, timeout=1800, extra_env=None):
+    os.makedirs(workdir, exist_ok=True)
+    write_liggghts_inputs(p, mat, workdir, newpos, vel, omega)
+    opts = bondopts or f"bond_distance_factor {p['factor']} contact_distance_factor 1.2"
+    cmd = [os.path.join(ROOT, "scripts", "liggghts"), "-np", str(nproc), "-in", DECK,
+           "-var", "scene", "scene.in", "-var", "orient", "orient.in", "-var", "disp", "disp.in",
+           "-var", "out", "out", "-var", "steps", str(steps), "-var", "dt", repr(dt),
+           "-var", "bondopts", opts, "-log", "log.liggghts"]
+    env = dict(os.environ, **(extra_env or {}))
+    pr = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=timeout, env=env,
+                        stdin=subprocess.DEVNULL)
+    if pr.returncode != 0 or not os.path.exists(os.path.join(workdir, "out.bonds")):
+        raise RuntimeError(f"LIGGGHTS failed (rc={pr.returncode}) in {workdir}:\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
+    atoms = read_dump(os.path.join(workdir, "out.atoms"))
+    atoms = atoms[np.argsort(atoms[:, 0])]
+    return dict(atoms=atoms, bonds=canonical_bonds(read_dump(os.path.join(workdir, "out.bonds"))),
+                formed=canonical_bonds(read_dump(os.path.join(workdir, "out.formed.bonds"))), stdout=pr.stdout)
+
+# ----------------------------------------------------------------------------- YADE
+
+def yade_available():
+    return os.path.exists(os.path.join(ROOT, "build", "yade-launcher.txt"))
+
+
+def run_yade(p, mat, workdir, newpos, timeout=1800):
+    os.makedirs(workdir, exist_ok=True)
+    inp, out = os.path.join(workdir, "yade_in.json"), os.path.join(workdir, "yade_out.json")
+    json.dump(dict(packing=p, mat=mat, newpos=np.asarray(newpos).tolist()), open(inp, "w"))
+    env = dict(os.environ, CROSSCHECK_IN=inp, CROSSCHECK_OUT=out, CRYSTAL_DEM_NO_BUILD="1")
+    pr = subprocess.run([os.path.join(ROOT, "scripts", "yade"), "-j1", os.path.abspath(__file__)], cwd=workdir,
+                        capture_output=True, text=True, timeout=timeout, env=env, stdin=subprocess.DEVNULL)
+    if pr.returncode != 0 or not os.path.exists(out):
+        raise RuntimeError(f"YADE failed (rc={pr.returncode}):\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
+    r = json.load(open(out))
+    return dict(bonds={(a, b): dict(force=np.array(f)) for a, b, f in r["bonds"]},
+                atoms_force=np.array(r["force"]), atoms_torque=np.array(r["torque"]))
+
+
+def yade_side():
+    """Runs inside YADE: build the packing, bond it, impose the displaced positions, one step."""
+    from yade import O, utils, Quaternion, Vector3, Matrix3
+    sys.path.insert(0, os.path.join(ROOT, "python"))
+    from crystal_dem import yadescene as ys
+    d = json.load(open(os.environ["CROSSCHECK_IN"]))
+    p, mat = d["packing"], d["mat"]
+    O.reset()
+    if any(p["periodic"]):
+        O.periodic = True
+        O.cell.hSize = Matrix3(*[(hi - lo) if i == j else 0.0 for i, (lo, hi) in enumerate(p["box"]) for j in range(3)])
+    m = O.materials.append(ys.material(mat["C11"], mat["C12"], mat["C44"], formulation=mat.get("formulation", "imposed"),
+                                       density=p["density"], **{k: float(mat[k]) for k in ("aspectN", "aspectS") if k in mat}))
+    ids = O.bodies.append([utils.sphere(tuple(x), r, material=m, fixed=True) for x, r in zip(p["pos"], p["radius"])])
+    for i, q in zip(ids, p["ori"]):
+        O.bodies[i].state.ori = Quaternion(*q)
+    O.engines = ys.engines(detection=p["factor"])
+    O.dt = 1e-9
+    ys.bond_now()
+    for i, x in zip(ids, d["newpos"]):
+        O.bodies[i].state.pos = Vector3(*x)
+    O.step()
+    bonds = []
+    for I in ys.bonds():
+        a, b = I.id1, I.id2
+        f = I.phys.normalForce + I.phys.shearForce  # force on id2
+        if a > b:
+            a, b, f = b, a, -f
+        bonds.append([a + 1, b + 1, [f[0], f[1], f[2]]])
+    json.dump(dict(bonds=bonds, force=[list(O.forces.f(i)) for i in ids], torque=[list(O.forces.t(i)) for i in ids]),
+              open(os.environ["CROSSCHECK_OUT"], "w"))
+
+# ----------------------------------------------------------------------------- comparisons
+
+def compare_bonds(A, B):
+    """(max |f_A - f_B| / max |f_A|, bonds only in A, bonds only in B)."""
+    common = sorted(set(A) & set(B))
+    fa = np.array([A[k]["force"] for k in common]) if common else np.zeros((0, 3))
+    fb = np.array([B[k]["force"] for k in common]) if common else np.zeros((0, 3))
+    scale = np.max(np.linalg.norm(fa, axis=1)) if common else 1.0
+    err = float(np.max(np.linalg.norm(fa - fb, axis=1)) / scale) if common else float("inf")
+    return err, len(set(A) - set(B)), len(set(B) - set(A)), float(scale)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--cells", type=int, default=3, help="FCC unit cells per side (4 atoms each)")
+    ap.add_argument("--formulation", default="imposed", choices=["imposed", "emergent"])
+    ap.add_argument("--tol-np", type=float, default=1e-10)
+    ap.add_argument("--tol-yade", type=float, default=1e-6)
+    ap.add_argument("--steps", type=int, default=400, help="dynamic np1/np2 run length")
+    ap.add_argument("--no-yade", action="store_true")
+    ap.add_argument("--no-dynamic", action="store_true")
+    ap.add_argument("--workdir", default=None)
+    ap.add_argument("--json", default=None)
+    a = ap.parse_args(argv)
+    work = a.workdir or tempfile.mkdtemp(prefix="crosscheck-")
+    mat = dict(NI600, formulation=a.formulation)
+    if a.formulation == "emergent":
+        mat.update(aspectN=2.0, aspectS=0.5)
+    p = fcc_packing(cells=a.cells)
+    x0 = np.asarray(p["pos"])
+    u = displacement_field(p)
+    newpos = x0 + u
+    nb = len(p["bonds"])
+    expected = {tuple(b) for b in p["bonds"]}
+    rows, ok = [], True
+
+    def check(name, value, tol, extra=""):
+        nonlocal ok
+        passed = value <= tol
+        ok &= passed
+        rows.append((name, value, tol, "ok" if passed else "FAIL", extra))
+
+    # static: one displacement field, np 1 vs np 2
+    s1 = run_liggghts(p, mat, os.path.join(work, "static-np1"), 1, newpos=newpos)
+    s2 = run_liggghts(p, mat, os.path.join(work, "static-np2"), 2, newpos=newpos)
+    check("bonds formed == packing bond list (np1)", float(set(s1["formed"]) != expected), 0, f"{len(s1['formed'])}/{nb}")
+    check("bonds formed == packing bond list (np2)", float(set(s2["formed"]) != expected), 0, f"{len(s2['formed'])}/{nb}")
+    err, only1, only2, scale = compare_bonds(s1["bonds"], s2["bonds"])
+    check("static: per-bond force np1 vs np2", err, a.tol_np, f"max|f|={scale:.3e} N, lost {only1}/{only2}")
+    check("static: bonds lost np1/np2", float(only1 + only2 + (len(s1['bonds']) != nb)), 0, f"{len(s1['bonds'])}, {len(s2['bonds'])}")
+    fa = np.max(np.abs(s1["atoms"][:, 8:14] - s2["atoms"][:, 8:14])) / np.max(np.abs(s1["atoms"][:, 8:11]))
+    check("static: per-atom force+torque np1 vs np2", float(fa), a.tol_np)
+
+    if not a.no_dynamic:
+        rng = np.random.default_rng(3)
+        L = p["box"][0][1] - p["box"][0][0]
+        dt = 5e-9
+        drift = np.array([0.6 * L / (a.steps * dt), 0.2 * L / (a.steps * dt), 0.0])  # crosses processors and the periodic box
+        vel = drift + rng.normal(scale=0.05, size=x0.shape)
+        omega = rng.normal(scale=200.0, size=x0.shape)
+        d1 = run_liggghts(p, mat, os.path.join(work, "dyn-np1"), 1, steps=a.steps, dt=dt, newpos=newpos, vel=vel, omega=omega)
+        d2 = run_liggghts(p, mat, os.path.join(work, "dyn-np2"), 2, steps=a.steps, dt=dt, newpos=newpos, vel=vel, omega=omega)
+        err, only1, only2, scale = compare_bonds(d1["bonds"], d2["bonds"])
+        check(f"dynamic ({a.steps} steps, migration): per-bond force np1 vs np2", err, a.tol_np, f"max|f|={scale:.3e} N")
+        check("dynamic: bonds lost (np1 + np2)", float(len(expected - set(d1["bonds"])) + len(expected - set(d2["bonds"]))), 0,
+              f"{len(d1['bonds'])}, {len(d2['bonds'])} of {nb}")
+        dx = np.max(np.abs(min_image(p, d1["atoms"][:, 2:5] - d2["atoms"][:, 2:5]))) / (2 * p["radius"][0])
+        check("dynamic: positions np1 vs np2 (/diameter)", float(dx), a.tol_np)
+        rot = max(np.max(np.abs(v["hist"][24:32] - np.array([1, 0, 0, 0, 1, 0, 0, 0]))) for v in d1["bonds"].values())
+        rows.append(("dynamic: largest |D - I| component (rotations integrated)", rot, None, "info", ""))
+
+    if not a.no_yade and yade_available():
+        y = run_yade(p, mat, os.path.join(work, "yade"), newpos)
+        err, only_l, only_y, scale = compare_bonds(s1["bonds"], y["bonds"])
+        check("YADE vs LIGGGHTS: per-bond force", err, a.tol_yade, f"max|f|={scale:.3e} N, only L {only_l}, only Y {only_y}")
+        check("YADE vs LIGGGHTS: same bond set", float(only_l + only_y), 0, f"{len(y['bonds'])} bonds in YADE")
+        ft = np.max(np.abs(s1["atoms"][:, 11:14] - y["atoms_torque"])) / np.max(np.abs(s1["atoms"][:, 11:14]))
+        check("YADE vs LIGGGHTS: per-atom torque", float(ft), a.tol_yade)
+    else:
+        rows.append(("YADE crosscheck", float("nan"), None, "skipped", "no build/yade-launcher.txt" if not a.no_yade else "--no-yade"))
+
+    print(f"packing: FCC {a.cells}^3 cells, {len(x0)} atoms, {nb} bonds, {a.formulation}; work dir {work}")
+    print(f"{'check':62s} {'value':>11s} {'tol':>8s}  result")
+    for name, v, tol, res, extra in rows:
+        print(f"{name:62s} {v:11.3e} {('%.0e' % tol) if tol is not None else '':>8s}  {res:6s} {extra}")
+    if a.json:
+        json.dump(dict(ok=bool(ok), atoms=len(x0), bonds=nb, rows=[dict(name=r[0], value=r[1], tol=r[2], result=r[3], extra=r[4]) for r in rows]),
+                  open(a.json, "w"), indent=1)
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    if os.environ.get("CROSSCHECK_IN") and os.environ.get("CROSSCHECK_OUT"):
+        yade_side()
+    else:
+        sys.exit(main())

@@ -1,0 +1,60 @@
+"""LIGGGHTS aniso_bond on a bonded FCC packing (issue 4): np 1 vs np 2 with bonds across the
+processor boundary, statically and with migration through processors and the periodic box;
+YADE vs LIGGGHTS on the same packing and displacement field when YADE is built."""
+import importlib.util
+import json
+import os
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+_spec = importlib.util.spec_from_file_location("crosscheck", os.path.join(ROOT, "scripts", "crosscheck.py"))
+cc = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(cc)
+
+
+@pytest.fixture(scope="module")
+def result(tmp_path_factory):
+    d = tmp_path_factory.mktemp("crosscheck")
+    rc = cc.main(["--cells", "3", "--steps", "300", "--workdir", str(d), "--json", str(d / "r.json")])
+    r = json.loads((d / "r.json").read_text())
+    r["rc"] = rc
+    r["by"] = {row["name"]: row for row in r["rows"]}
+    return r
+
+
+def row(r, prefix):
+    return next(v for k, v in r["by"].items() if k.startswith(prefix))
+
+
+def test_bonds_form_on_the_packing_bond_list(result):
+    assert result["atoms"] == 108 and result["bonds"] == 648  # FCC: 12 neighbours per atom
+    assert row(result, "bonds formed == packing bond list (np1)")["value"] == 0
+    assert row(result, "bonds formed == packing bond list (np2)")["value"] == 0
+
+
+def test_np1_equals_np2_static(result):
+    assert row(result, "static: per-bond force np1 vs np2")["value"] < 1e-10
+    assert row(result, "static: per-atom force+torque")["value"] < 1e-10
+    assert row(result, "static: bonds lost")["value"] == 0
+
+
+def test_np1_equals_np2_after_migration(result):
+    assert row(result, "dynamic (")["value"] < 1e-10
+    assert row(result, "dynamic: bonds lost")["value"] == 0
+    assert row(result, "dynamic: positions")["value"] < 1e-10
+    # the run really rotated the particles (the rotation integration was exercised)
+    assert row(result, "dynamic: largest |D - I|")["value"] > 1e-7
+
+
+def test_yade_agrees(result):
+    if not cc.yade_available():
+        pytest.skip("YADE not built (no build/yade-launcher.txt)")
+    assert row(result, "YADE vs LIGGGHTS: same bond set")["value"] == 0
+    assert row(result, "YADE vs LIGGGHTS: per-bond force")["value"] < 1e-6
+    assert row(result, "YADE vs LIGGGHTS: per-atom torque")["value"] < 1e-6
+
+
+def test_exit_code_reflects_tolerances(result):
+    assert result["rc"] == (0 if result["ok"] else 1)
+    assert result["ok"], [r for r in result["rows"] if r["result"] == "FAIL"]
