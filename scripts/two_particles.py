@@ -36,4 +36,6 @@ print("analytical A/L Q Gamma(Q^T n) Q^T [N/m]:\n", Kref)
 print(f"relative difference {np.linalg.norm(K - Kref) / np.linalg.norm(Kref):.2e}")
 w = np.linalg.eigvalsh(0.5 * (K + K.T))
 print(f"eigen-stiffnesses {w} N/m: soft and stiff directions within one bond")
-print(f"critical time step of this pair: {ys.guard().computeCriticalDt():.3e} s")
+for b in O.bodies:
+    b.state.blockedDOFs = ""  # free both to get a finite critical time step
+print(f"critical time step of the free pair: {ys.guard().computeCriticalDt():.3e} s")

@@ -15,7 +15,7 @@
 
 #include <core/GlobalEngine.hpp>
 #include <core/Material.hpp>
-#include <pkg/common/Dispatching.hpp>
+#include <core/Dispatching.hpp>
 #include <pkg/common/NormShearPhys.hpp>
 #include <pkg/dem/ScGeom.hpp>
 

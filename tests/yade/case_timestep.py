@@ -27,6 +27,7 @@ for A in (0.5, 8.0):
     from yade import PyRunner
     O.engines = O.engines + [PyRunner(command="ke.append(utils.kineticEnergy() + ys.law().elasticEnergy())", iterPeriod=10)]
     O.run(20000, True)
+    O.engines = O.engines[:-1]  # drop the sampler
     ke = np.array(ke)
     w = len(ke) // 10
     out[f"A{A}_growth"] = float(ke[-w:].max() / ke[:w].max())
@@ -47,7 +48,10 @@ for A in (0.5, 8.0):
         for b, (x, q) in zip(O.bodies, x0):
             b.state.pos, b.state.ori = x, q
         O.dt = f * crit
-        O.run(3000, True)
+        try:
+            O.run(3000, True)
+        except RuntimeError:  # the guard's NaN check stops a blown-up run
+            break
         e = utils.kineticEnergy()
         if not np.isfinite(e) or e > 1e6 * ke.max():
             break

@@ -50,7 +50,7 @@ def pair_scene(n, qa, qb, mat_kwargs=None, fixed=True, constants=NI600, r=R):
     ids = O.bodies.append([a, b])
     O.bodies[ids[0]].state.ori = qa
     O.bodies[ids[1]].state.ori = qb
-    O.engines = ys.engines()
+    O.engines = ys.engines(detection=1.01)  # touching to round-off: detect with a margin
     O.dt = 1e-9
     nb = ys.bond_now()
     assert nb == 1, nb
