@@ -70,7 +70,7 @@ def bond_list(p):
         d = min_image(p, x[i + 1:] - x[i])
         dist = np.linalg.norm(d, axis=1)
         for j in np.nonzero(dist <= p["factor"] * (r[i] + r[i + 1:]))[0]:
-            out.append([i + 1, int(i + 1 + j)])  # tags (1-based), a < b
+            out.append([i + 1, int(i + 2 + j)])  # tags (1-based), a < b
     return out
 
 
@@ -146,7 +146,7 @@ def run_liggghts(p, mat, workdir, nproc=1, steps=0, dt=1e-9, newpos=None, vel=No
            "-var", "out", "out", "-var", "steps", str(steps), "-var", "dt", repr(dt),
            "-var", "bondopts", opts, "-log", "log.liggghts"]
     env = dict(os.environ, **(extra_env or {}))
-    pr = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=timeout, env=env,
+    pr = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, errors="replace", timeout=timeout, env=env,
                         stdin=subprocess.DEVNULL)
     if pr.returncode != 0 or not os.path.exists(os.path.join(workdir, "out.bonds")):
         raise RuntimeError(f"LIGGGHTS failed (rc={pr.returncode}) in {workdir}:\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
@@ -167,7 +167,7 @@ def run_yade(p, mat, workdir, newpos, timeout=1800):
     json.dump(dict(packing=p, mat=mat, newpos=np.asarray(newpos).tolist()), open(inp, "w"))
     env = dict(os.environ, CROSSCHECK_IN=inp, CROSSCHECK_OUT=out, CRYSTAL_DEM_NO_BUILD="1")
     pr = subprocess.run([os.path.join(ROOT, "scripts", "yade"), "-j1", os.path.abspath(__file__)], cwd=workdir,
-                        capture_output=True, text=True, timeout=timeout, env=env, stdin=subprocess.DEVNULL)
+                        capture_output=True, text=True, errors="replace", timeout=timeout, env=env, stdin=subprocess.DEVNULL)
     if pr.returncode != 0 or not os.path.exists(out):
         raise RuntimeError(f"YADE failed (rc={pr.returncode}):\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
     r = json.load(open(out))
@@ -265,10 +265,15 @@ def main(argv=None):
         L = p["box"][0][1] - p["box"][0][0]
         dt = 5e-9
         drift = np.array([0.6 * L / (a.steps * dt), 0.2 * L / (a.steps * dt), 0.0])  # crosses processors and the periodic box
-        vel = drift + rng.normal(scale=0.05, size=x0.shape)
-        omega = rng.normal(scale=200.0, size=x0.shape)
-        d1 = run_liggghts(p, mat, os.path.join(work, "dyn-np1"), 1, steps=a.steps, dt=dt, newpos=newpos, vel=vel, omega=omega)
-        d2 = run_liggghts(p, mat, os.path.join(work, "dyn-np2"), 2, steps=a.steps, dt=dt, newpos=newpos, vel=vel, omega=omega)
+        # Strains ~1e-4 here: a bond force is a small difference of large positions, so its
+        # round-off relative to the force is ~eps |x| / |u|; at 1e-6 strain that alone is
+        # ~3e-10 once trajectories differ by summation order (np1 vs np2 add forces in
+        # different orders), which would hide real errors at the 1e-10 level.
+        pos_dyn = x0 + displacement_field(p, strain=1e-4)
+        vel = drift + rng.normal(scale=1.0, size=x0.shape)
+        omega = rng.normal(scale=2000.0, size=x0.shape)
+        d1 = run_liggghts(p, mat, os.path.join(work, "dyn-np1"), 1, steps=a.steps, dt=dt, newpos=pos_dyn, vel=vel, omega=omega)
+        d2 = run_liggghts(p, mat, os.path.join(work, "dyn-np2"), 2, steps=a.steps, dt=dt, newpos=pos_dyn, vel=vel, omega=omega)
         err, only1, only2, scale = compare_bonds(d1["bonds"], d2["bonds"])
         check(f"dynamic ({a.steps} steps, migration): per-bond force np1 vs np2", err, a.tol_np, f"max|f|={scale:.3e} N")
         check("dynamic: bonds lost (np1 + np2)", float(len(expected - set(d1["bonds"])) + len(expected - set(d2["bonds"]))), 0,
