@@ -42,7 +42,7 @@ def _energy_grad(x, radii, box, rmax):
 def random_packing(n, seed=0, radius=1e-3, fuzz=0.1, fraction=0.655):
     """n spheres, radii uniform in radius*(1 +- fuzz), periodic cube. Returns
     (positions (n,3), radii (n,), box edge). Deterministic for a given seed."""
-    key = hashlib.sha1(json.dumps([n, seed, radius, fuzz, fraction, 2]).encode()).hexdigest()[:16]
+    key = hashlib.sha1(json.dumps([n, seed, radius, fuzz, fraction, 3]).encode()).hexdigest()[:16]
     path = os.path.join(CACHE, f"pack-{n}-{seed}-{key}.npz")
     if os.path.exists(path):
         z = np.load(path)
@@ -53,7 +53,7 @@ def random_packing(n, seed=0, radius=1e-3, fuzz=0.1, fraction=0.655):
     x = rng.random((n, 3)) * box
     rmax = radii.max()
     res = minimize(_energy_grad, x.ravel(), args=(radii, box, rmax), jac=True, method="L-BFGS-B",
-                   options=dict(maxiter=20000, ftol=1e-15, gtol=1e-14 * radius, maxcor=20))
+                   options=dict(maxiter=3000, ftol=1e-12, gtol=1e-10 * radius, maxcor=20))
     pos = res.x.reshape(-1, 3) % box
     os.makedirs(CACHE, exist_ok=True)
     np.savez(path, pos=pos, radii=radii, box=box)
