@@ -1,6 +1,6 @@
 # Elasticity virtual test: C11, C12, C44 of a periodic bonded RVE against a target.
 #   scripts/yade scripts/elasticity.py [--material ni_600C] [--formulation imposed]
-#        [--n 2000] [--seed 1] [--orientation w,x,y,z|random] [--params FILE] [--affine]
+#        [--n 1000] [--seed 1] [--orientation w,x,y,z|random] [--params FILE] [--affine]
 #        [--strain 1e-5] [--tol 1e-4] [--out results/elasticity.json] [--no-plot]
 # Contact parameters come from --params, else calibration/params/<material>_<formulation>.json
 # (written by calibration/calibrate.py), else the affine estimate for the target.
@@ -19,7 +19,7 @@ argv = sys.argv[1:] if sys.argv and sys.argv[0].endswith(".py") else sys.argv
 ap = argparse.ArgumentParser(prog="elasticity.py")
 ap.add_argument("--material", default="ni_600C", help="target entry of shared/data/reference.toml [elastic.*]")
 ap.add_argument("--formulation", default="imposed", choices=["imposed", "emergent"])
-ap.add_argument("--n", type=int, default=2000, help="number of spheres")
+ap.add_argument("--n", type=int, default=1000, help="number of spheres (1000: about 0.3 %% seed scatter, see docs/validation.md)")
 ap.add_argument("--seed", type=int, default=1)
 ap.add_argument("--orientation", default="1,0,0,0", help="crystal orientation quaternion w,x,y,z, or 'random'")
 ap.add_argument("--params", help="JSON file with contact parameters")

@@ -57,3 +57,46 @@ def solve_imposed(target, rho, correction=(1.0, 1.0, 1.0), lam=None):
 
 def rho_from_bonds(A, L, V):
     return float(np.sum(np.asarray(A) * np.asarray(L)) / V)
+
+
+# ---- general affine predictor (any formulation) by quadrature over bond directions ----
+# The numpy modulus tensors below mirror crystal_bond/stiffness.hpp; tests/yade/
+# case_two_particles.py checks them against the engine's bond forces to 1e-8.
+D111 = np.array([[1, 1, 1], [-1, 1, 1], [1, -1, 1], [1, 1, -1]]) / np.sqrt(3.0)
+
+
+def fibonacci_sphere(n=6000):
+    i = np.arange(n) + 0.5
+    z = 1 - 2 * i / n
+    r = np.sqrt(1 - z * z)
+    ph = np.pi * (1 + 5 ** 0.5) * i
+    return np.c_[r * np.cos(ph), r * np.sin(ph), z]
+
+
+def spheroid_radius(m, d, a):
+    c2 = np.clip((m @ d) ** 2, 0, 1)
+    return a ** (2 / 3) / np.sqrt(c2 + (1 - c2) * a * a)
+
+
+def emergent_moduli(m, C11, C44, aspectN=1.0, aspectS=1.0):
+    """k_n, k_s (Pa) for unit directions m (n,3) in the crystal frame."""
+    m = np.atleast_2d(m)
+    rn = np.max([spheroid_radius(m, d, aspectN) for d in D111], axis=0)
+    rs = np.max([spheroid_radius(m, e, aspectS) for e in np.eye(3)], axis=0)
+    return C11 * rn, C44 * rs
+
+
+def affine_general(params, rho, dirs=None):
+    """(C11, C12, C44) affine, isotropic fabric, either formulation, plus lambda_v."""
+    m = fibonacci_sphere() if dirs is None else dirs
+    if params.get("formulation", "imposed") == "imposed":
+        return affine_imposed([params["C11"], params["C12"], params["C44"]], rho, params.get("lambdaV", 0.0))
+    kn, ks = emergent_moduli(m, params["C11"], params["C44"], params.get("aspectN", 1.0), params.get("aspectS", 1.0))
+    # C_ijkl = rho < (kn - ks) m_i m_k m_j m_l + ks d_ik m_j m_l >, then symmetrised
+    C = (np.einsum("p,pi,pk,pj,pl->ijkl", kn - ks, m, m, m, m, optimize=True)
+         + np.einsum("p,ik,pj,pl->ijkl", ks, np.eye(3), m, m, optimize=True)) * rho / len(m)
+    C = 0.25 * (C + C.transpose(1, 0, 2, 3) + C.transpose(0, 1, 3, 2) + C.transpose(1, 0, 3, 2))
+    from .cubic import cubic_projection, tensor_to_voigt
+    c11, c12, c44, _ = cubic_projection(tensor_to_voigt(C))
+    lam = params.get("lambdaV", 0.0)
+    return np.array([c11 + lam, c12 + lam, c44])

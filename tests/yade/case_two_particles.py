@@ -2,6 +2,7 @@
 # displacements and compare with the analytical tensors; cubic symmetry; grain boundary.
 import numpy as np
 from common import *
+from crystal_dem import calibrate
 
 rng = np.random.default_rng(20261214)
 res = {"imposed": [], "emergent": [], "grain_boundary": [], "cubic_symmetry": [], "swap": []}
@@ -25,14 +26,9 @@ def measure_K(ids, mover=1):
 
 
 def emergent_T(m, C11, C44, an, as_):
-    def r(m, d, a):
-        c2 = np.dot(m, d) ** 2
-        return a ** (2 / 3) / np.sqrt(c2 + (1 - c2) * a * a)
-    d111 = [np.array(s) / np.sqrt(3) for s in ([1, 1, 1], [-1, 1, 1], [1, -1, 1], [1, 1, -1])]
-    kn = C11 * max(r(m, d, an) for d in d111)
-    ks = C44 * max(r(m, e, as_) for e in np.eye(3))
+    kn, ks = calibrate.emergent_moduli(m, C11, C44, an, as_)
     P = np.outer(m, m)
-    return kn * P + ks * (np.eye(3) - P)
+    return kn[0] * P + ks[0] * (np.eye(3) - P)
 
 
 for trial in range(5):

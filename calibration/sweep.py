@@ -1,0 +1,149 @@
+#!/usr/bin/env python3
+"""Sweeps of contact parameters -> assembly constants, run as DEM virtual tests.
+
+    python3 calibration/sweep.py map --formulation imposed|emergent [--n 500] [--workers 2]
+    python3 calibration/sweep.py size [--sizes 500,1000,2000,4000] [--seeds 1,2,3]
+    python3 calibration/sweep.py tol  [--tols 1e-2,3e-3,1e-3,1e-4,1e-5]
+    python3 calibration/sweep.py plot
+
+Each point is one `scripts/yade scripts/elasticity.py` run with its own JSON output under
+results/sweep/<sweep>/; a point whose output exists is not run again, so an interrupted
+sweep resumes where it stopped. Points run through a concurrent.futures executor: a local
+process pool by default, or a Dask distributed cluster with --dask tcp://scheduler:8786
+(dask.distributed's Client is itself a concurrent.futures executor).
+"""
+import argparse
+import concurrent.futures as cf
+import hashlib
+import json
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "python"))
+from crystal_dem import calibrate  # noqa: E402
+
+RESULTS = os.path.join(ROOT, "results", "sweep")
+
+
+def run_point(job):
+    """One DEM virtual test (runs in a worker); returns the result dict."""
+    out = job["out"]
+    if os.path.exists(out):
+        return json.load(open(out))
+    os.makedirs(os.path.dirname(out), exist_ok=True)
+    pfile = out[:-5] + ".params.json"
+    json.dump(job["params"], open(pfile, "w"))
+    cmd = [os.path.join(ROOT, "scripts", "yade"), os.path.join(ROOT, "scripts", "elasticity.py"), "--params", pfile,
+           "--out", out + ".tmp", "--no-plot", "--n", str(job["n"]), "--seed", str(job["seed"]), "--material", job["material"],
+           "--tol", str(job["tol"]), "--formulation", job["params"].get("formulation", "imposed")]
+    env = dict(os.environ, CRYSTAL_DEM_NO_BUILD="1", OMP_NUM_THREADS="1")
+    p = subprocess.run(cmd, capture_output=True, text=True, env=env, stdin=subprocess.DEVNULL)
+    if p.returncode != 0:
+        raise RuntimeError(f"point failed: {' '.join(cmd)}\n{p.stdout[-2000:]}\n{p.stderr[-2000:]}")
+    os.replace(out + ".tmp", out)  # atomic: a half-written point is never taken as done
+    return json.load(open(out))
+
+
+def key(d):
+    return hashlib.sha1(json.dumps(d, sort_keys=True).encode()).hexdigest()[:12]
+
+
+def execute(jobs, workers, dask_address=None):
+    todo = [j for j in jobs if not os.path.exists(j["out"])]
+    print(f"{len(jobs)} points, {len(jobs) - len(todo)} already done, {len(todo)} to run", flush=True)
+    if dask_address:
+        from dask.distributed import Client  # optional dependency
+        ex = Client(dask_address)
+    else:
+        ex = cf.ProcessPoolExecutor(max_workers=workers)
+    t0 = time.time()
+    results = {}
+    with ex:
+        futs = {ex.submit(run_point, j): j for j in jobs}
+        for k, f in enumerate(cf.as_completed(futs), 1):
+            j = futs[f]
+            results[j["out"]] = f.result()
+            print(f"[{k}/{len(jobs)}] {os.path.basename(j['out'])} done ({time.time() - t0:.0f} s)", flush=True)
+    return [results[j["out"]] for j in jobs]
+
+
+def map_jobs(formulation, n, tol):
+    """Parameter points covering the accessible region of a formulation."""
+    pts = []
+    if formulation == "imposed":
+        for zs in (0.5, 1.0, 2.0, 4.0, 8.0):        # contact-level Zener ratio
+            for nu in (-0.2, 0.0, 0.2, 0.35):         # contact-level C12*/C11*
+                C11 = 100e9
+                C12 = nu * C11
+                C44 = zs * (C11 - C12) / 2
+                pts.append(dict(C11=C11, C12=C12, C44=C44, formulation="imposed"))
+    else:
+        for an in (0.2, 1.0, 5.0):
+            for as_ in (0.2, 1.0, 5.0):
+                for ks in (0.3, 1.0):
+                    pts.append(dict(C11=100e9, C12=0.0, C44=ks * 100e9, aspectN=an, aspectS=as_, formulation="emergent"))
+    return [dict(params=p, n=n, seed=1, tol=tol, material="ni_600C",
+                 out=os.path.join(RESULTS, f"map_{formulation}", key([p, n, tol]) + ".json")) for p in pts]
+
+
+def cmd_map(a):
+    res = execute(map_jobs(a.formulation, a.n, a.tol), a.workers, a.dask)
+    summary = []
+    for r in res:
+        pred = calibrate.affine_general(r["params"], r["rho"])
+        summary.append(dict(params=r["params"], dem=r["result"], affine_dem=r["affine"], affine_pred=pred.tolist(),
+                            wall_s=r["wall_s"]))
+    json.dump(summary, open(os.path.join(RESULTS, f"map_{a.formulation}.json"), "w"), indent=1)
+    print(f"wrote {os.path.join(RESULTS, f'map_{a.formulation}.json')}")
+
+
+def cmd_size(a):
+    params = os.path.join(ROOT, "calibration", "params", f"{a.material}_imposed.json")
+    p = json.load(open(params))
+    p = {k: p[k] for k in ("C11", "C12", "C44", "lambdaV", "formulation")}
+    jobs = [dict(params=p, n=n, seed=s, tol=a.tol, material=a.material,
+                 out=os.path.join(RESULTS, "size", f"{a.material}_n{n}_s{s}_{key([p, a.tol])}.json"))
+            for n in [int(x) for x in a.sizes.split(",")] for s in [int(x) for x in a.seeds.split(",")]]
+    res = execute(jobs, a.workers, a.dask)
+    json.dump([dict(n=r["n"], seed=r["seed"], result=r["result"], target=r["target"], wall_s=r["wall_s"],
+                    setup_s=r["setup_s"], steps=r["steps"]) for r in res],
+              open(os.path.join(RESULTS, f"size_{a.material}.json"), "w"), indent=1)
+
+
+def cmd_tol(a):
+    params = os.path.join(ROOT, "calibration", "params", f"{a.material}_imposed.json")
+    p = json.load(open(params))
+    p = {k: p[k] for k in ("C11", "C12", "C44", "lambdaV", "formulation")}
+    jobs = [dict(params=p, n=a.n, seed=1, tol=t, material=a.material,
+                 out=os.path.join(RESULTS, "tol", f"{a.material}_n{a.n}_t{t}_{key(p)}.json"))
+            for t in [float(x) for x in a.tols.split(",")]]
+    res = execute(jobs, a.workers, a.dask)
+    json.dump([dict(tol=r["tol"], result=r["result"], target=r["target"], wall_s=r["wall_s"], steps=r["steps"],
+                    setup_s=r["setup_s"]) for r in res],
+              open(os.path.join(RESULTS, f"tol_{a.material}.json"), "w"), indent=1)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("what", choices=["map", "size", "tol"])
+    ap.add_argument("--formulation", default="imposed", choices=["imposed", "emergent"])
+    ap.add_argument("--material", default="ni_600C")
+    ap.add_argument("--n", type=int, default=500)
+    ap.add_argument("--tol", type=float, default=1e-4)
+    ap.add_argument("--sizes", default="250,500,1000,2000,4000")
+    ap.add_argument("--seeds", default="1,2,3")
+    ap.add_argument("--tols", default="1e-1,1e-2,1e-3,1e-4,1e-5")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--dask", help="address of a Dask scheduler; default: local process pool")
+    a = ap.parse_args()
+    os.makedirs(RESULTS, exist_ok=True)
+    {"map": cmd_map, "size": cmd_size, "tol": cmd_tol}[a.what](a)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,24 @@
+"""Elasticity virtual test (issue: elasticity and calibration)."""
+import numpy as np
+
+
+def test_elasticity_rve(yade):
+    r = yade("tests/yade/case_elasticity.py", timeout=1800)
+    # pairwise bonds under affine strain: C12 - C44 <= 0 always (physics.md section 4)
+    assert all(b < 0 for b in r["affine_bound_C12_minus_C44_over_C11"]), r
+    # the many-body term adds lambda_v (times sum V_i / V = 1) to C11 and C12 only
+    assert abs(r["vol_dC11"] - 1) < 2e-3 and abs(r["vol_dC12"] - 1) < 2e-3, r
+    assert abs(r["vol_dC44"]) < 2e-3, r
+    # closed-form affine predictor vs the DEM affine response (fabric not exactly isotropic)
+    assert max(abs(e) for e in r["predictor_err"]) < 0.03, r
+    # calibrated Ni 600 C: within 2 % on the calibration packing and on a held-out one
+    assert max(abs(e) for e in r["target_err_seed1"]) < 0.02, r
+    assert max(abs(e) for e in r["target_err_seed4"]) < 0.02, r
+    assert r["noncubic_seed1"] < 0.02, r
+    # two packings agree within the seed scatter (0.3-0.4 % measured at 1000 spheres)
+    assert max(abs(e) for e in r["seed_diff"]) < 0.015, r
+    # orientation Q rotates the 6x6 stiffness by Q (within the RVE's statistical anisotropy)
+    assert r["rotation_6x6_diff"] < 0.02, r
+    assert max(abs(e) for e in r["rotation_const_diff"]) < 0.015, r
+    # linear response: half the strain gives the same constants
+    assert max(abs(e) for e in r["linearity_diff"]) < 1e-4, r
