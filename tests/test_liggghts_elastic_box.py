@@ -1,0 +1,55 @@
+"""LIGGGHTS aniso_bond: periodic FCC single crystal under fix deform (scripts/liggghts_decks/
+elastic_box.in). For a crystal aligned with the lattice every particle is a centre of
+symmetry, so the deformation stays affine and the stress from the pair virial must equal the
+affine modulus of the bond network, C_ijkl = (1/V) sum_bonds L^2 K_ik n_j n_l, with
+K = A/L Gamma(n) (docs/physics.md section 4), computed here independently."""
+import json
+import os
+import subprocess
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+C11, C12, C44 = 221e9, 145e9, 102e9
+R = 0.5e-3
+
+
+def affine_C():
+    def chris(m):
+        G = np.diag([C11 * m[0] ** 2 + C44 * (m[1] ** 2 + m[2] ** 2), C11 * m[1] ** 2 + C44 * (m[0] ** 2 + m[2] ** 2),
+                     C11 * m[2] ** 2 + C44 * (m[0] ** 2 + m[1] ** 2)])
+        for i, j in ((0, 1), (0, 2), (1, 2)):
+            G[i, j] = G[j, i] = (C12 + C44) * m[i] * m[j]
+        return G
+    a0, L, A = 2 * np.sqrt(2) * R, 2 * R, np.pi * R ** 2
+    C = np.zeros((3, 3, 3, 3))
+    for v in ([1, 1, 0], [1, -1, 0], [1, 0, 1], [1, 0, -1], [0, 1, 1], [0, 1, -1]):  # 6 bonds per atom
+        n = np.array(v) / np.sqrt(2)
+        C += np.einsum("ik,j,l->ijkl", A / L * chris(n), n, n) * L ** 2
+    return C / (a0 ** 3 / 4)
+
+
+def run_box(tmp_path, np_, name):
+    out = tmp_path / f"{name}.json"
+    cmd = [os.path.join(ROOT, "scripts", "liggghts"), "-np", str(np_), "-in",
+           os.path.join(ROOT, "scripts", "liggghts_decks", "elastic_box.in"), "-log", "none",
+           "-var", "cells", "3", "-var", "steps", "40", "-var", "out", str(out)]
+    p = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, errors="replace", timeout=600,
+                       stdin=subprocess.DEVNULL)
+    assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
+    lines = [json.loads(l) for l in out.read_text().splitlines() if l.startswith("{")]
+    return lines[-1]["summary"], lines[:-1], p.stdout
+
+
+def test_uniaxial_stretch_gives_affine_moduli(tmp_path):
+    s1, hist, stdout = run_box(tmp_path, 1, "np1")
+    assert "648 bonds formed at step 0" in stdout
+    C = affine_C()
+    assert abs(s1["secant_xx"] / C[0, 0, 0, 0] - 1) < 1e-4, (s1, C[0, 0, 0, 0])
+    assert abs(s1["secant_yy"] / C[1, 1, 0, 0] - 1) < 1e-3, (s1, C[1, 1, 0, 0])
+    # linear response along the way, no shear stress
+    for h in hist:
+        assert abs(h["sxx"] / h["strain"] / C[0, 0, 0, 0] - 1) < 1e-4
+        assert abs(h["sxy"]) < 1e-9 * abs(h["sxx"])
+    s2, _, _ = run_box(tmp_path, 2, "np2")
+    assert abs(s2["secant_xx"] / s1["secant_xx"] - 1) < 1e-10 and abs(s2["secant_yy"] / s1["secant_yy"] - 1) < 1e-10
