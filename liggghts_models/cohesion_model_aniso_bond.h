@@ -20,6 +20,9 @@
                                rebuilds, while r < c (ri + rj). A bond that reaches 0.99 c (ri+rj)
                                stops the run with an error instead of being lost silently (1.2)
      radius_factor k           bond radius = k * harmonic mean of the radii (1)
+     check_timestep yes|no     refuse to run with a time step above the critical one of the
+                               bonded system (crystal_bond's Gershgorin bound, computed when
+                               the bonds form and printed then) (yes)
 
    Per bond, the contact history holds (all symmetric, newton flag 0): the bonded flag, the
    step of the last rotation update, and crystal_bond::history's 30 doubles (BondState and the
@@ -54,6 +57,7 @@ COHESION_MODEL(COHESION_ANISO_BOND,aniso_bond,20)
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 namespace LIGGGHTS {
 namespace ContactModels {
@@ -88,6 +92,7 @@ public:
 		settings.registerDoubleSetting("bond_distance_factor", bondDistance_, 1.001);
 		settings.registerDoubleSetting("contact_distance_factor", contactDistance_, 1.2);
 		settings.registerDoubleSetting("radius_factor", radiusFactor_, 1.0);
+		settings.registerYesNo("check_timestep", checkTimestep_, true);
 	}
 
 	void postSettings(IContactHistorySetup*, ContactModelBase*) {}
@@ -128,7 +133,17 @@ public:
 		formingNow_   = !isWall_ && update->ntimestep == static_cast<bigint>(bondStep_);
 		// every processor calls beginPass, so this collective call is safe: ghosts get the
 		// partner's orientation before bonds form
-		if (formingNow_) fixOri_->do_forward_comm();
+		if (formingNow_) {
+			fixOri_->do_forward_comm();
+			rows_.assign(2 * static_cast<size_t>(atom->nlocal), 0.0);
+		}
+		if (checkTimestep_ && update->dt > criticalDt_) {
+			char msg[300];
+			snprintf(msg, sizeof(msg), "cohesion model aniso_bond: time step %g exceeds the critical time step %g of the bonded "
+			         "system (Gershgorin bound of crystal_bond::accumulateFrequencyBound); reduce 'timestep' or set check_timestep no",
+			         update->dt, criticalDt_);
+			error->all(FLERR, msg);
+		}
 	}
 
 	void endPass(SurfacesIntersectData&, ForceData&, ForceData&)
@@ -136,11 +151,26 @@ public:
 		if (!formingNow_) return;
 		bigint mine = nFormedLocal_, all = 0;
 		MPI_Allreduce(&mine, &all, 1, MPI_LMP_BIGINT, MPI_SUM, world);
-		if (all > 0 && comm->me == 0) {
-			char msg[200];
-			snprintf(msg, sizeof(msg), "aniso_bond: %lld bonds formed at step %lld\n", (long long)all, (long long)update->ntimestep);
+		if (all == 0) return; // e.g. a second pass at the formation step
+		// critical time step: per-atom rows were summed over the bonds of each local atom
+		// (with newton off every processor sees all bonds of its own atoms)
+		double w2 = 0, w2all = 0;
+		for (double r : rows_) w2 = std::max(w2, r);
+		MPI_Allreduce(&w2, &w2all, 1, MPI_DOUBLE, MPI_MAX, world);
+		criticalDt_ = crystal_bond::criticalTimeStepFromBound(w2all);
+		if (comm->me == 0) {
+			char msg[300];
+			snprintf(msg, sizeof(msg), "aniso_bond: %lld bonds formed at step %lld; critical time step %.17g (time step %g)\n",
+			         (long long)all, (long long)update->ntimestep, criticalDt_, update->dt);
 			if (screen) fputs(msg, screen);
 			if (logfile) fputs(msg, logfile);
+		}
+		if (checkTimestep_ && update->dt > criticalDt_) {
+			char msg[300];
+			snprintf(msg, sizeof(msg), "cohesion model aniso_bond: time step %g exceeds the critical time step %g of the bonded "
+			         "system (Gershgorin bound of crystal_bond::accumulateFrequencyBound); reduce 'timestep' or set check_timestep no",
+			         update->dt, criticalDt_);
+			error->all(FLERR, msg);
 		}
 	}
 
@@ -164,6 +194,18 @@ private:
 	FixCrystalMaterial* fixMat_ = nullptr;
 	bool                formingNow_   = false;
 	bigint              nFormedLocal_ = 0;
+	bool                checkTimestep_ = true;
+	double              criticalDt_    = INFINITY;
+	std::vector<double> rows_;           // frequency-bound rows of local atoms (2 per atom)
+
+	// inverse square roots of mass and moment of inertia (solid sphere) of atom k
+	void inverseRootInertia(int k, double& im, double& iI) const
+	{
+		const double m = atom->rmass ? atom->rmass[k] : atom->mass[atom->type[k]];
+		const double r = atom->radius[k];
+		im = 1.0 / std::sqrt(m);
+		iI = 1.0 / std::sqrt(0.4 * m * r * r);
+	}
 
 	static crystal_bond::Vec3 vec(const double* v) { return crystal_bond::Vec3(v[0], v[1], v[2]); }
 
@@ -208,7 +250,19 @@ private:
 			}
 			h[kFlag] = 1.0;
 			h[kStep] = static_cast<double>(update->ntimestep);
-			if (a < atom->nlocal) ++nFormedLocal_; // counted once per bond over all processors
+			const int nlocal = atom->nlocal;
+			if (a < nlocal) ++nFormedLocal_; // counted once per bond over all processors
+			{
+				BondState bs;
+				Quat      Da, Db;
+				history::unpack(h + kCore, bs, Da, Db);
+				double ima, iIa, imb, iIb, rowsA[2] = { 0, 0 }, rowsB[2] = { 0, 0 };
+				inverseRootInertia(a, ima, iIa);
+				inverseRootInertia(b, imb, iIb);
+				accumulateFrequencyBound(bs, ima, iIa, imb, iIb, rowsA, rowsB);
+				if (a < nlocal) { rows_[2 * a] += rowsA[0]; rows_[2 * a + 1] += rowsA[1]; }
+				if (b < nlocal) { rows_[2 * b] += rowsB[0]; rows_[2 * b + 1] += rowsB[1]; }
+			}
 		}
 		if (sd.contact_flags) *sd.contact_flags |= CONTACT_COHESION_MODEL;
 

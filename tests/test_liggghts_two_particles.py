@@ -199,3 +199,37 @@ def test_bad_constants_and_missing_orientation_are_reported(tmp_path):
     with pytest.raises(RuntimeError) as e:
         cc.run_liggghts(q0, MATS[:1], str(tmp_path / "nan"), 1, extra_env={"CRYSTAL_DEM_NO_BUILD": "1"})
     assert "quaternion" in str(e.value) and "bond 1-2" in str(e.value)
+
+
+def test_critical_timestep_is_safe_and_enforced(tmp_path):
+    """The bound printed at formation (crystal_bond's Gershgorin bound over the bonds of each
+    atom, summed across processors) is stable at dt = bound, refused above it, and not
+    uselessly small: at 4x the bound the bonded packing blows up."""
+    import re
+    p = cc.fcc_packing(cells=2, periodic=True)
+    x0 = np.asarray(p["pos"])
+    rng = np.random.default_rng(7)
+    vel, omega = rng.normal(scale=0.1, size=x0.shape), rng.normal(scale=100.0, size=x0.shape)
+    env = {"CRYSTAL_DEM_NO_BUILD": "1"}
+    out = cc.run_liggghts(p, MATS[:1], str(tmp_path / "probe"), 1, extra_env=env)
+    crit = float(re.search(r"critical time step ([0-9.eE+-]+)", out["stdout"]).group(1))
+    assert 1e-9 < crit < 1e-6
+
+    def vmax_after(dt, steps, check="yes"):
+        try:
+            r = cc.run_liggghts(p, MATS[:1], str(tmp_path / f"dt{dt:.3e}"), 1, steps=steps, dt=dt, vel=vel, omega=omega,
+                                bondopts=f"bond_distance_factor 1.001 contact_distance_factor 1.5 check_timestep {check}",
+                                extra_env=env)
+        except RuntimeError as e:
+            if check == "yes":
+                raise
+            return float("inf")  # lost atoms / stretched bond: blown up
+        v = np.linalg.norm(r["atoms"][:, 5:8], axis=1)
+        return float(np.max(v)) if np.all(np.isfinite(v)) else float("inf")
+
+    v0 = float(np.max(np.linalg.norm(vel, axis=1)))
+    assert vmax_after(crit, 3000) < 20 * v0
+    with pytest.raises(RuntimeError) as e:
+        vmax_after(1.01 * crit, 1)
+    assert "exceeds the critical time step" in str(e.value)
+    assert vmax_after(4 * crit, 3000, check="no") > 1e3 * v0
