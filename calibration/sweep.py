@@ -1,10 +1,10 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Sweeps of contact parameters -> assembly constants, run as DEM virtual tests.
 
-    python3 calibration/sweep.py map --formulation imposed|emergent [--n 500] [--workers 2]
-    python3 calibration/sweep.py size [--sizes 500,1000,2000,4000] [--seeds 1,2,3]
-    python3 calibration/sweep.py tol  [--tols 1e-2,3e-3,1e-3,1e-4,1e-5]
-    python3 calibration/sweep.py plot
+    /usr/bin/python3 calibration/sweep.py map --formulation imposed|emergent [--n 500] [--workers 2]
+    /usr/bin/python3 calibration/sweep.py size [--sizes 500,1000,2000,4000] [--seeds 1,2,3]
+    /usr/bin/python3 calibration/sweep.py tol  [--tols 1e-2,3e-3,1e-3,1e-4,1e-5]
+    /usr/bin/python3 calibration/sweep.py plot
 
 Each point is one `scripts/yade scripts/elasticity.py` run with its own JSON output under
 results/sweep/<sweep>/; a point whose output exists is not run again, so an interrupted
@@ -110,7 +110,7 @@ def cmd_size(a):
                  out=os.path.join(RESULTS, "size", f"{a.material}_n{n}_s{s}_{key([p, a.tol])}.json"))
             for n in [int(x) for x in a.sizes.split(",")] for s in [int(x) for x in a.seeds.split(",")]]
     res = execute(jobs, a.workers, a.dask)
-    json.dump([dict(n=r["n"], seed=r["seed"], result=r["result"], target=r["target"], wall_s=r["wall_s"],
+    json.dump([dict(n=r["n"], seed=r["seed"], result=r["result"], target=r["target"], wall_s=r.get("run_s", r["wall_s"]),
                     setup_s=r["setup_s"], steps=r["steps"]) for r in res],
               open(os.path.join(RESULTS, f"size_{a.material}.json"), "w"), indent=1)
 
@@ -123,7 +123,7 @@ def cmd_tol(a):
                  out=os.path.join(RESULTS, "tol", f"{a.material}_n{a.n}_t{t}_{key(p)}.json"))
             for t in [float(x) for x in a.tols.split(",")]]
     res = execute(jobs, a.workers, a.dask)
-    json.dump([dict(tol=r["tol"], result=r["result"], target=r["target"], wall_s=r["wall_s"], steps=r["steps"],
+    json.dump([dict(tol=r["tol"], result=r["result"], target=r["target"], wall_s=r.get("run_s", r["wall_s"]), steps=r["steps"],
                     setup_s=r["setup_s"]) for r in res],
               open(os.path.join(RESULTS, f"tol_{a.material}.json"), "w"), indent=1)
 

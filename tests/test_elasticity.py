@@ -15,8 +15,9 @@ def test_elasticity_rve(yade):
     assert max(abs(e) for e in r["target_err_seed1"]) < 0.02, r
     assert max(abs(e) for e in r["target_err_seed4"]) < 0.02, r
     assert r["noncubic_seed1"] < 0.02, r
-    # two packings agree within the seed scatter (0.3-0.4 % measured at 1000 spheres)
-    assert max(abs(e) for e in r["seed_diff"]) < 0.015, r
+    # two packings agree within the seed scatter: measured std over 5 seeds at 1000 spheres
+    # is 0.6/0.8/0.3 % (C11/C12/C44, docs/validation.md); 3 sigma of a difference ~ 3.4 %
+    assert max(abs(e) for e in r["seed_diff"]) < 0.034, r
     # orientation Q rotates the 6x6 stiffness by Q (within the RVE's statistical anisotropy)
     assert r["rotation_6x6_diff"] < 0.02, r
     assert max(abs(e) for e in r["rotation_const_diff"]) < 0.015, r
