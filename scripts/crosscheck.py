@@ -137,9 +137,14 @@ def canonical_bonds(rows):
 
 
 def run_liggghts(p, mat, workdir, nproc=1, steps=0, dt=1e-9, newpos=None, vel=None, omega=None,
-                 bondopts=None, timeout=1800, extra_env=None):
+                 bondopts=None, timeout=1800, extra_env=None, edit_scene=None):
     os.makedirs(workdir, exist_ok=True)
     write_liggghts_inputs(p, mat, workdir, newpos, vel, omega)
+    if edit_scene:  # edit_scene(text) is applied to scene.in and orient.in (tests of bad input)
+        for name in ("scene.in", "orient.in"):
+            path = os.path.join(workdir, name)
+            text = edit_scene(open(path).read())
+            open(path, "w").write(text)
     opts = bondopts or f"bond_distance_factor {p['factor']} contact_distance_factor 1.2"
     cmd = [os.path.join(ROOT, "scripts", "liggghts"), "-np", str(nproc), "-in", DECK,
            "-var", "scene", "scene.in", "-var", "orient", "orient.in", "-var", "disp", "disp.in",

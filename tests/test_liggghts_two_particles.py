@@ -233,3 +233,33 @@ def test_critical_timestep_is_safe_and_enforced(tmp_path):
         vmax_after(1.01 * crit, 1)
     assert "exceeds the critical time step" in str(e.value)
     assert vmax_after(4 * crit, 3000, check="no") > 1e3 * v0
+
+
+def test_missing_fixes_are_reported(tmp_path):
+    p = pairs_packing(make_cases(np.random.default_rng(8))[:1], 1)
+    env = {"CRYSTAL_DEM_NO_BUILD": "1"}
+    drop = lambda key: (lambda s: "\n".join(l for l in s.splitlines() if key not in l) + "\n")
+    with pytest.raises(RuntimeError) as e:
+        cc.run_liggghts(p, MATS[:1], str(tmp_path / "nomat"), 1, extra_env=env, edit_scene=drop("crystal/material"))
+    assert "needs the crystal constants: fix ID all crystal/material" in str(e.value)
+    renamed = lambda s: s.replace("crystalOrientation", "grainQuaternion")
+    with pytest.raises(RuntimeError) as e:
+        cc.run_liggghts(p, MATS[:1], str(tmp_path / "noori"), 1, extra_env=env, edit_scene=renamed)
+    assert "needs the crystal orientation of each atom: fix ID all property/atom crystalOrientation" in str(e.value)
+    noghost = lambda s: s.replace("crystalOrientation vector yes yes no", "crystalOrientation vector yes no no")
+    with pytest.raises(RuntimeError) as e:
+        cc.run_liggghts(p, MATS[:1], str(tmp_path / "noghost"), 1, extra_env=env, edit_scene=noghost)
+    assert "must communicate ghost values" in str(e.value)
+    with pytest.raises(RuntimeError) as e:
+        cc.run_liggghts(p, MATS[:1], str(tmp_path / "cdf"), 1, extra_env=env,
+                        bondopts="bond_distance_factor 1.3 contact_distance_factor 1.2")
+    assert "contact_distance_factor must be >= 1 and > bond_distance_factor" in str(e.value)
+
+
+def test_overstretched_bond_stops_instead_of_vanishing(tmp_path):
+    p = pairs_packing(make_cases(np.random.default_rng(9))[:1], 1)
+    x = np.asarray(p["pos"]).copy()
+    x[1] = x[0] + 1.195 * (x[1] - x[0])  # beyond 0.99 * 1.2 (ri + rj)
+    with pytest.raises(RuntimeError) as e:
+        cc.run_liggghts(p, MATS[:1], str(tmp_path), 1, newpos=x, extra_env={"CRYSTAL_DEM_NO_BUILD": "1"})
+    assert "bond 1-2: stretched to r" in str(e.value) and "Increase contact_distance_factor" in str(e.value)
