@@ -103,10 +103,10 @@ if [ "${CRYSTAL_DEM_NO_WAIT:-0}" != 1 ]; then
   while :; do
     running=0
     for d in "$CACHE_ROOT"/yade-*/; do
-      [ -d "$d/build" ] || continue
+      [ -d "$d" ] || continue
       [ -f "$d/install/.complete" ] && continue
-      # a build log written in the last 10 minutes = a YADE build in progress
-      [ -n "$(find "$d" -maxdepth 1 -name build.log -mmin -10 2>/dev/null)" ] && running=1
+      # a configure/build log (or the tree) written in the last 10 minutes = a YADE build in progress
+      [ -n "$(find "$d" "$d/build" -maxdepth 1 -mmin -10 2>/dev/null | head -n1)" ] && running=1
     done
     [ "$running" = 0 ] && break
     [ "$waited" -ge 2400 ] && { log "YADE build still running after 40 min; building anyway"; break; }
