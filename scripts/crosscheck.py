@@ -166,10 +166,16 @@ def yade_available():
     return os.path.exists(os.path.join(ROOT, "build", "yade-launcher.txt"))
 
 
-def run_yade(p, mat, workdir, newpos, timeout=1800):
+def run_yade(p, mat, workdir, newpos, timeout=1800, vel=None, omega=None, steps=0, dt=1e-9):
+    """Static (steps=0): fixed bodies at newpos, one step, forces of newpos. Dynamic: free
+    bodies starting at newpos (must be unstrained for the integrators to coincide) with vel,
+    omega; forces after `steps` steps (YADE computes forces before moving, so it runs one
+    step more and reports that step's forces, which belong to the positions after `steps`)."""
     os.makedirs(workdir, exist_ok=True)
     inp, out = os.path.join(workdir, "yade_in.json"), os.path.join(workdir, "yade_out.json")
-    json.dump(dict(packing=p, mat=mat, newpos=np.asarray(newpos).tolist()), open(inp, "w"))
+    json.dump(dict(packing=p, mat=mat, newpos=np.asarray(newpos).tolist(), steps=steps, dt=dt,
+                   vel=None if vel is None else np.asarray(vel).tolist(),
+                   omega=None if omega is None else np.asarray(omega).tolist()), open(inp, "w"))
     env = dict(os.environ, CROSSCHECK_IN=inp, CROSSCHECK_OUT=out, CRYSTAL_DEM_NO_BUILD="1")
     pr = subprocess.run([os.path.join(ROOT, "scripts", "yade"), "-j1", os.path.abspath(__file__)], cwd=workdir,
                         capture_output=True, text=True, errors="replace", timeout=timeout, env=env, stdin=subprocess.DEVNULL)
@@ -193,7 +199,8 @@ def yade_side():
         O.cell.hSize = Matrix3(*[(hi - lo) if i == j else 0.0 for i, (lo, hi) in enumerate(p["box"]) for j in range(3)])
     m = O.materials.append(ys.material(mat["C11"], mat["C12"], mat["C44"], formulation=mat.get("formulation", "imposed"),
                                        density=p["density"], **{k: float(mat[k]) for k in ("aspectN", "aspectS") if k in mat}))
-    ids = O.bodies.append([utils.sphere(tuple(x), r, material=m, fixed=True) for x, r in zip(p["pos"], p["radius"])])
+    dynamic = d.get("steps", 0) > 0
+    ids = O.bodies.append([utils.sphere(tuple(x), r, material=m, fixed=not dynamic) for x, r in zip(p["pos"], p["radius"])])
     for i, q in zip(ids, p["ori"]):
         O.bodies[i].state.ori = Quaternion(*q)
     O.engines = ys.engines(detection=p["factor"])
@@ -201,7 +208,14 @@ def yade_side():
     ys.bond_now()
     for i, x in zip(ids, d["newpos"]):
         O.bodies[i].state.pos = Vector3(*x)
-    O.step()
+    if dynamic:
+        for i, v, w in zip(ids, d["vel"], d["omega"]):
+            O.bodies[i].state.vel = Vector3(*v)
+            O.bodies[i].state.angVel = Vector3(*w)
+        O.dt = d["dt"]
+        O.run(d["steps"] + 1, True)
+    else:
+        O.step()
     bonds = []
     for I in ys.bonds():
         a, b = I.id1, I.id2
@@ -295,6 +309,15 @@ def main(argv=None):
         check("YADE vs LIGGGHTS: same bond set", float(only_l + only_y), 0, f"{len(y['bonds'])} bonds in YADE")
         ft = np.max(np.abs(s1["atoms"][:, 11:14] - y["atoms_torque"])) / np.max(np.abs(s1["atoms"][:, 11:14]))
         check("YADE vs LIGGGHTS: per-atom torque", float(ft), a.tol_yade)
+        # dynamics: both engines integrate positions and rotations from the same unstrained
+        # start with random velocities and spins (velocity Verlet == leapfrog when f0 = 0)
+        rng = np.random.default_rng(5)
+        vel, omega = rng.normal(scale=1.0, size=x0.shape), rng.normal(scale=2000.0, size=x0.shape)
+        ld = run_liggghts(p, mat, os.path.join(work, "dyn-yade-L"), 1, steps=200, dt=5e-9, vel=vel, omega=omega)
+        yd = run_yade(p, mat, os.path.join(work, "dyn-yade-Y"), x0, vel=vel, omega=omega, steps=200, dt=5e-9)
+        err, only_l, only_y, scale = compare_bonds(ld["bonds"], yd["bonds"])
+        check("YADE vs LIGGGHTS: per-bond force after 200 free steps", err, a.tol_yade,
+              f"max|f|={scale:.3e} N, only L {only_l}, only Y {only_y}")
     else:
         rows.append(("YADE crosscheck", float("nan"), None, "skipped", "no build/yade-launcher.txt" if not a.no_yade else "--no-yade"))
 

@@ -53,6 +53,9 @@ def test_yade_agrees(result):
     assert row(result, "YADE vs LIGGGHTS: same bond set")["value"] == 0
     assert row(result, "YADE vs LIGGGHTS: per-bond force")["value"] < 1e-6
     assert row(result, "YADE vs LIGGGHTS: per-atom torque")["value"] < 1e-6
+    # 200 free steps from random velocities and spins: both engines integrate positions and
+    # particle rotations, the bond forces still agree (measured 2.4e-11)
+    assert row(result, "YADE vs LIGGGHTS: per-bond force after 200 free steps")["value"] < 1e-6
 
 
 def test_exit_code_reflects_tolerances(result):
