@@ -66,16 +66,21 @@ void unpack(const double* h, Bond& b, Quat& Da, Quat& Db)
 // D <- exp(omega dt) D: rotation by the angle |omega| dt about omega, applied in the global
 // frame (omega is the angular velocity in the global frame), then renormalised. With a
 // leapfrog/velocity-Verlet integrator, omega is the mid-step angular velocity that also
-// moved the positions, so D and x stay consistent.
-inline Quat advanceRotation(const Quat& D, const Vec3& omega, double dt)
+// moved the positions, so D and x stay consistent. The increment exp(omega dt) depends on
+// the particle only: an engine may compute it once per particle and step (spinIncrement)
+// and apply it to each of the particle's bonds (advanceRotation(D, inc)).
+inline Quat spinIncrement(const Vec3& omega, double dt)
 {
 	const Vec3   phi = omega * dt;
 	const double a   = phi.norm();
-	if (a == 0) return D;
+	if (a == 0) return Quat::Identity();
 	const double s = std::sin(0.5 * a) / a;
-	const Quat   inc(std::cos(0.5 * a), s * phi.x(), s * phi.y(), s * phi.z());
-	return (inc * D).normalized();
+	return Quat(std::cos(0.5 * a), s * phi.x(), s * phi.y(), s * phi.z());
 }
+
+inline Quat advanceRotation(const Quat& D, const Quat& inc) { return (inc * D).normalized(); }
+
+inline Quat advanceRotation(const Quat& D, const Vec3& omega, double dt) { return advanceRotation(D, spinIncrement(omega, dt)); }
 
 } // namespace history
 } // namespace crystal_bond

@@ -127,9 +127,20 @@ public:
 			error->all(FLERR, "cohesion model aniso_bond: define only one fix crystal/material (it takes several 'type T ...' blocks)");
 	}
 
-	void beginPass(SurfacesIntersectData&, ForceData&, ForceData&)
+	void beginPass(SurfacesIntersectData& sidata, ForceData&, ForceData&)
 	{
 		nFormedLocal_ = 0;
+		// rotation increment exp(omega dt) of every owned and ghost atom, once per step (the
+		// bonds of an atom all apply the same one); only on passes that advance rotations
+		incStep_ = -1;
+		if (!isWall_ && sidata.shearupdate) {
+			const int nall = atom->nlocal + atom->nghost;
+			if ((int)inc_.size() < 4 * nall) inc_.resize(4 * static_cast<size_t>(nall));
+			double** omega = atom->omega;
+			for (int k = 0; k < nall; ++k)
+				crystal_bond::history::packQuat(crystal_bond::history::spinIncrement(vec(omega[k]), update->dt), &inc_[4 * static_cast<size_t>(k)]);
+			incStep_ = static_cast<double>(update->ntimestep);
+		}
 		formingNow_   = !isWall_ && update->ntimestep == static_cast<bigint>(bondStep_);
 		// every processor calls beginPass, so this collective call is safe: ghosts get the
 		// partner's orientation before bonds form
@@ -197,6 +208,8 @@ private:
 	bool                checkTimestep_ = true;
 	double              criticalDt_    = INFINITY;
 	std::vector<double> rows_;           // frequency-bound rows of local atoms (2 per atom)
+	std::vector<double> inc_;            // exp(omega dt) per owned+ghost atom (w x y z)
+	double              incStep_ = -1;   // step inc_ was computed for
 
 	// inverse square roots of mass and moment of inertia (solid sphere) of atom k
 	void inverseRootInertia(int k, double& im, double& iI) const
@@ -271,9 +284,14 @@ private:
 		history::unpack(h + kCore, bs, Da, Db);
 		const double now = static_cast<double>(update->ntimestep);
 		if (sd.shearupdate && now > h[kStep]) {
-			const double dt = update->dt * (now - h[kStep]);
-			Da = history::advanceRotation(Da, vec(atom->omega[a]), dt);
-			Db = history::advanceRotation(Db, vec(atom->omega[b]), dt);
+			if (now == h[kStep] + 1 && now == incStep_) { // the usual case: one step since the last update
+				Da = history::advanceRotation(Da, history::unpackQuat(&inc_[4 * static_cast<size_t>(a)]));
+				Db = history::advanceRotation(Db, history::unpackQuat(&inc_[4 * static_cast<size_t>(b)]));
+			} else {
+				const double dt = update->dt * (now - h[kStep]);
+				Da = history::advanceRotation(Da, vec(atom->omega[a]), dt);
+				Db = history::advanceRotation(Db, vec(atom->omega[b]), dt);
+			}
 			history::packQuat(Da, h + kCore + history::kRotA);
 			history::packQuat(Db, h + kCore + history::kRotB);
 			h[kStep] = now;

@@ -163,7 +163,9 @@ def run_liggghts(p, mat, workdir, nproc=1, steps=0, dt=1e-9, newpos=None, vel=No
 # ----------------------------------------------------------------------------- YADE
 
 def yade_available():
-    return os.path.exists(os.path.join(ROOT, "build", "yade-launcher.txt"))
+    """YADE and our plugin are built: build/yade-launcher.txt names an existing launcher."""
+    f = os.path.join(ROOT, "build", "yade-launcher.txt")
+    return os.path.exists(f) and os.path.exists(open(f).read().strip())
 
 
 def run_yade(p, mat, workdir, newpos, timeout=1800, vel=None, omega=None, steps=0, dt=1e-9):
