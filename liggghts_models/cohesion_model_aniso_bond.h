@@ -210,6 +210,7 @@ private:
 	std::vector<double> rows_;           // frequency-bound rows of local atoms (2 per atom)
 	std::vector<double> inc_;            // exp(omega dt) per owned+ghost atom (w x y z)
 	double              incStep_ = -1;   // step inc_ was computed for
+	crystal_bond::BondState scratch_;    // unpacked bond, overwritten for every bond
 
 	// inverse square roots of mass and moment of inertia (solid sphere) of atom k
 	void inverseRootInertia(int k, double& im, double& iI) const
@@ -279,8 +280,8 @@ private:
 		}
 		if (sd.contact_flags) *sd.contact_flags |= CONTACT_COHESION_MODEL;
 
-		BondState bs;
-		Quat      Da, Db;
+		BondState& bs = scratch_; // reused: constructing a BondState per bond costs ~7 % of the pair time
+		Quat       Da, Db;
 		history::unpack(h + kCore, bs, Da, Db);
 		const double now = static_cast<double>(update->ntimestep);
 		if (sd.shearupdate && now > h[kStep]) {
