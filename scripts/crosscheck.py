@@ -304,6 +304,9 @@ def main(argv=None):
         rot = max(np.max(np.abs(v["hist"][24:32] - np.array([1, 0, 0, 0, 1, 0, 0, 0]))) for v in d1["bonds"].values())
         rows.append(("dynamic: largest |D - I| component (rotations integrated)", rot, None, "info", ""))
 
+    if a.cells < 3 and not a.no_yade:  # YADE's periodic collider refuses bodies this large relative to the cell
+        a.no_yade = True
+        rows.append(("YADE crosscheck", float("nan"), None, "skipped", "needs --cells >= 3"))
     if not a.no_yade and yade_available():
         y = run_yade(p, mat, os.path.join(work, "yade"), newpos)
         err, only_l, only_y, scale = compare_bonds(s1["bonds"], y["bonds"])
@@ -320,7 +323,7 @@ def main(argv=None):
         err, only_l, only_y, scale = compare_bonds(ld["bonds"], yd["bonds"])
         check("YADE vs LIGGGHTS: per-bond force after 200 free steps", err, a.tol_yade,
               f"max|f|={scale:.3e} N, only L {only_l}, only Y {only_y}")
-    else:
+    elif not any(r[0] == "YADE crosscheck" for r in rows):
         rows.append(("YADE crosscheck", float("nan"), None, "skipped", "no build/yade-launcher.txt" if not a.no_yade else "--no-yade"))
 
     print(f"packing: FCC {a.cells}^3 cells, {len(x0)} atoms, {nb} bonds, {a.formulation}; work dir {work}")
