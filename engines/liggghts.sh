@@ -8,6 +8,7 @@
 # files) recompiles only the objects that include it. A call with nothing changed returns at
 # once (the stamp compares the content of liggghts_models/ and crystal_bond/).
 #   CRYSTAL_DEM_NO_WAIT=1   do not wait for a YADE build that is running in the same cache
+#   --no-build              only print the path of the existing binary (warns if it is stale)
 LOG_TAG=liggghts
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
@@ -45,6 +46,12 @@ models_stamp() {
 STAMP=$(models_stamp)
 if [ -f "$ROOT/.complete" ] && [ -x "$EXE" ] && [ "$(cat "$ROOT/.models-stamp" 2>/dev/null)" = "$STAMP" ] \
    && [ "$(readlink "$SRC/crystal_bond")" = "$REPO_ROOT/crystal_bond" ]; then
+  echo "$EXE"; exit 0
+fi
+# --no-build: print the binary of this configuration without building (warn when it is stale)
+if [ "${1:-}" = "--no-build" ]; then
+  [ -x "$EXE" ] || die "no LIGGGHTS build for this configuration ($EXE); run engines/liggghts.sh"
+  log "warning: $EXE was built from other liggghts_models/ or crystal_bond/ sources (run engines/liggghts.sh to rebuild)"
   echo "$EXE"; exit 0
 fi
 
