@@ -263,3 +263,24 @@ def test_overstretched_bond_stops_instead_of_vanishing(tmp_path):
     with pytest.raises(RuntimeError) as e:
         cc.run_liggghts(p, MATS[:1], str(tmp_path), 1, newpos=x, extra_env={"CRYSTAL_DEM_NO_BUILD": "1"})
     assert "bond 1-2: stretched to r" in str(e.value) and "Increase contact_distance_factor" in str(e.value)
+
+
+def test_standalone_two_particle_deck(tmp_path):
+    """scripts/liggghts_decks/two_particles.in (the user-facing demo) prints the force and the
+    twisting torque next to their analytical values; they must agree."""
+    import re
+    import subprocess
+    deck = os.path.join(ROOT, "scripts", "liggghts_decks", "two_particles.in")
+    for var, val in (("ux", "1e-7"), ("uy", "1e-7")):
+        args = ["-var", "ux", "0", "-var", "uy", "0"]
+        args[args.index(var) + 1] = val
+        p = subprocess.run([os.path.join(ROOT, "scripts", "liggghts"), "-in", deck, "-log", "none", *args], cwd=tmp_path,
+                           capture_output=True, text=True, errors="replace", timeout=300, stdin=subprocess.DEVNULL)
+        assert p.returncode == 0, p.stdout[-2000:]
+        f = [float(v) for v in re.search(r"force on 2 after u = \([^)]*\): (\S+) (\S+) (\S+) N", p.stdout).groups()]
+        ref = re.search(r"-\(A/L\) C11 ux = (\S+) N, -\(A/L\) C44 uy = (\S+) N", p.stdout).groups()
+        k = 0 if var == "ux" else 1
+        assert abs(f[k] / float(ref[k]) - 1) < 1e-9 and abs(f[1 - k]) < 1e-9 * abs(f[k]) and abs(f[2]) < 1e-9 * abs(f[k])
+        t = float(re.search(r"omega_x = \S+: (\S+) N m", p.stdout).group(1))
+        tref = float(re.search(r"omega_x dt = (\S+) N m", p.stdout).group(1))
+        assert abs(t / tref - 1) < 1e-9
