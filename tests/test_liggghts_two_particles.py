@@ -17,9 +17,6 @@ _spec = importlib.util.spec_from_file_location("crosscheck", os.path.join(ROOT, 
 cc = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(cc)
 
-pytestmark = pytest.mark.skipif(
-    not os.environ.get("CRYSTAL_DEM_LIGGGHTS", "1") == "1", reason="LIGGGHTS tests disabled")
-
 C11, C12, C44 = 221e9, 145e9, 102e9
 AN, AS = 2.0, 0.5
 MATS = [dict(C11=C11, C12=C12, C44=C44, formulation="imposed"),
