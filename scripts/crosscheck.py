@@ -275,6 +275,12 @@ def main(argv=None):
     s2 = run_liggghts(p, mat, os.path.join(work, "static-np2"), 2, newpos=newpos)
     check("bonds formed == packing bond list (np1)", float(set(s1["formed"]) != expected), 0, f"{len(s1['formed'])}/{nb}")
     check("bonds formed == packing bond list (np2)", float(set(s2["formed"]) != expected), 0, f"{len(s2['formed'])}/{nb}")
+    # with 'processors * 1 1' and 2 processes the domain is cut at the middle of x (and at the
+    # periodic boundary): count the bonds whose ends lie on different sides
+    xm = 0.5 * (p["box"][0][0] + p["box"][0][1])
+    side = newpos[:, 0] >= xm
+    crossing = sum(1 for ta, tb in p["bonds"] if side[ta - 1] != side[tb - 1])
+    check("static: bonds across the processor boundary (must be > 0)", float(crossing == 0), 0, f"{crossing} of {nb}")
     err, only1, only2, scale = compare_bonds(s1["bonds"], s2["bonds"])
     check("static: per-bond force np1 vs np2", err, a.tol_np, f"max|f|={scale:.3e} N, lost {only1}/{only2}")
     check("static: bonds lost np1/np2", float(only1 + only2 + (len(s1['bonds']) != nb)), 0, f"{len(s1['bonds'])}, {len(s2['bonds'])}")

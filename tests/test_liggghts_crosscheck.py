@@ -34,6 +34,8 @@ def test_bonds_form_on_the_packing_bond_list(result):
 
 
 def test_np1_equals_np2_static(result):
+    r = row(result, "static: bonds across the processor boundary")
+    assert r["value"] == 0 and int(r["extra"].split()[0]) > 100, r  # 144 of 648 bonds cross
     assert row(result, "static: per-bond force np1 vs np2")["value"] < 1e-10
     assert row(result, "static: per-atom force+torque")["value"] < 1e-10
     assert row(result, "static: bonds lost")["value"] == 0
