@@ -12,7 +12,7 @@ get_filename_component(YADE_LIB_DIR "${YADE_CORE_LIB}" DIRECTORY)
 get_filename_component(YADE_LIB_DIR_NAME "${YADE_LIB_DIR}" NAME)           # yade-2026.1.0
 file(RELATIVE_PATH YADE_LIB_REL "${YADE_PREFIX}" "${YADE_LIB_DIR}")      # lib/.../yade-2026.1.0
 
-add_library(crystal_dem_yade SHARED CubicCrystal.cpp)
+add_library(crystal_dem_yade SHARED BondFormation.cpp BondLaw.cpp Engines.cpp)
 target_compile_options(crystal_dem_yade PRIVATE ${YADE_PLUGIN_FLAGS})
 target_link_libraries(crystal_dem_yade PRIVATE crystal_bond
   "${YADE_LIB_DIR}/libpkg_dem.so" "${YADE_LIB_DIR}/libpkg_common.so" "${YADE_CORE_LIB}")
@@ -29,3 +29,9 @@ file(GLOB _launcher "${YADE_PREFIX}/bin/yade-*")
 list(GET _launcher 0 YADE_LAUNCHER)
 get_filename_component(YADE_LAUNCHER_NAME "${YADE_LAUNCHER}" NAME)
 file(WRITE "${CMAKE_BINARY_DIR}/yade-launcher.txt" "${OVERLAY}/bin/${YADE_LAUNCHER_NAME}\n")
+
+# YADE's headers (boost.python, serialization, Eigen) dominate compile time: precompile them
+# once, so that editing one plugin file recompiles only that file's own code.
+target_precompile_headers(crystal_dem_yade PRIVATE
+  <core/Scene.hpp> <core/GlobalEngine.hpp> <core/Dispatching.hpp> <core/Material.hpp>
+  <pkg/common/NormShearPhys.hpp> <pkg/common/Sphere.hpp> <pkg/dem/ScGeom.hpp>)

@@ -1,0 +1,126 @@
+// Bond formation: CubicCrystalMat validation and the Ip2 functor (YADE adapter; the
+// physics is crystal_bond::formBond).
+#include "BondRegistry.hpp"
+#include "CubicCrystal.hpp"
+
+#include <core/Scene.hpp>
+#include <pkg/common/Sphere.hpp>
+
+#include <atomic>
+#include <iostream>
+#include <mutex>
+
+namespace yade {
+
+YADE_PLUGIN((CubicCrystalMat)(AnisoBondPhys)(Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys));
+
+namespace aniso_bond {
+	namespace {
+		std::mutex               errorMutex;
+		std::vector<std::string> pendingErrors;
+		std::atomic<long>        generation{ 0 };
+	}
+	void recordError(const std::string& msg)
+	{
+		std::lock_guard<std::mutex> lock(errorMutex);
+		if (pendingErrors.size() < 5) std::cerr << "ERROR (anisotropic bond): " << msg << std::endl;
+		if (pendingErrors.size() < 1000) pendingErrors.push_back(msg);
+	}
+	std::vector<std::string> takeErrors()
+	{
+		std::lock_guard<std::mutex> lock(errorMutex);
+		std::vector<std::string>    out;
+		out.swap(pendingErrors);
+		return out;
+	}
+	long bondGeneration() { return generation.load(); }
+	void bumpBondGeneration() { ++generation; }
+} // namespace aniso_bond
+
+namespace {
+	crystal_bond::BondMaterial toCore(const CubicCrystalMat& m)
+	{
+		crystal_bond::BondMaterial c;
+		c.C              = { m.C11, m.C12, m.C44 };
+		c.formulation    = crystal_bond::parseFormulation(m.formulation);
+		c.aspectN        = m.aspectN;
+		c.aspectS        = m.aspectS;
+		c.bendingFactor  = m.bendingFactor;
+		c.twistingFactor = m.twistingFactor;
+		crystal_bond::validate(c, "CubicCrystalMat '" + m.label + "' (id " + std::to_string(m.id) + ")");
+		return c;
+	}
+} // namespace
+
+void CubicCrystalMat::postLoad(CubicCrystalMat&) { core = toCore(*this); }
+
+void Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys::go(
+        const shared_ptr<Material>& m1, const shared_ptr<Material>& m2, const shared_ptr<Interaction>& I)
+{
+	if (bondNow) {
+#pragma omp critical(aniso_bond_now)
+		{
+			if (bondNowIter < 0) bondNowIter = scene->iter;
+			else if (bondNowIter != scene->iter) {
+				bondNow     = false;
+				bondNowIter = -1;
+			}
+		}
+	}
+	if (!I->phys) {
+		auto phys = shared_ptr<AnisoBondPhys>(new AnisoBondPhys());
+		I->phys   = phys;
+		if (bondNow || bondOnNewContacts) formBond(m1, m2, I, phys.get());
+		return;
+	}
+	if (bondNow) {
+		auto* phys = static_cast<AnisoBondPhys*>(I->phys.get());
+		if (!phys->bonded) formBond(m1, m2, I, phys);
+	}
+}
+
+void Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys::formBond(
+        const shared_ptr<Material>& m1, const shared_ptr<Material>& m2, const shared_ptr<Interaction>& I, AnisoBondPhys* phys)
+{
+	const Body::id_t id1 = I->getId1(), id2 = I->getId2();
+	try {
+		const shared_ptr<Body>& b1 = Body::byId(id1, scene);
+		const shared_ptr<Body>& b2 = Body::byId(id2, scene);
+		const auto*             s1 = dynamic_cast<const Sphere*>(b1->shape.get());
+		const auto*             s2 = dynamic_cast<const Sphere*>(b2->shape.get());
+		if (!s1 || !s2) throw std::invalid_argument("anisotropic bonds join spheres only");
+		Vector3r x2 = b2->state->pos;
+		if (scene->isPeriodic) x2 += scene->cell->intrShiftPos(I->cellDist);
+		crystal_bond::BondGeometryOptions opt;
+		opt.radiusFactor = radiusFactor;
+		const crystal_bond::BondState bs = crystal_bond::formBond(
+		        toCore(static_cast<const CubicCrystalMat&>(*m1)),
+		        toCore(static_cast<const CubicCrystalMat&>(*m2)),
+		        b1->state->pos,
+		        x2,
+		        s1->radius,
+		        s2->radius,
+		        b1->state->ori,
+		        b2->state->ori,
+		        opt);
+		phys->stiffness = bs.stiffness;
+		phys->armA      = bs.armA;
+		phys->armB      = bs.armB;
+		phys->normal0   = bs.normal0;
+		phys->kBend     = bs.kBend;
+		phys->kTwist    = bs.kTwist;
+		phys->length0   = bs.length0;
+		phys->area      = bs.area;
+		phys->invOriA0  = b1->state->ori.normalized().conjugate();
+		phys->invOriB0  = b2->state->ori.normalized().conjugate();
+		phys->kn        = bs.normal0.dot(bs.stiffness * bs.normal0);
+		phys->ks        = 0.5 * (bs.stiffness.trace() - phys->kn);
+		phys->normalForce = phys->shearForce = phys->moment = Vector3r::Zero();
+		phys->bonded                                      = true;
+		aniso_bond::bumpBondGeneration();
+	} catch (const std::exception& e) {
+		aniso_bond::recordError("bond #" + std::to_string(id1) + "+#" + std::to_string(id2) + ": " + e.what());
+	}
+}
+
+} // namespace yade

@@ -1,0 +1,18 @@
+// Process-wide bookkeeping shared by the plugin's classes (defined in BondFormation.cpp).
+#pragma once
+#include <string>
+#include <vector>
+
+namespace yade {
+namespace aniso_bond {
+	// Errors met inside the OpenMP interaction loop cannot be thrown there (an exception
+	// leaving a parallel region terminates the process); they are queued here and raised
+	// by AnisoBondGuard (and printed, so a scene without the guard does not fail silently).
+	void                     recordError(const std::string& msg);
+	std::vector<std::string> takeErrors();
+	// Incremented whenever bonds are formed: tells the guard and the volumetric term to
+	// rebuild what they derive from the bond set.
+	long bondGeneration();
+	void bumpBondGeneration();
+} // namespace aniso_bond
+} // namespace yade

@@ -1,0 +1,174 @@
+// Serial engines: the many-body volumetric term and the guard (errors, critical time
+// step, NaN check). Physics in crystal_bond/volumetric.hpp and crystal_bond/bond.hpp.
+#include "BondRegistry.hpp"
+#include "CubicCrystal.hpp"
+
+#include <core/Scene.hpp>
+#include <pkg/common/Sphere.hpp>
+
+#include <sstream>
+
+namespace yade {
+
+YADE_PLUGIN((AnisoBondVolumetric)(AnisoBondGuard));
+CREATE_LOGGER(AnisoBondGuard);
+CREATE_LOGGER(AnisoBondVolumetric);
+
+void AnisoBondVolumetric::build()
+{
+	const size_t                                 n = scene->bodies->size();
+	std::vector<std::vector<Neighbour>>          nb(n);
+	std::vector<std::vector<crystal_bond::Vec3>> l0(n);
+	for (const auto& I : *scene->interactions) {
+		if (!I->isReal()) continue;
+		const auto* phys = dynamic_cast<const AnisoBondPhys*>(I->phys.get());
+		if (!phys || !phys->bonded) continue;
+		const auto         a = I->getId1(), b = I->getId2();
+		const Vector3r     l = phys->armA - phys->armB; // x_b - x_a at formation
+		nb[a].push_back({ b, I->cellDist });
+		l0[a].push_back(l);
+		nb[b].push_back({ a, -I->cellDist });
+		l0[b].push_back(-l);
+	}
+	sites.clear();
+	for (const auto& body : *scene->bodies) {
+		if (!body) continue;
+		const auto* sph = dynamic_cast<const Sphere*>(body->shape.get());
+		Site        s;
+		s.id = body->id;
+		if (!sph || !crystal_bond::prepareVolumetricSite(l0[body->id], s.g)) continue;
+		s.coeff = lambdaV * volumeFactor * 4.0 / 3.0 * M_PI * std::pow(sph->radius, 3);
+		s.nb    = std::move(nb[body->id]);
+		sites.push_back(std::move(s));
+	}
+	siteCount       = sites.size();
+	builtGeneration = aniso_bond::bondGeneration();
+}
+
+void AnisoBondVolumetric::action()
+{
+	if (builtGeneration != aniso_bond::bondGeneration()) build();
+	const Matrix3r hSize = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Identity();
+	std::vector<Matrix3r> virial(sites.size());
+	std::vector<Real>     en(sites.size());
+	std::string           error;
+#ifdef YADE_OPENMP
+#pragma omp parallel for schedule(static)
+#endif
+	for (long k = 0; k < (long)sites.size(); ++k) {
+		const Site&                     s  = sites[k];
+		const Vector3r&                 xi = Body::byId(s.id, scene)->state->pos;
+		std::vector<crystal_bond::Vec3> l(s.nb.size()), f;
+		for (size_t j = 0; j < s.nb.size(); ++j) {
+			Vector3r xj = Body::byId(s.nb[j].id, scene)->state->pos;
+			if (scene->isPeriodic) xj += hSize * s.nb[j].cellDist.cast<Real>();
+			l[j] = xj - xi;
+		}
+		try {
+			const auto r = crystal_bond::evaluateVolumetricSite(l, s.g, s.coeff, f);
+			en[k]        = r.energy;
+		} catch (const std::exception& e) {
+#pragma omp critical(aniso_volumetric_error)
+			error = "body #" + std::to_string(s.id) + ": " + e.what();
+			virial[k] = Matrix3r::Zero();
+			continue;
+		}
+		Vector3r sum = Vector3r::Zero();
+		Matrix3r w   = Matrix3r::Zero();
+		for (size_t j = 0; j < s.nb.size(); ++j) {
+			scene->forces.addForce(s.nb[j].id, f[j]);
+			sum += f[j];
+			w += f[j] * l[j].transpose();
+		}
+		scene->forces.addForce(s.id, -sum);
+		virial[k] = w;
+	}
+	if (!error.empty()) throw std::runtime_error("AnisoBondVolumetric: " + error);
+	Matrix3r W = Matrix3r::Zero();
+	Real     E = 0;
+	for (size_t k = 0; k < sites.size(); ++k) {
+		W += virial[k];
+		E += en[k];
+	}
+	const Real V = scene->isPeriodic ? scene->cell->hSize.determinant() : 1.0;
+	stress       = -0.5 * (W + W.transpose()) / V;
+	energy       = E;
+}
+
+void AnisoBondVolumetric::addFrequencyBound(std::vector<double>& rows, const std::vector<double>& ism)
+{
+	if (builtGeneration != aniso_bond::bondGeneration()) build();
+	for (const Site& s : sites) {
+		std::vector<double>  ismNb;
+		std::vector<double*> rowNb;
+		for (const auto& n : s.nb) {
+			ismNb.push_back(ism[n.id]);
+			rowNb.push_back(&rows[2 * n.id]);
+		}
+		crystal_bond::accumulateVolumetricFrequencyBound(s.g, s.coeff, ism[s.id], ismNb, rows[2 * s.id], rowNb);
+	}
+}
+
+Real AnisoBondGuard::computeCriticalDt()
+{
+	const size_t        n = scene->bodies->size();
+	std::vector<double> rows(2 * n, 0.0), ism(n, 0.0), isI(n, 0.0);
+	for (const auto& b : *scene->bodies) {
+		if (!b || !b->isDynamic()) continue;
+		ism[b->id] = b->state->mass > 0 ? 1 / std::sqrt(b->state->mass) : 0;
+		const Real I = b->state->inertia.minCoeff();
+		isI[b->id]   = I > 0 ? 1 / std::sqrt(I) : 0;
+	}
+	long count = 0;
+	for (const auto& I : *scene->interactions) {
+		if (!I->isReal()) continue;
+		const auto* phys = dynamic_cast<const AnisoBondPhys*>(I->phys.get());
+		if (!phys || !phys->bonded) continue;
+		const auto a = I->getId1(), b = I->getId2();
+		crystal_bond::accumulateFrequencyBound(*phys, ism[a], isI[a], ism[b], isI[b], &rows[2 * a], &rows[2 * b]);
+		++count;
+	}
+	for (const auto& e : scene->engines)
+		if (auto* vol = dynamic_cast<AnisoBondVolumetric*>(e.get())) vol->addFrequencyBound(rows, ism);
+	const double w2 = rows.empty() ? 0.0 : *std::max_element(rows.begin(), rows.end());
+	criticalDt      = crystal_bond::criticalTimeStepFromBound(w2);
+	bondCount       = count;
+	return criticalDt;
+}
+
+void AnisoBondGuard::action()
+{
+	const std::vector<std::string> errors = aniso_bond::takeErrors();
+	if (!errors.empty())
+		throw std::runtime_error(std::to_string(errors.size()) + " bond(s) could not be formed; first: " + errors.front());
+	const long gen = aniso_bond::bondGeneration();
+	if (gen != checkedGeneration || scene->dt != checkedDt) {
+		if (gen != checkedGeneration) computeCriticalDt();
+		checkedGeneration = gen;
+		checkedDt         = scene->dt;
+		if (scene->dt > criticalDt && timeStepPolicy != "off") {
+			std::ostringstream msg;
+			msg << "time step O.dt=" << scene->dt << " s exceeds the critical time step " << criticalDt << " s of the " << bondCount
+			    << " anisotropic bonds (ratio " << scene->dt / criticalDt << "); the explicit integration would be unstable";
+			if (timeStepPolicy == "error") throw std::runtime_error(msg.str());
+			LOG_WARN(msg.str());
+		}
+	}
+	if (nanCheckPeriod > 0 && scene->iter % nanCheckPeriod == 0) {
+		scene->forces.sync();
+		for (const auto& b : *scene->bodies) {
+			if (!b) continue;
+			const Vector3r& f = scene->forces.getForce(b->id);
+			const Vector3r& t = scene->forces.getTorque(b->id);
+			if (!f.allFinite() || !t.allFinite() || !b->state->pos.allFinite()) {
+				std::ostringstream msg;
+				msg << "non-finite force, torque or position on body #" << b->id << " at step " << scene->iter << " (O.dt=" << scene->dt
+				    << ", criticalDt=" << criticalDt << ")";
+				throw std::runtime_error(msg.str());
+			}
+		}
+	}
+}
+
+} // namespace yade
+
