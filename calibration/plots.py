@@ -86,6 +86,34 @@ def tol_plot(mat="ni_600C"):
     fig.savefig(os.path.join(FIG, f"tol_{mat}.png"), dpi=110)
 
 
+def relax_plot(mat="ni_600C"):
+    d = load(f"relax_{mat}.json")
+    if not d:
+        return
+    d = sorted(d, key=lambda r: r["relax_steps"])
+    x = [max(r["relax_steps"], 1) for r in d]
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.4))
+    print(f"relaxation budget sweep ({mat}): steps per strain, error vs target % (C11 C12 C44), wall s")
+    for k, c in zip(KEYS, "bgr"):
+        a1.plot(x, [abs(100 * (r["result"][k] / r["target"][k] - 1)) for r in d], "o-", color=c, label=k)
+    for r in d:
+        print(f"  {r['relax_steps']:6d}  {np.round([100 * (r['result'][k] / r['target'][k] - 1) for k in KEYS], 2)}  {r['wall_s']:.1f}")
+    a1.axhline(2, color="0.5", ls="--", lw=0.8)
+    a1.axhline(1, color="0.5", ls=":", lw=0.8)
+    a1.set_xscale("log")
+    a1.set_yscale("log")
+    a1.set_xlabel("relaxation steps per strain (1 = affine)")
+    a1.set_ylabel("|error vs target| [%]")
+    a1.legend(fontsize=8)
+    a2.plot(x, [r["wall_s"] for r in d], "ko-")
+    a2.set_xscale("log")
+    a2.set_xlabel("relaxation steps per strain (1 = affine)")
+    a2.set_ylabel("wall time, 6 strains [s]")
+    fig.suptitle(f"{mat}, 1000 spheres: error against relaxation budget")
+    fig.tight_layout()
+    fig.savefig(os.path.join(FIG, f"relax_{mat}.png"), dpi=110)
+
+
 def map_plot():
     fig, ax = plt.subplots(figsize=(6, 4.5))
     rng = np.random.default_rng(0)
@@ -145,5 +173,6 @@ if __name__ == "__main__":
     os.makedirs(FIG, exist_ok=True)
     size_plot()
     tol_plot()
+    relax_plot()
     map_plot()
     print(f"figures in {FIG}")

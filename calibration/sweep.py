@@ -4,6 +4,7 @@
     /usr/bin/python3 calibration/sweep.py map --formulation imposed|emergent [--n 500] [--workers 2]
     /usr/bin/python3 calibration/sweep.py size [--sizes 500,1000,2000,4000] [--seeds 1,2,3]
     /usr/bin/python3 calibration/sweep.py tol  [--tols 1e-2,3e-3,1e-3,1e-4,1e-5]
+    /usr/bin/python3 calibration/sweep.py relax [--relax 0,10,100,1000]   (fixed relaxation budget)
     /usr/bin/python3 calibration/sweep.py plot
 
 Each point is one `scripts/yade scripts/elasticity.py` run with its own JSON output under
@@ -41,6 +42,8 @@ def run_point(job):
     cmd = [os.path.join(ROOT, "scripts", "yade"), os.path.join(ROOT, "scripts", "elasticity.py"), "--params", pfile,
            "--out", out + ".tmp", "--no-plot", "--n", str(job["n"]), "--seed", str(job["seed"]), "--material", job["material"],
            "--tol", str(job["tol"]), "--formulation", job["params"].get("formulation", "imposed")]
+    if job.get("relax_steps") is not None:
+        cmd += ["--relax-steps", str(job["relax_steps"])] if job["relax_steps"] > 0 else ["--affine"]
     env = dict(os.environ, CRYSTAL_DEM_NO_BUILD="1", OMP_NUM_THREADS="1")
     p = subprocess.run(cmd, capture_output=True, text=True, env=env, stdin=subprocess.DEVNULL)
     if p.returncode != 0:
@@ -128,9 +131,23 @@ def cmd_tol(a):
               open(os.path.join(RESULTS, f"tol_{a.material}.json"), "w"), indent=1)
 
 
+def cmd_relax(a):
+    params = os.path.join(ROOT, "calibration", "params", f"{a.material}_imposed.json")
+    p = json.load(open(params))
+    p = {k: p[k] for k in ("C11", "C12", "C44", "lambdaV", "formulation")}
+    jobs = [dict(params=p, n=a.n, seed=1, tol=1e-4, material=a.material, relax_steps=k,
+                 out=os.path.join(RESULTS, "relax", f"{a.material}_n{a.n}_r{k}_{key(p)}.json"))
+            for k in [int(x) for x in a.relax.split(",")]]
+    res = execute(jobs, a.workers, a.dask)
+    json.dump([dict(relax_steps=j["relax_steps"], result=r["result"], target=r["target"], wall_s=r.get("run_s", r["wall_s"]),
+                    steps=r["steps"]) for j, r in zip(jobs, res)],
+              open(os.path.join(RESULTS, f"relax_{a.material}.json"), "w"), indent=1)
+
+
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("what", choices=["map", "size", "tol"])
+    ap.add_argument("what", choices=["map", "size", "tol", "relax"])
+    ap.add_argument("--relax", default="0,5,10,20,50,100,200,400,1000")
     ap.add_argument("--formulation", default="imposed", choices=["imposed", "emergent"])
     ap.add_argument("--material", default="ni_600C")
     ap.add_argument("--n", type=int, default=500)
@@ -142,7 +159,7 @@ def main():
     ap.add_argument("--dask", help="address of a Dask scheduler; default: local process pool")
     a = ap.parse_args()
     os.makedirs(RESULTS, exist_ok=True)
-    {"map": cmd_map, "size": cmd_size, "tol": cmd_tol}[a.what](a)
+    {"map": cmd_map, "size": cmd_size, "tol": cmd_tol, "relax": cmd_relax}[a.what](a)
 
 
 if __name__ == "__main__":

@@ -5,6 +5,8 @@ LOG_TAG=build
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 apt_install cmake g++ make ccache libeigen3-dev libgtest-dev
 YADE_PREFIX=$(bash "$REPO_ROOT/engines/yade.sh")
+# LIGGGHTS after YADE (one engine build at a time on 2 cores)
+bash "$REPO_ROOT/engines/liggghts.sh" >/dev/null
 BUILD="$REPO_ROOT/build"
 mkdir -p "$BUILD"
 if [ ! -f "$BUILD/CMakeCache.txt" ] || ! grep -q "^YADE_PREFIX:PATH=$YADE_PREFIX\$" "$BUILD/CMakeCache.txt"; then

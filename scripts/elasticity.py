@@ -26,6 +26,7 @@ ap.add_argument("--params", help="JSON file with contact parameters")
 ap.add_argument("--affine", action="store_true", help="skip relaxation (affine response only)")
 ap.add_argument("--strain", type=float, default=1e-5)
 ap.add_argument("--tol", type=float, default=1e-4, help="relaxation tolerance (relative stress change per 100 steps)")
+ap.add_argument("--relax-steps", type=int, help="relax exactly this many steps per strain (instead of --tol)")
 ap.add_argument("--out", default=os.path.join(ROOT, "results", "elasticity.json"))
 ap.add_argument("--no-plot", action="store_true")
 args = ap.parse_args(argv)
@@ -56,7 +57,7 @@ print(f"contact parameters ({source}): " + ", ".join(
 t0 = time.time()
 r = rve.RVE(params, n=args.n, seed=args.seed, orientation=orientation)
 t_setup = time.time() - t0
-C, Ca, steps = r.stiffness(amp=args.strain, tol=None if args.affine else args.tol)
+C, Ca, steps = r.stiffness(amp=args.strain, tol=None if args.affine else args.tol, fixed_steps=args.relax_steps)
 wall = time.time() - t0
 res = r.crystal_constants(C)
 aff = r.crystal_constants(Ca)
@@ -72,7 +73,7 @@ print(f"non-cubic remainder {100*res['noncubic']:.2f} % of the tensor norm; C12-
       f"(target {(target[1]-target[2])/1e9:+.1f})")
 
 out = dict(material=args.material, formulation=args.formulation, n=r.n, bonds=r.nbonds, coordination=r.coordination,
-           seed=args.seed, orientation=orientation, strain=args.strain, tol=None if args.affine else args.tol,
+           seed=args.seed, orientation=orientation, strain=args.strain, relax_steps=args.relax_steps, tol=None if args.affine else args.tol,
            params=params, params_source=source, target=dict(zip(("C11", "C12", "C44"), target.tolist())),
            result={k: res[k] for k in ("C11", "C12", "C44", "zener", "noncubic")},
            affine={k: aff[k] for k in ("C11", "C12", "C44", "zener", "noncubic")},

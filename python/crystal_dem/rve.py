@@ -103,9 +103,10 @@ class RVE:
             b.state.pos, b.state.ori = x, q
             b.state.vel = b.state.angVel = Vector3(0, 0, 0)
 
-    def apply(self, eps, tol=1e-4, block=100, max_steps=200000):
-        """Affine strain eps, then relax; returns (stress, steps). tol: relative stress
-        change per block and unbalanced-force ratio."""
+    def apply(self, eps, tol=1e-4, block=100, max_steps=200000, fixed_steps=None):
+        """Affine strain eps, then relax; returns (stress, affine stress, steps). tol:
+        relative stress change per block and unbalanced-force ratio; fixed_steps: relax
+        exactly that many steps instead (for speed/error studies)."""
         self.reset()
         F = np.eye(3) + eps
         O.cell.hSize = _m3(F @ self.h0)
@@ -115,8 +116,11 @@ class RVE:
         s_prev = self.stress()
         s_aff = s_prev.copy()
         steps = 1
-        if tol is None:  # affine only
+        if tol is None and not fixed_steps:  # affine only
             return s_aff, s_aff, steps
+        if fixed_steps:
+            O.run(fixed_steps, True)
+            return self.stress(), s_aff, steps + fixed_steps
         while steps < max_steps:
             O.run(block, True)
             steps += block
@@ -127,14 +131,14 @@ class RVE:
                 break
         return s, s_aff, steps
 
-    def stiffness(self, amp=1e-5, tol=1e-4, progress=True):
+    def stiffness(self, amp=1e-5, tol=1e-4, progress=True, fixed_steps=None):
         """6x6 stiffness (global frame), its affine counterpart, and steps used."""
         C = np.zeros((6, 6))
         Ca = np.zeros((6, 6))
         total = 0
         for k in range(6):
             t0 = time.time()
-            s, sa, steps = self.apply(strain_tensor(k, amp), tol=tol)
+            s, sa, steps = self.apply(strain_tensor(k, amp), tol=tol, fixed_steps=fixed_steps)
             total += steps
             for I, (i, j) in enumerate(VOIGT):
                 C[I, k] = s[i, j] / amp
