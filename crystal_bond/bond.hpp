@@ -131,11 +131,16 @@ inline Quat midRotation(const Quat& a, const Quat& b)
 // Rotation vector (axis * angle, angle in [0, pi]) of a unit quaternion.
 inline Vec3 rotationVector(const Quat& q_)
 {
-	Quat         q  = (q_.w() < 0) ? Quat(-q_.coeffs()) : q_;
-	const Vec3   v  = q.vec();
-	const double sn = v.norm();
-	if (sn < 1e-12) return 2.0 * v; // small-angle limit, exact to O(angle^3)
-	return (2.0 * std::atan2(sn, q.w()) / sn) * v;
+	const double s  = (q_.w() < 0) ? -1.0 : 1.0;
+	const double w  = s * q_.w();
+	const Vec3   v  = s * q_.vec();
+	const double s2 = v.squaredNorm();
+	// angle/|v| = 2 atan(t)/(t w) with t = |v|/w; bonds rotate little, so use the series
+	// 2/w (1 - t^2/3 + t^4/5 - t^6/7) when t < 1e-2 (truncation < 1e-17) and skip atan2.
+	const double t2 = s2 / (w * w);
+	if (t2 < 1e-4) return (2.0 / w * (1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0 - t2 / 7.0)))) * v;
+	const double sn = std::sqrt(s2);
+	return (2.0 * std::atan2(sn, w) / sn) * v;
 }
 
 // (D - I) v for a unit quaternion D = (w, u), without cancellation for small rotations:

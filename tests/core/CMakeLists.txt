@@ -3,3 +3,7 @@ add_executable(test_crystal_bond test_core.cpp test_volumetric.cpp)
 target_link_libraries(test_crystal_bond PRIVATE crystal_bond GTest::gtest GTest::gtest_main)
 include(GoogleTest)
 gtest_discover_tests(test_crystal_bond)
+
+# micro-benchmark of the core (figures, not a test): build/tests/core/bench_core
+add_executable(bench_core ${CMAKE_SOURCE_DIR}/tests/bench/bench_core.cpp)
+target_link_libraries(bench_core PRIVATE crystal_bond)

@@ -354,3 +354,17 @@ TEST(Validation, RejectsUnstableConstantsAndBadOrientations)
 		EXPECT_NE(std::string(e.what()).find("ni"), std::string::npos);
 	}
 }
+
+TEST(Bond, RotationVectorMatchesAngleAxisAtSmallAndLargeAngles)
+{
+	std::mt19937 g(13);
+	for (double angle : { 1e-9, 1e-5, 1e-3, 0.019, 0.021, 0.5, 2.0, 3.1 }) {
+		Vec3 axis = randomUnit(g);
+		for (double sign : { 1.0, -1.0 }) { // q and -q are the same rotation
+			Quat q(Eigen::AngleAxisd(angle, axis));
+			q.coeffs() *= sign;
+			Vec3 psi = rotationVector(q);
+			EXPECT_LT((psi - angle * axis).norm(), 1e-15 + 1e-14 * angle) << angle;
+		}
+	}
+}
