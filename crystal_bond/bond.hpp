@@ -152,36 +152,59 @@ inline Vec3 rotationIncrement(const Quat& D, const Vec3& v)
 }
 
 // Elastic response. Da, Db: rotations of the particles since the bond formed.
-template <class Bond>
-void evaluate(const Bond& b, const Vec3& xa, const Vec3& xb, const Quat& Da, const Quat& Db, BondResponse& out)
+// With Full = false only force, torques, moment and contact point are filled (what an
+// engine's force loop needs); Full = true adds the normal/shear split, the current axis,
+// the relative displacement/rotation and the energy.
+// Flattened: engines compile at -O2 (LIGGGHTS' default), where GCC otherwise leaves the
+// small Eigen products and helpers as calls (measured: 30 % of the pair time in LIGGGHTS).
+#if defined(__GNUC__)
+#define CRYSTAL_BOND_FLATTEN __attribute__((flatten))
+#else
+#define CRYSTAL_BOND_FLATTEN
+#endif
+
+template <bool Full, class Bond>
+CRYSTAL_BOND_FLATTEN void evaluateImpl(const Bond& b, const Vec3& xa, const Vec3& xb, const Quat& Da, const Quat& Db, BondResponse& out)
 {
 	const Mat3 R  = midRotation(Da, Db).toRotationMatrix();
 	// d = c_b - c_a written as (l - l0) + (D_b - I) arm_b - (D_a - I) arm_a, so that the
 	// small relative displacement is not the difference of two absolute positions: its
 	// round-off is eps*L instead of eps*|x| (matters far from the origin).
-	const Vec3 l  = xb - xa;
 	const Vec3 ua = rotationIncrement(Da, b.armA), ub = rotationIncrement(Db, b.armB);
-	const Vec3 d  = (l - (b.armA - b.armB)) + (ub - ua);
-	const Vec3 ca = xa + b.armA + ua;
-	const Vec3 cb = xb + b.armB + ub;
+	const Vec3 d  = ((xb - xa) - (b.armA - b.armB)) + (ub - ua);
 	const Vec3 dr = R.transpose() * d;
 	const Vec3 fr = b.stiffness * dr; // force on a, reference frame
-	out.relDisp   = dr;
 	out.force     = -(R * fr);
-	out.axis      = R * b.normal0;
-	out.normalForce  = out.force.dot(out.axis) * out.axis;
-	out.shearForce   = out.force - out.normalForce;
-	out.contactPoint = 0.5 * (ca + cb);
+	// arms of the midpoint c = (c_a + c_b)/2 from each centre, without absolute positions
+	const Vec3 armMidA = b.armA + ua + 0.5 * d, armMidB = b.armB + ub - 0.5 * d;
+	out.contactPoint   = xa + armMidA;
 
 	const Vec3   psi   = R.transpose() * rotationVector(Db * Da.conjugate());
 	const double twist = psi.dot(b.normal0);
-	const Vec3   bend  = psi - twist * b.normal0;
-	const Vec3   mr    = b.kTwist * twist * b.normal0 + b.kBend * bend; // restoring moment on a
-	out.relRot         = psi;
+	const Vec3   mr    = b.kTwist * twist * b.normal0 + b.kBend * (psi - twist * b.normal0); // restoring moment on a
 	out.moment         = -(R * mr);
-	out.torqueA        = (out.contactPoint - xa).cross(-out.force) - out.moment;
-	out.torqueB        = (out.contactPoint - xb).cross(out.force) + out.moment;
-	out.energy         = 0.5 * dr.dot(fr) + 0.5 * psi.dot(mr);
+	out.torqueA        = armMidA.cross(-out.force) - out.moment;
+	out.torqueB        = armMidB.cross(out.force) + out.moment;
+	if constexpr (Full) {
+		out.relDisp     = dr;
+		out.relRot      = psi;
+		out.axis        = R * b.normal0;
+		out.normalForce = out.force.dot(out.axis) * out.axis;
+		out.shearForce  = out.force - out.normalForce;
+		out.energy      = 0.5 * dr.dot(fr) + 0.5 * psi.dot(mr);
+	}
+}
+
+template <class Bond>
+void evaluate(const Bond& b, const Vec3& xa, const Vec3& xb, const Quat& Da, const Quat& Db, BondResponse& out)
+{
+	evaluateImpl<true>(b, xa, xb, Da, Db, out);
+}
+
+template <class Bond>
+void evaluateForces(const Bond& b, const Vec3& xa, const Vec3& xb, const Quat& Da, const Quat& Db, BondResponse& out)
+{
+	evaluateImpl<false>(b, xa, xb, Da, Db, out);
 }
 
 // Upper bound on the largest squared eigenfrequency contributed by one bond, accumulated

@@ -78,7 +78,7 @@ inline Quat spinIncrement(const Vec3& omega, double dt)
 	return Quat(std::cos(0.5 * a), s * phi.x(), s * phi.y(), s * phi.z());
 }
 
-inline Quat advanceRotation(const Quat& D, const Quat& inc) { return (inc * D).normalized(); }
+CRYSTAL_BOND_FLATTEN inline Quat advanceRotation(const Quat& D, const Quat& inc) { return (inc * D).normalized(); }
 
 inline Quat advanceRotation(const Quat& D, const Vec3& omega, double dt) { return advanceRotation(D, spinIncrement(omega, dt)); }
 

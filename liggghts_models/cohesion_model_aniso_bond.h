@@ -308,7 +308,7 @@ private:
 		}
 
 		BondResponse out;
-		evaluate(bs, vec(x[a]), vec(x[b]), Da, Db, out);
+		evaluateForces(bs, vec(x[a]), vec(x[b]), Da, Db, out); // force, torques only: no diagnostics needed here
 		// force on b is out.force, on a -out.force
 		const Vec3 fB = out.force, fA = -out.force;
 		const Vec3 fI = iIsA ? fA : fB, fJ = iIsA ? fB : fA;

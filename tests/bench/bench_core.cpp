@@ -27,17 +27,21 @@ int main()
 		Da[i] = Quat(Eigen::AngleAxisd(1e-4 * N(g), Vec3(N(g), N(g), N(g)).normalized()));
 		Db[i] = Quat(Eigen::AngleAxisd(1e-4 * N(g), Vec3(N(g), N(g), N(g)).normalized()));
 	}
-	BondResponse r;
-	double       sink = 0, best = 1e30;
-	for (int rep = 0; rep < 7; ++rep) {
-		auto t0 = std::chrono::steady_clock::now();
-		for (int k = 0; k < 25; ++k)
-			for (int i = 0; i < n; ++i) {
-				evaluate(b[i], xa[i], xb[i], Da[i], Db[i], r);
-				sink += r.force.x();
-			}
-		double ns = std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count() / (25.0 * n);
-		best      = std::min(best, ns);
+	for (bool full : { true, false }) {
+		BondResponse r;
+		double       sink = 0, best = 1e30;
+		for (int rep = 0; rep < 7; ++rep) {
+			auto t0 = std::chrono::steady_clock::now();
+			for (int k = 0; k < 25; ++k)
+				for (int i = 0; i < n; ++i) {
+					if (full) evaluate(b[i], xa[i], xb[i], Da[i], Db[i], r);
+					else
+						evaluateForces(b[i], xa[i], xb[i], Da[i], Db[i], r);
+					sink += r.force.x() + r.torqueA.y();
+				}
+			double ns = std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count() / (25.0 * n);
+			best      = std::min(best, ns);
+		}
+		std::printf("crystal_bond::%s: %.1f ns per bond (best of 7; checksum %g)\n", full ? "evaluate" : "evaluateForces", best, sink);
 	}
-	std::printf("crystal_bond::evaluate: %.1f ns per bond (best of 7; checksum %g)\n", best, sink);
 }

@@ -368,3 +368,21 @@ TEST(Bond, RotationVectorMatchesAngleAxisAtSmallAndLargeAngles)
 		}
 	}
 }
+
+TEST(Bond, LeanEvaluationGivesTheSameForcesAndTorques)
+{
+	std::mt19937 g(14);
+	Pair         p  = makePair(g, Formulation::Imposed, false);
+	Vec3         xb = p.xb + Vec3(3e-7, -2e-7, 5e-7);
+	Quat         Da(Eigen::AngleAxisd(1e-3, randomUnit(g))), Db(Eigen::AngleAxisd(2e-3, randomUnit(g)));
+	BondResponse full, lean;
+	evaluate(p.bond, p.xa, xb, Da, Db, full);
+	evaluateForces(p.bond, p.xa, xb, Da, Db, lean);
+	EXPECT_EQ((full.force - lean.force).norm(), 0.0);
+	EXPECT_EQ((full.torqueA - lean.torqueA).norm(), 0.0);
+	EXPECT_EQ((full.torqueB - lean.torqueB).norm(), 0.0);
+	EXPECT_EQ((full.moment - lean.moment).norm(), 0.0);
+	// and the split is consistent: normal + shear = force, normal along the current axis
+	EXPECT_LT((full.normalForce + full.shearForce - full.force).norm(), 1e-15 * full.force.norm());
+	EXPECT_LT(full.normalForce.cross(full.axis).norm(), 1e-12 * full.force.norm());
+}
