@@ -14,65 +14,18 @@ process pool by default, or a Dask distributed cluster with --dask tcp://schedul
 (dask.distributed's Client is itself a concurrent.futures executor).
 """
 import argparse
-import concurrent.futures as cf
-import hashlib
 import json
 import os
-import subprocess
 import sys
-import time
 
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "python"))
 from crystal_dem import calibrate  # noqa: E402
+from crystal_dem.sweeps import execute, key  # noqa: E402,F401
 
-RESULTS = os.path.join(ROOT, "results", "sweep")
-
-
-def run_point(job):
-    """One DEM virtual test (runs in a worker); returns the result dict."""
-    out = job["out"]
-    if os.path.exists(out):
-        return json.load(open(out))
-    os.makedirs(os.path.dirname(out), exist_ok=True)
-    pfile = out[:-5] + ".params.json"
-    json.dump(job["params"], open(pfile, "w"))
-    cmd = [os.path.join(ROOT, "scripts", "yade"), os.path.join(ROOT, "scripts", "elasticity.py"), "--params", pfile,
-           "--out", out + ".tmp", "--no-plot", "--n", str(job["n"]), "--seed", str(job["seed"]), "--material", job["material"],
-           "--tol", str(job["tol"]), "--formulation", job["params"].get("formulation", "imposed")]
-    if job.get("relax_steps") is not None:
-        cmd += ["--relax-steps", str(job["relax_steps"])] if job["relax_steps"] > 0 else ["--affine"]
-    env = dict(os.environ, CRYSTAL_DEM_NO_BUILD="1", OMP_NUM_THREADS="1")
-    p = subprocess.run(cmd, capture_output=True, text=True, env=env, stdin=subprocess.DEVNULL)
-    if p.returncode != 0:
-        raise RuntimeError(f"point failed: {' '.join(cmd)}\n{p.stdout[-2000:]}\n{p.stderr[-2000:]}")
-    os.replace(out + ".tmp", out)  # atomic: a half-written point is never taken as done
-    return json.load(open(out))
-
-
-def key(d):
-    return hashlib.sha1(json.dumps(d, sort_keys=True).encode()).hexdigest()[:12]
-
-
-def execute(jobs, workers, dask_address=None):
-    todo = [j for j in jobs if not os.path.exists(j["out"])]
-    print(f"{len(jobs)} points, {len(jobs) - len(todo)} already done, {len(todo)} to run", flush=True)
-    if dask_address:
-        from dask.distributed import Client  # optional dependency
-        ex = Client(dask_address)
-    else:
-        ex = cf.ProcessPoolExecutor(max_workers=workers)
-    t0 = time.time()
-    results = {}
-    with ex:
-        futs = {ex.submit(run_point, j): j for j in jobs}
-        for k, f in enumerate(cf.as_completed(futs), 1):
-            j = futs[f]
-            results[j["out"]] = f.result()
-            print(f"[{k}/{len(jobs)}] {os.path.basename(j['out'])} done ({time.time() - t0:.0f} s)", flush=True)
-    return [results[j["out"]] for j in jobs]
+RESULTS = os.environ.get("CRYSTAL_DEM_SWEEP_DIR", os.path.join(ROOT, "results", "sweep"))
 
 
 def map_jobs(formulation, n, tol):

@@ -3,7 +3,7 @@
 # Prints nothing on stdout; progress on stderr. Installs what it needs.
 LOG_TAG=build
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
-apt_install cmake g++ make ccache libeigen3-dev libgtest-dev
+apt_install cmake g++ make ccache libeigen3-dev libgtest-dev python3-distributed
 YADE_PREFIX=$(bash "$REPO_ROOT/engines/yade.sh")
 # LIGGGHTS after YADE (one engine build at a time on 2 cores)
 bash "$REPO_ROOT/engines/liggghts.sh" >/dev/null
