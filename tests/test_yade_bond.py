@@ -17,10 +17,11 @@ def test_two_particle_stiffness_matches_analytical(yade):
 
 def test_rigid_rotation_is_force_free(yade):
     r = yade("tests/yade/case_rigid_rotation.py")
-    assert r["bonds"] >= 30 and r["bonds_after"] == r["bonds"], r
-    for deg in (90, 180):
-        assert r[f"force_err_{deg}"] < 1e-8, r
-        assert r[f"torque_err_{deg}"] < 1e-8, r
+    for tag in ("", "vol_"):  # bonds alone; bonds + many-body volumetric term
+        assert r[tag + "bonds"] >= 30 and r[tag + "bonds_after"] == r[tag + "bonds"], r
+        for deg in (90, 180):
+            assert r[f"{tag}force_err_{deg}"] < 1e-8, r
+            assert r[f"{tag}torque_err_{deg}"] < 1e-8, r
 
 
 def test_energy_is_conserved(yade):
