@@ -53,3 +53,21 @@ def test_uniaxial_stretch_gives_affine_moduli(tmp_path):
         assert abs(h["sxy"]) < 1e-9 * abs(h["sxx"])
     s2, _, _ = run_box(tmp_path, 2, "np2")
     assert abs(s2["secant_xx"] / s1["secant_xx"] - 1) < 1e-10 and abs(s2["secant_yy"] / s1["secant_yy"] - 1) < 1e-10
+
+
+def test_yade_and_liggghts_agree_on_the_elastic_box(tmp_path):
+    """Same crystal, same strain in both engines: the elastic constants agree within 1 %
+    (issue requirement; measured agreement is far tighter, both run the same core)."""
+    import sys
+    sys.path.insert(0, os.path.join(ROOT, "tests"))
+    from conftest import run_yade
+    lig, _, _ = run_box(tmp_path, 1, "np1")
+    os.environ["CASE_CELLS"], os.environ["CASE_STRAIN"] = "3", repr(lig["strain"])
+    try:
+        y = run_yade("tests/yade/case_fcc_box.py", tmp_path)
+    finally:
+        del os.environ["CASE_CELLS"], os.environ["CASE_STRAIN"]
+    assert y["bonds"] == 648
+    assert abs(y["secant_xx"] / lig["secant_xx"] - 1) < 0.01, (y, lig)
+    assert abs(y["secant_yy"] / lig["secant_yy"] - 1) < 0.01, (y, lig)
+    print(f"YADE/LIGGGHTS secant C11 {y['secant_xx'] / lig['secant_xx'] - 1:+.2e}, C12 {y['secant_yy'] / lig['secant_yy'] - 1:+.2e}")
