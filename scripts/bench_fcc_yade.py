@@ -7,7 +7,7 @@ import sys
 import time
 
 import numpy as np
-from yade import O, utils, Quaternion, InteractionLoop
+from yade import O, Quaternion, InteractionLoop
 
 from crystal_dem import yadescene as ys
 
@@ -21,15 +21,8 @@ O.periodic = True
 O.cell.setBox(L, L, L)
 mat = O.materials.append(ys.material(221e9, 145e9, 102e9))
 q = Quaternion(0.9238795325112867, 0, 0, 0.3826834323650898)
-base = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]]) + 0.25
-for i in range(cells):
-    for j in range(cells):
-        for k in range(cells):
-            for b in base:
-                s = utils.sphere(tuple((np.array([i, j, k]) + b) * a0), R, material=mat)
-                s.state.ori = q
-                s.state.vel = (0.01, -0.02, 0.015)
-                O.bodies.append(s)
+for i in ys.fcc_lattice(cells, a0, R, mat, orientation=q):
+    O.bodies[i].state.vel = (0.01, -0.02, 0.015)
 O.engines = ys.engines(detection=1.001)
 O.dt = 1e-12
 nb = ys.bond_now()

@@ -83,16 +83,7 @@ class RVE:
 
     def stress(self):
         """Cauchy stress (tension positive) from bond forces and the many-body term."""
-        V = O.cell.volume
-        h = O.cell.hSize
-        S = np.zeros((3, 3))
-        for i in O.interactions:
-            if not i.isReal or not i.phys.bonded:
-                continue
-            f = i.phys.normalForce + i.phys.shearForce  # on body 2
-            l = O.bodies[i.id2].state.pos + h * Vector3(*i.cellDist) - O.bodies[i.id1].state.pos
-            S -= np.outer([f[0], f[1], f[2]], [l[0], l[1], l[2]])
-        S = 0.5 * (S + S.T) / V
+        S = ys.bond_stress()
         if self.vol is not None:
             S += _np3(self.vol.stress)
         return S

@@ -3,7 +3,8 @@
 The standard engine list is the one a user would write by hand; it always carries the
 AnisoBondGuard, so bond errors and unstable time steps raise instead of running silently.
 """
-from yade import (O, ForceResetter, InsertionSortCollider, Bo1_Sphere_Aabb, InteractionLoop,
+import numpy as np
+from yade import (O, Vector3, utils, ForceResetter, InsertionSortCollider, Bo1_Sphere_Aabb, InteractionLoop,
                   Ig2_Sphere_Sphere_ScGeom6D, NewtonIntegrator, CubicCrystalMat,
                   Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys,
                   Law2_ScGeom6D_AnisoBondPhys_AnisoBond, AnisoBondGuard)
@@ -78,3 +79,33 @@ def set_critical_dt(fraction=1.0):
     """O.dt = fraction * critical time step of the bonded system (from the guard's bound)."""
     O.dt = fraction * guard().computeCriticalDt()
     return O.dt
+
+
+def bond_stress():
+    """Cauchy stress (tension positive) of the bonds in a periodic cell:
+    sigma = -(1/V) sum sym(f_2 (x) l_12), f_2 the bond force on body 2, l_12 = x_2 + shift - x_1."""
+    h = O.cell.hSize
+    S = np.zeros((3, 3))
+    for i in O.interactions:
+        if not i.isReal or not i.phys.bonded:
+            continue
+        f = i.phys.normalForce + i.phys.shearForce
+        l = O.bodies[i.id2].state.pos + h * Vector3(*i.cellDist) - O.bodies[i.id1].state.pos
+        S -= np.outer([f[0], f[1], f[2]], [l[0], l[1], l[2]])
+    return 0.5 * (S + S.T) / O.cell.volume
+
+
+def fcc_lattice(cells, a0, radius, material, orientation=None):
+    """Spheres on an FCC lattice of cells^3 unit cells (offset by a0/4), as LIGGGHTS'
+    `lattice fcc a0 origin 0.25 0.25 0.25` + `create_atoms` lays them out; returns ids."""
+    base = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]]) + 0.25
+    ids = []
+    for i in range(cells):
+        for j in range(cells):
+            for k in range(cells):
+                for b in base:
+                    s = utils.sphere(tuple((np.array([i, j, k]) + b) * a0), radius, material=material)
+                    if orientation is not None:
+                        s.state.ori = orientation
+                    ids.append(O.bodies.append(s))
+    return ids

@@ -6,7 +6,7 @@ import os
 
 import numpy as np
 from common import write
-from yade import O, utils, Vector3, Matrix3
+from yade import O, Vector3, Matrix3
 
 from crystal_dem import yadescene as ys
 
@@ -18,12 +18,7 @@ L = cells * a0
 O.periodic = True
 O.cell.setBox(L, L, L)
 mat = O.materials.append(ys.material(221e9, 145e9, 102e9))
-base = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]]) + 0.25
-for i in range(cells):
-    for j in range(cells):
-        for k in range(cells):
-            for b in base:
-                O.bodies.append(utils.sphere(tuple((np.array([i, j, k]) + b) * a0), R, material=mat))
+ys.fcc_lattice(cells, a0, R, mat)
 O.engines = ys.engines(detection=1.001)
 O.dt = 1e-12
 nb = ys.bond_now()
@@ -33,12 +28,5 @@ for b in O.bodies:
     p = b.state.pos
     b.state.pos = Vector3(*(F @ np.array([p[0], p[1], p[2]])))
 O.step()
-S = np.zeros((3, 3))
-h = O.cell.hSize
-for i in O.interactions:
-    if i.isReal and i.phys.bonded:
-        f = i.phys.normalForce + i.phys.shearForce
-        l = O.bodies[i.id2].state.pos + h * Vector3(*i.cellDist) - O.bodies[i.id1].state.pos
-        S -= np.outer([f[0], f[1], f[2]], [l[0], l[1], l[2]])
-S /= O.cell.volume
+S = ys.bond_stress()
 write(dict(bonds=nb, secant_xx=S[0, 0] / eps, secant_yy=S[1, 1] / eps, sxy=S[0, 1]))
