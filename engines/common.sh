@@ -37,8 +37,9 @@ apt_install() {
   [ ${#missing[@]} -eq 0 ] && return 0
   apt_update_once
   log "apt-get install ${missing[*]}"
+  # dpkg is chatty even with -qq: keep its output in a log, show the tail on failure
   as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" \
-    || die "could not install: ${missing[*]}"
+    > "$CACHE_ROOT/apt.log" 2>&1 || { tail -20 "$CACHE_ROOT/apt.log" >&2; die "could not install: ${missing[*]} (log: $CACHE_ROOT/apt.log)"; }
 }
 
 # Add a deb-src entry for SUITES, derived from the machine's own Debian entry
