@@ -60,6 +60,21 @@ def size_plot(mat="ni_600C"):
     fig.savefig(os.path.join(FIG, f"size_{mat}.png"), dpi=110)
 
 
+def size_plot_emergent(mat="ni_600C"):
+    """Emergent formulation: it cannot reach a nickel target, so the scatter and size effect
+    are shown relative to the mean of the largest RVE."""
+    d = load(f"size_{mat}_emergent.json")
+    if not d:
+        return
+    ns = sorted({r["n"] for r in d})
+    ref = {k: np.mean([r["result"][k] for r in d if r["n"] == ns[-1]]) for k in KEYS + ("zener",)}
+    print(f"emergent size sweep: n, mean deviation from the {ns[-1]}-sphere mean % (C11 C12 C44 Zener), seed std %, wall s")
+    for n in ns:
+        rows = [r for r in d if r["n"] == n]
+        e = np.array([[100 * (r["result"][k] / ref[k] - 1) for k in KEYS + ("zener",)] for r in rows])
+        print(f"  {n:6d}  {np.round(e.mean(0), 2)}  {np.round(e.std(0), 2)}  {np.mean([r['wall_s'] for r in rows]):.1f}")
+
+
 def tol_plot(mat="ni_600C"):
     d = load(f"tol_{mat}.json")
     if not d:
@@ -172,6 +187,7 @@ def map_plot():
 if __name__ == "__main__":
     os.makedirs(FIG, exist_ok=True)
     size_plot()
+    size_plot_emergent()
     tol_plot()
     relax_plot()
     map_plot()

@@ -58,23 +58,27 @@ def cmd_map(a):
     print(f"wrote {os.path.join(RESULTS, f'map_{a.formulation}.json')}")
 
 
+def sweep_params(a):
+    """Contact parameters of a size/tol/relax sweep: --params FILE, else the calibrated file."""
+    path = a.params or os.path.join(ROOT, "calibration", "params", f"{a.material}_imposed.json")
+    p = json.load(open(path))
+    keys = ("C11", "C12", "C44", "lambdaV", "formulation", "aspectN", "aspectS", "bendingFactor", "twistingFactor")
+    return {k: p[k] for k in keys if k in p}
+
+
 def cmd_size(a):
-    params = os.path.join(ROOT, "calibration", "params", f"{a.material}_imposed.json")
-    p = json.load(open(params))
-    p = {k: p[k] for k in ("C11", "C12", "C44", "lambdaV", "formulation")}
+    p = sweep_params(a)
     jobs = [dict(params=p, n=n, seed=s, tol=a.tol, material=a.material,
                  out=os.path.join(RESULTS, "size", f"{a.material}_n{n}_s{s}_{key([p, a.tol])}.json"))
             for n in [int(x) for x in a.sizes.split(",")] for s in [int(x) for x in a.seeds.split(",")]]
     res = execute(jobs, a.workers, a.dask)
     json.dump([dict(n=r["n"], seed=r["seed"], result=r["result"], target=r["target"], wall_s=r.get("run_s", r["wall_s"]),
                     setup_s=r["setup_s"], steps=r["steps"]) for r in res],
-              open(os.path.join(RESULTS, f"size_{a.material}.json"), "w"), indent=1)
+              open(os.path.join(RESULTS, f"size_{a.material}{a.tag}.json"), "w"), indent=1)
 
 
 def cmd_tol(a):
-    params = os.path.join(ROOT, "calibration", "params", f"{a.material}_imposed.json")
-    p = json.load(open(params))
-    p = {k: p[k] for k in ("C11", "C12", "C44", "lambdaV", "formulation")}
+    p = sweep_params(a)
     jobs = [dict(params=p, n=a.n, seed=1, tol=t, material=a.material,
                  out=os.path.join(RESULTS, "tol", f"{a.material}_n{a.n}_t{t}_{key(p)}.json"))
             for t in [float(x) for x in a.tols.split(",")]]
@@ -85,9 +89,7 @@ def cmd_tol(a):
 
 
 def cmd_relax(a):
-    params = os.path.join(ROOT, "calibration", "params", f"{a.material}_imposed.json")
-    p = json.load(open(params))
-    p = {k: p[k] for k in ("C11", "C12", "C44", "lambdaV", "formulation")}
+    p = sweep_params(a)
     jobs = [dict(params=p, n=a.n, seed=1, tol=1e-4, material=a.material, relax_steps=k,
                  out=os.path.join(RESULTS, "relax", f"{a.material}_n{a.n}_r{k}_{key(p)}.json"))
             for k in [int(x) for x in a.relax.split(",")]]
@@ -109,6 +111,8 @@ def main():
     ap.add_argument("--seeds", default="1,2,3")
     ap.add_argument("--tols", default="1e-1,1e-2,1e-3,1e-4,1e-5")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--params", help="parameter JSON for size/tol/relax (default: the calibrated imposed file)")
+    ap.add_argument("--tag", default="", help="suffix of the summary file (e.g. _emergent)")
     ap.add_argument("--dask", help="address of a Dask scheduler; default: local process pool")
     a = ap.parse_args()
     os.makedirs(RESULTS, exist_ok=True)
