@@ -157,7 +157,7 @@ inline Vec3 rotationIncrement(const Quat& D, const Vec3& v)
 // the relative displacement/rotation and the energy.
 // Flattened: engines compile at -O2 (LIGGGHTS' default), where GCC otherwise leaves the
 // small Eigen products and helpers as calls (measured: 30 % of the pair time in LIGGGHTS).
-#if defined(__GNUC__)
+#if defined(__GNUC__) && !defined(CRYSTAL_BOND_NO_FLATTEN)
 #define CRYSTAL_BOND_FLATTEN __attribute__((flatten))
 #else
 #define CRYSTAL_BOND_FLATTEN
