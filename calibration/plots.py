@@ -75,6 +75,19 @@ def size_plot_emergent(mat="ni_600C"):
         print(f"  {n:6d}  {np.round(e.mean(0), 2)}  {np.round(e.std(0), 2)}  {np.mean([r['wall_s'] for r in rows]):.1f}")
 
 
+def _error_and_time(a1, a2, x, walls, xlabel, ylabel):
+    """Shared layout of the (error, wall time) figure pairs against a log-scaled setting."""
+    a1.set_xscale("log")
+    a1.set_yscale("log")
+    a1.set_xlabel(xlabel)
+    a1.set_ylabel(ylabel)
+    a1.legend(fontsize=8)
+    a2.plot(x, walls, "ko-")
+    a2.set_xscale("log")
+    a2.set_xlabel(xlabel)
+    a2.set_ylabel("wall time, 6 strains [s]")
+
+
 def tol_plot(mat="ni_600C"):
     d = load(f"tol_{mat}.json")
     if not d:
@@ -88,15 +101,7 @@ def tol_plot(mat="ni_600C"):
         a1.plot(t, [abs(100 * (r["result"][k] / ref[k] - 1)) + 1e-6 for r in d], "o-", color=c, label=k)
     for r in d:
         print(f"  {r['tol']:8.0e}  {np.round([100 * (r['result'][k] / ref[k] - 1) for k in KEYS], 3)}  {r['steps']}  {r['wall_s']:.1f}")
-    a1.set_xscale("log")
-    a1.set_yscale("log")
-    a1.set_xlabel("relaxation tolerance")
-    a1.set_ylabel("|deviation from tightest| [%]")
-    a1.legend(fontsize=8)
-    a2.plot(t, [r["wall_s"] for r in d], "ko-")
-    a2.set_xscale("log")
-    a2.set_xlabel("relaxation tolerance")
-    a2.set_ylabel("wall time [s]")
+    _error_and_time(a1, a2, t, [r["wall_s"] for r in d], "relaxation tolerance", "|deviation from tightest| [%]")
     fig.tight_layout()
     fig.savefig(os.path.join(FIG, f"tol_{mat}.png"), dpi=110)
 
@@ -115,15 +120,7 @@ def relax_plot(mat="ni_600C"):
         print(f"  {r['relax_steps']:6d}  {np.round([100 * (r['result'][k] / r['target'][k] - 1) for k in KEYS], 2)}  {r['wall_s']:.1f}")
     a1.axhline(2, color="0.5", ls="--", lw=0.8)
     a1.axhline(1, color="0.5", ls=":", lw=0.8)
-    a1.set_xscale("log")
-    a1.set_yscale("log")
-    a1.set_xlabel("relaxation steps per strain (1 = affine)")
-    a1.set_ylabel("|error vs target| [%]")
-    a1.legend(fontsize=8)
-    a2.plot(x, [r["wall_s"] for r in d], "ko-")
-    a2.set_xscale("log")
-    a2.set_xlabel("relaxation steps per strain (1 = affine)")
-    a2.set_ylabel("wall time, 6 strains [s]")
+    _error_and_time(a1, a2, x, [r["wall_s"] for r in d], "relaxation steps per strain (1 = affine)", "|error vs target| [%]")
     fig.suptitle(f"{mat}, 1000 spheres: error against relaxation budget")
     fig.tight_layout()
     fig.savefig(os.path.join(FIG, f"relax_{mat}.png"), dpi=110)

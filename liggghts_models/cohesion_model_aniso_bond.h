@@ -148,13 +148,18 @@ public:
 			fixOri_->do_forward_comm();
 			rows_.assign(2 * static_cast<size_t>(atom->nlocal), 0.0);
 		}
-		if (checkTimestep_ && update->dt > criticalDt_) {
-			char msg[300];
-			snprintf(msg, sizeof(msg), "cohesion model aniso_bond: time step %g exceeds the critical time step %g of the bonded "
-			         "system (Gershgorin bound of crystal_bond::accumulateFrequencyBound); reduce 'timestep' or set check_timestep no",
-			         update->dt, criticalDt_);
-			error->all(FLERR, msg);
-		}
+		checkTimestep();
+	}
+
+	// refuse a time step above the bound computed when the bonds formed (collective: all ranks)
+	void checkTimestep()
+	{
+		if (!checkTimestep_ || update->dt <= criticalDt_) return;
+		char msg[300];
+		snprintf(msg, sizeof(msg), "cohesion model aniso_bond: time step %g exceeds the critical time step %g of the bonded "
+		         "system (Gershgorin bound of crystal_bond::accumulateFrequencyBound); reduce 'timestep' or set check_timestep no",
+		         update->dt, criticalDt_);
+		error->all(FLERR, msg);
 	}
 
 	void endPass(SurfacesIntersectData&, ForceData&, ForceData&)
@@ -176,13 +181,7 @@ public:
 			if (screen) fputs(msg, screen);
 			if (logfile) fputs(msg, logfile);
 		}
-		if (checkTimestep_ && update->dt > criticalDt_) {
-			char msg[300];
-			snprintf(msg, sizeof(msg), "cohesion model aniso_bond: time step %g exceeds the critical time step %g of the bonded "
-			         "system (Gershgorin bound of crystal_bond::accumulateFrequencyBound); reduce 'timestep' or set check_timestep no",
-			         update->dt, criticalDt_);
-			error->all(FLERR, msg);
-		}
+		checkTimestep();
 	}
 
 	void endSurfacesIntersect(SurfacesIntersectData&, ForceData&, ForceData&) {}
