@@ -37,7 +37,7 @@ print(f"calibrating {args.material} target {np.round(target / 1e9, 1)} GPa on {a
 for it in range(args.iters):
     if rho is None:  # rho = sum A L / V is a packing property: measure it on the first seed
         probe = rve.RVE(dict(C11=1e11, C12=0.0, C44=1e11), n=args.n, seed=seeds[0], log=lambda *a: None)
-        rho = float(sum(i.phys.area * i.phys.length0 for i in rve.ys.bonds()) / rve.O.cell.volume)
+        rho = rve.ys.bond_density()
     cs, lam = calibrate.solve_imposed(target, rho, corr)
     params = dict(C11=float(cs[0]), C12=float(cs[1]), C44=float(cs[2]), lambdaV=float(lam), formulation="imposed")
     res = []

@@ -78,7 +78,7 @@ out = dict(material=args.material, formulation=args.formulation, n=r.n, bonds=r.
            result={k: res[k] for k in ("C11", "C12", "C44", "zener", "noncubic")},
            affine={k: aff[k] for k in ("C11", "C12", "C44", "zener", "noncubic")},
            errors=errors, C6x6_crystal=res["C6x6_crystal"], C6x6_global=C.tolist(),
-           rho=float(sum(i.phys.area * i.phys.length0 for i in rve.ys.bonds()) / rve.O.cell.volume),
+           rho=rve.ys.bond_density(),
            steps=steps, wall_s=wall, setup_s=t_setup, packing_s=r.t_packing,
            run_s=wall - r.t_packing)
 os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)

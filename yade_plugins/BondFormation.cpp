@@ -52,7 +52,7 @@ namespace {
 	}
 } // namespace
 
-void CubicCrystalMat::postLoad(CubicCrystalMat&) { core = toCore(*this); }
+void CubicCrystalMat::postLoad(CubicCrystalMat&) { toCore(*this); }
 
 void Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys::go(
         const shared_ptr<Material>& m1, const shared_ptr<Material>& m2, const shared_ptr<Interaction>& I)

@@ -7,17 +7,26 @@ namespace yade {
 
 YADE_PLUGIN((Law2_ScGeom6D_AnisoBondPhys_AnisoBond));
 
+namespace {
+	// The core's response of one formed bond, from the current state of its two bodies
+	// (body 2 shifted by the periodic cell when the bond crosses it).
+	void respond(Scene* scene, const Interaction& I, const AnisoBondPhys& phys, crystal_bond::BondResponse& r)
+	{
+		const State* s1 = Body::byId(I.getId1(), scene)->state.get();
+		const State* s2 = Body::byId(I.getId2(), scene)->state.get();
+		Vector3r     x2 = s2->pos;
+		if (scene->isPeriodic) x2 += scene->cell->intrShiftPos(I.cellDist);
+		crystal_bond::evaluate(phys, s1->pos, x2, s1->ori * phys.invOriA0, s2->ori * phys.invOriB0, r);
+	}
+} // namespace
+
 bool Law2_ScGeom6D_AnisoBondPhys_AnisoBond::go(shared_ptr<IGeom>& ig, shared_ptr<IPhys>& ip, Interaction* I)
 {
 	auto* phys = static_cast<AnisoBondPhys*>(ip.get());
 	if (!phys->bonded) return static_cast<ScGeom*>(ig.get())->penetrationDepth > 0; // no force; drop when apart
-	const Body::id_t id1 = I->getId1(), id2 = I->getId2();
-	const State*     s1  = Body::byId(id1, scene)->state.get();
-	const State*     s2  = Body::byId(id2, scene)->state.get();
-	Vector3r         x2  = s2->pos;
-	if (scene->isPeriodic) x2 += scene->cell->intrShiftPos(I->cellDist);
+	const Body::id_t           id1 = I->getId1(), id2 = I->getId2();
 	crystal_bond::BondResponse r;
-	crystal_bond::evaluate(*phys, s1->pos, x2, s1->ori * phys->invOriA0, s2->ori * phys->invOriB0, r);
+	respond(scene, *I, *phys, r);
 	phys->normalForce = r.normalForce;
 	phys->shearForce  = r.shearForce;
 	phys->moment      = r.moment;
@@ -32,16 +41,11 @@ Real Law2_ScGeom6D_AnisoBondPhys_AnisoBond::elasticEnergy()
 {
 	Real E = 0;
 	for (const auto& I : *scene->interactions) {
-		if (!I->isReal()) continue;
-		const auto* phys = dynamic_cast<const AnisoBondPhys*>(I->phys.get());
-		if (!phys || !phys->bonded) continue;
-		const State* s1 = Body::byId(I->getId1(), scene)->state.get();
-		const State* s2 = Body::byId(I->getId2(), scene)->state.get();
-		Vector3r     x2 = s2->pos;
-		if (scene->isPeriodic) x2 += scene->cell->intrShiftPos(I->cellDist);
-		crystal_bond::BondResponse r;
-		crystal_bond::evaluate(*phys, s1->pos, x2, s1->ori * phys->invOriA0, s2->ori * phys->invOriB0, r);
-		E += r.energy;
+		if (const auto* phys = formedBond(I)) {
+			crystal_bond::BondResponse r;
+			respond(scene, *I, *phys, r);
+			E += r.energy;
+		}
 	}
 	return E;
 }

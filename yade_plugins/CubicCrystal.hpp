@@ -23,8 +23,7 @@ namespace yade {
 
 class CubicCrystalMat : public Material {
 public:
-	crystal_bond::BondMaterial core; // validated copy used by the Ip2 functor
-	void                       postLoad(CubicCrystalMat&);
+	void postLoad(CubicCrystalMat&); // validates, so bad constants fail at construction
 	virtual ~CubicCrystalMat() {};
 	// clang-format off
 	YADE_CLASS_BASE_DOC_ATTRS_CTOR(CubicCrystalMat,Material,"Cubic single-crystal material for bonded spheres. Each sphere is a meso-scale domain of one crystal whose orientation (crystal -> global) is the body's :yref:`State.ori` at the moment a bond forms. The constants are *contact-level* constants $C^*$ (they are not the assembly's constants; see calibration/). Bonds are formed by :yref:`Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys` and act through :yref:`Law2_ScGeom6D_AnisoBondPhys_AnisoBond`. Invalid constants (not finite, or violating C44>0, C11-C12>0, C11+2C12>0) raise ValueError at construction.",
@@ -68,6 +67,14 @@ public:
 	REGISTER_CLASS_INDEX(AnisoBondPhys, NormShearPhys);
 };
 REGISTER_SERIALIZABLE(AnisoBondPhys);
+
+// The formed bond of an interaction, or nullptr (not real, not ours, or not bonded yet).
+inline const AnisoBondPhys* formedBond(const shared_ptr<Interaction>& I)
+{
+	if (!I->isReal()) return nullptr;
+	const auto* phys = dynamic_cast<const AnisoBondPhys*>(I->phys.get());
+	return (phys && phys->bonded) ? phys : nullptr;
+}
 
 class Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys : public IPhysFunctor {
 	long bondNowIter = -1;

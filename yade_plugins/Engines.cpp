@@ -20,9 +20,8 @@ void AnisoBondVolumetric::build()
 	std::vector<std::vector<Neighbour>>          nb(n);
 	std::vector<std::vector<crystal_bond::Vec3>> l0(n);
 	for (const auto& I : *scene->interactions) {
-		if (!I->isReal()) continue;
-		const auto* phys = dynamic_cast<const AnisoBondPhys*>(I->phys.get());
-		if (!phys || !phys->bonded) continue;
+		const AnisoBondPhys* phys = formedBond(I);
+		if (!phys) continue;
 		const auto         a = I->getId1(), b = I->getId2();
 		const Vector3r     l = phys->armA - phys->armB; // x_b - x_a at formation
 		nb[a].push_back({ b, I->cellDist });
@@ -121,9 +120,8 @@ Real AnisoBondGuard::computeCriticalDt()
 	}
 	long count = 0;
 	for (const auto& I : *scene->interactions) {
-		if (!I->isReal()) continue;
-		const auto* phys = dynamic_cast<const AnisoBondPhys*>(I->phys.get());
-		if (!phys || !phys->bonded) continue;
+		const AnisoBondPhys* phys = formedBond(I);
+		if (!phys) continue;
 		const auto a = I->getId1(), b = I->getId2();
 		crystal_bond::accumulateFrequencyBound(*phys, ism[a], isI[a], ism[b], isI[b], &rows[2 * a], &rows[2 * b]);
 		++count;

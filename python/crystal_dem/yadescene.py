@@ -9,9 +9,6 @@ from yade import (O, Vector3, utils, ForceResetter, InsertionSortCollider, Bo1_S
                   Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys,
                   Law2_ScGeom6D_AnisoBondPhys_AnisoBond, AnisoBondGuard)
 
-GPA = 1e9
-
-
 def material(C11, C12, C44, formulation="imposed", density=8400.0, **kw):
     """CubicCrystalMat from constants in Pa (contact-level)."""
     return CubicCrystalMat(C11=C11, C12=C12, C44=C44, formulation=formulation, density=density, **kw)
@@ -68,11 +65,17 @@ def bond_now():
     ip2().bondNow = True
     O.step()
     O.dt = dt
-    return sum(1 for i in O.interactions if i.isReal and i.phys.bonded)
+    return len(bonds())
 
 
 def bonds():
     return [i for i in O.interactions if i.isReal and i.phys.bonded]
+
+
+def bond_density():
+    """rho = sum A_b L_b / V of the current bonds (the packing factor of the affine predictor,
+    crystal_dem.calibrate)."""
+    return float(sum(i.phys.area * i.phys.length0 for i in bonds()) / O.cell.volume)
 
 
 def set_critical_dt(fraction=1.0):
@@ -86,9 +89,7 @@ def bond_stress():
     sigma = -(1/V) sum sym(f_2 (x) l_12), f_2 the bond force on body 2, l_12 = x_2 + shift - x_1."""
     h = O.cell.hSize
     S = np.zeros((3, 3))
-    for i in O.interactions:
-        if not i.isReal or not i.phys.bonded:
-            continue
+    for i in bonds():
         f = i.phys.normalForce + i.phys.shearForce
         l = O.bodies[i.id2].state.pos + h * Vector3(*i.cellDist) - O.bodies[i.id1].state.pos
         S -= np.outer([f[0], f[1], f[2]], [l[0], l[1], l[2]])

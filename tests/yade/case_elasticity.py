@@ -16,7 +16,7 @@ out = {}
 def constants(params, tol=1e-4, seed=1, orientation=(1, 0, 0, 0), amp=1e-5, n=N):
     r = rve.RVE(params, n=n, seed=seed, orientation=orientation, log=quiet)
     C, Ca, _ = r.stiffness(amp=amp, tol=tol, progress=False)
-    rho = float(sum(i.phys.area * i.phys.length0 for i in rve.ys.bonds()) / rve.O.cell.volume)
+    rho = rve.ys.bond_density()
     return r, C, Ca, r.crystal_constants(C), r.crystal_constants(Ca), rho
 
 
