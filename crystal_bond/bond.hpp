@@ -44,6 +44,17 @@ struct BondGeometryOptions {
 	double radiusFactor = 1.0; // bond radius = radiusFactor * harmonic mean of the radii
 };
 
+// A non-positive radius factor would be squared away (negative) or give a bond without
+// stiffness (zero): refuse it.
+inline void validate(const BondGeometryOptions& o, const std::string& who = "bond geometry")
+{
+	if (!(o.radiusFactor > 0) || !std::isfinite(o.radiusFactor)) {
+		std::ostringstream msg;
+		msg << who << ": radiusFactor must be finite and > 0 (got " << o.radiusFactor << ")";
+		throw std::invalid_argument(msg.str());
+	}
+}
+
 // Throws when an orientation cannot be used (NaN, zero quaternion).
 inline Quat checkedOrientation(const Quat& q, const char* who)
 {
@@ -69,7 +80,8 @@ Bond formBond(
 {
 	const Quat Qa = checkedOrientation(Qa_, "formBond(particle a)");
 	const Quat Qb = checkedOrientation(Qb_, "formBond(particle b)");
-	if (!(ra > 0) || !(rb > 0)) throw std::invalid_argument("formBond: radii must be > 0");
+	if (!(ra > 0) || !(rb > 0) || !std::isfinite(ra) || !std::isfinite(rb)) throw std::invalid_argument("formBond: radii must be finite and > 0");
+	validate(opt, "formBond");
 	const Vec3   l = xb - xa;
 	const double L = l.norm();
 	if (!(L > 0) || !std::isfinite(L)) throw std::invalid_argument("formBond: coincident or non-finite particle positions");
@@ -79,7 +91,7 @@ Bond formBond(
 
 	const Mat3 Ta = globalModulusTensor(matA, Qa.toRotationMatrix(), n);
 	const Mat3 Tb = globalModulusTensor(matB, Qb.toRotationMatrix(), n);
-	const Mat3 T  = seriesCombination(Ta, Tb);
+	const Mat3 T  = seriesCombination(Ta, Tb, ra / (ra + rb)); // each grain owns its part of the bond
 	const double lmin = minEigenvalue(T);
 	if (!(lmin > 0)) {
 		std::ostringstream msg;
@@ -205,6 +217,23 @@ template <class Bond>
 void evaluateForces(const Bond& b, const Vec3& xa, const Vec3& xb, const Quat& Da, const Quat& Db, BondResponse& out)
 {
 	evaluateImpl<false>(b, xa, xb, Da, Db, out);
+}
+
+// 1/sqrt(m) and 1/sqrt(I) of one particle for the frequency bound below. A particle that
+// does not move (fixed by the engine) contributes 0. A moving particle needs m > 0 and
+// I > 0: treating a zero or negative mass as "fixed" would make the bound silently wrong.
+inline void inverseRootInertia(bool moves, double m, double I, double& ism, double& isI, const std::string& who)
+{
+	ism = isI = 0;
+	if (!moves) return;
+	if (!(m > 0) || !std::isfinite(m) || !(I > 0) || !std::isfinite(I)) {
+		std::ostringstream msg;
+		msg << who << ": a moving bonded particle needs a finite mass > 0 and moment of inertia > 0 (mass " << m << " kg, inertia " << I
+		    << " kg m^2); check the material density and the particle radius, or fix the particle";
+		throw std::invalid_argument(msg.str());
+	}
+	ism = 1.0 / std::sqrt(m);
+	isI = 1.0 / std::sqrt(I);
 }
 
 // Upper bound on the largest squared eigenfrequency contributed by one bond, accumulated

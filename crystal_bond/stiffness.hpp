@@ -14,7 +14,7 @@
 //                 kn = C11* max_j r(m; d_j, a_n),   ks = C44* max_i r(m; e_i, a_s)
 //             With a_n = a_s = 1 this is an isotropic normal/shear spring pair (C11*, C44*);
 //             C12* plays no role in this formulation (its anisotropy only comes from the
-//             collection of bonds). See shared/docs/physics.md sections 2-3.
+//             collection of bonds). Derivation: docs/theory.md.
 #pragma once
 
 #include "cubic.hpp"
@@ -94,15 +94,20 @@ inline Mat3 globalModulusTensor(const BondMaterial& mat, const Mat3& Q, const Ve
 	return Q * crystalModulusTensor(mat, Q.transpose() * n) * Q.transpose();
 }
 
-// Grain-boundary combination: each particle owns half of the bond (length L/2), so the
-// bond is two half-bars in series, each of stiffness 2 K_side:
-//     K = ((2 Ka)^-1 + (2 Kb)^-1)^-1 = 2 (Ka^-1 + Kb^-1)^-1.
-// Symmetric in a and b, positive definite when both are, and K = Ka when Ka = Kb.
-inline Mat3 seriesCombination(const Mat3& Ka, const Mat3& Kb)
+// Grain-boundary combination. The contact point sits at ra/(ra+rb) of the branch, so
+// particle a owns the length fa L of the bond (fa = ra/(ra+rb)) and particle b the rest:
+// the bond is two bars of the same section in series, bar a of stiffness (A/(fa L)) Ta and
+// bar b of stiffness (A/(fb L)) Tb. Compliances add:
+//     K = (A/L) [ fa Ta^-1 + fb Tb^-1 ]^-1,   fb = 1 - fa,
+// i.e. the modulus tensor of the bond is T = [ fa Ta^-1 + fb Tb^-1 ]^-1 (returned here).
+// Equal radii (fa = 1/2) give T = 2 (Ta^-1 + Tb^-1)^-1. T is symmetric, positive definite
+// when both sides are, and T = Ta when Ta = Tb whatever fa (one crystal, one bar).
+inline Mat3 seriesCombination(const Mat3& Ta, const Mat3& Tb, double fa = 0.5)
 {
-	if ((Ka - Kb).norm() <= 1e-14 * Ka.norm()) return Ka;
-	const Mat3 K = 2.0 * (Ka.inverse() + Kb.inverse()).inverse();
-	return 0.5 * (K + K.transpose()); // remove round-off asymmetry
+	if (!(fa > 0 && fa < 1)) throw std::invalid_argument("seriesCombination: length fraction fa must be in (0, 1)");
+	if ((Ta - Tb).norm() <= 1e-14 * Ta.norm()) return Ta;
+	const Mat3 T = (fa * Ta.inverse() + (1.0 - fa) * Tb.inverse()).inverse();
+	return 0.5 * (T + T.transpose()); // remove round-off asymmetry
 }
 
 } // namespace crystal_bond

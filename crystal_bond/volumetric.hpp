@@ -1,7 +1,7 @@
 // crystal_bond/volumetric.hpp -- many-body volumetric term per particle.
 //
 // Why: pairwise bonds under affine strain can never give a positive Cauchy pressure
-// (C12 > C44), which nickel has (shared/docs/physics.md section 4). In metals the positive
+// (C12 > C44), which nickel has (docs/theory.md, 'What pairwise bonds cannot do'). In metals the positive
 // Cauchy pressure comes from the many-body, volume-dependent part of the cohesive energy
 // (the embedding term of EAM potentials). This is its DEM analogue: each particle i gets
 //     E_i = 1/2 lambda_v V_i (ln J_i)^2,
@@ -18,6 +18,17 @@
 #include <vector>
 
 namespace crystal_bond {
+
+// lambda_v < 0 would make the term destabilising (and lower the Gershgorin rows of the
+// time-step bound, which would then be unsafe); V_i <= 0 has no meaning.
+inline void validateVolumetric(double lambdaV, double volumeFactor, const std::string& who = "volumetric term")
+{
+	std::ostringstream msg;
+	if (!(lambdaV >= 0) || !std::isfinite(lambdaV)) msg << who << ": lambdaV must be finite and >= 0 (got " << lambdaV << " Pa)";
+	else if (!(volumeFactor > 0) || !std::isfinite(volumeFactor)) msg << who << ": volumeFactor must be finite and > 0 (got " << volumeFactor << ")";
+	else return;
+	throw std::invalid_argument(msg.str());
+}
 
 // Precompute g_j = A^-1 l0_j for a particle's reference bond vectors. Returns false when
 // the neighbours do not span 3D (fewer than 3 non-coplanar bonds): no volumetric term then.

@@ -1,6 +1,7 @@
 // Unit tests of the engine-neutral bond core (no engine needed).
 // Each test compares against an analytical value, a symmetry or a conservation law.
 #include <crystal_bond/bond.hpp>
+#include <crystal_bond/volumetric.hpp>
 
 #include <gtest/gtest.h>
 #include <random>
@@ -140,20 +141,97 @@ TEST(Emergent, NormalStiffestAlong111WhenAspectAboveOne)
 	EXPECT_GT(ks100, ks111);
 }
 
-TEST(GrainBoundary, SeriesCombinationIsSymmetricAndReducesToSingleCrystal)
+// Independent reference for a grain-boundary bond: two bars in series, bar a (length fa L,
+// stiffness Ka = A Ta / (fa L)) from particle a to an internal node m, bar b from m to b.
+// Pull b by u with a fixed: the node moves by um with Ka um = Kb (u - um) (equilibrium of the
+// node), and the force is Ka um. The bond stiffness is the map u -> Ka um.
+static Mat3 twoBarsInSeries(const Mat3& Ta, const Mat3& Tb, double fa, double A, double L)
+{
+	const Mat3 Ka = A / (fa * L) * Ta, Kb = A / ((1 - fa) * L) * Tb;
+	Mat3       K;
+	for (int k = 0; k < 3; ++k) {
+		const Vec3 u  = Vec3::Unit(k);
+		const Vec3 um = (Ka + Kb).ldlt().solve(Kb * u);
+		K.col(k)      = Ka * um;
+	}
+	return K;
+}
+
+TEST(GrainBoundary, SeriesRuleEqualsTwoBarsWithLengthsInProportionToTheRadii)
 {
 	std::mt19937 g(4);
 	BondMaterial mat = material(Formulation::Imposed);
-	Vec3         n   = randomUnit(g);
-	Mat3         Ka  = globalModulusTensor(mat, randomRotation(g).toRotationMatrix(), n);
-	Mat3         Kb  = globalModulusTensor(mat, randomRotation(g).toRotationMatrix(), n);
-	EXPECT_LT(relErr(seriesCombination(Ka, Kb), seriesCombination(Kb, Ka)), 1e-13);
-	EXPECT_LT(relErr(seriesCombination(Ka, Ka), Ka), 1e-14);
-	EXPECT_GT(minEigenvalue(seriesCombination(Ka, Kb)), 0);
-	// Series springs are softer than the stiffer side along any direction... and the
-	// normal stiffness lies between the two sides' harmonic mean bounds.
-	double kna = n.dot(Ka * n), knb = n.dot(Kb * n), kn = n.dot(seriesCombination(Ka, Kb) * n);
-	EXPECT_LE(kn, std::max(kna, knb) * (1 + 1e-12));
+	for (int t = 0; t < 20; ++t) {
+		const Vec3   n  = randomUnit(g);
+		const Quat   Qa = randomRotation(g), Qb = randomRotation(g);
+		const double ra = 1e-3, rb = (t % 2 ? 0.4e-3 : 2.5e-3); // unequal radii
+		const Vec3   xa(0.1, 0.2, -0.3), xb = xa + (ra + rb) * n;
+		const BondState bs = formBond(mat, mat, xa, xb, ra, rb, Qa, Qb);
+		const Mat3      Ta = globalModulusTensor(mat, Qa.toRotationMatrix(), n);
+		const Mat3      Tb = globalModulusTensor(mat, Qb.toRotationMatrix(), n);
+		const Mat3      Kref = twoBarsInSeries(Ta, Tb, ra / (ra + rb), bs.area, ra + rb);
+		// both sides computed to round-off: measured < 1e-15
+		EXPECT_LT(relErr(bs.stiffness, Kref), 1e-13) << "trial " << t;
+		// exchanging the particles (and so the fractions) gives the same bond
+		const BondState sw = formBond(mat, mat, xb, xa, rb, ra, Qb, Qa);
+		EXPECT_LT(relErr(sw.stiffness, bs.stiffness), 1e-13);
+		// the old rule (halves of L/2 whatever the radii) is a different tensor here
+		const Mat3 halves = (bs.area / (ra + rb)) * 2.0 * (Ta.inverse() + Tb.inverse()).inverse();
+		EXPECT_GT(relErr(halves, Kref), 1e-3) << "trial " << t;
+	}
+}
+
+TEST(GrainBoundary, SeriesBondLiesBetweenTheCompliantAndStiffLimits)
+{
+	std::mt19937 g(41);
+	BondMaterial mat = material(Formulation::Imposed);
+	for (int t = 0; t < 20; ++t) {
+		const Vec3   n  = randomUnit(g);
+		const Mat3   Ta = globalModulusTensor(mat, randomRotation(g).toRotationMatrix(), n);
+		const Mat3   Tb = globalModulusTensor(mat, randomRotation(g).toRotationMatrix(), n);
+		const double fa = 0.2 + 0.6 * (t / 19.0);
+		ASSERT_GT((Ta - Tb).norm(), 1e-3 * Ta.norm()); // really two different crystals
+		const Mat3 T = seriesCombination(Ta, Tb, fa);
+		EXPECT_LT(relErr(T, T.transpose()), 1e-15);
+		EXPECT_LT(relErr(seriesCombination(Tb, Ta, 1 - fa), T), 1e-13);
+		// Reuss (series) <= Voigt (parallel) in the Loewner order: fa Ta + fb Tb - T is
+		// positive semi-definite, and T is positive definite.
+		EXPECT_GT(minEigenvalue(T), 0);
+		const Mat3 voigt = fa * Ta + (1 - fa) * Tb;
+		EXPECT_GT(minEigenvalue(voigt - T), -1e-12 * voigt.norm());
+		// along any direction, softer than the stiffer side
+		for (int k = 0; k < 5; ++k) {
+			const Vec3 v = randomUnit(g);
+			EXPECT_LE(v.dot(T * v), std::max(v.dot(Ta * v), v.dot(Tb * v)) * (1 + 1e-12));
+		}
+	}
+	// one crystal: the rule returns it whatever the fractions
+	const Mat3 Ta = globalModulusTensor(mat, randomRotation(g).toRotationMatrix(), randomUnit(g));
+	EXPECT_LT(relErr(seriesCombination(Ta, Ta, 0.3), Ta), 1e-15);
+	EXPECT_THROW(seriesCombination(Ta, Ta, 0.0), std::invalid_argument);
+}
+
+TEST(Validation, RadiusFactorVolumetricParametersAndInertia)
+{
+	BondMaterial mat = material(Formulation::Imposed);
+	BondGeometryOptions bad;
+	for (double rf : { 0.0, -1.0, std::nan("") }) {
+		bad.radiusFactor = rf;
+		EXPECT_THROW(formBond(mat, mat, Vec3::Zero(), Vec3(2e-3, 0, 0), 1e-3, 1e-3, Quat::Identity(), Quat::Identity(), bad), std::invalid_argument);
+	}
+	EXPECT_THROW(validateVolumetric(-1.0, 1.0), std::invalid_argument);
+	EXPECT_THROW(validateVolumetric(std::nan(""), 1.0), std::invalid_argument);
+	EXPECT_THROW(validateVolumetric(1e9, 0.0), std::invalid_argument);
+	EXPECT_NO_THROW(validateVolumetric(0.0, 1.3));
+	double ism, isI;
+	EXPECT_THROW(inverseRootInertia(true, 0.0, 1.0, ism, isI, "p"), std::invalid_argument);
+	EXPECT_THROW(inverseRootInertia(true, 1.0, -1.0, ism, isI, "p"), std::invalid_argument);
+	EXPECT_THROW(inverseRootInertia(true, std::nan(""), 1.0, ism, isI, "p"), std::invalid_argument);
+	inverseRootInertia(false, 0.0, 0.0, ism, isI, "fixed");
+	EXPECT_EQ(ism, 0.0);
+	inverseRootInertia(true, 4.0, 0.25, ism, isI, "p");
+	EXPECT_DOUBLE_EQ(ism, 0.5);
+	EXPECT_DOUBLE_EQ(isI, 2.0);
 }
 
 struct Pair {
