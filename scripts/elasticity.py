@@ -17,7 +17,7 @@ from crystal_dem import calibrate, reference, rve
 ROOT = reference.REPO_ROOT
 argv = sys.argv[1:] if sys.argv and sys.argv[0].endswith(".py") else sys.argv
 ap = argparse.ArgumentParser(prog="elasticity.py")
-ap.add_argument("--material", default="ni_600C", help="target entry of shared/data/reference.toml [elastic.*]")
+ap.add_argument("--material", default="ni_600C", help="target: an [elastic.*] entry of data/reference.toml")
 ap.add_argument("--formulation", default="imposed", choices=["imposed", "emergent"])
 ap.add_argument("--n", type=int, default=1000, help="number of spheres (1000: about 0.3 %% seed scatter, see docs/validation.md)")
 ap.add_argument("--seed", type=int, default=1)

@@ -4,7 +4,7 @@ import numpy as np
 
 def test_elasticity_rve(yade):
     r = yade("tests/yade/case_elasticity.py", timeout=1800)
-    # pairwise bonds under affine strain: C12 - C44 <= 0 always (physics.md section 4)
+    # pairwise bonds under affine strain: C12 - C44 <= 0 always (docs/theory.md, "The affine bound on the Cauchy pressure")
     assert all(b < 0 for b in r["affine_bound_C12_minus_C44_over_C11"]), r
     # the many-body term adds lambda_v (times sum V_i / V = 1) to C11 and C12 only
     assert abs(r["vol_dC11"] - 1) < 2e-3 and abs(r["vol_dC12"] - 1) < 2e-3, r

@@ -2,7 +2,8 @@
 elastic_box.in). For a crystal aligned with the lattice every particle is a centre of
 symmetry, so the deformation stays affine and the stress from the pair virial must equal the
 affine modulus of the bond network, C_ijkl = (1/V) sum_bonds L^2 K_ik n_j n_l, with
-K = A/L Gamma(n) (docs/physics.md section 4), computed here independently."""
+K = A/L Gamma(n) (docs/theory.md, "Imposed formulation: the Christoffel tensor" and "The affine
+bound on the Cauchy pressure"), computed here independently."""
 import json
 import os
 import subprocess

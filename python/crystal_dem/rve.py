@@ -1,6 +1,6 @@
 """Elasticity virtual test on a periodic representative volume (runs inside YADE).
 
-Procedure (shared/docs/physics.md section 5):
+Procedure (docs/theory.md, "The elasticity virtual test"):
   1. dense isotropic random packing in a periodic cube (crystal_dem.packing), all spheres of
      one crystal orientation Q, bonded to neighbours closer than (1+gap)(r_i+r_j);
   2. the bonded state is the stress-free reference; for each of the six independent strains
