@@ -14,7 +14,7 @@
 //                 kn = C11* max_j r(m; d_j, a_n),   ks = C44* max_i r(m; e_i, a_s)
 //             With a_n = a_s = 1 this is an isotropic normal/shear spring pair (C11*, C44*);
 //             C12* plays no role in this formulation (its anisotropy only comes from the
-//             collection of bonds). Derivation: docs/theory.md.
+//             collection of bonds). Derivation: docs/theory.md, "One bond is a short bar of the crystal".
 #pragma once
 
 #include "cubic.hpp"
