@@ -1,0 +1,232 @@
+// crystal_bond/slip.hpp -- rate-independent crystallographic slip: the return mapping.
+//
+// The material around a bond is a small piece of crystal with a local stress sigma (from
+// the particles' bond forces, Love-Weber average; see docs/theory.md "Slip"). It may slip
+// on its grain's {111}<110> systems. Schmid's law with isotropic hardening bounds the
+// stress to the Schmid polyhedron
+//     |tau_a| = |P_a : sigma| <= tau_c(Gamma)   for every system a.
+// Given an elastic trial stress (what the stress would be without new slip), the return
+// mapping finds the stress on or inside the polyhedron and the slips delta gamma_a >= 0
+// (with signs) that satisfy
+//     sigma = sigma_trial - C : sum_a delta gamma_a P_a,       (elastic relaxation by slip)
+//     delta gamma_a != 0  only where  |tau_a| = tau_c,         (only critical systems slip)
+//     tau_c = tau_c(Gamma_0 + sum_a |delta gamma_a|)            (implicit hardening)
+// with C the local elastic moduli (Voigt, same frame). These are the optimality conditions
+// of the closest-point projection of sigma_trial onto the polyhedron in the complementary
+// energy norm |x|^2 = x . C^-1 x (the maximum-dissipation principle), so the stress is
+// unique even where the FCC systems are linearly dependent (8 critical systems under <001>
+// tension, of which only 5 are independent). Writing C = L L^T and y = L^-1 sigma turns it
+// into a Euclidean projection onto {y : |a_a . y| <= tau_c}, a_a = L^T p_a, solved by a
+// primal active-set method that starts from the feasible y = 0: exact (to round-off) in a
+// finite number of steps, for any size of the trial step. A projection onto a convex set
+// never increases distances, which is why the scheme is unconditionally stable.
+// Multipliers of the final active set are the slips delta gamma of a linearly independent
+// set of critical systems (one valid choice when the set is degenerate; the stress, the
+// plastic strain and sum |delta gamma| are the same for every choice under isotropic
+// hardening).
+#pragma once
+
+#include "hardening.hpp"
+#include "slip_systems.hpp"
+
+#include <Eigen/Cholesky>
+
+namespace crystal_bond {
+
+// The slip systems a bond resolves on, in the frame of its stress: one grain (12) or the
+// two grains of a grain-boundary bond (24).
+struct SlipSet {
+	static constexpr int kMax = 2 * kFccSystems;
+	int                  n    = 0;
+	std::array<Vec3, kMax> s, m; // unit slip direction, plane normal
+	std::array<Vec6, kMax> p;    // Schmid tensor, engineering Voigt (tau = p . sigma_voigt)
+
+	// add the 12 FCC systems of a grain with orientation Q (crystal -> this frame)
+	void addFcc(const Mat3& Q)
+	{
+		if (n + kFccSystems > kMax) throw std::logic_error("SlipSet: at most two grains");
+		for (const auto& sys : fccSlipSystems()) {
+			s[n] = Q * sys.direction;
+			m[n] = Q * sys.normal;
+			p[n] = schmidVoigt(s[n], m[n]);
+			++n;
+		}
+	}
+};
+
+struct SlipProjection {
+	Vec6                              stress = Vec6::Zero(); // returned stress (Voigt)
+	std::array<double, SlipSet::kMax> dGamma{};              // signed slip increment per system
+	double                            dGammaSum  = 0;        // sum |delta gamma|
+	double                            tauC       = 0;        // strength the stress was returned to
+	int                               active     = 0;        // systems in the final active set
+	int                               iterations = 0;        // active-set steps (all projections)
+	bool                              elastic    = true;     // trial inside the polyhedron
+};
+
+namespace detail {
+	// Euclidean projection of yTr onto {y : |a_j . y| <= t, j < n}, t > 0, as a least
+	// distance problem (Lawson and Hanson, Solving Least Squares Problems, ch. 23): with
+	// z = y - yTr and the 2n one-sided constraints g_i . z >= h_i (g_i = -sign a_j,
+	// h_i = sign a_j . yTr - t), min |z| is solved through the non-negative least squares
+	// problem min |E u - f|, u >= 0, E = [g_1 .. g_2n ; h_1 .. h_2n] (7 x 2n), f = e_7, by
+	// the Lawson-Hanson active-set algorithm, which terminates in a finite number of steps
+	// also when the constraints are linearly dependent (the degenerate vertices of the FCC
+	// Schmid polyhedron). Then r = E u - f, z = -r_1..6 / r_7, and the multipliers of the
+	// constraints, lambda = u / (-r_7), are the slip increments (r = sum lambda_i a_i).
+	inline void projectPolytope(const Vec6& yTr, const std::array<Vec6, SlipSet::kMax>& a, int n, double t, Vec6& y,
+	                            std::array<double, SlipSet::kMax>& lambdaSigned, int& nActive, int& iterations)
+	{
+		constexpr int kM = 2 * SlipSet::kMax;
+		const int     m  = 2 * n;
+		// work in units of the strength, rows normalised: a_j . y <= t  <=>  â_j . (y/t) <= 1/|a_j|
+		Eigen::Matrix<double, 7, kM> E = Eigen::Matrix<double, 7, kM>::Zero(); // columns past 2n stay 0
+		double                       an[SlipSet::kMax];
+		const Vec6                   yt = yTr / t;
+		for (int j = 0; j < n; ++j) {
+			an[j]         = a[j].norm();
+			const Vec6 ah = a[j] / an[j];
+			for (int sg = 0; sg < 2; ++sg) {
+				const double sign = sg ? -1.0 : 1.0; // column 2j: +a_j, 2j+1: -a_j
+				E.block<6, 1>(0, 2 * j + sg) = -sign * ah;
+				E(6, 2 * j + sg)            = sign * ah.dot(yt) - 1.0 / an[j];
+			}
+		}
+		Eigen::Matrix<double, 7, 1> f = Eigen::Matrix<double, 7, 1>::Zero();
+		f[6]                          = 1;
+		Eigen::Matrix<double, kM, 1> u = Eigen::Matrix<double, kM, 1>::Zero();
+		bool                         P[kM] = { false }, skip[kM] = { false };
+		double colMax = 1;
+		for (int i = 0; i < m; ++i) colMax = std::max(colMax, E.col(i).norm());
+		const double tol = 1e-13 * colMax; // w = E^T (f - E u) scales with the column norms
+		auto solvePassive = [&](Eigen::Matrix<double, kM, 1>& z) {
+			int idx[kM], k = 0;
+			for (int i = 0; i < m; ++i)
+				if (P[i]) idx[k++] = i;
+			Eigen::Matrix<double, 7, Eigen::Dynamic, 0, 7, kM> EP(7, k);
+			for (int c = 0; c < k; ++c) EP.col(c) = E.col(idx[c]);
+			const Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kM, 1> zp = EP.colPivHouseholderQr().solve(f);
+			z.setZero();
+			for (int c = 0; c < k; ++c) z[idx[c]] = zp[c];
+		};
+		iterations = 0;
+		for (; iterations < 300; ++iterations) {
+			const Eigen::Matrix<double, kM, 1> w = E.transpose() * (f - E * u);
+			int                                tIdx = -1;
+			double                             wmax = tol;
+			for (int i = 0; i < m; ++i)
+				if (!P[i] && !skip[i] && w[i] > wmax) wmax = w[i], tIdx = i;
+			if (tIdx < 0) break; // Kuhn-Tucker conditions hold
+			P[tIdx] = true;
+			for (int inner = 0; inner < 3 * kM; ++inner) {
+				Eigen::Matrix<double, kM, 1> z;
+				solvePassive(z);
+				if (inner == 0 && !(z[tIdx] > 0)) { // round-off at a degenerate point: not a real ascent
+					P[tIdx] = false, skip[tIdx] = true;
+					break;
+				}
+				for (int i = 0; i < m; ++i) skip[i] = false;
+				bool allPos = true;
+				for (int i = 0; i < m; ++i)
+					if (P[i] && z[i] <= 0) allPos = false;
+				if (allPos) {
+					u = z;
+					break;
+				}
+				double alpha = 1;
+				for (int i = 0; i < m; ++i)
+					if (P[i] && z[i] <= 0 && u[i] - z[i] > 0) alpha = std::min(alpha, u[i] / (u[i] - z[i]));
+				u += alpha * (z - u);
+				for (int i = 0; i < m; ++i)
+					if (P[i] && u[i] <= 1e-15 * u.cwiseAbs().maxCoeff()) P[i] = false, u[i] = 0;
+			}
+		}
+		if (iterations >= 300) throw std::runtime_error("slip return mapping (NNLS) did not converge in 300 steps");
+		const Eigen::Matrix<double, 7, 1> r = E * u - f;
+		if (!(r[6] < 0)) throw std::runtime_error("slip return mapping: Schmid polyhedron is empty (strength <= 0?)");
+		const Vec6 z = -r.head<6>() / r[6];
+		y            = t * (yt + z);
+		lambdaSigned.fill(0);
+		nActive = 0;
+		for (int j = 0; j < n; ++j) {
+			// lambda_i = u_i / (-r_7) in normalised units: slip along a_j is t lambda / |a_j|
+			const double lp = u[2 * j] / (-r[6]), lm = u[2 * j + 1] / (-r[6]);
+			if (lp > 0 || lm > 0) ++nActive;
+			lambdaSigned[j] = t * (lp - lm) / an[j];
+		}
+	}
+} // namespace detail
+
+// Return mapping at a fixed strength tauC > 0. C: local elastic moduli (Voigt, engineering
+// shear strains, same frame as the systems), symmetric positive definite.
+inline SlipProjection projectSchmid(const Vec6& sigmaTrial, const Eigen::LLT<Mat6>& C, const SlipSet& set, double tauC)
+{
+	SlipProjection out;
+	out.tauC   = tauC;
+	out.stress = sigmaTrial;
+	double tmax = 0;
+	for (int j = 0; j < set.n; ++j) tmax = std::max(tmax, std::abs(set.p[j].dot(sigmaTrial)));
+	if (tmax <= tauC) return out; // elastic
+	const Mat6                         L = C.matrixL();
+	std::array<Vec6, SlipSet::kMax>    a;
+	for (int j = 0; j < set.n; ++j) a[j] = L.transpose() * set.p[j];
+	const Vec6 yTr = L.triangularView<Eigen::Lower>().solve(sigmaTrial);
+	Vec6       y;
+	int        iters = 0;
+	detail::projectPolytope(yTr, a, set.n, tauC, y, out.dGamma, out.active, iters);
+	out.iterations = iters;
+	out.stress     = L * y;
+	out.elastic    = false;
+	out.dGammaSum  = 0;
+	for (int j = 0; j < set.n; ++j) out.dGammaSum += std::abs(out.dGamma[j]);
+	return out;
+}
+
+// Return mapping with implicit isotropic hardening: tau_c at the end of the step is
+// tau_c(Gamma0 + sum |delta gamma|). The strength t solves g(t) = tauC(Gamma0 + slip(t)) - t
+// = 0; g decreases with t (a larger strength needs less slip) and is bracketed by
+// [tauC(Gamma0), tauC(Gamma0 + slip at tauC(Gamma0))]: Illinois regula falsi on it.
+inline SlipProjection slipReturn(const Vec6& sigmaTrial, const Eigen::LLT<Mat6>& C, const SlipSet& set, const Hardening& h, double Gamma0)
+{
+	const double   t0 = h.tauC(Gamma0);
+	SlipProjection lo = projectSchmid(sigmaTrial, C, set, t0);
+	if (lo.elastic || h.law == HardeningLaw::Perfect || h.h0 == 0) return lo;
+	double         tLo = t0, gLo = h.tauC(Gamma0 + lo.dGammaSum) - t0;
+	if (gLo <= 1e-14 * t0) return lo;
+	double         tHi = t0 + gLo;
+	SlipProjection hi  = projectSchmid(sigmaTrial, C, set, tHi);
+	double         gHi = h.tauC(Gamma0 + hi.dGammaSum) - tHi;
+	int            iters = lo.iterations + hi.iterations, side = 0;
+	for (int k = 0; k < 100; ++k) {
+		if (std::abs(gHi) <= 1e-13 * tHi || hi.elastic) break;
+		const double   t   = (tLo * gHi - tHi * gLo) / (gHi - gLo);
+		SlipProjection mid = projectSchmid(sigmaTrial, C, set, t);
+		iters += mid.iterations;
+		const double g = h.tauC(Gamma0 + mid.dGammaSum) - t;
+		if (g > 0) { // root above t
+			tLo = t, gLo = g;
+			if (side == -1) gHi *= 0.5; // Illinois: keep the stale end from stalling
+			side = -1;
+		} else {
+			tHi = t, gHi = g, hi = mid;
+			if (side == 1) gLo *= 0.5;
+			side = 1;
+		}
+		if (std::abs(tHi - tLo) <= 1e-14 * tHi) break;
+	}
+	hi.iterations = iters;
+	return hi;
+}
+
+// The plastic distortion increment sum_a delta gamma_a s_a (x) m_a of a projection: applied
+// to a bond vector l it gives the relative displacement of the bond's ends that the slip
+// produces (crystal-plasticity kinematics, beta_p = gamma s (x) m).
+inline Mat3 plasticDistortion(const SlipProjection& r, const SlipSet& set)
+{
+	Mat3 B = Mat3::Zero();
+	for (int j = 0; j < set.n; ++j)
+		if (r.dGamma[j] != 0) B += r.dGamma[j] * set.s[j] * set.m[j].transpose();
+	return B;
+}
+
+} // namespace crystal_bond

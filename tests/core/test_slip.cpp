@@ -1,0 +1,276 @@
+// Unit tests of crystallographic slip (issue 8): slip systems against the reference data,
+// Schmid factors, and the return mapping (closest-point projection onto the Schmid
+// polyhedron) against its optimality conditions and closed-form cases.
+#include <crystal_bond/slip.hpp>
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <random>
+#include <regex>
+#include <sstream>
+
+using namespace crystal_bond;
+
+namespace {
+std::string referenceText()
+{
+	std::ifstream f(std::string(CRYSTAL_DEM_SOURCE_DIR) + "/data/reference.toml");
+	std::stringstream s;
+	s << f.rdbuf();
+	return s.str();
+}
+
+// the table of a [section] (up to the next section header)
+std::string section(const std::string& text, const std::string& name)
+{
+	const size_t b = text.find("\n[" + name + "]");
+	if (b == std::string::npos) return "";
+	const size_t e = text.find("\n[", b + 1);
+	return text.substr(b, e == std::string::npos ? std::string::npos : e - b);
+}
+
+Mat6 cubicVoigt(double C11, double C12, double C44, const Mat3& Q = Mat3::Identity())
+{
+	// rotate the 4th-order tensor: C'_ijkl = Q_ia Q_jb Q_kc Q_ld C_abcd
+	const CubicConstants c{ C11, C12, C44 };
+	auto                 Cabcd = [&](int a, int b, int cc, int d) {
+                if (a == b && cc == d) return a == cc ? c.C11 : c.C12;
+                if ((a == cc && b == d) || (a == d && b == cc)) return c.C44;
+                return 0.0;
+	};
+	const int idx[6][2] = { { 0, 0 }, { 1, 1 }, { 2, 2 }, { 1, 2 }, { 0, 2 }, { 0, 1 } };
+	Mat6      V;
+	for (int I = 0; I < 6; ++I)
+		for (int J = 0; J < 6; ++J) {
+			double v = 0;
+			for (int a = 0; a < 3; ++a)
+				for (int b = 0; b < 3; ++b)
+					for (int cc = 0; cc < 3; ++cc)
+						for (int d = 0; d < 3; ++d)
+							v += Q(idx[I][0], a) * Q(idx[I][1], b) * Q(idx[J][0], cc) * Q(idx[J][1], d) * Cabcd(a, b, cc, d);
+			V(I, J) = v;
+		}
+	return V;
+}
+
+Mat3 randomRotation(std::mt19937& g)
+{
+	std::normal_distribution<double> N;
+	return Quat(N(g), N(g), N(g), N(g)).normalized().toRotationMatrix();
+}
+
+Vec6 uniaxial(const Vec3& axis, double s)
+{
+	const Vec3 a = axis.normalized();
+	return stressToVoigt(s * a * a.transpose());
+}
+
+double maxTau(const SlipSet& set, const Vec6& sig)
+{
+	double t = 0;
+	for (int j = 0; j < set.n; ++j) t = std::max(t, std::abs(set.p[j].dot(sig)));
+	return t;
+}
+
+const double kTau0 = 100e6; // Pa
+} // namespace
+
+TEST(SlipSystems, SameListAsTheReferenceData)
+{
+	const std::string sec = section(referenceText(), "slip.fcc");
+	ASSERT_FALSE(sec.empty()) << "data/reference.toml has no [slip.fcc]";
+	std::regex  triple(R"(\[\s*\[\s*(-?\d+)\s*,\s*(-?\d+)\s*,\s*(-?\d+)\s*\]\s*,\s*\[\s*(-?\d+)\s*,\s*(-?\d+)\s*,\s*(-?\d+)\s*\]\s*\])");
+	auto        it = std::sregex_iterator(sec.begin(), sec.end(), triple);
+	const auto& sys = fccSlipSystems();
+	int         k   = 0;
+	for (; it != std::sregex_iterator(); ++it, ++k) {
+		ASSERT_LT(k, kFccSystems);
+		Vec3 m(std::stod((*it)[1]), std::stod((*it)[2]), std::stod((*it)[3])), s(std::stod((*it)[4]), std::stod((*it)[5]), std::stod((*it)[6]));
+		EXPECT_LT((m.normalized() - sys[k].normal).norm(), 1e-15) << "system " << k;
+		EXPECT_LT((s.normalized() - sys[k].direction).norm(), 1e-15) << "system " << k;
+	}
+	EXPECT_EQ(k, kFccSystems);
+	for (const auto& s : sys) EXPECT_LT(std::abs(s.normal.dot(s.direction)), 1e-15);
+}
+
+TEST(SlipSystems, SchmidFactorsAsInTheReferenceData)
+{
+	const std::string sec = section(referenceText(), "slip.schmid_factors");
+	ASSERT_FALSE(sec.empty());
+	for (const char* ax : { "001", "011", "111", "123" }) {
+		std::smatch mm;
+		ASSERT_TRUE(std::regex_search(sec, mm, std::regex(std::string("axis_") + ax + R"(\s*=\s*([0-9.]+))")));
+		const Vec3 axis(ax[0] - '0', ax[1] - '0', ax[2] - '0');
+		EXPECT_NEAR(maxSchmidFactor(axis), std::stod(mm[1]), 5e-5) << ax; // stored to 4 digits
+	}
+	// the issue's ratios: sigma_y[111]/sigma_y[001] = 1.50, [011] = [001], [123] lowest
+	EXPECT_NEAR(maxSchmidFactor(Vec3(0, 0, 1)) / maxSchmidFactor(Vec3(1, 1, 1)), 1.5, 1e-12);
+}
+
+TEST(SlipReturn, YieldOnsetUnderUniaxialStressFollowsSchmid)
+{
+	// bisect the uniaxial trial stress at which the projection first becomes plastic
+	const Eigen::LLT<Mat6> C(cubicVoigt(221e9, 145e9, 102e9));
+	SlipSet                set;
+	set.addFcc(Mat3::Identity());
+	for (const Vec3& ax : { Vec3(0, 0, 1), Vec3(0, 1, 1), Vec3(1, 1, 1), Vec3(1, 2, 3) }) {
+		double lo = 0, hi = 10 * kTau0;
+		for (int k = 0; k < 80; ++k) {
+			const double mid = 0.5 * (lo + hi);
+			(projectSchmid(uniaxial(ax, mid), C, set, kTau0).elastic ? lo : hi) = mid;
+		}
+		EXPECT_NEAR(hi * maxSchmidFactor(ax) / kTau0, 1.0, 1e-12) << ax.transpose();
+	}
+}
+
+TEST(SlipReturn, ProjectionSatisfiesItsOptimalityConditions)
+{
+	std::mt19937 g(11);
+	std::normal_distribution<double> N;
+	for (int t = 0; t < 300; ++t) {
+		const Mat3 Q = randomRotation(g);
+		const Mat6 Cv = cubicVoigt(221e9, 145e9, t % 3 == 0 ? 400e9 : 102e9, Q); // also Zener 10.5
+		const Eigen::LLT<Mat6> C(Cv);
+		SlipSet set;
+		set.addFcc(Q);
+		if (t % 4 == 1) set.addFcc(randomRotation(g)); // grain-boundary bond: two grains' systems
+		Vec6 tr;
+		for (int i = 0; i < 6; ++i) tr[i] = N(g);
+		tr *= kTau0 * std::pow(10.0, (t % 5) - 1.0); // from inside to 1000x outside
+		const SlipProjection r = projectSchmid(tr, C, set, kTau0);
+		// feasible
+		EXPECT_LE(maxTau(set, r.stress), kTau0 * (1 + 1e-11));
+		if (r.elastic) {
+			EXPECT_LE(maxTau(set, tr), kTau0);
+			continue;
+		}
+		// on the boundary, and the relaxation is C : plastic strain from the critical systems
+		EXPECT_NEAR(maxTau(set, r.stress) / kTau0, 1.0, 1e-11);
+		Vec6 epsP = Vec6::Zero();
+		for (int j = 0; j < set.n; ++j) {
+			if (r.dGamma[j] == 0) continue;
+			const double tau = set.p[j].dot(r.stress);
+			EXPECT_NEAR(std::abs(tau) / kTau0, 1.0, 1e-11) << "a slipping system is not critical";
+			EXPECT_GT(r.dGamma[j] * tau, 0) << "slip against its resolved shear";
+			epsP += r.dGamma[j] * set.p[j];
+		}
+		EXPECT_LT((tr - r.stress - Cv * epsP).norm(), 1e-11 * (tr - r.stress).norm());
+		// closest point in the energy norm: (tr - s) . C^-1 (z - s) <= 0 for feasible z
+		const Vec6 w = C.solve(tr - r.stress);
+		for (int k = 0; k < 20; ++k) {
+			Vec6 z;
+			for (int i = 0; i < 6; ++i) z[i] = N(g);
+			z *= kTau0;
+			const double mz = maxTau(set, z);
+			if (mz > kTau0) z *= kTau0 / mz; // scale into the polyhedron (it is star-shaped about 0)
+			EXPECT_LE(w.dot(z - r.stress), 1e-10 * w.norm() * (z - r.stress).norm());
+		}
+		// idempotent
+		const SlipProjection r2 = projectSchmid(r.stress, C, set, kTau0 * (1 + 1e-10));
+		EXPECT_TRUE(r2.elastic);
+	}
+}
+
+TEST(SlipReturn, SingleSlipWithLinearHardeningMatchesClosedForm)
+{
+	// [123] is single slip: a trial just above yield activates one system only, and then
+	// delta gamma = (|tau_trial| - tau0) / (p.C.p + h0) exactly.
+	const Mat6             Cv = cubicVoigt(221e9, 145e9, 102e9);
+	const Eigen::LLT<Mat6> C(Cv);
+	SlipSet                set;
+	set.addFcc(Mat3::Identity());
+	Hardening h;
+	h.law  = HardeningLaw::Linear;
+	h.tau0 = kTau0;
+	h.h0   = 2e9;
+	const Vec3   ax(1, 2, 3);
+	const double sy = kTau0 / maxSchmidFactor(ax);
+	for (double over : { 1.001, 1.01, 1.03 }) {
+		const Vec6           tr = uniaxial(ax, over * sy);
+		const SlipProjection r  = slipReturn(tr, C, set, h, 0.0);
+		ASSERT_FALSE(r.elastic);
+		ASSERT_EQ(r.active, 1);
+		int j = 0;
+		while (r.dGamma[j] == 0) ++j;
+		const double tauTr = set.p[j].dot(tr);
+		const double dg    = (std::abs(tauTr) - kTau0) / (set.p[j].dot(Cv * set.p[j]) + h.h0);
+		EXPECT_NEAR(std::abs(r.dGamma[j]) / dg, 1.0, 1e-10);
+		EXPECT_NEAR(r.tauC / (kTau0 + h.h0 * dg), 1.0, 1e-12);
+		EXPECT_NEAR(maxTau(set, r.stress) / r.tauC, 1.0, 1e-11);
+	}
+}
+
+TEST(SlipReturn, ImplicitHardeningEndsOnTheHardenedSurfaceForAnyStepSize)
+{
+	std::mt19937 g(12);
+	std::normal_distribution<double> N;
+	const Eigen::LLT<Mat6> C(cubicVoigt(221e9, 145e9, 102e9));
+	SlipSet set;
+	set.addFcc(Mat3::Identity());
+	for (HardeningLaw law : { HardeningLaw::Linear, HardeningLaw::Voce }) {
+		Hardening h;
+		h.law = law, h.tau0 = kTau0, h.h0 = 5e9, h.tauSat = 3 * kTau0;
+		for (int t = 0; t < 60; ++t) {
+			Vec6 tr;
+			for (int i = 0; i < 6; ++i) tr[i] = N(g);
+			tr *= kTau0 * std::pow(10.0, t % 4); // up to ~1000x the yield stress in one step
+			const double G0 = 0.01 * (t % 7);
+			const SlipProjection r = slipReturn(tr, C, set, h, G0);
+			ASSERT_TRUE(r.stress.allFinite());
+			if (r.elastic) continue;
+			EXPECT_NEAR(r.tauC / h.tauC(G0 + r.dGammaSum), 1.0, 1e-11);
+			EXPECT_NEAR(maxTau(set, r.stress) / r.tauC, 1.0, 1e-10);
+			if (law == HardeningLaw::Voce) EXPECT_LE(r.tauC, h.tauSat * (1 + 1e-12));
+		}
+	}
+	// a huge step saturates Voce hardening
+	Hardening v;
+	v.law = HardeningLaw::Voce, v.tau0 = kTau0, v.h0 = 5e9, v.tauSat = 3 * kTau0;
+	const SlipProjection r = slipReturn(uniaxial(Vec3(0, 0, 1), 1e5 * kTau0), C, set, v, 0.0);
+	EXPECT_NEAR(r.tauC / v.tauSat, 1.0, 1e-6);
+}
+
+TEST(SlipReturn, NearZeroStrengthAndHardAnisotropyStayFinite)
+{
+	std::mt19937 g(13);
+	std::normal_distribution<double> N;
+	const Eigen::LLT<Mat6> C(cubicVoigt(221e9, 200e9, 84e9)); // Zener 8
+	SlipSet set;
+	set.addFcc(randomRotation(g));
+	for (int t = 0; t < 50; ++t) {
+		Vec6 tr;
+		for (int i = 0; i < 6; ++i) tr[i] = N(g) * 1e9;
+		const double         tc = 1e3; // 1 kPa against trial stresses of GPa: a factor 1e6
+		const SlipProjection r  = projectSchmid(tr, C, set, tc);
+		ASSERT_TRUE(r.stress.allFinite());
+		// feasible up to round-off of the trial: measured excess <= 6e-14 of its size at this
+		// strength ratio (1e-15 at tc = 1 MPa)
+		EXPECT_LE(maxTau(set, r.stress), tc + 3e-13 * tr.norm());
+		// the 12 systems span the deviatoric space: only the mean stress survives
+		const Mat3 s = voigtToStress(r.stress), tr3 = voigtToStress(tr);
+		EXPECT_NEAR(s.trace() / tr3.trace(), 1.0, 1e-9);
+		EXPECT_LT((s - s.trace() / 3 * Mat3::Identity()).norm(), 1e-5 * tr3.norm()); // deviator <= ~tc
+	}
+}
+
+TEST(SlipReturn, BadHardeningInputIsRefused)
+{
+	Hardening h;
+	h.law = HardeningLaw::Linear, h.tau0 = kTau0, h.h0 = 1e9;
+	EXPECT_NO_THROW(validate(h));
+	for (double bad : { 0.0, -1.0, std::nan("") }) {
+		Hardening b = h;
+		b.tau0      = bad;
+		EXPECT_THROW(validate(b), std::invalid_argument);
+	}
+	Hardening b = h;
+	b.h0        = -1;
+	EXPECT_THROW(validate(b), std::invalid_argument);
+	b        = h;
+	b.law    = HardeningLaw::Voce;
+	b.tauSat = 0.5 * kTau0; // tauSat < tau0
+	EXPECT_THROW(validate(b), std::invalid_argument);
+	EXPECT_THROW(parseHardeningLaw("power"), std::invalid_argument);
+	EXPECT_EQ(parseHardeningLaw("voce"), HardeningLaw::Voce);
+}
