@@ -21,8 +21,18 @@
                                stops the run with an error instead of being lost silently (1.2)
      radius_factor k           bond radius = k * harmonic mean of the radii (1)
      check_timestep yes|no     refuse to run with a time step above the critical one of the
-                               bonded system (crystal_bond's Gershgorin bound, computed when
-                               the bonds form and printed then) (yes)
+                               bonded system (crystal_bond's Gershgorin bound over all bonds,
+                               recomputed in the setup pass of every run -- so after read_restart
+                               and after 'set' changed masses or radii -- and whenever bonds
+                               form; printed then) (yes)
+
+   Refused with a clear error (issue 7): a bonded atom with a mass or radius that is not finite
+   and > 0 (checked where the bound is computed), a periodic box shorter than twice the
+   neighbour cutoff in a periodic direction (a pair could be bonded twice, through its image),
+   a bond_step that is not a whole number >= 0, fewer bonds at a setup than before (a bonded
+   pair left the neighbour list, e.g. after 'set diameter'). A run that ends at or after bond_step with no
+   bond in the whole system (none formed, none read from a restart file) ends with a WARNING
+   (printed by fix crystal/material's post_run).
 
    Per bond, the contact history holds (all symmetric, newton flag 0): the bonded flag, the
    step of the last rotation update, and crystal_bond::history's 30 doubles (BondState and the
@@ -46,6 +56,7 @@ COHESION_MODEL(COHESION_ANISO_BOND,aniso_bond,20)
 #include "cohesion_model_base.h"
 #include "comm.h"
 #include "contact_models.h"
+#include "domain.h"
 #include "error.h"
 #include "fix_crystal_material.h"
 #include "fix_property_atom.h"
@@ -103,9 +114,11 @@ public:
 		const char* caller = "cohesion model aniso_bond";
 		if (!atom->tag_enable) error->all(FLERR, "cohesion model aniso_bond needs atom IDs (atom_modify id yes)");
 		if (!atom->omega_flag || !atom->radius_flag) error->all(FLERR, "cohesion model aniso_bond needs atom_style sphere (radius, omega, torque)");
-		if (!(radiusFactor_ > 0)) error->all(FLERR, "cohesion model aniso_bond: radius_factor must be > 0");
-		if (!(bondDistance_ > 0)) error->all(FLERR, "cohesion model aniso_bond: bond_distance_factor must be > 0");
-		if (!(contactDistance_ >= 1.0) || !(contactDistance_ > bondDistance_))
+		if (!(radiusFactor_ > 0) || !std::isfinite(radiusFactor_)) error->all(FLERR, "cohesion model aniso_bond: radius_factor must be finite and > 0");
+		if (!(bondDistance_ > 0) || !std::isfinite(bondDistance_)) error->all(FLERR, "cohesion model aniso_bond: bond_distance_factor must be finite and > 0");
+		if (!(bondStep_ >= 0) || !std::isfinite(bondStep_) || bondStep_ != std::floor(bondStep_))
+			error->all(FLERR, "cohesion model aniso_bond: bond_step must be a whole number >= 0 (bonds form only at the force evaluation of that time step)");
+		if (!(contactDistance_ >= 1.0) || !std::isfinite(contactDistance_) || !(contactDistance_ > bondDistance_))
 			error->all(FLERR, "cohesion model aniso_bond: contact_distance_factor must be >= 1 and > bond_distance_factor (bonds are only seen within it)");
 		neighbor->register_contact_dist_factor(contactDistance_);
 
@@ -141,14 +154,47 @@ public:
 				crystal_bond::history::packQuat(crystal_bond::history::spinIncrement(vec(omega[k]), update->dt), &inc_[4 * static_cast<size_t>(k)]);
 			incStep_ = static_cast<double>(update->ntimestep);
 		}
-		formingNow_   = !isWall_ && update->ntimestep == static_cast<bigint>(bondStep_);
+		formingNow_ = !isWall_ && update->ntimestep == static_cast<bigint>(bondStep_);
+		// bound pass: the setup pass of a run (after read_restart, 'set', a new timestep...)
+		// or a formation pass. The frequency bound is recomputed from all bonds; every other
+		// pass only compares update->dt with it (no per-step cost)
+		boundPass_ = !isWall_ && (update->setupflag || formingNow_);
 		// every processor calls beginPass, so this collective call is safe: ghosts get the
 		// partner's orientation before bonds form
-		if (formingNow_) {
-			fixOri_->do_forward_comm();
+		if (formingNow_) fixOri_->do_forward_comm();
+		if (boundPass_) {
 			rows_.assign(2 * static_cast<size_t>(atom->nlocal), 0.0);
+			nBondsLocal_ = 0;
 		}
-		checkTimestep();
+		if (!isWall_ && (boundPass_ || neighbor->ago == 0)) checkPeriodicBox();
+		if (!boundPass_) checkTimestep(); // a bound pass checks in endPass, with the new bound
+	}
+
+	// a pair and its periodic image must not both be within the neighbour cutoff, or the
+	// pair could be bonded twice (LIGGGHTS keeps one contact history per neighbour entry, and
+	// restores them by partner tag after a rebuild). O(1); the box is the same on all ranks.
+	void checkPeriodicBox()
+	{
+		const int per[3] = { domain->xperiodic, domain->yperiodic, domain->zperiodic };
+		if (!per[0] && !per[1] && !per[2]) return;
+		double width[3] = { domain->prd[0], domain->prd[1], domain->prd[2] };
+		if (domain->triclinic) { // perpendicular widths of the cell (as in Comm::setup)
+			const double* hi = domain->h_inv;
+			width[0] = 1.0 / std::sqrt(hi[0] * hi[0] + hi[5] * hi[5] + hi[4] * hi[4]);
+			width[1] = 1.0 / std::sqrt(hi[1] * hi[1] + hi[3] * hi[3]);
+			width[2] = 1.0 / hi[2];
+		}
+		const double cut = neighbor->cutneighmax; // contact_distance_factor * max diameter + skin
+		if (!(cut > 0)) return;                   // no neighbour list yet
+		for (int k = 0; k < 3; ++k) {
+			if (!per[k] || width[k] >= 2.0 * cut) continue;
+			char msg[600];
+			snprintf(msg, sizeof(msg), "cohesion model aniso_bond: the periodic box is %g long in %c, shorter than twice the "
+			         "neighbour cutoff 2 * %g (contact_distance_factor * max diameter + skin): a pair and its periodic image could "
+			         "both be bonded. Use a longer box (more particles) or a smaller contact_distance_factor or neighbor skin",
+			         width[k], "xyz"[k], cut);
+			error->all(FLERR, msg);
+		}
 	}
 
 	// refuse a time step above the bound computed when the bonds formed (collective: all ranks)
@@ -164,20 +210,38 @@ public:
 
 	void endPass(SurfacesIntersectData&, ForceData&, ForceData&)
 	{
-		if (!formingNow_) return;
-		bigint mine = nFormedLocal_, all = 0;
-		MPI_Allreduce(&mine, &all, 1, MPI_LMP_BIGINT, MPI_SUM, world);
-		if (all == 0) return; // e.g. a second pass at the formation step
+		if (!boundPass_) return;
+		boundPass_ = false;
+		// bonds formed in this pass and bonds that exist (each counted once, on the processor
+		// that owns its lower-tag atom)
+		bigint mine[2] = { nFormedLocal_, nBondsLocal_ }, all[2] = { 0, 0 };
+		MPI_Allreduce(mine, all, 2, MPI_LMP_BIGINT, MPI_SUM, world);
 		// critical time step: per-atom rows were summed over the bonds of each local atom
 		// (with newton off every processor sees all bonds of its own atoms)
 		double w2 = 0, w2all = 0;
 		for (double r : rows_) w2 = std::max(w2, r);
 		MPI_Allreduce(&w2, &w2all, 1, MPI_DOUBLE, MPI_MAX, world);
 		criticalDt_ = crystal_bond::criticalTimeStepFromBound(w2all);
-		if (comm->me == 0) {
+		// bonds do not break: fewer than before means a bonded pair left the neighbour list
+		// (and its history with it), e.g. after 'set diameter' shrank a particle
+		if (all[1] < nBondsKnown_) {
+			char msg[600];
+			snprintf(msg, sizeof(msg), "cohesion model aniso_bond: %lld of the %lld bonds are no longer seen at step %lld (bonds do not "
+			         "break): a bonded pair left the neighbour list, which keeps pairs within contact_distance_factor * (ri + rj) + skin; "
+			         "e.g. a radius was reduced with 'set diameter', or atoms were deleted",
+			         (long long)(nBondsKnown_ - all[1]), (long long)nBondsKnown_, (long long)update->ntimestep);
+			error->all(FLERR, msg);
+		}
+		nBondsKnown_ = all[1];
+		fixMat_->noteBonds(all[1], static_cast<bigint>(bondStep_), update->ntimestep);
+		if (comm->me == 0 && (all[0] > 0 || (update->setupflag && all[1] > 0))) {
 			char msg[300];
-			snprintf(msg, sizeof(msg), "aniso_bond: %lld bonds formed at step %lld; critical time step %.17g (time step %g)\n",
-			         (long long)all, (long long)update->ntimestep, criticalDt_, update->dt);
+			if (all[0] > 0)
+				snprintf(msg, sizeof(msg), "aniso_bond: %lld bonds formed at step %lld; critical time step %.17g (time step %g)\n",
+				         (long long)all[0], (long long)update->ntimestep, criticalDt_, update->dt);
+			else
+				snprintf(msg, sizeof(msg), "aniso_bond: %lld bonds at the setup of the run at step %lld; critical time step %.17g (time step %g)\n",
+				         (long long)all[1], (long long)update->ntimestep, criticalDt_, update->dt);
 			if (screen) fputs(msg, screen);
 			if (logfile) fputs(msg, logfile);
 		}
@@ -203,7 +267,10 @@ private:
 	FixPropertyAtom*    fixOri_ = nullptr;
 	FixCrystalMaterial* fixMat_ = nullptr;
 	bool                formingNow_   = false;
+	bool                boundPass_    = false; // recompute the frequency bound in this pass
 	bigint              nFormedLocal_ = 0;
+	bigint              nBondsLocal_  = 0;
+	bigint              nBondsKnown_  = 0;     // bonds in the system at the last bound pass
 	bool                checkTimestep_ = true;
 	double              criticalDt_    = INFINITY;
 	std::vector<double> rows_;           // frequency-bound rows of local atoms (2 per atom)
@@ -211,11 +278,20 @@ private:
 	double              incStep_ = -1;   // step inc_ was computed for
 	crystal_bond::BondState scratch_;    // unpacked bond, overwritten for every bond
 
-	// inverse square roots of mass and moment of inertia (solid sphere) of atom k
-	void inverseRootInertia(int k, double& im, double& iI) const
+	// inverse square roots of mass and moment of inertia (solid sphere) of atom k of bond
+	// ta-tb; stops with an error for a mass or radius that is not finite and > 0 (a zero
+	// mass would give an infinite frequency, i.e. a silently meaningless bound)
+	void inverseRootInertia(int k, int ta, int tb, double& im, double& iI)
 	{
 		const double m = atom->rmass ? atom->rmass[k] : atom->mass[atom->type[k]];
 		const double r = atom->radius[k];
+		if (!(m > 0) || !std::isfinite(m) || !(r > 0) || !std::isfinite(r)) {
+			char what[400];
+			snprintf(what, sizeof(what), "atom %d has mass %g and radius %g; a bonded atom needs a finite mass > 0 and radius > 0 "
+			         "(%s, e.g. set ... density/diameter/mass)", atom->tag[k], m, r,
+			         atom->rmass ? "per-atom mass" : "per-type mass");
+			fail(ta, tb, what);
+		}
 		im = 1.0 / std::sqrt(m);
 		iI = 1.0 / std::sqrt(0.4 * m * r * r);
 	}
@@ -263,25 +339,22 @@ private:
 			}
 			h[kFlag] = 1.0;
 			h[kStep] = static_cast<double>(update->ntimestep);
-			const int nlocal = atom->nlocal;
-			if (a < nlocal) ++nFormedLocal_; // counted once per bond over all processors
-			{
-				BondState bs;
-				Quat      Da, Db;
-				history::unpack(h + kCore, bs, Da, Db);
-				double ima, iIa, imb, iIb, rowsA[2] = { 0, 0 }, rowsB[2] = { 0, 0 };
-				inverseRootInertia(a, ima, iIa);
-				inverseRootInertia(b, imb, iIb);
-				accumulateFrequencyBound(bs, ima, iIa, imb, iIb, rowsA, rowsB);
-				if (a < nlocal) { rows_[2 * a] += rowsA[0]; rows_[2 * a + 1] += rowsA[1]; }
-				if (b < nlocal) { rows_[2 * b] += rowsB[0]; rows_[2 * b + 1] += rowsB[1]; }
-			}
+			if (a < atom->nlocal) ++nFormedLocal_; // counted once per bond over all processors
 		}
 		if (sd.contact_flags) *sd.contact_flags |= CONTACT_COHESION_MODEL;
 
 		BondState& bs = scratch_; // reused: constructing a BondState per bond costs ~7 % of the pair time
 		Quat       Da, Db;
 		history::unpack(h + kCore, bs, Da, Db);
+		if (boundPass_) { // setup or formation pass: every bond enters the frequency bound
+			const int nlocal = atom->nlocal;
+			double ima, iIa, imb, iIb, rowsA[2] = { 0, 0 }, rowsB[2] = { 0, 0 };
+			inverseRootInertia(a, tag[a], tag[b], ima, iIa);
+			inverseRootInertia(b, tag[a], tag[b], imb, iIb);
+			accumulateFrequencyBound(bs, ima, iIa, imb, iIb, rowsA, rowsB);
+			if (a < nlocal) { rows_[2 * a] += rowsA[0]; rows_[2 * a + 1] += rowsA[1]; ++nBondsLocal_; }
+			if (b < nlocal) { rows_[2 * b] += rowsB[0]; rows_[2 * b + 1] += rowsB[1]; }
+		}
 		const double now = static_cast<double>(update->ntimestep);
 		if (sd.shearupdate && now > h[kStep]) {
 			if (now == h[kStep] + 1 && now == incStep_) { // the usual case: one step since the last update

@@ -9,7 +9,13 @@
    Constants are contact-level C* in Pa (see crystal_bond/stiffness.hpp). Every atom type
    that takes part in a bond needs a block. The constants are validated by crystal_bond
    (Born criteria, finite aspects) and an invalid set stops the run with crystal_bond's
-   message. Not stored in restart files: repeat the fix after read_restart. */
+   message; every value must be a finite number ('nan', 'inf' are refused here).
+   Not stored in restart files: repeat the fix after read_restart.
+
+   The fix also ends every run with a WARNING when the aniso_bond model took part in the run,
+   the run reached or passed bond_step, and no bond exists in the whole system (none formed
+   at bond_step, none came from a restart file): the bond_step was never reached, or no pair
+   was within bond_distance_factor at it (issue 7, item 8). */
 
 #ifdef FIX_CLASS
 
@@ -25,8 +31,11 @@ FixStyle(crystal/material,FixCrystalMaterial)
 #include "atom.h"
 #include "error.h"
 #include "fix.h"
+#include "update.h"
 
 #include <cerrno>
+#include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string>
@@ -84,6 +93,28 @@ public:
 
 	int setmask() override { return 0; }
 
+	// called by the aniso_bond model after each pass that counted all bonds (setup of a run,
+	// formation): the number of bonds in the whole system (same on all processors)
+	void noteBonds(bigint nBonds, bigint bondStep, bigint step)
+	{
+		nBonds_     = nBonds;
+		bondStep_   = bondStep;
+		noteStep_   = step;
+		noted_      = true;
+	}
+
+	void post_run() override
+	{
+		// only if the model reported during this run (it may have been replaced since)
+		if (!noted_ || noteStep_ < update->firststep || nBonds_ != 0 || update->ntimestep < bondStep_) return;
+		char msg[600];
+		snprintf(msg, sizeof(msg), "aniso_bond: the run ended at step %lld, at or after bond_step %lld, and no bond exists "
+		         "(none formed at bond_step, none read from a restart file): bonds form only at the force evaluation of step "
+		         "bond_step, between particles within bond_distance_factor * (ri + rj); check bond_step (the run must include it) "
+		         "and bond_distance_factor", (long long)update->ntimestep, (long long)bondStep_);
+		error->warning(FLERR, msg);
+	}
+
 	bool has(int type) const { return type >= 1 && type < (int)set_.size() && set_[type]; }
 	const crystal_bond::BondMaterial& material(int type) const { return mats_[type]; }
 	int ntypes() const { return (int)mats_.size() - 1; }
@@ -91,14 +122,16 @@ public:
 private:
 	std::vector<crystal_bond::BondMaterial> mats_;
 	std::vector<char>                       set_;
+	bool                                    noted_ = false;
+	bigint                                  nBonds_ = 0, bondStep_ = 0, noteStep_ = 0;
 
 	double number(const char* s, const char* what)
 	{
 		char* end = nullptr;
 		errno     = 0;
 		const double v = strtod(s, &end);
-		if (end == s || *end != '\0' || errno == ERANGE)
-			error->all(FLERR, (std::string("fix crystal/material: value of ") + what + " is not a number: '" + s + "'").c_str());
+		if (end == s || *end != '\0' || errno == ERANGE || !std::isfinite(v))
+			error->all(FLERR, (std::string("fix crystal/material: value of ") + what + " is not a finite number: '" + s + "'").c_str());
 		return v;
 	}
 };
