@@ -1,0 +1,82 @@
+// crystal_bond/bond_slip.hpp -- slip of one bond, driven by the local stress around it.
+//
+// Why the local stress and not the bond's own force: a criterion on one bond's traction
+// cannot follow Schmid's law. Measured on an affine FCC lattice of imposed bonds (Ni 600 C
+// constants, 12 <110> bonds), the largest bond-level resolved shear (f.s)(n.m)/A gives
+// sigma_y[111]/sigma_y[001] = 0.85 and its symmetrised form 0.99, against Schmid's 1.50:
+// one bond carries three force components and cannot know the six of the stress. The
+// stress of the material around the bond can: each particle's Love-Weber stress
+//     sigma_i = (1/V_i) sum over its bonds of 1/2 D_b,     D_b = -sym(f_b (x) l_b)
+// (f_b the bond force on its particle b, l_b = x_b - x_a; each bond's dipole is shared by
+// its two particles, so sum_i V_i sigma_i is the stress of the whole assembly times its
+// volume), and the bond uses the mean of its two particles, sigma = (sigma_a + sigma_b)/2.
+// In a homogeneously stressed crystal this is the applied stress, so the onset of slip is
+// exactly Schmid's.
+//
+// Slip moves the bond's plastic displacement: slips delta gamma_a on systems (s_a, m_a)
+// are the plastic strain eps_p = sum delta gamma_a sym(s_a (x) m_a) of the material, and
+// the two ends of a bond of branch l0 move apart by eps_p l0. The bond's elastic force is
+// then K (d - d_p). Only the symmetric part of the plastic distortion beta_p = sum delta
+// gamma s (x) m enters: its skew part (plastic spin) is a rotation of the material relative
+// to the lattice, which a bond would wrongly resist as shear. So the lattice here turns
+// with the particles, not with the particles minus the plastic spin: texture evolution at
+// large strain is not modelled (a documented limit). The return mapping
+// (slip.hpp) uses the local elastic moduli C of the crystal: when every bond around slips
+// alike, their forces drop by exactly C : eps_p, so the local stress lands on the yield
+// surface; elsewhere the stress of the next step shows what is left, and since the
+// response of part of the bonds is softer than C the correction never overshoots.
+// Everything here is in the bond's reference frame (the global frame at formation, rotated
+// with the bond's mid-rotation R): local stress R^T sigma R, systems of the grains'
+// orientations at formation.
+#pragma once
+
+#include "slip.hpp"
+
+namespace crystal_bond {
+
+// the evolving slip state of a bond
+struct SlipBondState {
+	Vec3   plasticDisp = Vec3::Zero(); // d_p, reference frame [m]
+	double Gamma       = 0;            // accumulated slip sum |delta gamma| (dimensionless)
+};
+
+// D_b = -sym(f_b (x) l): add D_b / (2 V_i) to each of the two particles' stresses.
+inline Mat3 bondDipole(const Vec3& forceOnB, const Vec3& branch)
+{
+	const Mat3 fl = forceOnB * branch.transpose();
+	return -0.5 * (fl + fl.transpose());
+}
+
+// One slip step of a bond: return mapping of the local stress (reference frame, Voigt),
+// then the plastic displacement and accumulated slip it implies. l0: branch x_b - x_a at
+// formation (reference frame). Returns the projection (elastic, active systems, slips).
+inline SlipProjection slipStep(SlipBondState& st, const Vec6& localStress, const Eigen::LLT<Mat6>& C, const SlipSet& set, const Hardening& h,
+                               const Vec3& l0)
+{
+	SlipProjection r = slipReturn(localStress, C, set, h, st.Gamma);
+	if (!r.elastic) {
+		const Mat3 B = plasticDistortion(r, set);
+		st.plasticDisp += 0.5 * (B + B.transpose()) * l0;
+		st.Gamma += r.dGammaSum;
+	}
+	return r;
+}
+
+// Voigt matrix of a cubic crystal of orientation Q (crystal -> frame): C'_ijkl =
+// Q_ia Q_jb Q_kc Q_ld C_abcd, through the 6x6 Bond transformation matrix M: C' = M C M^T.
+inline Mat6 rotatedCubicVoigt(const CubicConstants& c, const Mat3& Q)
+{
+	Mat6      M;
+	const int idx[6][2] = { { 0, 0 }, { 1, 1 }, { 2, 2 }, { 1, 2 }, { 0, 2 }, { 0, 1 } };
+	for (int I = 0; I < 6; ++I) {
+		const int i = idx[I][0], j = idx[I][1];
+		for (int J = 0; J < 6; ++J) {
+			const int k = idx[J][0], l = idx[J][1];
+			// stress transformation: sigma'_ij = Q_ik Q_jl sigma_kl (kl and lk both for shears)
+			M(I, J) = (J < 3) ? Q(i, k) * Q(j, k) : Q(i, k) * Q(j, l) + Q(i, l) * Q(j, k);
+		}
+	}
+	return M * voigt(c) * M.transpose();
+}
+
+} // namespace crystal_bond

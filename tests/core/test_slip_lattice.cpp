@@ -1,0 +1,163 @@
+// The whole slip chain on a crystal, without an engine: a periodic FCC lattice of imposed
+// bonds (every atom has the same 12 <110> bonds, so the lattice deforms affinely) pulled in
+// uniaxial tension along a crystal axis, lateral stresses held at zero. Each increment:
+// bond forces K (d - d_p) -> Love-Weber stress of an atom -> return mapping per bond ->
+// plastic displacements. Measured against Schmid's law and the hardening law.
+#include <crystal_bond/bond.hpp>
+#include <crystal_bond/bond_slip.hpp>
+
+#include <gtest/gtest.h>
+
+using namespace crystal_bond;
+
+namespace {
+struct Lattice {
+	std::vector<BondState>     bonds;
+	std::vector<SlipBondState> slip;
+	std::vector<Vec3>          l0;
+	double                     Vatom = 0;
+	SlipSet                    set;
+	Hardening                  hard;
+	Eigen::LLT<Mat6>           C; // local moduli for the return mapping
+
+	Lattice(const Quat& Q, const Hardening& h) : hard(h)
+	{
+		const double R = 1e-3, a0 = 2 * std::sqrt(2.0) * R;
+		Vatom          = a0 * a0 * a0 / 4;
+		BondMaterial mat;
+		mat.C = { 221e9, 145e9, 102e9 };
+		for (int i = 0; i < 3; ++i)
+			for (int j = i + 1; j < 3; ++j)
+				for (int si = -1; si <= 1; si += 2)
+					for (int sj = -1; sj <= 1; sj += 2) {
+						Vec3 v = Vec3::Zero();
+						v[i] = si * a0 / 2, v[j] = sj * a0 / 2;
+						const Vec3 l = Q * v;
+						bonds.push_back(formBond(mat, mat, Vec3::Zero(), l, R, R, Q, Q));
+						l0.push_back(l);
+					}
+		slip.assign(bonds.size(), SlipBondState());
+		set.addFcc(Q.toRotationMatrix());
+		// the lattice's own moduli: the stress of unit strains with no slip (exact here)
+		Mat6 Cl;
+		for (int k = 0; k < 6; ++k) {
+			Vec6 e = Vec6::Zero();
+			e[k]   = 1e-6;
+			Cl.col(k) = stress(voigtToStrain(e)) / 1e-6;
+		}
+		C.compute(0.5 * (Cl + Cl.transpose()));
+	}
+
+	// Love-Weber stress of an atom (Voigt) at affine strain eps (no rotation: d = eps l0)
+	Vec6 stress(const Mat3& eps) const
+	{
+		Mat3 s = Mat3::Zero();
+		for (size_t b = 0; b < bonds.size(); ++b) {
+			const Vec3 fB = -(bonds[b].stiffness * (eps * l0[b] - slip[b].plasticDisp));
+			s += 0.5 * bondDipole(fB, l0[b]) / Vatom;
+		}
+		return stressToVoigt(s);
+	}
+};
+
+// uniaxial stress along global z: returns (engineering strain, axial stress) points
+std::vector<std::pair<double, double>> pull(Lattice& L, double strainMax, int n)
+{
+	std::vector<std::pair<double, double>> curve;
+	Vec6         e = Vec6::Zero(); // engineering strain (Voigt)
+	const int    o[5] = { 0, 1, 3, 4, 5 };
+	Eigen::Matrix<double, 5, 5> Coo;
+	const Mat6& Cl = L.C.reconstructedMatrix();
+	for (int i = 0; i < 5; ++i)
+		for (int j = 0; j < 5; ++j) Coo(i, j) = Cl(o[i], o[j]);
+	const auto solver = Coo.ldlt();
+	for (int k = 1; k <= n; ++k) {
+		e[2] = strainMax * k / n;
+		// equilibrium of the increment, as the dynamic steps of a DEM run would find it:
+		// lateral strains for zero lateral stress (linear with d_p fixed), then slip, again
+		Vec6 s;
+		for (int it = 0; it < 20; ++it) {
+			s = L.stress(voigtToStrain(e));
+			Eigen::Matrix<double, 5, 1> r;
+			for (int i = 0; i < 5; ++i) r[i] = s[o[i]];
+			const Eigen::Matrix<double, 5, 1> de = solver.solve(r);
+			for (int i = 0; i < 5; ++i) e[o[i]] -= de[i];
+			s = L.stress(voigtToStrain(e));
+			bool slipped = false;
+			for (size_t b = 0; b < L.bonds.size(); ++b) slipped |= !slipStep(L.slip[b], s, L.C, L.set, L.hard, L.l0[b]).elastic;
+			if (!slipped) break;
+		}
+		s = L.stress(voigtToStrain(e));
+		curve.push_back({ e[2], s[2] });
+	}
+	return curve;
+}
+
+Quat axisToZ(const Vec3& crystalAxis) { return Quat::FromTwoVectors(crystalAxis.normalized(), Vec3::UnitZ()); }
+} // namespace
+
+TEST(SlipLattice, RotatedCubicVoigtEqualsTheTensorRotation)
+{
+	const Quat Q(0.3, -0.5, 0.2, 0.7);
+	const Mat3 R = Q.normalized().toRotationMatrix();
+	const CubicConstants c{ 221e9, 145e9, 102e9 };
+	const Mat6 V = rotatedCubicVoigt(c, R);
+	// sigma' = R sigma R^T for eps' = R eps R^T: check on random strains
+	for (int k = 0; k < 6; ++k) {
+		Vec6 e = Vec6::Zero();
+		e[k]   = 1;
+		const Mat3 eps = voigtToStrain(e);
+		const Mat3 sig = voigtToStress(voigt(c) * strainToVoigt(eps));
+		const Vec6 lhs = V * strainToVoigt(R * eps * R.transpose());
+		EXPECT_LT((lhs - stressToVoigt(R * sig * R.transpose())).norm(), 1e-12 * sig.norm());
+	}
+}
+
+TEST(SlipLattice, PlateauStressesFollowSchmidFactors)
+{
+	Hardening h;
+	h.law  = HardeningLaw::Perfect;
+	h.tau0 = 100e6;
+	std::map<std::string, double> plateau;
+	for (const char* ax : { "001", "011", "111", "123" }) {
+		const Vec3 a(ax[0] - '0', ax[1] - '0', ax[2] - '0');
+		Lattice    L(axisToZ(a), h);
+		const auto c = pull(L, 0.01, 400); // yield near 0.2 %: 80 increments to yield
+		plateau[ax]  = c.back().second;
+		// the plateau is tau0 / Schmid factor (measured within 4e-8: the lateral stress left
+		// by the 20 equilibrium iterations of an increment)
+		EXPECT_NEAR(plateau[ax] * maxSchmidFactor(a) / h.tau0, 1.0, 3e-7) << ax;
+		// and flat over the last quarter of the curve
+		EXPECT_NEAR(c[3 * c.size() / 4].second / c.back().second, 1.0, 3e-7) << ax;
+	}
+	EXPECT_NEAR(plateau["111"] / plateau["001"], 1.50, 5e-7);
+	EXPECT_NEAR(plateau["011"] / plateau["001"], 1.00, 5e-7);
+	EXPECT_NEAR(plateau["123"] / plateau["001"], 0.875, 5e-7);
+	// an isotropic (Coulomb-type) criterion would give about 1 for 111/001: this does not
+	EXPECT_GT(plateau["111"] / plateau["001"], 1.4);
+}
+
+TEST(SlipLattice, LinearHardeningSlopeIsH0OverSchmidFactorSquared)
+{
+	// sigma = tau_c / m and eps_p = m Gamma along the axis, so d sigma / d eps_p = h0 / m^2,
+	// whether one system slips ([123]) or eight ([001])
+	Hardening h;
+	h.law  = HardeningLaw::Linear;
+	h.tau0 = 100e6;
+	h.h0   = 1e9;
+	for (const char* ax : { "001", "123" }) {
+		const Vec3   a(ax[0] - '0', ax[1] - '0', ax[2] - '0');
+		const double m = maxSchmidFactor(a);
+		Lattice      L(axisToZ(a), h);
+		const auto   c = pull(L, 0.02, 800);
+		// plastic strain = total - elastic; elastic modulus from the first point
+		const double E  = c.front().second / c.front().first;
+		auto         ep = [&](size_t i) { return c[i].first - c[i].second / E; };
+		const size_t i1 = c.size() / 2, i2 = c.size() - 1;
+		const double slope = (c[i2].second - c[i1].second) / (ep(i2) - ep(i1));
+		EXPECT_NEAR(slope / (h.h0 / (m * m)), 1.0, 1e-6) << ax;
+		// and the stress is tau_c(Gamma)/m with Gamma from the bonds' own accounting
+		// (measured within 3e-8)
+		EXPECT_NEAR(c[i2].second * m / h.tauC(L.slip[0].Gamma), 1.0, 3e-7) << ax;
+	}
+}
