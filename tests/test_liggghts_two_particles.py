@@ -203,7 +203,9 @@ def test_critical_timestep_is_safe_and_enforced(tmp_path):
     atom, summed across processors) is stable at dt = bound, refused above it, and not
     uselessly small: at 4x the bound the bonded packing blows up."""
     import re
-    p = cc.fcc_packing(cells=2, periodic=True)
+    # 3 cells: with contact_distance_factor 1.5 (below) the box must be longer than twice the
+    # neighbour cutoff 1.6 mm (2 cells, 2.83 mm, are refused)
+    p = cc.fcc_packing(cells=3, periodic=True)
     x0 = np.asarray(p["pos"])
     rng = np.random.default_rng(7)
     vel, omega = rng.normal(scale=0.1, size=x0.shape), rng.normal(scale=100.0, size=x0.shape)
