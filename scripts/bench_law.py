@@ -1,99 +1,263 @@
 # Benchmark (prints figures; not a pass/fail test): cost per bond-step of our anisotropic
-# bond law, both formulations, against YADE's own Law2_ScGeom6D_CohFrictPhys_CohesionMoment
-# on the same bonded packing, measured in the same run.
-#   scripts/yade [-j1|-j2] scripts/bench_law.py [--n 10000] [--steps 300] [--repeat 3]
-# Times reported: the InteractionLoop (geometry + physics dispatch + law; the geometry part
-# is identical for both laws) and the whole step, per bond per step, best of --repeat runs.
+# bond law (Law2_ScGeom6D_AnisoBondPhys_AnisoBond) against YADE's own
+# Law2_ScGeom6D_CohFrictPhys_CohesionMoment (with moments) on the same bonded packing,
+# interleaved so that machine noise cancels (issue 11 item 3):
+#
+#   scripts/yade -j1 scripts/bench_law.py [--n 10000] [--rounds 20] [--block 30] [--out FILE]
+#   scripts/yade -j2 scripts/bench_law.py ...
+#   scripts/yade -j1 scripts/bench_law.py --quick          # smoke check, ~300 spheres
+#
+# Design. One YADE process holds two scenes built from the same packing (O.addScene /
+# O.switchToScene), each with its own engines:
+#   scene "cohfrict": ForceResetter, collider, InteractionLoop(ScGeom6D, CohFrict Ip2/Law2), Newton
+#   scene "ours":     ForceResetter, collider, InteractionLoop(ScGeom6D, our Ip2/Law2), AnisoBondGuard, Newton
+# Collider, geometry functor, detection factors, time step and initial velocities are the same.
+# The run is split into rounds; in each round every variant runs one block of --block steps:
+#   cohfrict        the CohFrict scene
+#   ours            our scene as users run it (with the guard)
+#   ours_noguard    the same scene with the guard removed from O.engines for the block, i.e.
+#                   exactly the CohFrict engine list apart from the law (like-for-like whole step)
+# The order of the variants is rotated from round to round (C G N, G N C, N C G, ...), so no
+# variant always runs first or last. Each block starts with one untimed step (after a scene
+# switch the caches hold the other scene) and then times --block steps: the InteractionLoop's
+# execTime (O.timingEnabled, reset per block) and the wall time of the block (O.step() in a loop:
+# the engines run in this thread, OpenMP threads as given by -jN). Both are divided
+# by the scene's bond count. For every round the ratio ours / cohfrict is taken between blocks of
+# the same round (seconds apart, so both see the same machine load); the report gives the median
+# ratio over rounds and its spread (min-max and interquartile range).
 import argparse
+import datetime
 import json
 import os
+import subprocess
 import sys
 import time
 
 import numpy as np
 from yade import (O, utils, CohFrictMat, Ip2_CohFrictMat_CohFrictMat_CohFrictPhys,
                   Law2_ScGeom6D_CohFrictPhys_CohesionMoment, InteractionLoop, ForceResetter,
-                  InsertionSortCollider, Bo1_Sphere_Aabb, Ig2_Sphere_Sphere_ScGeom6D, NewtonIntegrator)
+                  InsertionSortCollider, Bo1_Sphere_Aabb, Ig2_Sphere_Sphere_ScGeom6D, NewtonIntegrator,
+                  AnisoBondGuard)
 
 from crystal_dem import packing, reference
 from crystal_dem import yadescene as ys
 
 argv = sys.argv[1:] if sys.argv and sys.argv[0].endswith(".py") else sys.argv
 ap = argparse.ArgumentParser()
-ap.add_argument("--n", type=int, default=10000)
-ap.add_argument("--steps", type=int, default=300)
-ap.add_argument("--repeat", type=int, default=3)
-ap.add_argument("--out", default=os.path.join(reference.REPO_ROOT, "results", "bench_law.json"))
+ap.add_argument("--n", type=int, default=10000, help="spheres in the packing")
+ap.add_argument("--rounds", type=int, default=20, help="blocks per variant (one per round)")
+ap.add_argument("--block", type=int, default=30, help="timed steps per block")
+ap.add_argument("--formulation", default="imposed", choices=("imposed", "emergent"))
+ap.add_argument("--quick", action="store_true", help="smoke check: 300 spheres, 3 rounds of 5 steps")
+ap.add_argument("--out", default=None, help="JSON output (default results/bench_law_j<threads>.json)")
 args = ap.parse_args(argv)
+if args.quick:
+    args.n, args.rounds, args.block = 300, 3, 5
+threads = O.numThreads
+out = args.out or os.path.join(reference.REPO_ROOT, "results", f"bench_law_j{threads}.json")
+GAP = 1.05  # bonds between spheres closer than 1.05 (r1 + r2)
+DT = 1e-9  # far below the critical step of both scenes (checked by the guard for ours)
 
 t0 = time.time()
 pos, radii, box = packing.random_packing(args.n, seed=11)
 print(f"packing of {args.n} spheres: {time.time() - t0:.1f} s (cached after the first run)")
-GAP = 1.05
 
 
-def scene(kind):
-    O.reset()
+def _common_start():
     O.periodic = True
     O.cell.setBox(box, box, box)
-    if kind == "cohfrict":
-        mat = O.materials.append(CohFrictMat(young=200e9, poisson=0.3, density=8400, isCohesive=True,
-                                             normalCohesion=1e12, shearCohesion=1e12, momentRotationLaw=True,
-                                             alphaKr=0.25, alphaKtw=0.5))
-        O.engines = [ForceResetter(),
-                     InsertionSortCollider([Bo1_Sphere_Aabb(aabbEnlargeFactor=GAP)]),
-                     InteractionLoop([Ig2_Sphere_Sphere_ScGeom6D(interactionDetectionFactor=GAP)],
-                                     [Ip2_CohFrictMat_CohFrictMat_CohFrictPhys(setCohesionNow=True, label="cip2")],
-                                     [Law2_ScGeom6D_CohFrictPhys_CohesionMoment()]),
-                     NewtonIntegrator(damping=0.0)]
-    else:
-        mat = O.materials.append(ys.material(46e9, 0, 141e9, formulation=kind, aspectN=2.0, aspectS=0.5))
-        O.engines = ys.engines(detection=GAP)
+
+
+def _bodies(mat):
     for p, r in zip(pos, radii):
         O.bodies.append(utils.sphere(tuple(p), r, material=mat))
-    O.dt = 1e-12
-    if kind != "cohfrict":
-        ys.bond_now()
-    else:
-        O.step()
-    nb = sum(1 for i in O.interactions if i.isReal)
-    O.dt = 1e-9  # small enough for both (checked by the guard for ours)
-    # perturb so that forces are non-trivial
+
+
+def _perturb():
+    # same random velocities in both scenes, so that the forces are non-trivial
     rng = np.random.default_rng(0)
     for b in O.bodies:
         b.state.vel = tuple(1e-3 * rng.normal(size=3))
-    O.run(20, True)  # warm-up
+
+
+def build_ours():
+    _common_start()
+    mat = O.materials.append(ys.material(46e9, 0, 141e9, formulation=args.formulation, aspectN=2.0, aspectS=0.5))
+    O.engines = ys.engines(detection=GAP)
+    _bodies(mat)
+    O.dt = 1e-12
+    nb = ys.bond_now()
+    O.dt = DT
+    _perturb()
     return nb
 
 
-def timed(kind):
-    best_loop = best_step = np.inf
-    nb = scene(kind)
-    loop = next(e for e in O.engines if isinstance(e, InteractionLoop))
-    for _ in range(args.repeat):
-        O.timingEnabled = True
-        loop.execTime = 0
-        t = time.perf_counter()
-        O.run(args.steps, True)
-        wall = time.perf_counter() - t
-        O.timingEnabled = False
-        best_loop = min(best_loop, loop.execTime * 1e-9 / args.steps)
-        best_step = min(best_step, wall / args.steps)
-    return nb, best_loop, best_step
+def build_cohfrict():
+    _common_start()
+    mat = O.materials.append(CohFrictMat(young=200e9, poisson=0.3, density=8400, isCohesive=True,
+                                         normalCohesion=1e12, shearCohesion=1e12, momentRotationLaw=True,
+                                         alphaKr=0.25, alphaKtw=0.5))
+    O.engines = [ForceResetter(),
+                 InsertionSortCollider([Bo1_Sphere_Aabb(aabbEnlargeFactor=GAP)]),
+                 InteractionLoop([Ig2_Sphere_Sphere_ScGeom6D(interactionDetectionFactor=GAP)],
+                                 [Ip2_CohFrictMat_CohFrictMat_CohFrictPhys(setCohesionNow=True)],
+                                 [Law2_ScGeom6D_CohFrictPhys_CohesionMoment()]),
+                 NewtonIntegrator(damping=0.0)]
+    _bodies(mat)
+    O.dt = 1e-12
+    O.step()  # forms the cohesive bonds (setCohesionNow turns itself off)
+    O.dt = DT
+    _perturb()
+    return cohfrict_bonds()
 
 
-res = {}
-for kind in ("cohfrict", "imposed", "emergent"):
-    nb, tl, ts = timed(kind)
-    res[kind] = dict(bonds=nb, loop_ns_per_bond=1e9 * tl / nb, step_ns_per_bond=1e9 * ts / nb, step_ms=1e3 * ts)
-    print(f"{kind:9s} bonds {nb:7d}  InteractionLoop {1e9*tl/nb:7.1f} ns/bond-step  whole step {1e3*ts:7.2f} ms "
-          f"({1e9*ts/nb:6.1f} ns/bond-step)")
-base = res["cohfrict"]
-for kind in ("imposed", "emergent"):
-    r = res[kind]
-    r["loop_ratio"] = r["loop_ns_per_bond"] / base["loop_ns_per_bond"]
-    r["step_ratio"] = r["step_ns_per_bond"] / base["step_ns_per_bond"]
-    print(f"{kind:9s} / CohFrict: InteractionLoop x{r['loop_ratio']:.2f}, whole step x{r['step_ratio']:.2f}  (goal <= 1.3)")
-res["threads"] = int(os.environ.get("OMP_NUM_THREADS", "0") or 0)
-os.makedirs(os.path.dirname(args.out), exist_ok=True)
-json.dump(res, open(args.out, "w"), indent=1)
+def cohfrict_bonds():
+    return sum(1 for i in O.interactions if i.isReal and not i.phys.cohesionBroken)
+
+
+O.reset()
+SC_OURS = O.thisScene
+nb_ours = build_ours()
+SC_COH = O.addScene()
+O.switchToScene(SC_COH)
+nb_coh = build_cohfrict()
+print(f"bonds: ours {nb_ours}, CohFrict {nb_coh}; {O.numThreads} thread(s)")
+
+engines = {}
+for sc in (SC_OURS, SC_COH):
+    O.switchToScene(sc)
+    engines[sc] = list(O.engines)
+guard = next(e for e in engines[SC_OURS] if isinstance(e, AnisoBondGuard))
+noguard = [e for e in engines[SC_OURS] if e is not guard]
+VARIANTS = {  # name: (scene, engine list, bond count)
+    "cohfrict": (SC_COH, engines[SC_COH], nb_coh),
+    "ours": (SC_OURS, engines[SC_OURS], nb_ours),
+    "ours_noguard": (SC_OURS, noguard, nb_ours),
+}
+NAMES = list(VARIANTS)
+
+
+def steps(n):
+    # O.step() runs the step synchronously in this thread; O.run(n, True) would wait by polling
+    # every 40 ms, which quantises a 1 s block's wall time by up to 4 %.
+    for _ in range(n):
+        O.step()
+
+
+def describe(eng):
+    """Engine classes, with the InteractionLoop's functors, for the like-for-like check."""
+    d = []
+    for e in eng:
+        if isinstance(e, InteractionLoop):
+            d.append(dict(InteractionLoop=[type(f).__name__ for disp in (e.geomDispatcher, e.physDispatcher, e.lawDispatcher)
+                                           for f in disp.functors]))
+        else:
+            d.append(type(e).__name__)
+    return d
+
+
+def block(name):
+    sc, eng, nb = VARIANTS[name]
+    O.switchToScene(sc)
+    O.engines = eng
+    O.step()  # untimed: refill the caches after the scene switch
+    for e in eng:
+        e.execTime = 0
+        e.execCount = 0
+    t = time.perf_counter()
+    steps(args.block)
+    wall = time.perf_counter() - t
+    loop = next(e for e in eng if isinstance(e, InteractionLoop))
+    per = 1e9 / (args.block * nb)  # s -> ns per bond-step
+    return dict(loop_ns=loop.execTime * 1e-9 * per, step_ns=wall * per,
+                engines_ns=sum(e.execTime for e in eng) * 1e-9 * per,
+                guard_ns=(guard.execTime * 1e-9 * per) if guard in eng else 0.0)
+
+
+# warm-up of every variant (first steps after building, allocation of per-thread buffers)
+O.timingEnabled = True
+for name in NAMES:
+    sc, eng, nb = VARIANTS[name]
+    O.switchToScene(sc)
+    O.engines = eng
+    steps(max(5, args.block // 2))
+
+rounds = []
+t_start = time.time()
+for r in range(args.rounds):
+    k = r % len(NAMES)
+    order = NAMES[k:] + NAMES[:k]
+    rounds.append(dict(order=order, **{name: block(name) for name in order}))
+O.timingEnabled = False
+O.switchToScene(SC_OURS)
+O.engines = engines[SC_OURS]
+elapsed = time.time() - t_start
+
+# sanity: bonds intact and state finite in both scenes after the run
+O.switchToScene(SC_COH)
+nb_coh_after = cohfrict_bonds()
+finite_coh = bool(all(np.isfinite(list(b.state.pos)).all() for b in O.bodies))
+O.switchToScene(SC_OURS)
+nb_ours_after = len(ys.bonds())
+finite_ours = bool(all(np.isfinite(list(b.state.pos)).all() for b in O.bodies))
+
+
+def stats(x):
+    x = np.asarray(x, float)
+    q1, med, q3 = np.percentile(x, [25, 50, 75])
+    return dict(median=float(med), min=float(x.min()), max=float(x.max()), q1=float(q1), q3=float(q3), n=int(len(x)))
+
+
+summary = {name: {m: stats([rd[name][m] for rd in rounds]) for m in ("loop_ns", "step_ns", "engines_ns", "guard_ns")}
+           for name in NAMES}
+ratios = {
+    "loop": stats([rd["ours"]["loop_ns"] / rd["cohfrict"]["loop_ns"] for rd in rounds]),
+    "loop_noguard_blocks": stats([rd["ours_noguard"]["loop_ns"] / rd["cohfrict"]["loop_ns"] for rd in rounds]),
+    "step_with_guard": stats([rd["ours"]["step_ns"] / rd["cohfrict"]["step_ns"] for rd in rounds]),
+    "step_without_guard": stats([rd["ours_noguard"]["step_ns"] / rd["cohfrict"]["step_ns"] for rd in rounds]),
+}
+
+
+def git(*a):
+    try:
+        return subprocess.run(["git", "-C", reference.REPO_ROOT, *a], capture_output=True, text=True).stdout.strip()
+    except OSError:
+        return ""
+
+
+GOAL = 1.3
+res = dict(
+    benchmark="bench_law interleaved", date=datetime.datetime.now().isoformat(timespec="seconds"),
+    commit=git("rev-parse", "HEAD"),
+    uncommitted_in_plugin_sources=git("status", "--porcelain", "--", "crystal_bond", "yade_plugins").splitlines(),
+    command=" ".join(["scripts/yade", f"-j{threads}", "scripts/bench_law.py", *argv]),
+    threads=threads, n=args.n, formulation=args.formulation, rounds=args.rounds, block_steps=args.block, dt=DT,
+    engines={name: describe(VARIANTS[name][1]) for name in NAMES},
+    bonds=dict(ours=nb_ours, cohfrict=nb_coh, ours_after=nb_ours_after, cohfrict_after=nb_coh_after),
+    finite=dict(ours=finite_ours, cohfrict=finite_coh), elapsed_s=elapsed,
+    summary=summary, ratios=ratios, goal=GOAL, blocks=rounds)
+
+print(f"\n{args.rounds} rounds x {len(NAMES)} variants x {args.block} steps, {threads} thread(s), "
+      f"{nb_ours} bonds, {elapsed:.0f} s; commit {res['commit'][:10]}"
+      + (" (plugin sources modified)" if res["uncommitted_in_plugin_sources"] else ""))
+print("ns per bond-step, median over blocks [min-max]")
+print(f"{'variant':14s} {'InteractionLoop':>24s} {'whole step':>24s} {'guard':>8s}")
+for name in NAMES:
+    s = summary[name]
+    print(f"{name:14s} {s['loop_ns']['median']:8.1f} [{s['loop_ns']['min']:6.1f}-{s['loop_ns']['max']:6.1f}] "
+          f"{s['step_ns']['median']:8.1f} [{s['step_ns']['min']:6.1f}-{s['step_ns']['max']:6.1f}] "
+          f"{s['guard_ns']['median']:8.2f}")
+print("ratio ours / CohFrict per round: median [IQR] [min-max]")
+for key, label in (("loop", "InteractionLoop"), ("step_with_guard", "whole step, ours with guard"),
+                   ("step_without_guard", "whole step, ours without guard")):
+    s = ratios[key]
+    print(f"  {label:32s} x{s['median']:.3f}  [{s['q1']:.3f}-{s['q3']:.3f}]  [{s['min']:.3f}-{s['max']:.3f}]"
+          f"  {'meets' if s['median'] <= GOAL else 'MISSES'} goal <= {GOAL}")
+os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
+with open(out, "w") as f:
+    json.dump(res, f, indent=1)
+print(f"wrote {out}")
+case_out = os.environ.get("CASE_OUT")  # for tests/test_bench.py
+if case_out:
+    with open(case_out, "w") as f:
+        json.dump(res, f, indent=1)
