@@ -3,6 +3,7 @@
 #include "BondRegistry.hpp"
 #include "CubicCrystal.hpp"
 
+#include <core/Omega.hpp>
 #include <core/Scene.hpp>
 #include <pkg/common/Sphere.hpp>
 
@@ -47,26 +48,34 @@ namespace {
 		c.aspectS        = m.aspectS;
 		c.bendingFactor  = m.bendingFactor;
 		c.twistingFactor = m.twistingFactor;
-		crystal_bond::validate(c, "CubicCrystalMat '" + m.label + "' (id " + std::to_string(m.id) + ")");
+		const std::string who = "CubicCrystalMat '" + m.label + "' (id " + std::to_string(m.id) + ")";
+		crystal_bond::validate(c, who);
+		if (!(m.density > 0) || !std::isfinite(m.density))
+			throw std::invalid_argument(who + ": density must be finite and > 0 (got " + std::to_string(m.density) + " kg/m^3)");
 		return c;
 	}
 } // namespace
 
 void CubicCrystalMat::postLoad(CubicCrystalMat&) { toCore(*this); }
 
+void Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys::postLoad(Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys&)
+{
+	crystal_bond::BondGeometryOptions opt;
+	opt.radiusFactor = radiusFactor;
+	crystal_bond::validate(opt, "Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys");
+}
+
+bool Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys::pyGetBondNow() const
+{
+	return bondNowIter >= 0 && bondNowIter >= Omega::instance().getScene()->iter;
+}
+
+void Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys::pySetBondNow(bool v) { bondNowIter = v ? Omega::instance().getScene()->iter : -1; }
+
 void Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys::go(
         const shared_ptr<Material>& m1, const shared_ptr<Material>& m2, const shared_ptr<Interaction>& I)
 {
-	if (bondNow) {
-#pragma omp critical(aniso_bond_now)
-		{
-			if (bondNowIter < 0) bondNowIter = scene->iter;
-			else if (bondNowIter != scene->iter) {
-				bondNow     = false;
-				bondNowIter = -1;
-			}
-		}
-	}
+	const bool bondNow = (bondNowIter == scene->iter); // read-only here: see pySetBondNow
 	if (!I->phys) {
 		auto phys = shared_ptr<AnisoBondPhys>(new AnisoBondPhys());
 		I->phys   = phys;

@@ -26,7 +26,7 @@ public:
 	void postLoad(CubicCrystalMat&); // validates, so bad constants fail at construction
 	virtual ~CubicCrystalMat() {};
 	// clang-format off
-	YADE_CLASS_BASE_DOC_ATTRS_CTOR(CubicCrystalMat,Material,"Cubic single-crystal material for bonded spheres. Each sphere is a meso-scale domain of one crystal whose orientation (crystal -> global) is the body's :yref:`State.ori` at the moment a bond forms. The constants are *contact-level* constants $C^*$ (they are not the assembly's constants; see calibration/). Bonds are formed by :yref:`Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys` and act through :yref:`Law2_ScGeom6D_AnisoBondPhys_AnisoBond`. Invalid constants (not finite, or violating C44>0, C11-C12>0, C11+2C12>0) raise ValueError at construction.",
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR(CubicCrystalMat,Material,"Cubic single-crystal material for bonded spheres. Each sphere is a meso-scale domain of one crystal whose orientation (crystal -> global) is the body's :yref:`State.ori` at the moment a bond forms. The constants are *contact-level* constants $C^*$ (they are not the assembly's constants; see calibration/). Bonds are formed by :yref:`Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys` and act through :yref:`Law2_ScGeom6D_AnisoBondPhys_AnisoBond`. Invalid constants (not finite, or violating C44>0, C11-C12>0, C11+2C12>0) and a density that is not finite and > 0 raise ValueError at construction (and again when a bond forms, for values changed later).",
 		((Real,C11,221e9,Attr::triggerPostLoad,"contact-level C11* [Pa]; in the emergent formulation the normal modulus scale"))
 		((Real,C12,145e9,Attr::triggerPostLoad,"contact-level C12* [Pa]; used by the imposed formulation only"))
 		((Real,C44,102e9,Attr::triggerPostLoad,"contact-level C44* [Pa]; in the emergent formulation the shear modulus scale"))
@@ -77,16 +77,24 @@ inline const AnisoBondPhys* formedBond(const shared_ptr<Interaction>& I)
 }
 
 class Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys : public IPhysFunctor {
-	long bondNowIter = -1;
 	void formBond(const shared_ptr<Material>& m1, const shared_ptr<Material>& m2, const shared_ptr<Interaction>& I, AnisoBondPhys* phys);
 
 public:
 	void go(const shared_ptr<Material>& m1, const shared_ptr<Material>& m2, const shared_ptr<Interaction>& I) override;
+	void postLoad(Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys&); // validates radiusFactor
+	// bondNow is a request for the step that runs next: setting it records that step's
+	// iteration number (serial, from Python); the parallel loop only reads it. So no thread
+	// ever writes shared state, and a new request on the following step is never lost.
+	bool pyGetBondNow() const;
+	void pySetBondNow(bool);
 	// clang-format off
-	YADE_CLASS_BASE_DOC_ATTRS(Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys,IPhysFunctor,"Creates :yref:`AnisoBondPhys` for :yref:`CubicCrystalMat` pairs and forms bonds between spheres within the interaction distance (set the detection factors of the bounding and geometry functors). Bond length L_b is the centre distance, the bond radius R_c = radiusFactor * 2 R1 R2/(R1+R2), area A_b = pi R_c^2, stiffness K = (A_b/L_b) T(m) with T the material's modulus tensor along the bond. When the two bodies have different orientations (a grain boundary) the two half-bonds act in series: K = 2 (K1^-1 + K2^-1)^-1. Errors (non-positive-definite stiffness, NaN orientation) are raised by :yref:`AnisoBondGuard`, since they happen inside the parallel interaction loop.",
-		((bool,bondNow,false,,"form bonds on all current interactions during the next step (then turned off automatically)"))
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys,IPhysFunctor,"Creates :yref:`AnisoBondPhys` for :yref:`CubicCrystalMat` pairs and forms bonds between spheres within the interaction distance (set the detection factors of the bounding and geometry functors). Bond length L_b is the centre distance, the bond radius R_c = radiusFactor * 2 R1 R2/(R1+R2), area A_b = pi R_c^2, stiffness K = (A_b/L_b) T(m) with T the material's modulus tensor along the bond. When the two bodies have different orientations (a grain boundary) each grain owns the part of the bond up to the contact point, R1/(R1+R2) and R2/(R1+R2) of its length, and the two parts act in series: K = (A_b/L_b) [f1 T1^-1 + f2 T2^-1]^-1 with f1 = R1/(R1+R2), f2 = R2/(R1+R2). Errors (non-positive-definite stiffness, NaN orientation) are raised by :yref:`AnisoBondGuard`, since they happen inside the parallel interaction loop; an invalid radiusFactor raises ValueError when set.",
+		((long,bondNowIter,-1,Attr::hidden,"iteration at which bonds are to be formed on all current interactions (set through bondNow; -1 = none)"))
 		((bool,bondOnNewContacts,false,,"form a bond on every new interaction"))
-		((Real,radiusFactor,1.0,,"bond radius relative to the harmonic mean of the two radii"))
+		((Real,radiusFactor,1.0,Attr::triggerPostLoad,"bond radius relative to the harmonic mean of the two radii (finite, > 0)"))
+		,
+		,
+		.add_property("bondNow",&Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys::pyGetBondNow,&Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys::pySetBondNow,"set True to form bonds on all current interactions during the next step (reads True until that step has run, then False)")
 	);
 	// clang-format on
 	FUNCTOR2D(CubicCrystalMat, CubicCrystalMat);
@@ -125,12 +133,13 @@ class AnisoBondVolumetric : public GlobalEngine {
 
 public:
 	void action() override;
+	void postLoad(AnisoBondVolumetric&); // validates lambdaV and volumeFactor, rebuilds the sites
 	// adds this term's stiffness to the guard's per-body Gershgorin rows (2 per body)
 	void addFrequencyBound(std::vector<double>& rows, const std::vector<double>& ism);
 	// clang-format off
-	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(AnisoBondVolumetric,GlobalEngine,"Many-body volumetric term: each bonded particle i stores E_i = 1/2 lambdaV V_i (ln J_i)^2, J_i the determinant of the least-squares deformation gradient of its bond vectors (engine-neutral core: crystal_bond/volumetric.hpp). Under affine strain it adds lambdaV (sum V_i / V) to C11 and C12 and nothing to C44, which is how the model reaches nickel's positive Cauchy pressure C12 - C44 that pairwise bonds cannot give. Objective, momentum-conserving, periodic-cell aware. Put it in the engine list (after the InteractionLoop) only in scenes that need it. Neighbour lists are rebuilt whenever bonds are formed.",
-		((Real,lambdaV,0,,"volumetric modulus lambda_v [Pa]"))
-		((Real,volumeFactor,1.0,,"V_i = volumeFactor * 4/3 pi r_i^3 (use 1/solid fraction so that sum V_i = cell volume)"))
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(AnisoBondVolumetric,GlobalEngine,"Many-body volumetric term: each bonded particle i stores E_i = 1/2 lambdaV V_i (ln J_i)^2, J_i the determinant of the least-squares deformation gradient of its bond vectors (engine-neutral core: crystal_bond/volumetric.hpp). Under affine strain it adds lambdaV (sum V_i / V) to C11 and C12 and nothing to C44, which is how the model reaches nickel's positive Cauchy pressure C12 - C44 that pairwise bonds cannot give. Objective, momentum-conserving, periodic-cell aware. Put it in the engine list after the InteractionLoop and before :yref:`AnisoBondGuard` (the guard refuses the other order, since its NaN check must see these forces), only in scenes that need it. Neighbour lists are rebuilt whenever bonds are formed.",
+		((Real,lambdaV,0,Attr::triggerPostLoad,"volumetric modulus lambda_v [Pa] (finite, >= 0: a negative value would destabilise the crystal and make the time-step bound unsafe; ValueError)"))
+		((Real,volumeFactor,1.0,Attr::triggerPostLoad,"V_i = volumeFactor * 4/3 pi r_i^3 (use 1/solid fraction so that sum V_i = cell volume; finite, > 0)"))
 		((long,siteCount,0,Attr::readonly,"particles carrying the term (those with >= 3 non-coplanar bonds)"))
 		((Matrix3r,stress,Matrix3r::Zero(),Attr::readonly,"contribution of the term to the Cauchy stress (tension positive) in a periodic cell [Pa], updated every step"))
 		((Real,energy,0,Attr::readonly,"energy stored in the term [J], updated every step"))
@@ -143,17 +152,25 @@ public:
 REGISTER_SERIALIZABLE(AnisoBondVolumetric);
 
 class AnisoBondGuard : public GlobalEngine {
-	long checkedGeneration = -1;
-	Real checkedDt         = -1;
+	// What the critical time step was computed from: the bond set (generation), each
+	// volumetric engine's parameters, and every body's mass, inertia and fixedness. Compared
+	// every step (O(bodies), negligible against the bond loop), so the bound is never stale.
+	long                checkedGeneration = -1;
+	std::vector<double> checkedInputs, scratchInputs;
+	Real                warnedDt = -1; // 'warn' policy: warn once per (dt, bound) pair
+	std::string         validPolicy = "error";
+	void                boundInputs(std::vector<double>& in) const;
+	void                checkEngineOrder() const;
 
 public:
 	void action() override;
+	void postLoad(AnisoBondGuard&); // validates timeStepPolicy
 	Real computeCriticalDt();
 	// clang-format off
-	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(AnisoBondGuard,GlobalEngine,"Serial checks for anisotropic bond scenes; put it right after the :yref:`InteractionLoop`. (1) Raises, as a Python exception, any error met while forming bonds inside the parallel interaction loop (non-positive-definite stiffness, NaN orientation). (2) Computes the critical time step of the bonded system (a rigorous Gershgorin upper bound of the largest eigenfrequency, translations and rotations, so the value is safe) whenever bonds are formed or O.dt changes, and refuses to run with O.dt above it (policy 'error'), or warns ('warn'). (3) Every nanCheckPeriod steps, raises if a force or torque is not finite.",
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(AnisoBondGuard,GlobalEngine,"Serial checks for anisotropic bond scenes; put it after the :yref:`InteractionLoop` and after :yref:`AnisoBondVolumetric` (it refuses to run before it). (1) Raises, as a Python exception, any error met while forming bonds inside the parallel interaction loop (non-positive-definite stiffness, NaN orientation). (2) Computes the critical time step of the bonded system (a rigorous Gershgorin upper bound of the largest eigenfrequency, translations and rotations, volumetric term included, so the value is safe) whenever anything it depends on changes (bonds, masses, inertias, fixed bodies, the volumetric engines and their parameters), and refuses every step with O.dt above it (policy 'error'), or warns ('warn'). A moving bonded body with zero or negative mass or inertia is an error. (3) Every nanCheckPeriod steps, raises if a force or torque is not finite.",
 		((Real,criticalDt,-1,Attr::readonly,"critical time step of the bonded system [s] (2/omega_max, omega_max from the Gershgorin bound); -1 before the first check"))
 		((long,bondCount,0,Attr::readonly,"number of bonds at the last check"))
-		((string,timeStepPolicy,"error",,"what to do when O.dt > criticalDt: 'error' (raise), 'warn' (log once per change), 'off'"))
+		((string,timeStepPolicy,"error",Attr::triggerPostLoad,"what to do when O.dt > criticalDt: 'error' (raise, every step), 'warn' (log once per change), 'off'; anything else is a ValueError"))
 		((int,nanCheckPeriod,100,,"check forces and torques for NaN/inf every this many steps (0 = never)"))
 		,
 		,

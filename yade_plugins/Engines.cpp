@@ -6,6 +6,7 @@
 #include <core/Scene.hpp>
 #include <pkg/common/Sphere.hpp>
 
+#include <cstdint>
 #include <sstream>
 
 namespace yade {
@@ -14,8 +15,15 @@ YADE_PLUGIN((AnisoBondVolumetric)(AnisoBondGuard));
 CREATE_LOGGER(AnisoBondGuard);
 CREATE_LOGGER(AnisoBondVolumetric);
 
+void AnisoBondVolumetric::postLoad(AnisoBondVolumetric&)
+{
+	crystal_bond::validateVolumetric(lambdaV, volumeFactor, "AnisoBondVolumetric");
+	builtGeneration = -1; // the site coefficients lambdaV V_i change
+}
+
 void AnisoBondVolumetric::build()
 {
+	crystal_bond::validateVolumetric(lambdaV, volumeFactor, "AnisoBondVolumetric");
 	const size_t                                 n = scene->bodies->size();
 	std::vector<std::vector<Neighbour>>          nb(n);
 	std::vector<std::vector<crystal_bond::Vec3>> l0(n);
@@ -108,23 +116,37 @@ void AnisoBondVolumetric::addFrequencyBound(std::vector<double>& rows, const std
 	}
 }
 
+void AnisoBondGuard::postLoad(AnisoBondGuard&)
+{
+	if (timeStepPolicy != "error" && timeStepPolicy != "warn" && timeStepPolicy != "off") {
+		const std::string bad = timeStepPolicy;
+		timeStepPolicy        = validPolicy; // keep the last valid choice, not a silent 'warn'
+		throw std::invalid_argument("AnisoBondGuard.timeStepPolicy must be 'error', 'warn' or 'off' (got '" + bad + "')");
+	}
+	validPolicy = timeStepPolicy;
+}
+
 Real AnisoBondGuard::computeCriticalDt()
 {
 	const size_t        n = scene->bodies->size();
 	std::vector<double> rows(2 * n, 0.0), ism(n, 0.0), isI(n, 0.0);
+	std::vector<char>   bonded(n, 0);
+	long                count = 0;
+	for (const auto& I : *scene->interactions)
+		if (formedBond(I)) {
+			bonded[I->getId1()] = bonded[I->getId2()] = 1;
+			++count;
+		}
 	for (const auto& b : *scene->bodies) {
-		if (!b || !b->isDynamic()) continue;
-		ism[b->id] = b->state->mass > 0 ? 1 / std::sqrt(b->state->mass) : 0;
-		const Real I = b->state->inertia.minCoeff();
-		isI[b->id]   = I > 0 ? 1 / std::sqrt(I) : 0;
+		if (!b || !bonded[b->id]) continue;
+		crystal_bond::inverseRootInertia(
+		        b->isDynamic(), b->state->mass, b->state->inertia.minCoeff(), ism[b->id], isI[b->id], "body #" + std::to_string(b->id));
 	}
-	long count = 0;
 	for (const auto& I : *scene->interactions) {
 		const AnisoBondPhys* phys = formedBond(I);
 		if (!phys) continue;
 		const auto a = I->getId1(), b = I->getId2();
 		crystal_bond::accumulateFrequencyBound(*phys, ism[a], isI[a], ism[b], isI[b], &rows[2 * a], &rows[2 * b]);
-		++count;
 	}
 	for (const auto& e : scene->engines)
 		if (auto* vol = dynamic_cast<AnisoBondVolumetric*>(e.get())) vol->addFrequencyBound(rows, ism);
@@ -134,23 +156,64 @@ Real AnisoBondGuard::computeCriticalDt()
 	return criticalDt;
 }
 
+// Everything the bound depends on besides the bonds themselves (their generation is
+// compared separately): volumetric engines with their parameters, and the bodies' masses,
+// inertias and fixedness.
+void AnisoBondGuard::boundInputs(std::vector<double>& in) const
+{
+	in.clear();
+	for (const auto& e : scene->engines)
+		if (const auto* vol = dynamic_cast<const AnisoBondVolumetric*>(e.get())) {
+			in.push_back(static_cast<double>(reinterpret_cast<std::uintptr_t>(vol)));
+			in.push_back(vol->lambdaV);
+			in.push_back(vol->volumeFactor);
+		}
+	in.push_back(-1); // separator
+	for (const auto& b : *scene->bodies) {
+		if (!b) continue;
+		in.push_back(b->isDynamic() ? b->state->mass : 0.0);
+		in.push_back(b->isDynamic() ? b->state->inertia.minCoeff() : 0.0);
+	}
+}
+
+// The NaN check must see every force of the step, so the volumetric term has to come first.
+void AnisoBondGuard::checkEngineOrder() const
+{
+	bool seenSelf = false;
+	for (const auto& e : scene->engines) {
+		if (e.get() == this) seenSelf = true;
+		else if (seenSelf && dynamic_cast<const AnisoBondVolumetric*>(e.get()))
+			throw std::runtime_error("AnisoBondGuard must come after AnisoBondVolumetric in O.engines (its NaN and time-step checks "
+			                         "must see the volumetric forces and stiffness): put the guard right before NewtonIntegrator");
+	}
+}
+
 void AnisoBondGuard::action()
 {
 	const std::vector<std::string> errors = aniso_bond::takeErrors();
 	if (!errors.empty())
 		throw std::runtime_error(std::to_string(errors.size()) + " bond(s) could not be formed; first: " + errors.front());
+	checkEngineOrder();
 	const long gen = aniso_bond::bondGeneration();
-	if (gen != checkedGeneration || scene->dt != checkedDt) {
-		if (gen != checkedGeneration) computeCriticalDt();
-		checkedGeneration = gen;
-		checkedDt         = scene->dt;
-		if (scene->dt > criticalDt && timeStepPolicy != "off") {
-			std::ostringstream msg;
-			msg << "time step O.dt=" << scene->dt << " s exceeds the critical time step " << criticalDt << " s of the " << bondCount
-			    << " anisotropic bonds (ratio " << scene->dt / criticalDt << "); the explicit integration would be unstable";
-			if (timeStepPolicy == "error") throw std::runtime_error(msg.str());
-			LOG_WARN(msg.str());
+	boundInputs(scratchInputs);
+	if (gen != checkedGeneration || scratchInputs != checkedInputs) {
+		try {
+			computeCriticalDt();
+		} catch (const std::invalid_argument& e) {
+			throw std::runtime_error(std::string("AnisoBondGuard: ") + e.what());
 		}
+		checkedGeneration = gen;
+		checkedInputs.swap(scratchInputs);
+		warnedDt = -1;
+	}
+	// checked on every step: a refused step stays refused until dt or the bound changes
+	if (scene->dt > criticalDt && timeStepPolicy != "off") {
+		std::ostringstream msg;
+		msg << "time step O.dt=" << scene->dt << " s exceeds the critical time step " << criticalDt << " s of the " << bondCount
+		    << " anisotropic bonds (ratio " << scene->dt / criticalDt << "); the explicit integration would be unstable";
+		if (timeStepPolicy == "error") throw std::runtime_error(msg.str());
+		if (warnedDt != scene->dt) LOG_WARN(msg.str());
+		warnedDt = scene->dt;
 	}
 	if (nanCheckPeriod > 0 && scene->iter % nanCheckPeriod == 0) {
 		scene->forces.sync();

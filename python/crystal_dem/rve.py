@@ -69,7 +69,7 @@ class RVE:
         if params.get("lambdaV", 0) > 0:
             extra = [AnisoBondVolumetric(lambdaV=params["lambdaV"], volumeFactor=1 / self.solid_fraction, label="volumetric")]
         O.engines = ys.engines(detection=1 + gap, damping=0.8, radius_factor=params.get("radiusFactor", 1.0),
-                               extra_after_guard=extra)
+                               extra=extra)
         O.dt = 1e-12
         self.nbonds = ys.bond_now()
         self.vol = extra[0] if extra else None

@@ -14,10 +14,13 @@ def material(C11, C12, C44, formulation="imposed", density=8400.0, **kw):
     return CubicCrystalMat(C11=C11, C12=C12, C44=C44, formulation=formulation, density=density, **kw)
 
 
-def engines(detection=1.0, damping=0.0, bond_new=False, radius_factor=1.0, extra_after_guard=()):
-    """ForceResetter, collider, InteractionLoop (ScGeom6D + our Ip2/Law2), guard, Newton.
+def engines(detection=1.0, damping=0.0, bond_new=False, radius_factor=1.0, extra=()):
+    """ForceResetter, collider, InteractionLoop (ScGeom6D + our Ip2/Law2), extra engines
+    (e.g. AnisoBondVolumetric), guard, Newton.
 
     detection: interaction detection factor (>1 bonds spheres that are not quite touching).
+    The guard comes after the extra engines so that its NaN check and time-step bound see
+    their forces and stiffness (it refuses to run before an AnisoBondVolumetric).
     """
     return [
         ForceResetter(),
@@ -27,8 +30,8 @@ def engines(detection=1.0, damping=0.0, bond_new=False, radius_factor=1.0, extra
             [Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys(bondOnNewContacts=bond_new, radiusFactor=radius_factor, label="ip2")],
             [Law2_ScGeom6D_AnisoBondPhys_AnisoBond(label="law")],
         ),
+        *extra,
         AnisoBondGuard(label="guard"),
-        *extra_after_guard,
         NewtonIntegrator(damping=damping, label="newton"),
     ]
 

@@ -20,6 +20,16 @@ expect(lambda: ys.material(221e9, -150e9, 102e9), "negative_bulk")
 expect(lambda: ys.material(float("nan"), 145e9, 102e9), "nan_constant")
 expect(lambda: ys.material(*NI600, formulation="isotropic"), "bad_formulation")
 expect(lambda: ys.material(*NI600, formulation="emergent", aspectN=-2), "bad_aspect")
+for d in (0.0, -8400.0, math.nan):
+    expect(lambda: ys.material(*NI600, density=d), f"density_{d}")
+from yade import Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys as Ip2, AnisoBondVolumetric as Vol
+for rf in (0.0, -1.0, math.nan):
+    expect(lambda: Ip2(radiusFactor=rf), f"radius_factor_{rf}")
+expect(lambda: setattr(Ip2(), "radiusFactor", -2.0), "radius_factor_set")
+for lv in (-1e9, math.nan):
+    expect(lambda: Vol(lambdaV=lv), f"lambdaV_{lv}")
+for vf in (0.0, -1.0):
+    expect(lambda: Vol(lambdaV=1e9, volumeFactor=vf), f"volumeFactor_{vf}")
 
 
 def nan_orientation():

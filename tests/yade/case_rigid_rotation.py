@@ -20,7 +20,7 @@ def run(vol, tag):
       b = utils.sphere(tuple(p), R, material=mat, fixed=True)
       b.state.ori = qa if p[0] < 0.5 * a0 else qb  # two grains
       ids.append(O.bodies.append(b))
-  O.engines = ys.engines(detection=1.01, extra_after_guard=[AnisoBondVolumetric(lambdaV=100e9)] if vol else [])
+  O.engines = ys.engines(detection=1.01, extra=[AnisoBondVolumetric(lambdaV=100e9)] if vol else [])
   O.dt = 1e-9
   nb = ys.bond_now()
   # pre-strain: random small displacements and rotations

@@ -54,14 +54,19 @@ for trial in range(5):
     K = measure_K(ids)
     Kref = A / L * Q @ emergent_T(Q.T @ n, NI600[0], NI600[2], an, as_) @ Q.T
     res["emergent"].append(float(np.linalg.norm(K - Kref) / np.linalg.norm(Kref)))
-    # grain boundary: two half-bonds in series, and symmetric under exchanging the bodies
+    # grain boundary: each grain owns the part of the bond up to the contact point, i.e.
+    # fractions ra/(ra+rb) and rb/(ra+rb) of its length, in series (unequal radii here,
+    # so the fractions matter); symmetric under exchanging the bodies
     q2 = random_quat(rng)
     Q2 = qmat(q2)
-    ids = pair_scene(n, q, q2)
+    rb = 0.5 * R
+    ids = pair_scene(n, q, q2, rb=rb)
     K = measure_K(ids)
-    Ka = Q @ cubic.christoffel(*NI600, Q.T @ n) @ Q.T
-    Kb = Q2 @ cubic.christoffel(*NI600, Q2.T @ n) @ Q2.T
-    Kref = A / L * 2 * np.linalg.inv(np.linalg.inv(Ka) + np.linalg.inv(Kb))
+    Ta = Q @ cubic.christoffel(*NI600, Q.T @ n) @ Q.T
+    Tb = Q2 @ cubic.christoffel(*NI600, Q2.T @ n) @ Q2.T
+    fa = R / (R + rb)
+    Rc = 2 * R * rb / (R + rb)
+    Kref = np.pi * Rc ** 2 / (R + rb) * np.linalg.inv(fa * np.linalg.inv(Ta) + (1 - fa) * np.linalg.inv(Tb))
     res["grain_boundary"].append(float(np.linalg.norm(K - Kref) / np.linalg.norm(Kref)))
     Kswap = measure_K(ids, mover=0)
     res["swap"].append(float(np.linalg.norm(Kswap - K) / np.linalg.norm(K)))

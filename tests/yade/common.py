@@ -41,12 +41,13 @@ def vec(v):
     return np.array([v[0], v[1], v[2]])
 
 
-def pair_scene(n, qa, qb, mat_kwargs=None, fixed=True, constants=NI600, r=R):
-    """Two spheres of radius r touching along unit n, bonded; returns their ids."""
+def pair_scene(n, qa, qb, mat_kwargs=None, fixed=True, constants=NI600, r=R, rb=None):
+    """Two spheres of radii r and rb (default r) touching along unit n, bonded; returns their ids."""
+    rb = r if rb is None else rb
     O.reset()
     mat = O.materials.append(ys.material(*constants, **(mat_kwargs or {})))
     a = utils.sphere((0, 0, 0), r, material=mat, fixed=fixed)
-    b = utils.sphere(tuple(2 * r * np.asarray(n)), r, material=mat, fixed=fixed)
+    b = utils.sphere(tuple((r + rb) * np.asarray(n)), rb, material=mat, fixed=fixed)
     ids = O.bodies.append([a, b])
     O.bodies[ids[0]].state.ori = qa
     O.bodies[ids[1]].state.ori = qb
