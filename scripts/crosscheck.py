@@ -8,8 +8,11 @@ One packing (positions, radii, crystal orientations, bond list) is run
     dynamic run with drift (atoms migrate between processors and through the periodic
     boundary, neighbour lists are rebuilt) as well; no bond may be lost;
   * in YADE (through scripts/yade, only if YADE and our plugin are built: build/yade-launcher.txt)
-    with the same displacement field: per-bond forces must agree to --tol-yade (1e-6).
-Prints a table; exits non-zero when a tolerance fails. --json FILE writes the figures.
+    with the same displacement field, and after 200 free steps.
+Each comparison has its own tolerance (TOL below), set 10-50x above the value measured on
+this machine (written next to it), so a real regression fails; --tol-np / --tol-yade replace
+all np1/np2 resp. YADE tolerances. Prints a table; exits non-zero when a tolerance fails.
+--json FILE writes the figures.
 
     scripts/crosscheck.py [--cells 3] [--no-yade] [--no-dynamic] [--json out.json]
 Run inside YADE (internal): CROSSCHECK_IN=in.json CROSSCHECK_OUT=out.json scripts/yade crosscheck.py
@@ -26,6 +29,31 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DECK = os.path.join(ROOT, "scripts", "liggghts_decks", "packing.in")
 NI600 = dict(C11=221e9, C12=145e9, C44=102e9)
+
+# Tolerances (relative to the largest force of the compared set, positions to a diameter),
+# 10-50x above the values measured on this machine (2 cores, GCC 12.2, Open MPI 4.1.4). Each
+# figure was measured 3 times per configuration (identical every time: both engines are
+# deterministic for a given layout); the range is over --cells 3/4/5, --steps 300/400 and
+# both formulations (the test runs --cells 3 --steps 300, imposed: the first figure).
+TOL = {
+    # bit-identical: every processor evaluates a bond with identical inputs. Measured 0.0 in
+    # all configurations; the tolerance only leaves a few ulps for another compiler/libm.
+    "static_bond_np": 1e-15,
+    # per-atom totals add the same bond forces in another order: measured 1.3e-16 (3.7e-17..1.3e-16)
+    "static_atom_np": 5e-15,
+    # dynamic run with migration: the trajectories differ by summation order at round-off,
+    # amplified over the run; measured 1.1e-11 (8.6e-12..2.1e-11)
+    "dynamic_bond_np": 5e-10,
+    # measured 2.6e-15 (2.3e-15..6.9e-15) of a diameter
+    "dynamic_pos_np": 1e-13,
+    # YADE vs LIGGGHTS, static, strain 1e-6: round-off of the displaced positions relative to
+    # the stretch (eps |x| / |u|); per-bond force measured 2.1e-10 (1.2e-10..2.2e-10), per-atom
+    # torque 7.8e-11 (3.8e-11..8.0e-11)
+    "yade_bond": 5e-9,
+    "yade_torque": 2e-9,
+    # 200 free steps from random velocities and spins: measured 2.4e-11 (2.4e-11..4.5e-11)
+    "yade_dynamic": 1e-9,
+}
 
 # ----------------------------------------------------------------------------- packing
 
@@ -244,8 +272,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--cells", type=int, default=3, help="FCC unit cells per side (4 atoms each)")
     ap.add_argument("--formulation", default="imposed", choices=["imposed", "emergent"])
-    ap.add_argument("--tol-np", type=float, default=1e-10)
-    ap.add_argument("--tol-yade", type=float, default=1e-6)
+    ap.add_argument("--tol-np", type=float, default=None, help="replace all np1/np2 tolerances (default: TOL)")
+    ap.add_argument("--tol-yade", type=float, default=None, help="replace all YADE tolerances (default: TOL)")
     ap.add_argument("--steps", type=int, default=400, help="dynamic np1/np2 run length")
     ap.add_argument("--no-yade", action="store_true")
     ap.add_argument("--no-dynamic", action="store_true")
@@ -263,6 +291,12 @@ def main(argv=None):
     nb = len(p["bonds"])
     expected = {tuple(b) for b in p["bonds"]}
     rows, ok = [], True
+    tols = dict(TOL)
+    for k in tols:
+        if a.tol_np is not None and k.endswith("_np"):
+            tols[k] = a.tol_np
+        if a.tol_yade is not None and k.startswith("yade"):
+            tols[k] = a.tol_yade
 
     def check(name, value, tol, extra=""):
         nonlocal ok
@@ -282,10 +316,10 @@ def main(argv=None):
     crossing = sum(1 for ta, tb in p["bonds"] if side[ta - 1] != side[tb - 1])
     check("static: bonds across the processor boundary (must be > 0)", float(crossing == 0), 0, f"{crossing} of {nb}")
     err, only1, only2, scale = compare_bonds(s1["bonds"], s2["bonds"])
-    check("static: per-bond force np1 vs np2", err, a.tol_np, f"max|f|={scale:.3e} N, lost {only1}/{only2}")
+    check("static: per-bond force np1 vs np2", err, tols["static_bond_np"], f"max|f|={scale:.3e} N, lost {only1}/{only2}")
     check("static: bonds lost np1/np2", float(only1 + only2 + (len(s1['bonds']) != nb)), 0, f"{len(s1['bonds'])}, {len(s2['bonds'])}")
     fa = np.max(np.abs(s1["atoms"][:, 8:14] - s2["atoms"][:, 8:14])) / np.max(np.abs(s1["atoms"][:, 8:11]))
-    check("static: per-atom force+torque np1 vs np2", float(fa), a.tol_np)
+    check("static: per-atom force+torque np1 vs np2", float(fa), tols["static_atom_np"])
 
     if not a.no_dynamic:
         rng = np.random.default_rng(3)
@@ -302,11 +336,11 @@ def main(argv=None):
         d1 = run_liggghts(p, mat, os.path.join(work, "dyn-np1"), 1, steps=a.steps, dt=dt, newpos=pos_dyn, vel=vel, omega=omega)
         d2 = run_liggghts(p, mat, os.path.join(work, "dyn-np2"), 2, steps=a.steps, dt=dt, newpos=pos_dyn, vel=vel, omega=omega)
         err, only1, only2, scale = compare_bonds(d1["bonds"], d2["bonds"])
-        check(f"dynamic ({a.steps} steps, migration): per-bond force np1 vs np2", err, a.tol_np, f"max|f|={scale:.3e} N")
+        check(f"dynamic ({a.steps} steps, migration): per-bond force np1 vs np2", err, tols["dynamic_bond_np"], f"max|f|={scale:.3e} N")
         check("dynamic: bonds lost (np1 + np2)", float(len(expected - set(d1["bonds"])) + len(expected - set(d2["bonds"]))), 0,
               f"{len(d1['bonds'])}, {len(d2['bonds'])} of {nb}")
         dx = np.max(np.abs(min_image(p, d1["atoms"][:, 2:5] - d2["atoms"][:, 2:5]))) / (2 * p["radius"][0])
-        check("dynamic: positions np1 vs np2 (/diameter)", float(dx), a.tol_np)
+        check("dynamic: positions np1 vs np2 (/diameter)", float(dx), tols["dynamic_pos_np"])
         rot = max(np.max(np.abs(v["hist"][24:32] - np.array([1, 0, 0, 0, 1, 0, 0, 0]))) for v in d1["bonds"].values())
         rows.append(("dynamic: largest |D - I| component (rotations integrated)", rot, None, "info", ""))
 
@@ -316,10 +350,10 @@ def main(argv=None):
     if not a.no_yade and yade_available():
         y = run_yade(p, mat, os.path.join(work, "yade"), newpos)
         err, only_l, only_y, scale = compare_bonds(s1["bonds"], y["bonds"])
-        check("YADE vs LIGGGHTS: per-bond force", err, a.tol_yade, f"max|f|={scale:.3e} N, only L {only_l}, only Y {only_y}")
+        check("YADE vs LIGGGHTS: per-bond force", err, tols["yade_bond"], f"max|f|={scale:.3e} N, only L {only_l}, only Y {only_y}")
         check("YADE vs LIGGGHTS: same bond set", float(only_l + only_y), 0, f"{len(y['bonds'])} bonds in YADE")
         ft = np.max(np.abs(s1["atoms"][:, 11:14] - y["atoms_torque"])) / np.max(np.abs(s1["atoms"][:, 11:14]))
-        check("YADE vs LIGGGHTS: per-atom torque", float(ft), a.tol_yade)
+        check("YADE vs LIGGGHTS: per-atom torque", float(ft), tols["yade_torque"])
         # dynamics: both engines integrate positions and rotations from the same unstrained
         # start with random velocities and spins (velocity Verlet == leapfrog when f0 = 0)
         rng = np.random.default_rng(5)
@@ -327,7 +361,7 @@ def main(argv=None):
         ld = run_liggghts(p, mat, os.path.join(work, "dyn-yade-L"), 1, steps=200, dt=5e-9, vel=vel, omega=omega)
         yd = run_yade(p, mat, os.path.join(work, "dyn-yade-Y"), x0, vel=vel, omega=omega, steps=200, dt=5e-9)
         err, only_l, only_y, scale = compare_bonds(ld["bonds"], yd["bonds"])
-        check("YADE vs LIGGGHTS: per-bond force after 200 free steps", err, a.tol_yade,
+        check("YADE vs LIGGGHTS: per-bond force after 200 free steps", err, tols["yade_dynamic"],
               f"max|f|={scale:.3e} N, only L {only_l}, only Y {only_y}")
     elif not any(r[0] == "YADE crosscheck" for r in rows):
         rows.append(("YADE crosscheck", float("nan"), None, "skipped", "no build/yade-launcher.txt" if not a.no_yade else "--no-yade"))

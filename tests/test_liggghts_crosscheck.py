@@ -27,6 +27,11 @@ def row(r, prefix):
     return next(v for k, v in r["by"].items() if k.startswith(prefix))
 
 
+# Tolerances: scripts/crosscheck.py TOL (one table, 10-50x above the measured values written
+# there and repeated here).
+TOL = cc.TOL
+
+
 def test_bonds_form_on_the_packing_bond_list(result):
     assert result["atoms"] == 108 and result["bonds"] == 648  # FCC: 12 neighbours per atom
     assert row(result, "bonds formed == packing bond list (np1)")["value"] == 0
@@ -36,15 +41,15 @@ def test_bonds_form_on_the_packing_bond_list(result):
 def test_np1_equals_np2_static(result):
     r = row(result, "static: bonds across the processor boundary")
     assert r["value"] == 0 and int(r["extra"].split()[0]) > 100, r  # 144 of 648 bonds cross
-    assert row(result, "static: per-bond force np1 vs np2")["value"] < 1e-10
-    assert row(result, "static: per-atom force+torque")["value"] < 1e-10
+    assert row(result, "static: per-bond force np1 vs np2")["value"] <= TOL["static_bond_np"]  # measured 0 (bit-identical)
+    assert row(result, "static: per-atom force+torque")["value"] <= TOL["static_atom_np"]  # measured 1.3e-16
     assert row(result, "static: bonds lost")["value"] == 0
 
 
 def test_np1_equals_np2_after_migration(result):
-    assert row(result, "dynamic (")["value"] < 1e-10
+    assert row(result, "dynamic (")["value"] <= TOL["dynamic_bond_np"]  # measured 1.1e-11 (300 steps)
     assert row(result, "dynamic: bonds lost")["value"] == 0
-    assert row(result, "dynamic: positions")["value"] < 1e-10
+    assert row(result, "dynamic: positions")["value"] <= TOL["dynamic_pos_np"]  # measured 2.6e-15
     # the run really rotated the particles (the rotation integration was exercised)
     assert row(result, "dynamic: largest |D - I|")["value"] > 1e-7
 
@@ -53,11 +58,11 @@ def test_yade_agrees(result):
     if not cc.yade_available():
         pytest.skip("YADE not built (no build/yade-launcher.txt)")
     assert row(result, "YADE vs LIGGGHTS: same bond set")["value"] == 0
-    assert row(result, "YADE vs LIGGGHTS: per-bond force")["value"] < 1e-6
-    assert row(result, "YADE vs LIGGGHTS: per-atom torque")["value"] < 1e-6
+    assert row(result, "YADE vs LIGGGHTS: per-bond force")["value"] <= TOL["yade_bond"]  # measured 2.08e-10
+    assert row(result, "YADE vs LIGGGHTS: per-atom torque")["value"] <= TOL["yade_torque"]  # measured 7.84e-11
     # 200 free steps from random velocities and spins: both engines integrate positions and
     # particle rotations, the bond forces still agree (measured 2.4e-11)
-    assert row(result, "YADE vs LIGGGHTS: per-bond force after 200 free steps")["value"] < 1e-6
+    assert row(result, "YADE vs LIGGGHTS: per-bond force after 200 free steps")["value"] <= TOL["yade_dynamic"]
 
 
 def test_exit_code_reflects_tolerances(result):

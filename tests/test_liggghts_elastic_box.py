@@ -46,19 +46,25 @@ def test_uniaxial_stretch_gives_affine_moduli(tmp_path):
     s1, hist, stdout = run_box(tmp_path, 1, "np1")
     assert "648 bonds formed at step 0" in stdout
     C = affine_C()
-    assert abs(s1["secant_xx"] / C[0, 0, 0, 0] - 1) < 1e-4, (s1, C[0, 0, 0, 0])
+    # measured at strain 1.95e-4: C11 3.0e-13 (5.0e-6 before elastic_box.in divided the virial
+    # by the volume the forces were computed in), C12 -1.95e-4 (the geometric nonlinearity,
+    # = -strain to 2e-4 of itself: systematic, hence the 5x margin)
+    assert abs(s1["secant_xx"] / C[0, 0, 0, 0] - 1) < 1e-11, (s1, C[0, 0, 0, 0])
     assert abs(s1["secant_yy"] / C[1, 1, 0, 0] - 1) < 1e-3, (s1, C[1, 1, 0, 0])
-    # linear response along the way, no shear stress
+    # linear response along the way (measured 8.1e-13 at most), no shear stress (2.1e-18)
     for h in hist:
-        assert abs(h["sxx"] / h["strain"] / C[0, 0, 0, 0] - 1) < 1e-4
-        assert abs(h["sxy"]) < 1e-9 * abs(h["sxx"])
+        assert abs(h["sxx"] / h["strain"] / C[0, 0, 0, 0] - 1) < 2e-11
+        assert abs(h["sxy"]) < 1e-16 * abs(h["sxx"])
     s2, _, _ = run_box(tmp_path, 2, "np2")
-    assert abs(s2["secant_xx"] / s1["secant_xx"] - 1) < 1e-10 and abs(s2["secant_yy"] / s1["secant_yy"] - 1) < 1e-10
+    # measured 2.7e-15 and 0 (the same bonds and forces; the virial summed in another order)
+    assert abs(s2["secant_xx"] / s1["secant_xx"] - 1) < 1e-13 and abs(s2["secant_yy"] / s1["secant_yy"] - 1) < 1e-13
 
 
 def test_yade_and_liggghts_agree_on_the_elastic_box(tmp_path):
-    """Same crystal, same strain in both engines: the elastic constants agree within 1 %
-    (issue requirement; measured agreement is far tighter, both run the same core)."""
+    """Same crystal, same strain in both engines: the secant C11 and C12 agree to round-off
+    (both run the same core). Measured -8.2e-13 (C11) and -2.6e-13 (C12), repeatable; before
+    elastic_box.in corrected the volume of its stress (see there) both were +5.0e-6. The issue's
+    requirement was 1 %."""
     import sys
     sys.path.insert(0, os.path.join(ROOT, "tests"))
     from conftest import run_yade
@@ -69,6 +75,6 @@ def test_yade_and_liggghts_agree_on_the_elastic_box(tmp_path):
     finally:
         del os.environ["CASE_CELLS"], os.environ["CASE_STRAIN"]
     assert y["bonds"] == 648
-    assert abs(y["secant_xx"] / lig["secant_xx"] - 1) < 0.01, (y, lig)
-    assert abs(y["secant_yy"] / lig["secant_yy"] - 1) < 0.01, (y, lig)
+    assert abs(y["secant_xx"] / lig["secant_xx"] - 1) < 2e-11, (y, lig)
+    assert abs(y["secant_yy"] / lig["secant_yy"] - 1) < 2e-11, (y, lig)
     print(f"YADE/LIGGGHTS secant C11 {y['secant_xx'] / lig['secant_xx'] - 1:+.2e}, C12 {y['secant_yy'] / lig['secant_yy'] - 1:+.2e}")
