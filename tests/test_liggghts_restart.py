@@ -186,6 +186,11 @@ def test_time_step_is_checked_after_the_restart(runs):
     # the restarted deck prints the bound of the restored bonds: the same as at formation
     # (same bonds, same masses; measured identical to all 17 digits)
     assert abs(crit_printed(out["B"])[0] / crit - 1) < 1e-14
+    # the bond formed at step 150 is added to the bound of all bonds (its two atoms have one
+    # bond each, the largest row stays the slab's): unchanged. Before issue 7 the bound at a
+    # formation covered only the bonds formed then: 3.9x too large (unsafe) here.
+    m = re.search(r"1 bonds formed at step 150; critical time step ([0-9.eE+-]+)", out["B"])
+    assert abs(float(m.group(1)) / crit - 1) < 1e-14, m.group(0)
     rc, o = lmp(RESTARTED.format(fixid="ori", dt=1.5 * crit, steps=10, bstep=150), d, expect_ok=False)
     assert rc != 0 and "exceeds the critical time step" in o, o[-2000:]
     m = re.search(r"time step ([0-9.eE+-]+) exceeds the critical time step ([0-9.eE+-]+)", o)
