@@ -3,7 +3,7 @@
 # Law2_ScGeom6D_CohFrictPhys_CohesionMoment (with moments) on the same bonded packing,
 # interleaved so that machine noise cancels (issue 11 item 3):
 #
-#   scripts/yade -j1 scripts/bench_law.py [--n 10000] [--rounds 20] [--block 30] [--out FILE]
+#   scripts/yade -j1 scripts/bench_law.py [--n 10000] [--rounds 20] [--block 20] [--out FILE]
 #   scripts/yade -j2 scripts/bench_law.py ...
 #   scripts/yade -j1 scripts/bench_law.py --quick          # smoke check, ~300 spheres
 #
@@ -12,21 +12,30 @@
 #   scene "cohfrict": ForceResetter, collider, InteractionLoop(ScGeom6D, CohFrict Ip2/Law2), Newton
 #   scene "ours":     ForceResetter, collider, InteractionLoop(ScGeom6D, our Ip2/Law2), AnisoBondGuard, Newton
 # Collider, geometry functor, detection factors, time step and initial velocities are the same.
-# The run is split into rounds; in each round every variant runs one block of --block steps:
-#   cohfrict        the CohFrict scene
-#   ours            our scene as users run it (with the guard)
-#   ours_noguard    the same scene with the guard removed from O.engines for the block, i.e.
-#                   exactly the CohFrict engine list apart from the law (like-for-like whole step)
-# The order of the variants is rotated from round to round (C G N, G N C, N C G, ...), so no
-# variant always runs first or last. Each block starts with one untimed step (after a scene
-# switch the caches hold the other scene) and then times --block steps: the InteractionLoop's
-# execTime (O.timingEnabled, reset per block) and the wall time of the block (O.step() in a loop:
-# the engines run in this thread, OpenMP threads as given by -jN). Both are divided
-# by the scene's bond count. For every round the ratio ours / cohfrict is taken between blocks of
-# the same round (seconds apart, so both see the same machine load); the report gives the median
-# ratio over rounds and its spread (min-max and interquartile range).
+# Three variants run in blocks of --block steps:
+#   C  cohfrict        the CohFrict scene
+#   G  ours            our scene as users run it (with the guard)
+#   N  ours_noguard    the same scene with the guard taken out of O.engines for the block, i.e.
+#                      exactly the CohFrict engine list apart from the law (like-for-like whole step)
+# in the sequence C G C N C G C N ... C (--rounds blocks of G and of N, 2 rounds + 1 of C), so
+# that every block of ours sits between two CohFrict blocks. Each block starts with one untimed
+# step (after a scene switch the caches hold the other scene), then times each of --block steps
+# (O.step() in a loop: the engines run in this thread, OpenMP threads as given by -jN):
+#   loop_ns   InteractionLoop execTime (O.timingEnabled), median over the steps of the block
+#   step_ns   wall time of the whole step, median over the steps of the block
+#   cpu_ns    process CPU time of the whole block / steps (all threads; with -j1 this leaves out
+#             the time the process waited for the CPU while other jobs ran, and it includes the
+#             guard's NaN check every 100 steps, which a median would drop)
+#   *_mean_ns, engines_ns, guard_ns: block means (JSON only)
+# The medians over the steps drop the steps during which the process was descheduled (a
+# preempted step costs several times a normal one on this shared machine). All are per bond.
+# The ratio of a block of ours is taken against the mean of the CohFrict blocks just before and
+# just after it (about a second apart, so both see the same machine load, and a linear drift
+# of the load cancels); the report gives the median of these ratios over blocks and their
+# spread (interquartile range and min-max).
 import argparse
 import datetime
+import hashlib
 import json
 import os
 import subprocess
@@ -45,8 +54,8 @@ from crystal_dem import yadescene as ys
 argv = sys.argv[1:] if sys.argv and sys.argv[0].endswith(".py") else sys.argv
 ap = argparse.ArgumentParser()
 ap.add_argument("--n", type=int, default=10000, help="spheres in the packing")
-ap.add_argument("--rounds", type=int, default=20, help="blocks per variant (one per round)")
-ap.add_argument("--block", type=int, default=30, help="timed steps per block")
+ap.add_argument("--rounds", type=int, default=20, help="blocks of each variant of ours (CohFrict: 2 rounds + 1)")
+ap.add_argument("--block", type=int, default=20, help="timed steps per block")
 ap.add_argument("--formulation", default="imposed", choices=("imposed", "emergent"))
 ap.add_argument("--quick", action="store_true", help="smoke check: 300 spheres, 3 rounds of 5 steps")
 ap.add_argument("--out", default=None, help="JSON output (default results/bench_law_j<threads>.json)")
@@ -58,6 +67,12 @@ out = args.out or os.path.join(reference.REPO_ROOT, "results", f"bench_law_j{thr
 GAP = 1.05  # bonds between spheres closer than 1.05 (r1 + r2)
 DT = 1e-9  # far below the critical step of both scenes (checked by the guard for ours)
 
+PLUGIN = os.path.join(reference.REPO_ROOT, "build", "yade_plugins", "libcrystal_dem_yade.so")
+try:  # the plugin this process loaded (another engineer may rebuild it during the run)
+    plugin = dict(path=PLUGIN, mtime=datetime.datetime.fromtimestamp(os.path.getmtime(PLUGIN)).isoformat(timespec="seconds"),
+                  sha256=hashlib.sha256(open(PLUGIN, "rb").read()).hexdigest()[:16])
+except OSError:
+    plugin = dict(path=PLUGIN)
 t0 = time.time()
 pos, radii, box = packing.random_packing(args.n, seed=11)
 print(f"packing of {args.n} spheres: {time.time() - t0:.1f} s (cached after the first run)")
@@ -164,14 +179,19 @@ def block(name):
     for e in eng:
         e.execTime = 0
         e.execCount = 0
-    t = time.perf_counter()
-    steps(args.block)
-    wall = time.perf_counter() - t
     loop = next(e for e in eng if isinstance(e, InteractionLoop))
-    per = 1e9 / (args.block * nb)  # s -> ns per bond-step
-    return dict(loop_ns=loop.execTime * 1e-9 * per, step_ns=wall * per,
-                engines_ns=sum(e.execTime for e in eng) * 1e-9 * per,
-                guard_ns=(guard.execTime * 1e-9 * per) if guard in eng else 0.0)
+    wall, cpu, lp = np.empty(args.block), np.empty(args.block), np.empty(args.block)
+    t0, c0, l0 = time.perf_counter(), time.process_time(), 0
+    for k in range(args.block):  # per-step times, so that a step during which the process waited
+        O.step()                 # for the CPU can be told from the others (median over the block)
+        t, c, l = time.perf_counter(), time.process_time(), loop.execTime
+        wall[k], cpu[k], lp[k] = t - t0, c - c0, (l - l0) * 1e-9
+        t0, c0, l0 = t, c, l
+    per = 1e9 / nb  # s per step -> ns per bond-step
+    return dict(variant=name, loop_ns=np.median(lp) * per, step_ns=np.median(wall) * per, cpu_ns=cpu.mean() * per,
+                loop_mean_ns=lp.mean() * per, step_mean_ns=wall.mean() * per,
+                engines_ns=sum(e.execTime for e in eng) * 1e-9 / args.block * per,
+                guard_ns=(guard.execTime * 1e-9 / args.block * per) if guard in eng else 0.0)
 
 
 # warm-up of every variant (first steps after building, allocation of per-thread buffers)
@@ -182,12 +202,13 @@ for name in NAMES:
     O.engines = eng
     steps(max(5, args.block // 2))
 
-rounds = []
-t_start = time.time()
+SEQ = ["cohfrict"]
 for r in range(args.rounds):
-    k = r % len(NAMES)
-    order = NAMES[k:] + NAMES[:k]
-    rounds.append(dict(order=order, **{name: block(name) for name in order}))
+    SEQ += ["ours", "cohfrict", "ours_noguard", "cohfrict"]
+blocks = []
+t_start = time.time()
+for name in SEQ:
+    blocks.append(block(name))
 O.timingEnabled = False
 O.switchToScene(SC_OURS)
 O.engines = engines[SC_OURS]
@@ -208,19 +229,28 @@ def stats(x):
     return dict(median=float(med), min=float(x.min()), max=float(x.max()), q1=float(q1), q3=float(q3), n=int(len(x)))
 
 
-summary = {name: {m: stats([rd[name][m] for rd in rounds]) for m in ("loop_ns", "step_ns", "engines_ns", "guard_ns")}
-           for name in NAMES}
+METRICS = ("loop_ns", "step_ns", "cpu_ns", "loop_mean_ns", "step_mean_ns", "engines_ns", "guard_ns")
+summary = {name: {m: stats([b[m] for b in blocks if b["variant"] == name]) for m in METRICS} for name in NAMES}
+# ratio of each block of ours to the mean of the two CohFrict blocks around it
+pairs = {"ours": [], "ours_noguard": []}
+for k, b in enumerate(blocks):
+    if b["variant"] != "cohfrict":
+        pairs[b["variant"]].append({m: b[m] / (0.5 * (blocks[k - 1][m] + blocks[k + 1][m])) for m in METRICS[:5]})
 ratios = {
-    "loop": stats([rd["ours"]["loop_ns"] / rd["cohfrict"]["loop_ns"] for rd in rounds]),
-    "loop_noguard_blocks": stats([rd["ours_noguard"]["loop_ns"] / rd["cohfrict"]["loop_ns"] for rd in rounds]),
-    "step_with_guard": stats([rd["ours"]["step_ns"] / rd["cohfrict"]["step_ns"] for rd in rounds]),
-    "step_without_guard": stats([rd["ours_noguard"]["step_ns"] / rd["cohfrict"]["step_ns"] for rd in rounds]),
+    "loop": stats([q["loop_ns"] for q in pairs["ours"]]),
+    "loop_noguard_blocks": stats([q["loop_ns"] for q in pairs["ours_noguard"]]),
+    "step_with_guard": stats([q["step_ns"] for q in pairs["ours"]]),
+    "step_without_guard": stats([q["step_ns"] for q in pairs["ours_noguard"]]),
+    "cpu_with_guard": stats([q["cpu_ns"] for q in pairs["ours"]]),
+    "cpu_without_guard": stats([q["cpu_ns"] for q in pairs["ours_noguard"]]),
+    "loop_block_mean": stats([q["loop_mean_ns"] for q in pairs["ours"]]),
+    "step_block_mean_with_guard": stats([q["step_mean_ns"] for q in pairs["ours"]]),
+    "step_block_mean_without_guard": stats([q["step_mean_ns"] for q in pairs["ours_noguard"]]),
 }
-
 
 def git(*a):
     try:
-        return subprocess.run(["git", "-C", reference.REPO_ROOT, *a], capture_output=True, text=True).stdout.strip()
+        return subprocess.run(["git", "-C", reference.REPO_ROOT, *a], capture_output=True, text=True).stdout.rstrip()
     except OSError:
         return ""
 
@@ -230,26 +260,27 @@ res = dict(
     benchmark="bench_law interleaved", date=datetime.datetime.now().isoformat(timespec="seconds"),
     commit=git("rev-parse", "HEAD"),
     uncommitted_in_plugin_sources=git("status", "--porcelain", "--", "crystal_bond", "yade_plugins").splitlines(),
+    plugin=plugin,
     command=" ".join(["scripts/yade", f"-j{threads}", "scripts/bench_law.py", *argv]),
     threads=threads, n=args.n, formulation=args.formulation, rounds=args.rounds, block_steps=args.block, dt=DT,
     engines={name: describe(VARIANTS[name][1]) for name in NAMES},
     bonds=dict(ours=nb_ours, cohfrict=nb_coh, ours_after=nb_ours_after, cohfrict_after=nb_coh_after),
     finite=dict(ours=finite_ours, cohfrict=finite_coh), elapsed_s=elapsed,
-    summary=summary, ratios=ratios, goal=GOAL, blocks=rounds)
+    summary=summary, ratios=ratios, goal=GOAL, sequence=SEQ, blocks=blocks)
 
-print(f"\n{args.rounds} rounds x {len(NAMES)} variants x {args.block} steps, {threads} thread(s), "
+print(f"\n{len(SEQ)} blocks of {args.block} steps (C G C N ... C, {args.rounds} of G and N), {threads} thread(s), "
       f"{nb_ours} bonds, {elapsed:.0f} s; commit {res['commit'][:10]}"
       + (" (plugin sources modified)" if res["uncommitted_in_plugin_sources"] else ""))
 print("ns per bond-step, median over blocks [min-max]")
-print(f"{'variant':14s} {'InteractionLoop':>24s} {'whole step':>24s} {'guard':>8s}")
+print(f"{'variant':14s} {'InteractionLoop':>24s} {'whole step (wall)':>24s} {'whole step (CPU)':>24s} {'guard':>6s}")
 for name in NAMES:
     s = summary[name]
-    print(f"{name:14s} {s['loop_ns']['median']:8.1f} [{s['loop_ns']['min']:6.1f}-{s['loop_ns']['max']:6.1f}] "
-          f"{s['step_ns']['median']:8.1f} [{s['step_ns']['min']:6.1f}-{s['step_ns']['max']:6.1f}] "
-          f"{s['guard_ns']['median']:8.2f}")
-print("ratio ours / CohFrict per round: median [IQR] [min-max]")
-for key, label in (("loop", "InteractionLoop"), ("step_with_guard", "whole step, ours with guard"),
-                   ("step_without_guard", "whole step, ours without guard")):
+    print(f"{name:14s}" + "".join(f" {s[m]['median']:8.1f} [{s[m]['min']:6.1f}-{s[m]['max']:6.1f}]"
+                                  for m in ("loop_ns", "step_ns", "cpu_ns")) + f" {s['guard_ns']['median']:6.1f}")
+print("ratio ours / CohFrict (mean of the CohFrict blocks around each block): median [IQR] [min-max]")
+for key, label in (("loop", "InteractionLoop"), ("step_with_guard", "whole step wall, ours with guard"),
+                   ("step_without_guard", "whole step wall, without guard"), ("cpu_with_guard", "whole step CPU, with guard"),
+                   ("cpu_without_guard", "whole step CPU, without guard")):
     s = ratios[key]
     print(f"  {label:32s} x{s['median']:.3f}  [{s['q1']:.3f}-{s['q3']:.3f}]  [{s['min']:.3f}-{s['max']:.3f}]"
           f"  {'meets' if s['median'] <= GOAL else 'MISSES'} goal <= {GOAL}")

@@ -23,12 +23,13 @@ def test_bench_law_quick_compares_like_with_like(yade):
             assert gc[1:] == ["Ip2_CohFrictMat_CohFrictMat_CohFrictPhys", "Law2_ScGeom6D_CohFrictPhys_CohesionMoment"]
         else:
             assert a == c
-    # one block per variant per round, the order rotated so that each variant runs first once
-    assert len(r["blocks"]) == r["rounds"] == 3
-    assert sorted(rd["order"][0] for rd in r["blocks"]) == sorted(["cohfrict", "ours", "ours_noguard"])
-    for rd in r["blocks"]:
-        for v in ("cohfrict", "ours", "ours_noguard"):
-            assert math.isfinite(rd[v]["loop_ns"]) and 0 < rd[v]["loop_ns"] <= rd[v]["step_ns"], rd
-        assert rd["ours_noguard"]["guard_ns"] == 0 and rd["ours"]["guard_ns"] > 0
+    # C G C N ... C: every block of ours sits between two CohFrict blocks
+    assert r["rounds"] == 3 and len(r["blocks"]) == 4 * 3 + 1
+    assert [b["variant"] for b in r["blocks"]] == ["cohfrict"] + ["ours", "cohfrict", "ours_noguard", "cohfrict"] * 3
+    for blk in r["blocks"]:
+        for m in ("loop_ns", "step_ns", "cpu_ns"):
+            assert math.isfinite(blk[m]) and blk[m] > 0, blk
+        assert blk["loop_ns"] <= blk["step_ns"], blk  # the loop is part of the step (per step, so also the medians)
+        assert (blk["guard_ns"] > 0) == (blk["variant"] == "ours"), blk
     for s in r["ratios"].values():
         assert 0 < s["min"] <= s["median"] <= s["max"] < math.inf
