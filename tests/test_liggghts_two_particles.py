@@ -124,14 +124,15 @@ def test_force_is_minus_K_u(translation_run, kind):
         assert abs(u[k] - U) < 1e-12 and np.all(np.abs(np.delete(u, k)) < 1e-15)
         f_b = out["bonds"][(a, b)]["force"]
         K[:, k] = -f_b / u[k]
-        # per-atom totals: action = reaction
-        assert np.allclose(out["atoms"][a - 1][8:11], -f_b, rtol=0, atol=1e-12 * np.linalg.norm(f_b))
-        assert np.allclose(row[8:11], f_b, rtol=0, atol=1e-12 * np.linalg.norm(f_b))
+        # per-atom totals: action = reaction (measured: exactly, 0)
+        assert np.allclose(out["atoms"][a - 1][8:11], -f_b, rtol=0, atol=1e-15 * np.linalg.norm(f_b))
+        assert np.allclose(row[8:11], f_b, rtol=0, atol=1e-15 * np.linalg.norm(f_b))
     err = np.linalg.norm(K - Kref) / np.linalg.norm(Kref)
-    assert err < 1e-9, (kind, err, K, Kref)
-    # the stored tensor (contact history, row-major after flag and step) is the same
+    # measured 5.6e-16 (imposed), 1.5e-15 (emergent), 3.1e-15 (grain boundary, radii)
+    assert err < 1e-13, (kind, err, K, Kref)
+    # the stored tensor (contact history, row-major after flag and step) is the same (same figures)
     Kst = np.array(out["formed"][(2 * 3 * c + 1, 2 * 3 * c + 2)]["hist"][2:11]).reshape(3, 3)
-    assert np.linalg.norm(Kst - Kref) / np.linalg.norm(Kref) < 1e-12
+    assert np.linalg.norm(Kst - Kref) / np.linalg.norm(Kref) < 1e-13
 
 
 def test_twist_and_bending_moments(tmp_path):
@@ -160,9 +161,10 @@ def test_twist_and_bending_moments(tmp_path):
         a, b = 2 * (2 * c) + 1, 2 * (2 * c) + 2
         tb, ta = out["atoms"][b - 1][11:14], out["atoms"][a - 1][11:14]
         ref = -k_twist * theta * cs["n"]
-        assert np.linalg.norm(tb - ref) < 1e-9 * np.linalg.norm(ref), (tb, ref)
-        assert np.linalg.norm(ta + ref) < 1e-9 * np.linalg.norm(ref)
-        assert np.linalg.norm(out["atoms"][b - 1][8:11]) < 1e-9 * k_twist * theta / Rc
+        # measured 4.1e-16 / 2.6e-15 (imposed / grain boundary), 2.1e-16 / 1.2e-15, force 1.5e-15
+        assert np.linalg.norm(tb - ref) < 1e-13 * np.linalg.norm(ref), (tb, ref)
+        assert np.linalg.norm(ta + ref) < 1e-13 * np.linalg.norm(ref)
+        assert np.linalg.norm(out["atoms"][b - 1][8:11]) < 5e-14 * k_twist * theta / Rc
         # the rotation integrated in the history is exp(omega dt)
         Db = out["bonds"][(a, b)]["hist"][28:32]
         assert abs(Db[0] - np.cos(theta / 2)) < 1e-15 and np.allclose(Db[1:], np.sin(theta / 2) * cs["n"], atol=1e-15)
@@ -172,14 +174,16 @@ def test_twist_and_bending_moments(tmp_path):
         armB = -cs["rb"] * cs["n"]
         F = -K @ np.cross(theta * e, armB)
         fb = out["atoms"][b - 1][8:11]
-        assert np.linalg.norm(fb - F) < 1e-4 * np.linalg.norm(F), (fb, F)
+        # the reference is first order in theta = 1e-6: measured 5.0e-7 (= theta/2, the
+        # second-order term), torque 2.6e-8 / 1.2e-8
+        assert np.linalg.norm(fb - F) < 1e-5 * np.linalg.norm(F), (fb, F)
         ref = np.cross(armB, F) - k_bend * theta * e
         tb = out["atoms"][b - 1][11:14]
-        assert np.linalg.norm(tb - ref) < 1e-4 * np.linalg.norm(ref), (tb, ref)
+        assert np.linalg.norm(tb - ref) < 1e-6 * np.linalg.norm(ref), (tb, ref)
         # angular momentum balance about the origin: sum of torques + x x f = 0
         xa, xb = out["atoms"][a - 1][2:5], out["atoms"][b - 1][2:5]
         L = out["atoms"][a - 1][11:14] + tb + np.cross(xa, out["atoms"][a - 1][8:11]) + np.cross(xb, fb)
-        assert np.linalg.norm(L) < 1e-9 * np.linalg.norm(ref)
+        assert np.linalg.norm(L) < 1e-14 * np.linalg.norm(ref)  # measured 1.3e-16 / 2.6e-16
 
 
 def test_bad_constants_and_missing_orientation_are_reported(tmp_path):
@@ -279,7 +283,9 @@ def test_standalone_two_particle_deck(tmp_path):
         f = [float(v) for v in re.search(r"force on 2 after u = \([^)]*\): (\S+) (\S+) (\S+) N", p.stdout).groups()]
         ref = re.search(r"-\(A/L\) C11 ux = (\S+) N, -\(A/L\) C44 uy = (\S+) N", p.stdout).groups()
         k = 0 if var == "ux" else 1
-        assert abs(f[k] / float(ref[k]) - 1) < 1e-9 and abs(f[1 - k]) < 1e-9 * abs(f[k]) and abs(f[2]) < 1e-9 * abs(f[k])
+        # measured 5.6e-13 (ux: round-off of the set position, eps |x| / u ~ 2e-12 at most) and
+        # 1e-15 (uy, limited by the 15 printed digits); the other components are exactly 0
+        assert abs(f[k] / float(ref[k]) - 1) < 1e-11 and abs(f[1 - k]) < 1e-15 * abs(f[k]) and abs(f[2]) < 1e-15 * abs(f[k])
         t = float(re.search(r"omega_x = \S+: (\S+) N m", p.stdout).group(1))
         tref = float(re.search(r"omega_x dt = (\S+) N m", p.stdout).group(1))
-        assert abs(t / tref - 1) < 1e-9
+        assert abs(t / tref - 1) < 1e-13  # measured 3.6e-15 (15 printed digits)
