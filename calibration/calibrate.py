@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from crystal_dem import calibrate, reference, rve
+from crystal_dem import calibrate, packing, reference, rve
 
 argv = sys.argv[1:] if sys.argv and sys.argv[0].endswith(".py") else sys.argv
 ap = argparse.ArgumentParser(prog="calibrate.py")
@@ -60,7 +60,8 @@ for it in range(args.iters):
     corr = mean / pred
 os.makedirs(os.path.dirname(out), exist_ok=True)
 best = min(history, key=lambda h: np.abs(h["error"]).max())
-doc = dict(best["params"], material=args.material, n=args.n, seeds=seeds, rho=rho, correction=best["correction"],
+doc = dict(best["params"], material=args.material, n=args.n, seeds=seeds, packing=packing.ALGORITHM, rho=rho,
+           correction=best["correction"],
            dem_mean=best["dem_mean"], error=best["error"], history=history,
            note="written by calibration/calibrate.py; constants in Pa")
 json.dump(doc, open(out, "w"), indent=1)

@@ -1,9 +1,12 @@
 # Elasticity virtual test: C11, C12, C44 of a periodic bonded RVE against a target.
 #   scripts/yade scripts/elasticity.py [--material ni_600C] [--formulation imposed]
-#        [--n 1000] [--seed 1] [--orientation w,x,y,z|random] [--params FILE] [--affine]
-#        [--strain 1e-5] [--tol 1e-4] [--out results/elasticity.json] [--no-plot]
+#        [--n 1000] [--seed S] [--held-out S1,S2|none] [--orientation w,x,y,z|random]
+#        [--params FILE] [--affine] [--strain 1e-5] [--tol 1e-4] [--out results/elasticity.json] [--no-plot]
 # Contact parameters come from --params, else calibration/params/<material>_<formulation>.json
 # (written by calibration/calibrate.py), else the affine estimate for the target.
+# Without --seed (the README's main job) it runs seed 1, one of the packings the parameters
+# were calibrated on (in-sample), and seed 4, which the calibration never saw (held out), and
+# reports both against the target. With --seed S it runs that packing only (plus --held-out).
 import argparse
 import json
 import os
@@ -12,7 +15,7 @@ import time
 
 import numpy as np
 
-from crystal_dem import calibrate, reference, rve
+from crystal_dem import calibrate, packing, reference, rve
 
 ROOT = reference.REPO_ROOT
 argv = sys.argv[1:] if sys.argv and sys.argv[0].endswith(".py") else sys.argv
@@ -20,7 +23,10 @@ ap = argparse.ArgumentParser(prog="elasticity.py")
 ap.add_argument("--material", default="ni_600C", help="target: an [elastic.*] entry of data/reference.toml")
 ap.add_argument("--formulation", default="imposed", choices=["imposed", "emergent"])
 ap.add_argument("--n", type=int, default=1000, help="number of spheres (1000: about 0.3 %% seed scatter, see docs/validation.md)")
-ap.add_argument("--seed", type=int, default=1)
+ap.add_argument("--seed", type=int, help="packing seed (default: 1, plus the held-out seed 4)")
+ap.add_argument("--held-out", default=None,
+                help="further seeds to run and report beside --seed, comma-separated, or 'none' "
+                     "(default: 4 when --seed is not given, none otherwise)")
 ap.add_argument("--orientation", default="1,0,0,0", help="crystal orientation quaternion w,x,y,z, or 'random'")
 ap.add_argument("--params", help="JSON file with contact parameters")
 ap.add_argument("--affine", action="store_true", help="skip relaxation (affine response only)")
@@ -32,8 +38,16 @@ ap.add_argument("--no-plot", action="store_true")
 args = ap.parse_args(argv)
 
 target = np.array(reference.elastic_target(args.material)) * 1e9
+seed = 1 if args.seed is None else args.seed
+if args.held_out is None:
+    held_out = [4] if args.seed is None else []
+elif args.held_out.strip().lower() in ("", "none"):
+    held_out = []
+else:
+    held_out = [int(v) for v in args.held_out.split(",")]
+held_out = [s for i, s in enumerate(held_out) if s != seed and s not in held_out[:i]]
 if args.orientation == "random":
-    q = np.random.default_rng(args.seed).normal(size=4)
+    q = np.random.default_rng(seed).normal(size=4)
     orientation = tuple(q / np.linalg.norm(q))
 else:
     orientation = tuple(float(v) for v in args.orientation.split(","))
@@ -54,33 +68,62 @@ print(f"contact parameters ({source}): " + ", ".join(
     f"{k}={v/1e9:.2f} GPa" if k in ("C11", "C12", "C44", "lambdaV") else f"{k}={v}" for k, v in params.items()
     if not isinstance(v, (dict, list))))
 
-t0 = time.time()
-r = rve.RVE(params, n=args.n, seed=args.seed, orientation=orientation)
-t_setup = time.time() - t0
-C, Ca, steps = r.stiffness(amp=args.strain, tol=None if args.affine else args.tol, fixed_steps=args.relax_steps)
-wall = time.time() - t0
-res = r.crystal_constants(C)
-aff = r.crystal_constants(Ca)
 
-print(f"\n{'':6s}{'model':>9s}{'target':>9s}{'error':>9s}{'affine':>9s}   (GPa; {r.n} spheres, {r.nbonds} bonds, {steps} steps, {wall:.0f} s)")
-errors = {}
-for k, t in zip(("C11", "C12", "C44"), target):
-    errors[k] = res[k] / t - 1
-    print(f"{k:6s}{res[k]/1e9:9.1f}{t/1e9:9.1f}{100*errors[k]:8.1f}%{aff[k]/1e9:9.1f}")
-tz = 2 * target[2] / (target[0] - target[1])
-print(f"{'Zener':6s}{res['zener']:9.2f}{tz:9.2f}{100*(res['zener']/tz-1):8.1f}%{aff['zener']:9.2f}")
-print(f"non-cubic remainder {100*res['noncubic']:.2f} % of the tensor norm; C12-C44 = {(res['C12']-res['C44'])/1e9:+.1f} GPa "
-      f"(target {(target[1]-target[2])/1e9:+.1f})")
+def sample_label(s):
+    """Whether packing seed s (at this size) was one the parameters were calibrated on."""
+    cal = params.get("seeds")
+    if cal is None:
+        return "uncalibrated parameters"
+    if params.get("packing", 3) != packing.ALGORITHM:  # calibrated on packings this generator no longer makes
+        return "held out (calibrated on other packings)"
+    if s in cal and int(params.get("n", -1)) == args.n and params.get("material", args.material) == args.material:
+        return "in-sample (calibration seed)"
+    return "held out"
 
-out = dict(material=args.material, formulation=args.formulation, n=r.n, bonds=r.nbonds, coordination=r.coordination,
-           seed=args.seed, orientation=orientation, strain=args.strain, relax_steps=args.relax_steps, tol=None if args.affine else args.tol,
-           params=params, params_source=source, target=dict(zip(("C11", "C12", "C44"), target.tolist())),
-           result={k: res[k] for k in ("C11", "C12", "C44", "zener", "noncubic")},
-           affine={k: aff[k] for k in ("C11", "C12", "C44", "zener", "noncubic")},
-           errors=errors, C6x6_crystal=res["C6x6_crystal"], C6x6_global=C.tolist(),
-           rho=rve.ys.bond_density(),
-           steps=steps, wall_s=wall, setup_s=t_setup, packing_s=r.t_packing,
-           run_s=wall - r.t_packing)
+
+def run(s):
+    t0 = time.time()
+    r = rve.RVE(params, n=args.n, seed=s, orientation=orientation)
+    t_setup = time.time() - t0
+    C, Ca, steps = r.stiffness(amp=args.strain, tol=None if args.affine else args.tol, fixed_steps=args.relax_steps)
+    wall = time.time() - t0
+    res = r.crystal_constants(C)
+    aff = r.crystal_constants(Ca)
+    label = sample_label(s)
+    print(f"\nseed {s}: {label}")
+    print(f"{'':6s}{'model':>9s}{'target':>9s}{'error':>9s}{'affine':>9s}   (GPa; {r.n} spheres, {r.nbonds} bonds, {steps} steps, {wall:.0f} s)")
+    errors = {}
+    for k, t in zip(("C11", "C12", "C44"), target):
+        errors[k] = res[k] / t - 1
+        print(f"{k:6s}{res[k]/1e9:9.1f}{t/1e9:9.1f}{100*errors[k]:8.1f}%{aff[k]/1e9:9.1f}")
+    tz = 2 * target[2] / (target[0] - target[1])
+    print(f"{'Zener':6s}{res['zener']:9.2f}{tz:9.2f}{100*(res['zener']/tz-1):8.1f}%{aff['zener']:9.2f}")
+    print(f"non-cubic remainder {100*res['noncubic']:.2f} % of the tensor norm; C12-C44 = {(res['C12']-res['C44'])/1e9:+.1f} GPa "
+          f"(target {(target[1]-target[2])/1e9:+.1f})")
+    return dict(seed=s, sample=label, n=r.n, bonds=r.nbonds, coordination=r.coordination,
+                result={k: res[k] for k in ("C11", "C12", "C44", "zener", "noncubic")},
+                affine={k: aff[k] for k in ("C11", "C12", "C44", "zener", "noncubic")},
+                errors=errors, C6x6_crystal=res["C6x6_crystal"], C6x6_global=C.tolist(),
+                rho=rve.ys.bond_density(), steps=steps, wall_s=wall, setup_s=t_setup, packing_s=r.t_packing,
+                run_s=wall - r.t_packing, _rve=r, _res=res, _aff=aff)
+
+
+main = run(seed)
+extra = [run(s) for s in held_out]
+if extra:
+    print(f"\n{args.material}, {args.n} spheres: error against the target "
+          f"(C11 {target[0]/1e9:.1f} / C12 {target[1]/1e9:.1f} / C44 {target[2]/1e9:.1f} GPa)")
+    for d in [main] + extra:
+        print(f"  seed {d['seed']:<3d} {d['sample']:30s}" + "".join(
+            f"  {k} {d['result'][k]/1e9:6.1f} ({100*d['errors'][k]:+.1f} %)" for k in ("C11", "C12", "C44")))
+    print(f"  DEM time {sum(d['run_s'] for d in [main] + extra):.0f} s in all")
+r, res, aff = main.pop("_rve"), main.pop("_res"), main.pop("_aff")
+for d in extra:
+    for k in ("_rve", "_res", "_aff", "C6x6_global"):
+        d.pop(k)
+out = dict(material=args.material, formulation=args.formulation, orientation=orientation, strain=args.strain,
+           relax_steps=args.relax_steps, tol=None if args.affine else args.tol, params=params, params_source=source,
+           target=dict(zip(("C11", "C12", "C44"), target.tolist())), **main, held_out=extra)
 os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
 json.dump(out, open(args.out, "w"), indent=1)
 print(f"wrote {args.out}")
@@ -95,7 +138,7 @@ if not args.no_plot:
     ax.bar(x + 0.27, [aff[k] / 1e9 for k in ("C11", "C12", "C44")], 0.27, label="affine")
     ax.set_xticks(x, ["C11", "C12", "C44"])
     ax.set_ylabel("GPa")
-    ax.set_title(f"{args.material}, {args.formulation}, {r.n} spheres")
+    ax.set_title(f"{args.material}, {args.formulation}, {r.n} spheres, seed {seed} ({main['sample']})")
     ax.legend(fontsize=8)
     fig.tight_layout()
     png = os.path.splitext(args.out)[0] + ".png"

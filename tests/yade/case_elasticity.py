@@ -6,7 +6,7 @@ import os
 import numpy as np
 from common import write
 
-from crystal_dem import calibrate, cubic, reference, rve
+from crystal_dem import calibrate, cubic, packing, reference, rve
 
 N = int(os.environ.get("CASE_N", "1000"))
 quiet = lambda *a: None
@@ -42,10 +42,14 @@ out["predictor_err"] = [float(a1[k] / v - 1) for k, v in zip(("C11", "C12", "C44
 # 4.-7. calibrated Ni 600 C parameters, relaxed
 params = json.load(open(os.path.join(reference.REPO_ROOT, "calibration", "params", "ni_600C_imposed.json")))
 target = np.array(reference.elastic_target("ni_600C")) * 1e9
+# seed 1 is one of the packings the parameters were calibrated on (in-sample), seed 4 is not
+# (held out); record what the parameter file says so the test can check the labels
+out["calibration"] = dict(seeds=params.get("seeds"), n=params.get("n"), packing=params.get("packing"),
+                          packing_now=packing.ALGORITHM)
 rI, CI, _, cI, _, _ = constants(params, seed=1)
 out["target_err_seed1"] = [float(cI[k] / t - 1) for k, t in zip(("C11", "C12", "C44"), target)]
 out["noncubic_seed1"] = cI["noncubic"]
-_, _, _, c4, _, _ = constants(params, seed=4)  # not used by the calibration (seeds 1-3)
+_, _, _, c4, _, _ = constants(params, seed=4)  # held out: not used by the calibration (seeds 1-3)
 out["target_err_seed4"] = [float(c4[k] / t - 1) for k, t in zip(("C11", "C12", "C44"), target)]
 out["seed_diff"] = [float(c4[k] / cI[k] - 1) for k in ("C11", "C12", "C44")]
 # rotation: crystal orientation Q gives the stiffness rotated by Q
