@@ -8,7 +8,7 @@ random orientations) that approach each other and come within bond distance only
   uninterrupted reference for the slab; the loose pair never bonds in it).
 * Deck U: the same scene, one run of 200 steps with bond_step 150: the uninterrupted reference
   for the loose pair, whose bond forms at step 150 (the two subsystems never interact).
-* Deck B: read_restart at step 100, bond_step 150, 100 steps. Bonds restored from the file and
+* Deck B: read_restart at step 100, bond_step 150, 100 steps (on 1 and on 2 processes). Bonds restored from the file and
   the bond that forms after the restart must both continue exactly. The new bond's stiffness
   comes from the crystal orientations restored from the restart file (the fix property/atom
   keeps its ID): deck L, the same as B with another fix ID (orientations lost, every atom at the
@@ -112,9 +112,9 @@ def scene():
     return q, vel, omega
 
 
-def lmp(deck, d, expect_ok=True):
+def lmp(deck, d, expect_ok=True, np_=1):
     (d / "deck.in").write_text(deck)
-    p = subprocess.run([os.path.join(ROOT, "scripts", "liggghts"), "-in", "deck.in", "-log", "none"], cwd=d,
+    p = subprocess.run([os.path.join(ROOT, "scripts", "liggghts"), "-np", str(np_), "-in", "deck.in", "-log", "none"], cwd=d,
                        capture_output=True, text=True, errors="replace", timeout=600, stdin=subprocess.DEVNULL)
     if expect_ok:
         assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-2000:]
@@ -135,7 +135,9 @@ def runs(tmp_path_factory):
     _, out["U"] = lmp(FRESH.format(dt=DT, bstep=150) + "run 200\n" + DUMP.format(name="U.atoms"), d)
     _, out["B"] = lmp(RESTARTED.format(fixid="ori", dt=DT, steps=100, bstep=150) + DUMP.format(name="B.atoms"), d)
     _, out["L"] = lmp(RESTARTED.format(fixid="ori_lost", dt=DT, steps=100, bstep=150) + DUMP.format(name="L.atoms"), d)
-    atoms = {k: np.loadtxt(d / f"{k}.atoms", skiprows=9) for k in "AUBL"}
+    # the restart read by 2 processes (bonds and orientations distributed over them)
+    _, out["B2"] = lmp(RESTARTED.format(fixid="ori", dt=DT, steps=100, bstep=150) + DUMP.format(name="B2.atoms"), d, np_=2)
+    atoms = {k: np.loadtxt(d / f"{k}.atoms", skiprows=9) for k in ("A", "U", "B", "L", "B2")}
     return dict(d=d, p=p, out=out, atoms=atoms)
 
 
@@ -144,29 +146,34 @@ def test_bonds_from_the_restart_file_continue_exactly(runs):
     nslab = len(cc.bond_list(runs["p"]))  # the loose pair is not within bond distance at step 0
     assert nslab > 500  # FCC, periodic in x and y, free surfaces in z (576)
     assert f"{nslab} bonds formed at step 0" in out["A"]
-    assert "bonds formed at step 0" not in out["B"]  # nothing re-formed from the restart
-    a, b = at["A"][:108], at["B"][:108]
-    assert len(at["A"]) == len(at["B"]) == 110
+    a = at["A"][:108]
     fmax, tmax = np.max(np.abs(a[:, 4:7])), np.max(np.abs(a[:, 7:10]))
     assert fmax > 1.0  # the slab is strained by then (forces of order 100 N)
-    # after the restart the neighbour lists are in another order, so forces are summed in
-    # another order: measured positions 0 (bit-identical), forces 3.3e-16 of the largest,
-    # torques 1.0e-15 of the largest
-    assert np.max(np.abs(a[:, 1:4] - b[:, 1:4])) < 1e-15 * 2 * R
-    assert np.max(np.abs(a[:, 4:7] - b[:, 4:7])) < 1e-14 * fmax
-    assert np.max(np.abs(a[:, 7:10] - b[:, 7:10])) < 3e-14 * tmax
+    for k in ("B", "B2"):  # restarted on 1 and on 2 processes
+        assert "bonds formed at step 0" not in out[k]  # nothing re-formed from the restart
+        assert f"{nslab} bonds at the setup of the run at step 100" in out[k]  # all restored
+        b = at[k][:108]
+        assert len(at["A"]) == len(at[k]) == 110
+        # after the restart the neighbour lists are in another order, so forces are summed in
+        # another order: measured (np 1 and np 2) positions 0 (bit-identical), forces 3.3e-16
+        # of the largest, torques 1.0e-15 of the largest
+        assert np.max(np.abs(a[:, 1:4] - b[:, 1:4])) < 1e-15 * 2 * R, k
+        assert np.max(np.abs(a[:, 4:7] - b[:, 4:7])) < 1e-14 * fmax, k
+        assert np.max(np.abs(a[:, 7:10] - b[:, 7:10])) < 3e-14 * tmax, k
 
 
 def test_bond_formed_after_the_restart_equals_uninterrupted_run(runs):
     out, at = runs["out"], runs["atoms"]
-    assert "1 bonds formed at step 150" in out["B"]        # the loose pair, after the restart
     assert "bonds formed at step 150" in out["U"]  # the slab and the pair (the slab is not compared)
-    u, b = at["U"][108:], at["B"][108:]
+    u = at["U"][108:]
     f = np.max(np.abs(u[:, 4:7]))
     assert f > 1.0, u  # the new bond carries a real force (compressed 0.5 um in 50 steps, spinning)
-    # both runs integrate the pair the same way from the same state: measured 0 (bit-identical)
-    assert np.max(np.abs(u[:, 4:7] - b[:, 4:7])) < 1e-14 * f
-    assert np.max(np.abs(u[:, 7:10] - b[:, 7:10])) < 1e-14 * np.max(np.abs(u[:, 7:10]))
+    for k in ("B", "B2"):
+        assert "1 bonds formed at step 150" in out[k]  # the loose pair, after the restart
+        b = at[k][108:]
+        # both runs integrate the pair the same way from the same state: measured 0 (bit-identical)
+        assert np.max(np.abs(u[:, 4:7] - b[:, 4:7])) < 1e-14 * f, k
+        assert np.max(np.abs(u[:, 7:10] - b[:, 7:10])) < 1e-14 * np.max(np.abs(u[:, 7:10])), k
     # the restored orientations matter: with them lost (deck L, identity) the new bond is
     # stiffer along n (295 instead of 221 GPa) and its force differs by far more than the
     # tolerances above (measured: 24 % of the largest force component)
@@ -191,11 +198,13 @@ def test_time_step_is_checked_after_the_restart(runs):
     # formation covered only the bonds formed then: 3.9x too large (unsafe) here.
     m = re.search(r"1 bonds formed at step 150; critical time step ([0-9.eE+-]+)", out["B"])
     assert abs(float(m.group(1)) / crit - 1) < 1e-14, m.group(0)
-    rc, o = lmp(RESTARTED.format(fixid="ori", dt=1.5 * crit, steps=10, bstep=150), d, expect_ok=False)
-    assert rc != 0 and "exceeds the critical time step" in o, o[-2000:]
-    m = re.search(r"time step ([0-9.eE+-]+) exceeds the critical time step ([0-9.eE+-]+)", o)
-    assert abs(float(m.group(2)) / crit - 1) < 1e-5  # printed with %g
+    for np_ in (1, 2):  # np 2: the bound is reduced over the processors (MPI_Allreduce MAX)
+        rc, o = lmp(RESTARTED.format(fixid="ori", dt=1.5 * crit, steps=10, bstep=150), d, expect_ok=False, np_=np_)
+        assert rc != 0 and "exceeds the critical time step" in o, o[-2000:]
+        m = re.search(r"time step ([0-9.eE+-]+) exceeds the critical time step ([0-9.eE+-]+)", o)
+        assert abs(float(m.group(2)) / crit - 1) < 1e-5  # printed with %g
     # bond_step 0 lies in the past here, but the bonds came from the restart file: no warning
-    rc, o = lmp(RESTARTED.format(fixid="ori", dt=0.9 * crit, steps=10, bstep=0), d)
-    assert "exceeds" not in o and "WARNING: aniso_bond" not in o, o[-2000:]
-    assert abs(crit_printed(o)[0] / crit - 1) < 1e-14
+    for np_ in (1, 2):
+        rc, o = lmp(RESTARTED.format(fixid="ori", dt=0.9 * crit, steps=10, bstep=0), d, np_=np_)
+        assert "exceeds" not in o and "WARNING: aniso_bond" not in o, o[-2000:]
+        assert abs(crit_printed(o)[0] / crit - 1) < 1e-14
