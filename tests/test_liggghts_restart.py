@@ -1,15 +1,16 @@
 """LIGGGHTS aniso_bond across write_restart/read_restart (issue 4, issue 7 items 2 and 15).
 
 Scene: a bonded, spinning FCC slab (108 atoms, periodic in x and y, every atom with its own
-random crystal orientation) and, far above it, a loose pair of atoms (109, 110, two different
-random orientations) that approach each other and come within bond distance only later.
+random crystal orientation) and, far above it, a loose pair of atoms (109, 110; both crystals
+have a cube axis along the pair, turned differently about it) that approach each other and
+come within bond distance only later.
 
 * Deck A: bonds form at step 0 (the slab), 100 steps, write_restart, 100 more steps (the
   uninterrupted reference for the slab; the loose pair never bonds in it).
 * Deck U: the same scene, one run of 200 steps with bond_step 150: the uninterrupted reference
   for the loose pair, whose bond forms at step 150 (the two subsystems never interact).
-* Deck B: read_restart at step 100, bond_step 150, 100 steps (on 1 and on 2 processes). Bonds restored from the file and
-  the bond that forms after the restart must both continue exactly. The new bond's stiffness
+* Deck B: read_restart at step 100, bond_step 150, 100 steps (on 1 and on 2 processes). Bonds
+  restored from the file and the bond that forms after the restart must both continue exactly. The new bond's stiffness
   comes from the crystal orientations restored from the restart file (the fix property/atom
   keeps its ID): deck L, the same as B with another fix ID (orientations lost, every atom at the
   fix's default, the identity), must give a clearly different force on the new bond, which
