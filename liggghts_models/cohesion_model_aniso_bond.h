@@ -28,9 +28,10 @@
 
    Refused with a clear error (issue 7): a bonded atom with a mass or radius that is not finite
    and > 0 (checked where the bound is computed), a periodic box shorter than twice the
-   neighbour cutoff in a periodic direction (a pair could be bonded twice, through its image),
-   a bond_step that is not a whole number >= 0, fewer bonds at a setup than before (a bonded
-   pair left the neighbour list, e.g. after 'set diameter'). A run that ends at or after bond_step with no
+   neighbour cutoff in a periodic direction (a pair could be bonded twice, through its image;
+   checked at bound passes and neighbour rebuilds), a bond_step that is not a whole number
+   >= 0, fewer bonds at a bound pass than at the previous one (a bonded pair left the
+   neighbour list, e.g. after 'set diameter'). A run that ends at or after bond_step with no
    bond in the whole system (none formed, none read from a restart file) ends with a WARNING
    (printed by fix crystal/material's post_run).
 
