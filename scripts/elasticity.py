@@ -73,7 +73,7 @@ def sample_label(s):
     """Whether packing seed s (at this size) was one the parameters were calibrated on."""
     cal = params.get("seeds")
     if cal is None:
-        return "uncalibrated parameters"
+        return "parameters name no calibration seeds"
     if params.get("packing", 3) != packing.ALGORITHM:  # calibrated on packings this generator no longer makes
         return "held out (calibrated on other packings)"
     if s in cal and int(params.get("n", -1)) == args.n and params.get("material", args.material) == args.material:
