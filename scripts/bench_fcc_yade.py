@@ -34,7 +34,8 @@ for _ in range(3):
     O.timingEnabled = True
     loop.execTime = 0
     t = time.perf_counter()
-    O.run(steps, True)
+    for _ in range(steps):  # O.step() runs synchronously; O.run(n, True) waits by polling every 40 ms
+        O.step()
     best_step = min(best_step, (time.perf_counter() - t) / steps)
     best_loop = min(best_loop, loop.execTime * 1e-9 / steps)
     O.timingEnabled = False
