@@ -127,7 +127,7 @@ struct BondResponse {
 	Vec3   moment;       // bending+twisting moment acting on b (a gets -moment)
 	Vec3   contactPoint; // midpoint of the two material points
 	Vec3   axis;         // current bond axis R n0
-	Vec3   relDisp;      // d in the bond's reference frame (R^T d)
+	Vec3   relDisp;      // elastic relative displacement in the bond's reference frame (R^T d - d_p)
 	Vec3   relRot;       // psi in the bond's reference frame
 	double energy;       // elastic energy stored in the bond
 };
@@ -175,6 +175,19 @@ inline Vec3 rotationIncrement(const Quat& D, const Vec3& v)
 #define CRYSTAL_BOND_FLATTEN
 #endif
 
+// The plastic displacement d_p of a bond type that has one (a member plasticDisp, reference
+// frame; see bond_slip.hpp), else a compile-time zero: elastic-only bonds pay nothing.
+template <class Bond>
+inline auto plasticDisplacement(const Bond& b, int) -> decltype(b.plasticDisp, Vec3())
+{
+	return b.plasticDisp;
+}
+template <class Bond>
+inline Vec3 plasticDisplacement(const Bond&, long)
+{
+	return Vec3::Zero();
+}
+
 template <bool Full, class Bond>
 CRYSTAL_BOND_FLATTEN void evaluateImpl(const Bond& b, const Vec3& xa, const Vec3& xb, const Quat& Da, const Quat& Db, BondResponse& out)
 {
@@ -184,7 +197,7 @@ CRYSTAL_BOND_FLATTEN void evaluateImpl(const Bond& b, const Vec3& xa, const Vec3
 	// round-off is eps*L instead of eps*|x| (matters far from the origin).
 	const Vec3 ua = rotationIncrement(Da, b.armA), ub = rotationIncrement(Db, b.armB);
 	const Vec3 d  = ((xb - xa) - (b.armA - b.armB)) + (ub - ua);
-	const Vec3 dr = R.transpose() * d;
+	const Vec3 dr = R.transpose() * d - plasticDisplacement(b, 0); // elastic part
 	const Vec3 fr = b.stiffness * dr; // force on a, reference frame
 	out.force     = -(R * fr);
 	// arms of the midpoint c = (c_a + c_b)/2 from each centre, without absolute positions

@@ -54,9 +54,31 @@ namespace {
 			throw std::invalid_argument(who + ": density must be finite and > 0 (got " + std::to_string(m.density) + " kg/m^3)");
 		return c;
 	}
+
+	// the slip parameters of a material (tau0 = 0: no slip), validated
+	crystal_bond::Hardening toHardening(const CubicCrystalMat& m)
+	{
+		crystal_bond::Hardening h;
+		const std::string       who = "CubicCrystalMat '" + m.label + "' (id " + std::to_string(m.id) + ")";
+		if (!(m.tau0 >= 0) || !std::isfinite(m.tau0)) throw std::invalid_argument(who + ": tau0 must be finite and >= 0 (0 = no slip)");
+		h.law    = crystal_bond::parseHardeningLaw(m.hardening);
+		h.tau0   = m.tau0;
+		h.h0     = m.h0;
+		h.tauSat = m.tauSat;
+		if (m.tau0 > 0) crystal_bond::validate(h, who);
+		if (!m.crystalConstants.allFinite() || (m.crystalConstants != Vector3r::Zero() && !(m.crystalConstants.minCoeff() > 0)))
+			throw std::invalid_argument(who + ": crystalConstants must be finite and > 0 (or all zero)");
+		if (m.crystalConstants != Vector3r::Zero())
+			crystal_bond::validate(crystal_bond::CubicConstants{ m.crystalConstants[0], m.crystalConstants[1], m.crystalConstants[2] }, who + " crystalConstants");
+		return h;
+	}
 } // namespace
 
-void CubicCrystalMat::postLoad(CubicCrystalMat&) { toCore(*this); }
+void CubicCrystalMat::postLoad(CubicCrystalMat&)
+{
+	toCore(*this);
+	toHardening(*this);
+}
 
 void Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys::postLoad(Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys&)
 {
@@ -125,6 +147,25 @@ void Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys::formBond(
 		phys->kn        = bs.normal0.dot(bs.stiffness * bs.normal0);
 		phys->ks        = 0.5 * (bs.stiffness.trace() - phys->kn);
 		phys->normalForce = phys->shearForce = phys->moment = Vector3r::Zero();
+		// slip: mean of the two materials' parameters (the same when one material)
+		const auto&                   cm1 = static_cast<const CubicCrystalMat&>(*m1);
+		const auto&                   cm2 = static_cast<const CubicCrystalMat&>(*m2);
+		const crystal_bond::Hardening h1 = toHardening(cm1), h2 = toHardening(cm2);
+		phys->plasticDisp               = Vector3r::Zero();
+		phys->slipGamma                 = 0;
+		phys->slipping                  = false;
+		if (h1.tau0 > 0 && h2.tau0 > 0) {
+			if (h1.law != h2.law) throw std::invalid_argument("the two materials of a slipping bond need the same hardening law");
+			phys->hardeningLaw    = static_cast<int>(h1.law);
+			phys->hardeningParams = 0.5 * Vector3r(h1.tau0 + h2.tau0, h1.h0 + h2.h0, h1.tauSat + h2.tauSat);
+			phys->tauC            = phys->hardeningParams[0];
+			auto crystal          = [](const CubicCrystalMat& m) {
+                                return m.crystalConstants != Vector3r::Zero() ? m.crystalConstants : Vector3r(m.C11, m.C12, m.C44);
+			};
+			phys->crystalConstants = 0.5 * (crystal(cm1) + crystal(cm2));
+		} else {
+			phys->tauC = 0;
+		}
 		phys->bonded                                      = true;
 		aniso_bond::bumpBondGeneration();
 	} catch (const std::exception& e) {

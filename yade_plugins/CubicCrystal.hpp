@@ -11,6 +11,7 @@
 #pragma once
 
 #include <crystal_bond/bond.hpp>
+#include <crystal_bond/bond_slip.hpp>
 #include <crystal_bond/volumetric.hpp>
 
 #include <core/GlobalEngine.hpp>
@@ -35,6 +36,11 @@ public:
 		((Real,aspectS,1.0,Attr::triggerPostLoad,"emergent: aspect ratio of the three unit-volume shear-stiffness spheroids along <100> (1 = isotropic)"))
 		((Real,bendingFactor,1.0,Attr::triggerPostLoad,"bending stiffness relative to an Euler-Bernoulli bar of the bond's section (k_axial R^2/4)"))
 		((Real,twistingFactor,1.0,Attr::triggerPostLoad,"twisting stiffness relative to a circular shaft of the bond's section (k_shear R^2/2)"))
+		((Real,tau0,0,Attr::triggerPostLoad,"critical resolved shear stress for slip on the 12 {111}<110> systems [Pa]; 0 = the bonds do not slip (nothing is computed for slip); slip needs :yref:`AnisoBondSlip` in O.engines"))
+		((string,hardening,"perfect",Attr::triggerPostLoad,"hardening of the critical resolved shear stress with the accumulated slip Gamma: 'perfect' (tau0), 'linear' (tau0 + h0 Gamma) or 'voce' (tauSat - (tauSat - tau0) exp(-h0 Gamma/(tauSat - tau0)))"))
+		((Real,h0,0,Attr::triggerPostLoad,"initial hardening modulus d tau_c / d Gamma [Pa] (>= 0)"))
+		((Real,tauSat,0,Attr::triggerPostLoad,"voce hardening: saturation critical resolved shear stress [Pa] (>= tau0)"))
+		((Vector3r,crystalConstants,Vector3r::Zero(),Attr::triggerPostLoad,"C11, C12, C44 [Pa] of the single crystal the bonds represent (the calibration target): the local elastic moduli of the slip return mapping. Zero: use the contact-level C11, C12, C44"))
 		,
 		createIndex(); density = 8400;
 	);
@@ -60,6 +66,13 @@ public:
 		((Real,length0,0,Attr::readonly,"bond length L_b (centre distance at formation) [m]"))
 		((Real,area,0,Attr::readonly,"bond cross-section A_b [m^2]"))
 		((Vector3r,moment,Vector3r::Zero(),Attr::readonly,"bending+twisting moment on body 2 [N m] (body 1 gets the opposite)"))
+		((Vector3r,plasticDisp,Vector3r::Zero(),Attr::readonly,"plastic relative displacement of the bond's ends from crystallographic slip, reference frame [m]; the force is -R K (R^T d - plasticDisp)"))
+		((Real,slipGamma,0,Attr::readonly,"accumulated slip Gamma = sum of |delta gamma| over steps and systems (dimensionless)"))
+		((Real,tauC,0,Attr::readonly,"current critical resolved shear stress [Pa]; 0: the bond does not slip"))
+		((bool,slipping,false,Attr::readonly,"whether the bond slipped in the last step"))
+		((Vector3r,hardeningParams,Vector3r::Zero(),Attr::readonly,"tau0, h0, tauSat [Pa] of the bond (mean of its two materials at formation)"))
+		((int,hardeningLaw,0,Attr::readonly,"0 perfect, 1 linear, 2 voce"))
+		((Vector3r,crystalConstants,Vector3r::Zero(),Attr::readonly,"C11, C12, C44 [Pa] used as local moduli by the slip return mapping"))
 		,
 		createIndex();
 	);
@@ -150,6 +163,21 @@ public:
 	DECLARE_LOGGER;
 };
 REGISTER_SERIALIZABLE(AnisoBondVolumetric);
+
+class AnisoBondSlip : public GlobalEngine {
+public:
+	void action() override;
+	// clang-format off
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(AnisoBondSlip,GlobalEngine,"Crystallographic slip of :yref:`AnisoBondPhys` bonds whose material has tau0 > 0 (engine-neutral core: crystal_bond/bond_slip.hpp, slip.hpp). Each step: the Love-Weber stress of every particle from its bonds' forces (sigma_i = (1/V_i) sum 1/2 D_b, D_b = -sym(f_b (x) l_b)), the mean of the two particles' stresses as the bond's local stress, the return mapping onto the Schmid polyhedron of the bond's grain(s) (rate-independent, implicit hardening), and the plastic displacement eps_p l0 it implies; the law uses it from the next step on. Put it after the InteractionLoop and before :yref:`AnisoBondGuard`.",
+		((Real,volumeFactor,1.0,,"V_i = volumeFactor * 4/3 pi r_i^3 in the particles' Love-Weber stress (1/solid fraction in a packing, so that sum V_i is the volume)"))
+		((long,slippingCount,0,Attr::readonly,"bonds that slipped in the last step"))
+		,
+		,
+	);
+	// clang-format on
+	DECLARE_LOGGER;
+};
+REGISTER_SERIALIZABLE(AnisoBondSlip);
 
 class AnisoBondGuard : public GlobalEngine {
 	// What the critical time step was computed from: the bond set (generation), each

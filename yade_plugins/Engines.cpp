@@ -11,8 +11,9 @@
 
 namespace yade {
 
-YADE_PLUGIN((AnisoBondVolumetric)(AnisoBondGuard));
+YADE_PLUGIN((AnisoBondVolumetric)(AnisoBondSlip)(AnisoBondGuard));
 CREATE_LOGGER(AnisoBondGuard);
+CREATE_LOGGER(AnisoBondSlip);
 CREATE_LOGGER(AnisoBondVolumetric);
 
 void AnisoBondVolumetric::postLoad(AnisoBondVolumetric&)
@@ -114,6 +115,58 @@ void AnisoBondVolumetric::addFrequencyBound(std::vector<double>& rows, const std
 		}
 		crystal_bond::accumulateVolumetricFrequencyBound(s.g, s.coeff, ism[s.id], ismNb, rows[2 * s.id], rowNb);
 	}
+}
+
+void AnisoBondSlip::action()
+{
+	// 1. Love-Weber stress of every particle from the forces the law computed this step
+	const size_t          n = scene->bodies->size();
+	std::vector<Matrix3r> sig(n, Matrix3r::Zero());
+	std::vector<Real>     invV(n, 0.0);
+	for (const auto& b : *scene->bodies) {
+		if (!b) continue;
+		if (const auto* sph = dynamic_cast<const Sphere*>(b->shape.get())) invV[b->id] = 1.0 / (volumeFactor * 4.0 / 3.0 * M_PI * std::pow(sph->radius, 3));
+	}
+	std::vector<std::pair<Interaction*, AnisoBondPhys*>> slipping;
+	for (const auto& I : *scene->interactions) {
+		const AnisoBondPhys* phys = formedBond(I);
+		if (!phys) continue;
+		const auto a = I->getId1(), b = I->getId2();
+		Vector3r   l = Body::byId(b, scene)->state->pos - Body::byId(a, scene)->state->pos;
+		if (scene->isPeriodic) l += scene->cell->intrShiftPos(I->cellDist);
+		const Matrix3r D = crystal_bond::bondDipole(phys->normalForce + phys->shearForce, l);
+		sig[a] += 0.5 * invV[a] * D;
+		sig[b] += 0.5 * invV[b] * D;
+		if (phys->tauC > 0) slipping.push_back({ I.get(), const_cast<AnisoBondPhys*>(phys) });
+	}
+	// 2. return mapping of each slipping bond in its reference frame
+	long count = 0;
+	for (const auto& [I, phys] : slipping) {
+		const State*     s1 = Body::byId(I->getId1(), scene)->state.get();
+		const State*     s2 = Body::byId(I->getId2(), scene)->state.get();
+		const crystal_bond::Quat R = crystal_bond::midRotation(s1->ori * phys->invOriA0, s2->ori * phys->invOriB0);
+		const Matrix3r   Rm = R.toRotationMatrix();
+		const Matrix3r   sr = Rm.transpose() * (0.5 * (sig[I->getId1()] + sig[I->getId2()])) * Rm;
+		const Matrix3r   Qa = phys->invOriA0.conjugate().toRotationMatrix(), Qb = phys->invOriB0.conjugate().toRotationMatrix();
+		crystal_bond::SlipSet set;
+		set.addFcc(Qa);
+		if ((Qa - Qb).norm() > 1e-12) set.addFcc(Qb); // grain boundary: both grains' systems
+		const crystal_bond::CubicConstants cc{ phys->crystalConstants[0], phys->crystalConstants[1], phys->crystalConstants[2] };
+		const Eigen::LLT<crystal_bond::Mat6> C(0.5 * (crystal_bond::rotatedCubicVoigt(cc, Qa) + crystal_bond::rotatedCubicVoigt(cc, Qb)));
+		crystal_bond::Hardening h;
+		h.law    = static_cast<crystal_bond::HardeningLaw>(phys->hardeningLaw);
+		h.tau0   = phys->hardeningParams[0];
+		h.h0     = phys->hardeningParams[1];
+		h.tauSat = phys->hardeningParams[2];
+		crystal_bond::SlipBondState st{ phys->plasticDisp, phys->slipGamma };
+		const auto r = crystal_bond::slipStep(st, crystal_bond::stressToVoigt(sr), C, set, h, phys->armA - phys->armB);
+		phys->plasticDisp = st.plasticDisp;
+		phys->slipGamma   = st.Gamma;
+		phys->tauC        = h.tauC(st.Gamma);
+		phys->slipping    = !r.elastic;
+		count += phys->slipping;
+	}
+	slippingCount = count;
 }
 
 void AnisoBondGuard::postLoad(AnisoBondGuard&)

@@ -161,3 +161,28 @@ TEST(SlipLattice, LinearHardeningSlopeIsH0OverSchmidFactorSquared)
 		EXPECT_NEAR(c[i2].second * m / h.tauC(L.slip[0].Gamma), 1.0, 3e-7) << ax;
 	}
 }
+
+TEST(SlipLattice, PlasticDisplacementShiftsTheElasticForceOnlyForBondsThatHaveIt)
+{
+	// a bond type with a member plasticDisp: force -R K (R^T d - d_p); BondState has none
+	struct PlasticBond : BondState {
+		Vec3 plasticDisp = Vec3::Zero();
+	};
+	BondMaterial mat;
+	mat.C = { 221e9, 145e9, 102e9 };
+	const Quat Q(0.9, 0.1, -0.3, 0.2);
+	const Vec3 xa(0, 0, 0), xb(1.2e-3, 1.5e-3, -0.4e-3);
+	PlasticBond pb;
+	static_cast<BondState&>(pb) = formBond(mat, mat, xa, xb, 1e-3, 1e-3, Q.normalized(), Q.normalized());
+	const Vec3   u(2e-6, -1e-6, 3e-6); // strain ~1e-3: round-off of d is ~1e-13 of u
+	BondResponse r0, r1;
+	evaluate(static_cast<const BondState&>(pb), xa, xb + u, Quat::Identity(), Quat::Identity(), r0);
+	pb.plasticDisp = u; // the whole displacement is plastic: no force, no energy
+	evaluate(pb, xa, xb + u, Quat::Identity(), Quat::Identity(), r1);
+	EXPECT_GT(r0.force.norm(), 0);
+	EXPECT_LT(r1.force.norm(), 1e-12 * r0.force.norm());
+	EXPECT_LT(r1.energy, 1e-20 * r0.energy);
+	pb.plasticDisp = 0.25 * u; // three quarters elastic: linear in the elastic part
+	evaluate(pb, xa, xb + u, Quat::Identity(), Quat::Identity(), r1);
+	EXPECT_LT((r1.force - 0.75 * r0.force).norm(), 1e-12 * r0.force.norm());
+}

@@ -1,0 +1,25 @@
+"""Crystallographic slip in YADE (issue 8): single-crystal tension along four axes through
+AnisoBondSlip; the plateau stresses must follow Schmid's law."""
+
+
+def test_single_crystal_yield_follows_schmid_factors(yade):
+    r = yade("tests/yade/case_slip.py")
+    p = {}
+    for ax in ("001", "011", "111", "123"):
+        assert r[f"{ax}_bonds"] == 648, r  # 108-sphere periodic FCC: 12 neighbours each
+        # elastic at first (0.01 % strain), then every bond slips on the plateau
+        assert r[f"{ax}_stress_early"] > 1e6 and r[f"{ax}_slipping_early"] == 0, r
+        assert r[f"{ax}_slipping_end"] == 648 and r[f"{ax}_gamma_max"] > 1e-3, r
+        # uniaxial: lateral stresses held below 0.5 % of the axial one (measured <= 0.16 %)
+        assert r[f"{ax}_lateral"] < 5e-3, r
+        # perfectly plastic: flat plateau at tau0 / Schmid factor (measured within 0.5 %:
+        # the one-step lag of the slip behind the force, and the particle volumes taken at
+        # formation)
+        assert r[f"{ax}_plateau_spread"] < 1e-2, r
+        p[ax] = r[f"{ax}_plateau"]
+        assert abs(p[ax] * r[f"{ax}_schmid"] / 100e6 - 1) < 1e-2, (ax, r)
+    # Schmid ratios (issue bar 10 %; measured within 0.4 %); an isotropic criterion gives ~1
+    assert abs(p["111"] / p["001"] / 1.5 - 1) < 1e-2, p
+    assert abs(p["011"] / p["001"] - 1) < 1e-2, p
+    assert abs(p["123"] / p["001"] / 0.875 - 1) < 1e-2, p
+    assert min(p, key=p.get) == "123", p  # single slip yields first

@@ -1,0 +1,88 @@
+# Crystallographic slip in YADE (issue 8): a periodic FCC single crystal (108 spheres, one
+# orientation that turns the crystal axis [hkl] onto the loading axis z) pulled in uniaxial
+# tension through the cell, lateral stresses servo-controlled to zero, perfectly plastic
+# bonds (tau0). The plateau stress must be tau0 / Schmid factor.
+import sys
+
+import numpy as np
+from common import *
+from yade import AnisoBondSlip, PyRunner
+
+TAU0 = 100e6
+a0 = 2 * np.sqrt(2) * R
+vf = (a0 ** 3 / 4) / (4.0 / 3.0 * np.pi * R ** 3)  # sum V_i = cell volume
+STEPS, BLOCK, STRAIN = 4000, 10, 0.008
+out = {}
+
+
+def axis_to_z(hkl):
+    a = np.array(hkl, float) / np.linalg.norm(hkl)
+    z = np.array([0, 0, 1.0])
+    v = np.cross(a, z)
+    s, c = np.linalg.norm(v), a @ z
+    if s < 1e-12:
+        return Quaternion(1, 0, 0, 0)
+    return Quaternion(Vector3(*(v / s)), float(np.arctan2(s, c)))
+
+
+def pull(hkl):
+    O.reset()
+    O.periodic = True
+    O.cell.setBox(3 * a0, 3 * a0, 3 * a0)
+    mat = O.materials.append(ys.material(*NI600, tau0=TAU0))
+    ys.fcc_lattice(3, a0, R, mat, orientation=axis_to_z(hkl))
+    slip = AnisoBondSlip(volumeFactor=vf, label="slip")
+    O.engines = ys.engines(detection=1.01, extra=[slip])
+    O.dt = 1e-12
+    nb = ys.bond_now()
+    ys.set_critical_dt(0.5)
+    rate = STRAIN / (STEPS * O.dt)
+    curve = []
+    integral = np.zeros((3, 3))
+
+    def servo():
+        # lateral stresses to zero by a proportional-integral servo on the cell's velocity
+        # gradient (the integral term carries the steady lateral flow of plastic strain)
+        nonlocal integral
+        s = ys.bond_stress()
+        curve.append((O.cell.trsf[2, 2] - 1, s[2, 2], np.abs(s - np.diag([0, 0, s[2, 2]])).max(), slip.slippingCount))
+        integral -= 0.05 * s
+        L = (-0.5 * s + integral) / (150e9 * BLOCK * O.dt)
+        L[2, 2] = rate
+        L = 0.5 * (L + L.T)
+        O.cell.velGrad = Matrix3(*L.flatten())
+
+    globals()["servo"] = servo
+    O.engines = O.engines + [PyRunner(command="servo()", iterPeriod=BLOCK)]
+    O.run(STEPS, True)
+    c = np.array(curve)
+    tail = c[int(0.8 * len(c)):]
+    m = cubic_max_schmid(hkl)
+    key = "".join(map(str, hkl))
+    out[f"{key}_bonds"] = nb
+    out[f"{key}_plateau"] = float(tail[:, 1].mean())
+    out[f"{key}_plateau_spread"] = float(np.ptp(tail[:, 1]) / tail[:, 1].mean())
+    out[f"{key}_lateral"] = float(tail[:, 2].max() / tail[:, 1].mean())
+    out[f"{key}_schmid"] = m
+    out[f"{key}_slipping_end"] = int(c[-1, 3])
+    out[f"{key}_gamma_max"] = float(max(i.phys.slipGamma for i in ys.bonds()))
+    out[f"{key}_stress_early"] = float(c[5, 1])  # at 0.01 % strain, well below yield
+    out[f"{key}_slipping_early"] = int(c[5, 3])
+    print(key, out[f"{key}_plateau"] * m / TAU0, out[f"{key}_lateral"], flush=True)
+
+
+def cubic_max_schmid(hkl):
+    import tomllib
+    a = np.array(hkl, float) / np.linalg.norm(hkl)
+    best = 0
+    from crystal_dem import reference
+    for n, d in reference.load()["slip"]["fcc"]["systems"]:
+        n = np.array(n, float) / np.linalg.norm(n)
+        d = np.array(d, float) / np.linalg.norm(d)
+        best = max(best, abs((a @ n) * (a @ d)))
+    return best
+
+
+for hkl in ((0, 0, 1), (0, 1, 1), (1, 1, 1), (1, 2, 3)):
+    pull(hkl)
+write(out)
