@@ -21,7 +21,8 @@ def test_elasticity_rve(yade):
     assert max(abs(e) for e in r["target_err_seed4"]) < 0.02, r
     assert r["noncubic_seed1"] < 0.02, r
     # two packings agree within the seed scatter: measured std over 5 seeds at 1000 spheres
-    # is 0.6/0.8/0.3 % (C11/C12/C44, docs/validation.md); 3 sigma of a difference ~ 3.4 %
+    # is 0.4/0.5/0.4 % (C11/C12/C44; 0.6/0.8/0.3 % with the previous packing generator,
+    # docs/validation.md); 3 sigma of a difference with the larger std: 3 sqrt(2) 0.8 % ~ 3.4 %
     assert max(abs(e) for e in r["seed_diff"]) < 0.034, r
     # orientation Q rotates the 6x6 stiffness by Q, within the packing's statistical anisotropy
     # (the fabric stays put while the crystal turns): measured 1.9 % on seed 1, whose non-cubic
