@@ -128,7 +128,8 @@ struct BondResponse {
 	Vec3   contactPoint; // midpoint of the two material points
 	Vec3   axis;         // current bond axis R n0
 	Vec3   relDisp;      // elastic relative displacement in the bond's reference frame (R^T d - d_p)
-	Vec3   relRot;       // psi in the bond's reference frame
+	Vec3   relRot;       // psi (total) in the bond's reference frame
+	Mat3   rotation;     // R, the bond's mid-rotation (reference frame -> current)
 	double energy;       // elastic energy stored in the bond
 };
 
@@ -187,6 +188,18 @@ inline Vec3 plasticDisplacement(const Bond&, long)
 {
 	return Vec3::Zero();
 }
+// likewise the plastic relative rotation psi_p (member plasticRot, reference frame; see
+// failure.hpp)
+template <class Bond>
+inline auto plasticRotation(const Bond& b, int) -> decltype(b.plasticRot, Vec3())
+{
+	return b.plasticRot;
+}
+template <class Bond>
+inline Vec3 plasticRotation(const Bond&, long)
+{
+	return Vec3::Zero();
+}
 
 template <bool Full, class Bond>
 CRYSTAL_BOND_FLATTEN void evaluateImpl(const Bond& b, const Vec3& xa, const Vec3& xb, const Quat& Da, const Quat& Db, BondResponse& out)
@@ -205,18 +218,20 @@ CRYSTAL_BOND_FLATTEN void evaluateImpl(const Bond& b, const Vec3& xa, const Vec3
 	out.contactPoint   = xa + armMidA;
 
 	const Vec3   psi   = R.transpose() * rotationVector(Db * Da.conjugate());
-	const double twist = psi.dot(b.normal0);
-	const Vec3   mr    = b.kTwist * twist * b.normal0 + b.kBend * (psi - twist * b.normal0); // restoring moment on a
+	const Vec3   psiE  = psi - plasticRotation(b, 0); // elastic part
+	const double twist = psiE.dot(b.normal0);
+	const Vec3   mr    = b.kTwist * twist * b.normal0 + b.kBend * (psiE - twist * b.normal0); // restoring moment on a
 	out.moment         = -(R * mr);
 	out.torqueA        = armMidA.cross(-out.force) - out.moment;
 	out.torqueB        = armMidB.cross(out.force) + out.moment;
 	if constexpr (Full) {
 		out.relDisp     = dr;
 		out.relRot      = psi;
+		out.rotation    = R;
 		out.axis        = R * b.normal0;
 		out.normalForce = out.force.dot(out.axis) * out.axis;
 		out.shearForce  = out.force - out.normalForce;
-		out.energy      = 0.5 * dr.dot(fr) + 0.5 * psi.dot(mr);
+		out.energy      = 0.5 * dr.dot(fr) + 0.5 * psiE.dot(mr);
 	}
 }
 

@@ -1,0 +1,81 @@
+// crystal_bond/contact.hpp -- contact between spheres that are not bonded (never bonded, or
+// a broken bond): compression only, Coulomb friction.
+//
+// Why: after a bond breaks, the two pieces must not pass through each other, and faces of a
+// crack that close again must carry compression and friction. The law is the linear
+// spring-slider of DEM (Cundall and Strack 1979):
+//   overlap  delta = r_a + r_b - |x_b - x_a|; no force when delta <= 0 (and the tangential
+//            spring is reset: a contact that opens forgets its history);
+//   normal   F_n = k_n delta, repulsive, on b along n = (x_b - x_a)/|x_b - x_a|;
+//   tangent  an incremental spring: the tangential force F_t (on b, global frame) is turned
+//            into the current tangent plane, then F_t -= k_s v_t dt with v_t the sliding
+//            velocity of b relative to a at the contact point; Coulomb: |F_t| <= mu F_n,
+//            the excess is slip, which dissipates mu F_n times the slip distance.
+// Stiffnesses from the material: k_n = (A/L) C11*, k_s = (A/L) C44* with the bond section
+// A and length L of the pair (the axial and shear scale of a bond between them), so a crack
+// that closes is about as stiff in compression as the bond was.
+#pragma once
+
+#include "cubic.hpp"
+
+namespace crystal_bond {
+
+struct ContactParams {
+	double kn = 0, ks = 0; // N/m
+	double mu = 0;         // Coulomb friction coefficient
+};
+
+inline void validate(const ContactParams& p, const std::string& who = "contact")
+{
+	if (!(p.kn >= 0) || !(p.ks >= 0) || !std::isfinite(p.kn) || !std::isfinite(p.ks) || !(p.mu >= 0) || !std::isfinite(p.mu))
+		throw std::invalid_argument(who + ": contact stiffnesses and friction coefficient must be finite and >= 0");
+}
+
+struct ContactResponse {
+	Vec3   force   = Vec3::Zero(); // on b (a gets -force)
+	Vec3   torqueA = Vec3::Zero(), torqueB = Vec3::Zero();
+	double normalForce = 0;        // F_n >= 0
+	double dissipated  = 0;        // frictional work of this step [J]
+	bool   touching    = false;
+	bool   sliding     = false;
+};
+
+// One step of the contact law. shear: the tangential force on b (global frame), the only
+// state; v, w: translational and angular velocities (b's already shifted for a periodic
+// image); dt: the time step that the velocities act over.
+inline ContactResponse contactStep(Vec3& shear, const ContactParams& p, const Vec3& xa, const Vec3& xb, double ra, double rb, const Vec3& va,
+                                   const Vec3& vb, const Vec3& wa, const Vec3& wb, double dt)
+{
+	ContactResponse out;
+	const Vec3   l = xb - xa;
+	const double L = l.norm();
+	const double delta = ra + rb - L;
+	if (!(delta > 0) || !(L > 0)) {
+		shear.setZero();
+		return out;
+	}
+	out.touching    = true;
+	const Vec3 n    = l / L;
+	const Vec3 armA = (ra - 0.5 * delta) * n, armB = -(rb - 0.5 * delta) * n; // contact point from each centre
+	out.normalForce = p.kn * delta;
+	// keep the spring in the current tangent plane, with its magnitude
+	const double s0 = shear.norm();
+	shear -= shear.dot(n) * n;
+	const double s1 = shear.norm();
+	if (s1 > 0) shear *= s0 / s1;
+	const Vec3 vrel = (vb + wb.cross(armB)) - (va + wa.cross(armA));
+	const Vec3 vt   = vrel - vrel.dot(n) * n;
+	shear -= p.ks * dt * vt;
+	const double cap = p.mu * out.normalForce, st = shear.norm();
+	if (st > cap) {
+		if (p.ks > 0) out.dissipated = cap * (st - cap) / p.ks;
+		shear *= (st > 0 ? cap / st : 0.0);
+		out.sliding = true;
+	}
+	out.force   = out.normalForce * n + shear;
+	out.torqueA = armA.cross(-out.force);
+	out.torqueB = armB.cross(out.force);
+	return out;
+}
+
+} // namespace crystal_bond
