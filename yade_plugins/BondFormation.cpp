@@ -72,12 +72,35 @@ namespace {
 			crystal_bond::validate(crystal_bond::CubicConstants{ m.crystalConstants[0], m.crystalConstants[1], m.crystalConstants[2] }, who + " crystalConstants");
 		return h;
 	}
+
+	crystal_bond::FailureParams toFailure(const CubicCrystalMat& m)
+	{
+		crystal_bond::FailureParams p;
+		p.tensileStrength  = m.tensileStrength;
+		p.bendingStrength  = m.bendingStrength;
+		p.twistingStrength = m.twistingStrength;
+		p.rotationLimit    = m.rotationLimit;
+		const std::string who = "CubicCrystalMat '" + m.label + "' (id " + std::to_string(m.id) + ")";
+		crystal_bond::validate(p, who);
+		crystal_bond::validate(crystal_bond::ContactParams{ 0, 0, m.friction }, who + " friction");
+		return p;
+	}
+
+	// contact stiffness of a pair: the axial and shear scale of a bond between them
+	void setContactStiffness(AnisoBondPhys* phys, const CubicCrystalMat& m1, const CubicCrystalMat& m2, Real r1, Real r2, Real radiusFactor)
+	{
+		const Real Rc = radiusFactor * 2 * r1 * r2 / (r1 + r2), A = M_PI * Rc * Rc, L = r1 + r2;
+		phys->kn       = A / L * 0.5 * (m1.C11 + m2.C11);
+		phys->ks       = A / L * 0.5 * (m1.C44 + m2.C44);
+		phys->friction = std::min(m1.friction, m2.friction);
+	}
 } // namespace
 
 void CubicCrystalMat::postLoad(CubicCrystalMat&)
 {
 	toCore(*this);
 	toHardening(*this);
+	toFailure(*this);
 }
 
 void Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys::postLoad(Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys&)
@@ -101,12 +124,16 @@ void Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys::go(
 	if (!I->phys) {
 		auto phys = shared_ptr<AnisoBondPhys>(new AnisoBondPhys());
 		I->phys   = phys;
+		const auto* s1 = dynamic_cast<const Sphere*>(Body::byId(I->getId1(), scene)->shape.get());
+		const auto* s2 = dynamic_cast<const Sphere*>(Body::byId(I->getId2(), scene)->shape.get());
+		if (s1 && s2)
+			setContactStiffness(phys.get(), static_cast<const CubicCrystalMat&>(*m1), static_cast<const CubicCrystalMat&>(*m2), s1->radius, s2->radius, radiusFactor);
 		if (bondNow || bondOnNewContacts) formBond(m1, m2, I, phys.get());
 		return;
 	}
 	if (bondNow) {
 		auto* phys = static_cast<AnisoBondPhys*>(I->phys.get());
-		if (!phys->bonded) formBond(m1, m2, I, phys);
+		if (!phys->bonded && !phys->broken) formBond(m1, m2, I, phys); // never across a crack
 	}
 }
 
@@ -146,6 +173,19 @@ void Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys::formBond(
 		phys->invOriB0  = b2->state->ori.normalized().conjugate();
 		phys->kn        = bs.normal0.dot(bs.stiffness * bs.normal0);
 		phys->ks        = 0.5 * (bs.stiffness.trace() - phys->kn);
+		{
+			const auto& c1 = static_cast<const CubicCrystalMat&>(*m1);
+			const auto& c2 = static_cast<const CubicCrystalMat&>(*m2);
+			const crystal_bond::FailureParams f1 = toFailure(c1), f2 = toFailure(c2);
+			phys->strengths     = 0.5 * Vector3r(f1.tensileStrength + f2.tensileStrength, f1.bendingStrength + f2.bendingStrength,
+                                                     f1.twistingStrength + f2.twistingStrength);
+			phys->rotationLimit = 0.5 * (f1.rotationLimit + f2.rotationLimit);
+			phys->friction      = std::min(c1.friction, c2.friction);
+			phys->plasticRot    = Vector3r::Zero();
+			phys->plasticRotAcc = 0;
+			phys->failureMode   = 0;
+			phys->broken        = false;
+		}
 		phys->normalForce = phys->shearForce = phys->moment = Vector3r::Zero();
 		// slip: mean of the two materials' parameters (the same when one material)
 		const auto&                   cm1 = static_cast<const CubicCrystalMat&>(*m1);

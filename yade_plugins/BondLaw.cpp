@@ -1,7 +1,9 @@
 // The elastic bond law (YADE adapter; the physics is crystal_bond::evaluate).
+#include "BondRegistry.hpp"
 #include "CubicCrystal.hpp"
 
 #include <core/Scene.hpp>
+#include <pkg/common/Sphere.hpp>
 
 namespace yade {
 
@@ -22,18 +24,64 @@ namespace {
 
 bool Law2_ScGeom6D_AnisoBondPhys_AnisoBond::go(shared_ptr<IGeom>& ig, shared_ptr<IPhys>& ip, Interaction* I)
 {
-	auto* phys = static_cast<AnisoBondPhys*>(ip.get());
-	if (!phys->bonded) return static_cast<ScGeom*>(ig.get())->penetrationDepth > 0; // no force; drop when apart
-	const Body::id_t           id1 = I->getId1(), id2 = I->getId2();
-	crystal_bond::BondResponse r;
-	respond(scene, *I, *phys, r);
-	phys->normalForce = r.normalForce;
-	phys->shearForce  = r.shearForce;
-	phys->moment      = r.moment;
-	scene->forces.addForce(id1, -r.force);
-	scene->forces.addForce(id2, r.force);
-	scene->forces.addTorque(id1, r.torqueA);
-	scene->forces.addTorque(id2, r.torqueB);
+	auto*            phys = static_cast<AnisoBondPhys*>(ip.get());
+	const Body::id_t id1 = I->getId1(), id2 = I->getId2();
+	if (phys->bonded) {
+		crystal_bond::BondResponse r;
+		respond(scene, *I, *phys, r);
+		if (phys->strengths != Vector3r::Zero()) {
+			crystal_bond::FailureParams p;
+			p.tensileStrength  = phys->strengths[0];
+			p.bendingStrength  = phys->strengths[1];
+			p.twistingStrength = phys->strengths[2];
+			p.rotationLimit    = phys->rotationLimit;
+			crystal_bond::FailureState st{ phys->plasticRot, phys->plasticRotAcc, crystal_bond::BondMode::Intact };
+			const crystal_bond::BondMode m = crystal_bond::failureStep(*phys, st, p, r);
+			phys->plasticRot    = st.plasticRot;
+			phys->plasticRotAcc = st.plasticRotAcc;
+			if (m != crystal_bond::BondMode::Intact) { // broken: from now on a contact
+				phys->bonded      = false;
+				phys->broken      = true;
+				phys->failureMode = static_cast<int>(m);
+				phys->normalForce = phys->shearForce = phys->moment = Vector3r::Zero();
+				aniso_bond::bumpBondGeneration();
+				// kept for this step so that the break can be seen (mode, plastic state);
+				// from the next step on a contact, or dropped when apart
+				if (static_cast<ScGeom*>(ig.get())->penetrationDepth <= 0) return true;
+			}
+		}
+		if (phys->bonded) {
+			phys->normalForce = r.normalForce;
+			phys->shearForce  = r.shearForce;
+			phys->moment      = r.moment;
+			scene->forces.addForce(id1, -r.force);
+			scene->forces.addForce(id2, r.force);
+			scene->forces.addTorque(id1, r.torqueA);
+			scene->forces.addTorque(id2, r.torqueB);
+			return true;
+		}
+	}
+	// unbonded or broken: contact while the spheres overlap, dropped once apart
+	if (static_cast<ScGeom*>(ig.get())->penetrationDepth <= 0) return false;
+	const State* s1 = Body::byId(id1, scene)->state.get();
+	const State* s2 = Body::byId(id2, scene)->state.get();
+	const auto*  sp1 = static_cast<const Sphere*>(Body::byId(id1, scene)->shape.get());
+	const auto*  sp2 = static_cast<const Sphere*>(Body::byId(id2, scene)->shape.get());
+	Vector3r     x2 = s2->pos, v2 = s2->vel;
+	if (scene->isPeriodic) {
+		x2 += scene->cell->intrShiftPos(I->cellDist);
+		v2 += scene->cell->intrShiftVel(I->cellDist);
+	}
+	Vector3r shear = phys->contactShear;
+	const auto c = crystal_bond::contactStep(shear, crystal_bond::ContactParams{ phys->kn, phys->ks, phys->friction }, s1->pos, x2, sp1->radius,
+	                                         sp2->radius, s1->vel, v2, s1->angVel, s2->angVel, scene->dt);
+	phys->contactShear = shear;
+	phys->normalForce  = c.force.dot((x2 - s1->pos).normalized()) * (x2 - s1->pos).normalized();
+	phys->shearForce   = c.force - phys->normalForce;
+	scene->forces.addForce(id1, -c.force);
+	scene->forces.addForce(id2, c.force);
+	scene->forces.addTorque(id1, c.torqueA);
+	scene->forces.addTorque(id2, c.torqueB);
 	return true;
 }
 

@@ -12,6 +12,8 @@
 
 #include <crystal_bond/bond.hpp>
 #include <crystal_bond/bond_slip.hpp>
+#include <crystal_bond/contact.hpp>
+#include <crystal_bond/failure.hpp>
 #include <crystal_bond/volumetric.hpp>
 
 #include <core/GlobalEngine.hpp>
@@ -41,6 +43,11 @@ public:
 		((Real,h0,0,Attr::triggerPostLoad,"initial hardening modulus d tau_c / d Gamma [Pa] (>= 0)"))
 		((Real,tauSat,0,Attr::triggerPostLoad,"voce hardening: saturation critical resolved shear stress [Pa] (>= tau0)"))
 		((Vector3r,crystalConstants,Vector3r::Zero(),Attr::triggerPostLoad,"C11, C12, C44 [Pa] of the single crystal the bonds represent (the calibration target): the local elastic moduli of the slip return mapping. Zero: use the contact-level C11, C12, C44"))
+		((Real,tensileStrength,0,Attr::triggerPostLoad,"normal tensile traction at which a bond breaks for good (a crack) [Pa]; 0 = never"))
+		((Real,bendingStrength,0,Attr::triggerPostLoad,"outer-fibre bending stress at which bending turns plastic, yield moment sigma pi R^3/4 [Pa]; 0 = elastic"))
+		((Real,twistingStrength,0,Attr::triggerPostLoad,"outer-fibre shear stress at which twisting turns plastic, yield moment tau pi R^3/2 [Pa]; 0 = elastic"))
+		((Real,rotationLimit,0,Attr::triggerPostLoad,"accumulated plastic rotation (bending + twisting) at which a bond breaks [rad]; 0 = never"))
+		((Real,friction,0.5,Attr::triggerPostLoad,"Coulomb friction coefficient of contacts between unbonded or broken pairs (a modelling default, not measured data)"))
 		,
 		createIndex(); density = 8400;
 	);
@@ -73,6 +80,14 @@ public:
 		((Vector3r,hardeningParams,Vector3r::Zero(),Attr::readonly,"tau0, h0, tauSat [Pa] of the bond (mean of its two materials at formation)"))
 		((int,hardeningLaw,0,Attr::readonly,"0 perfect, 1 linear, 2 voce"))
 		((Vector3r,crystalConstants,Vector3r::Zero(),Attr::readonly,"C11, C12, C44 [Pa] used as local moduli by the slip return mapping"))
+		((bool,broken,false,Attr::readonly,"the bond broke (it is never re-formed; the pair interacts by contact)"))
+		((int,failureMode,0,Attr::readonly,"0 intact, 1 tension (crack), 2 bending (tilt), 3 twisting (twist)"))
+		((Vector3r,plasticRot,Vector3r::Zero(),Attr::readonly,"plastic relative rotation psi_p of the bond, reference frame [rad]; the moments act on psi - psi_p"))
+		((Real,plasticRotAcc,0,Attr::readonly,"accumulated plastic rotation [rad]"))
+		((Vector3r,strengths,Vector3r::Zero(),Attr::readonly,"tensile, bending and twisting strengths of the bond [Pa] (mean of its materials)"))
+		((Real,rotationLimit,0,Attr::readonly,"accumulated plastic rotation at breakage [rad]"))
+		((Real,friction,0,Attr::readonly,"Coulomb coefficient of the contact law (the smaller of the two materials')"))
+		((Vector3r,contactShear,Vector3r::Zero(),Attr::readonly,"tangential force of the contact law on body 2 [N], global frame"))
 		,
 		createIndex();
 	);
@@ -119,7 +134,7 @@ public:
 	bool go(shared_ptr<IGeom>& ig, shared_ptr<IPhys>& ip, Interaction* I) override;
 	Real elasticEnergy();
 	// clang-format off
-	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(Law2_ScGeom6D_AnisoBondPhys_AnisoBond,LawFunctor,"Elastic law of :yref:`AnisoBondPhys` bonds: force = -R K R^T d on body 2 (normal and shear together, so the off-diagonal coupling of the imposed tensor is kept), bending and twisting moments from the relative rotation of the bodies, torques about the midpoint of the bond's material points. Exactly objective under rigid rotations; forces are the gradient of the stored energy. Elastic only: nothing is stored or computed for failure or creep. Unbonded contacts carry no force and are dropped once the spheres separate.",
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(Law2_ScGeom6D_AnisoBondPhys_AnisoBond,LawFunctor,"Law of :yref:`AnisoBondPhys` bonds: force = -R K (R^T d - d_p) on body 2 (normal and shear together, so the off-diagonal coupling of the imposed tensor is kept; d_p the plastic displacement from slip, :yref:`AnisoBondSlip`), bending and twisting moments from the elastic part of the relative rotation of the bodies, torques about the midpoint of the bond's material points. Exactly objective under rigid rotations; forces are the gradient of the stored energy. When the material has strengths: breakage in tension, plastic bending and twisting capped at their yield moments, breakage at a rotation limit (crystal_bond/failure.hpp). Unbonded and broken pairs interact by contact while they overlap (compression only, Coulomb friction; crystal_bond/contact.hpp) and are dropped once apart.",
 		,
 		,
 		.def("elasticEnergy",&Law2_ScGeom6D_AnisoBondPhys_AnisoBond::elasticEnergy,"Elastic energy stored in all bonds [J] (computed on demand, not during steps).")
