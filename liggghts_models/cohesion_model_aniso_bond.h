@@ -52,6 +52,7 @@ COHESION_MODEL(COHESION_ANISO_BOND,aniso_bond,20)
 
 #include <crystal_bond/bond.hpp>
 #include <crystal_bond/history.hpp>
+#include <crystal_bond/state.hpp>
 
 #include "atom.h"
 #include "cohesion_model_base.h"
@@ -63,6 +64,8 @@ COHESION_MODEL(COHESION_ANISO_BOND,aniso_bond,20)
 #include "fix_property_atom.h"
 #include "modify.h"
 #include "neighbor.h"
+#include "force.h"
+#include "pair_gran.h"
 #include "update.h"
 
 #include <mpi.h>
@@ -76,21 +79,21 @@ namespace ContactModels {
 
 template <>
 class CohesionModel<COHESION_ANISO_BOND> : public CohesionModelBase {
-	// history slots (relative to histOffset_)
+	// history slots (relative to histOffset_): the adapter's two, then the core's state table
+	// (crystal_bond/state.hpp), whose names are generated from the table
 	enum { kFlag = 0, kStep = 1, kCore = 2, kSize = 2 + crystal_bond::history::kDoubles };
 
 public:
 	CohesionModel(LAMMPS* lmp, IContactHistorySetup* hsetup, class ContactModelBase* cmb)
 	    : CohesionModelBase(lmp, hsetup, cmb)
 	{
-		static const char* names[kSize] = { "abond_flag", "abond_step",
-			"abond_K00", "abond_K01", "abond_K02", "abond_K10", "abond_K11", "abond_K12", "abond_K20", "abond_K21", "abond_K22",
-			"abond_armA0", "abond_armA1", "abond_armA2", "abond_armB0", "abond_armB1", "abond_armB2",
-			"abond_n0", "abond_n1", "abond_n2", "abond_kBend", "abond_kTwist", "abond_L0", "abond_area",
-			"abond_DAw", "abond_DAx", "abond_DAy", "abond_DAz", "abond_DBw", "abond_DBx", "abond_DBy", "abond_DBz" };
-		static_assert(sizeof(names) / sizeof(names[0]) == kSize, "history names");
+		static std::vector<std::string> names;
+		if (names.empty()) {
+			names = { "abond_flag", "abond_step" };
+			for (int k = 0; k < crystal_bond::history::kDoubles; ++k) names.push_back("abond_" + crystal_bond::history::valueName(k));
+		}
 		for (int k = 0; k < kSize; ++k) {
-			const int off = hsetup->add_history_value(names[k], "0"); // symmetric: a/b are chosen by tag
+			const int off = hsetup->add_history_value(names[k].c_str(), "0"); // symmetric: a/b are chosen by tag
 			if (k == 0) histOffset_ = off;
 			else if (off != histOffset_ + k) error->all(FLERR, "cohesion model aniso_bond: contact history offsets are not contiguous");
 		}
@@ -105,9 +108,49 @@ public:
 		settings.registerDoubleSetting("contact_distance_factor", contactDistance_, 1.2);
 		settings.registerDoubleSetting("radius_factor", radiusFactor_, 1.0);
 		settings.registerYesNo("check_timestep", checkTimestep_, true);
+		settings.registerDoubleSetting("volume_factor", volumeFactor_, 1.0);
 	}
 
-	void postSettings(IContactHistorySetup*, ContactModelBase*) {}
+	// Slip (a fix crystal/material type with tau0 > 0, defined before the pair style): the
+	// per-atom Love-Weber stress of the last time step lives in a fix property/atom (6 values,
+	// xx yy zz yz xz xy), so it migrates with its atom, is forward-communicated to ghosts and
+	// is written to restart files (a restarted run continues bit for bit). Without slip no
+	// such fix exists and nothing is accumulated or communicated.
+	// LIGGGHTS keeps the per-atom contact history in pages of neighbor->pgsize doubles and
+	// needs room for oneatom contacts of dnum values each (else MyPage::get returns NULL:
+	// fix contacthistory crashes, or stops with "Contact history overflow"). With the bond's
+	// state (2 + history::kDoubles values) the default page (100000) is too small for the
+	// default oneatom (2000): enlarge it. At the pair_style line (before read_restart data
+	// are unpacked into pages, in the pair's init) from the values registered so far plus a
+	// margin for fixes that add history at init; at init again with the exact count.
+	// old_pgsize too: Neighbor::init re-creates all lists whenever pgsize differs from
+	// old_pgsize (which only neigh_modify sets), and a re-created list has lost the contact
+	// history of the previous run. Lists that exist now were requested by another pair style,
+	// whose requests differ, so they are re-created once anyway.
+	void ensureHistoryPages(bool exact)
+	{
+		PairGran* pg = dynamic_cast<PairGran*>(force->pair);
+		if (!pg) return;
+		const bigint need = static_cast<bigint>(neighbor->oneatom) * (exact ? std::max(1, pg->dnum()) : pg->dnum_pair() + 16);
+		if (need <= neighbor->pgsize) return;
+		if (need > 2000000000) error->all(FLERR, "cohesion model aniso_bond: neigh_modify one is too large for the contact history pages; reduce it");
+		neighbor->pgsize = neighbor->old_pgsize = static_cast<int>(need);
+	}
+
+	void postSettings(IContactHistorySetup*, ContactModelBase*)
+	{
+		if (isWall_) return;
+		ensureHistoryPages(false);
+		FixCrystalMaterial* mat = static_cast<FixCrystalMaterial*>(modify->find_fix_style("crystal/material", 0));
+		slipActive_ = mat && mat->anySlip();
+		if (!slipActive_) return;
+		fixStress_ = static_cast<FixPropertyAtom*>(modify->find_fix_property("anisoBondStress", "property/atom", "vector", 6, 0, "aniso_bond", false));
+		if (!fixStress_) {
+			const char* fixarg[15] = { "aniso_bond_stress", "all", "property/atom", "anisoBondStress", "vector", "yes", "yes", "no",
+			                           "0", "0", "0", "0", "0", "0" };
+			fixStress_ = modify->add_fix_property_atom(14, const_cast<char**>(fixarg), "aniso_bond");
+		}
+	}
 
 	void connectToProperties(PropertyRegistry&)
 	{
@@ -139,6 +182,15 @@ public:
 			error->all(FLERR, "cohesion model aniso_bond: fix crystal/material was defined for fewer atom types than exist now");
 		if (modify->find_fix_style("crystal/material", 1))
 			error->all(FLERR, "cohesion model aniso_bond: define only one fix crystal/material (it takes several 'type T ...' blocks)");
+		ensureHistoryPages(true);
+		if (!(volumeFactor_ > 0) || !std::isfinite(volumeFactor_)) error->all(FLERR, "cohesion model aniso_bond: volume_factor must be finite and > 0");
+		if (fixMat_->anySlip() && !fixStress_)
+			error->all(FLERR, "cohesion model aniso_bond: fix crystal/material has a type with tau0 > 0 (slip) but was defined after the "
+			                  "pair_style line: define it before pair_style (the model then keeps the per-atom stresses slip needs)");
+		if (fixStress_) {
+			fixStress_ = static_cast<FixPropertyAtom*>(modify->find_fix_property("anisoBondStress", "property/atom", "vector", 6, 0, caller));
+			slipActive_ = true;
+		}
 	}
 
 	void beginPass(SurfacesIntersectData& sidata, ForceData&, ForceData&)
@@ -169,6 +221,20 @@ public:
 		}
 		if (!isWall_ && (boundPass_ || neighbor->ago == 0)) checkPeriodicBox();
 		if (!boundPass_) checkTimestep(); // a bound pass checks in endPass, with the new bound
+		// slip: a time step (not a setup or compute-only pass) applies the slip step of each bond
+		// from the stresses of the previous step (ghosts get them now: collective) and
+		// accumulates this step's stresses of the local atoms
+		slipPass_ = slipActive_ && !isWall_ && sidata.shearupdate;
+		if (slipPass_) {
+			fixStress_->do_forward_comm();
+			const int nlocal = atom->nlocal, nall = nlocal + atom->nghost;
+			acc_.assign(6 * static_cast<size_t>(nlocal), 0.0);
+			invV_.resize(nall);
+			for (int k = 0; k < nall; ++k) {
+				const double r = atom->radius[k];
+				invV_[k]       = 1.0 / (volumeFactor_ * 4.0 / 3.0 * M_PI * r * r * r);
+			}
+		}
 	}
 
 	// a pair and its periodic image must not both be within the neighbour cutoff, or the
@@ -211,6 +277,13 @@ public:
 
 	void endPass(SurfacesIntersectData&, ForceData&, ForceData&)
 	{
+		if (slipPass_) { // this step's stresses of the local atoms, for the slip of the next step
+			slipPass_       = false;
+			double** s      = fixStress_->array_atom;
+			const int nlocal = atom->nlocal;
+			for (int k = 0; k < nlocal; ++k)
+				for (int c = 0; c < 6; ++c) s[k][c] = acc_[6 * static_cast<size_t>(k) + c];
+		}
 		if (!boundPass_) return;
 		boundPass_ = false;
 		// bonds formed in this pass and bonds that exist (each counted once, on the processor
@@ -264,7 +337,12 @@ public:
 private:
 	int                 histOffset_ = 0;
 	bool                isWall_     = false;
-	double              bondStep_ = 0, bondDistance_ = 1.001, contactDistance_ = 1.2, radiusFactor_ = 1.0;
+	double              bondStep_ = 0, bondDistance_ = 1.001, contactDistance_ = 1.2, radiusFactor_ = 1.0, volumeFactor_ = 1.0;
+	bool                slipActive_ = false;     // some type has tau0 > 0
+	bool                slipPass_   = false;     // this pass applies slip and accumulates stresses
+	FixPropertyAtom*    fixStress_  = nullptr;   // per-atom Love-Weber stress of the last step
+	std::vector<double> acc_;                    // this step's stresses of local atoms (6 each)
+	std::vector<double> invV_;                   // 1 / V_i of owned + ghost atoms
 	FixPropertyAtom*    fixOri_ = nullptr;
 	FixCrystalMaterial* fixMat_ = nullptr;
 	bool                formingNow_   = false;
@@ -277,7 +355,7 @@ private:
 	std::vector<double> rows_;           // frequency-bound rows of local atoms (2 per atom)
 	std::vector<double> inc_;            // exp(omega dt) per owned+ghost atom (w x y z)
 	double              incStep_ = -1;   // step inc_ was computed for
-	crystal_bond::BondState scratch_;    // unpacked bond, overwritten for every bond
+	crystal_bond::BondRecord scratch_;   // unpacked bond, overwritten for every bond
 
 	// inverse square roots of mass and moment of inertia (solid sphere) of atom k of bond
 	// ta-tb; stops with an error for a mass or radius that is not finite and > 0 (a zero
@@ -298,6 +376,30 @@ private:
 	}
 
 	static crystal_bond::Vec3 vec(const double* v) { return crystal_bond::Vec3(v[0], v[1], v[2]); }
+
+	static crystal_bond::Mat3 stressOf(const double* s)
+	{
+		crystal_bond::Mat3 m;
+		m << s[0], s[5], s[4], s[5], s[1], s[3], s[4], s[3], s[2];
+		return m;
+	}
+
+	// one slip step of the bond in history h (crystal_bond::slipStep of the state table):
+	// updates d_p in bs and in the history, and Gamma in the history
+	void slip(double* h, crystal_bond::BondRecord& bs, int a, int b, const crystal_bond::Quat& Da, const crystal_bond::Quat& Db)
+	{
+		using namespace crystal_bond;
+		history::unpackGroup<history::Slip>(h + kCore, bs);
+		double** s = fixStress_->array_atom;
+		const Mat3 sigma = 0.5 * (stressOf(s[a]) + stressOf(s[b]));
+		try {
+			slipStep(bs, sigma, midRotation(Da, Db).toRotationMatrix());
+		} catch (const std::exception& e) {
+			fail(atom->tag[a], atom->tag[b], e.what());
+		}
+		history::detail::put(bs.plasticDisp, h + kCore + history::offset::plasticDisp);
+		history::detail::put(bs.slipGamma, h + kCore + history::offset::slipGamma);
+	}
 
 	void fail(int ta, int tb, const char* what)
 	{
@@ -331,10 +433,12 @@ private:
 			try {
 				BondGeometryOptions opt;
 				opt.radiusFactor = radiusFactor_;
-				const BondState bs = formBond(fixMat_->material(type[a]), fixMat_->material(type[b]), vec(x[a]), vec(x[b]),
-				                              atom->radius[a], atom->radius[b], Quat(q[a][0], q[a][1], q[a][2], q[a][3]),
-				                              Quat(q[b][0], q[b][1], q[b][2], q[b][3]), opt);
-				history::pack(bs, Quat::Identity(), Quat::Identity(), h + kCore);
+				const Quat Qa(q[a][0], q[a][1], q[a][2], q[a][3]), Qb(q[b][0], q[b][1], q[b][2], q[b][3]);
+				BondRecord r = formBond<BondRecord>(fixMat_->material(type[a]), fixMat_->material(type[b]), vec(x[a]), vec(x[b]),
+				                                    atom->radius[a], atom->radius[b], Qa, Qb, opt);
+				setSlipParameters(r, fixMat_->hardening(type[a]), fixMat_->hardening(type[b]), fixMat_->crystalConstants(type[a]),
+				                  fixMat_->crystalConstants(type[b]), checkedOrientation(Qa, "a"), checkedOrientation(Qb, "b"));
+				history::pack(r, h + kCore);
 			} catch (const std::invalid_argument& e) {
 				fail(tag[a], tag[b], e.what());
 			}
@@ -344,9 +448,15 @@ private:
 		}
 		if (sd.contact_flags) *sd.contact_flags |= CONTACT_COHESION_MODEL;
 
-		BondState& bs = scratch_; // reused: constructing a BondState per bond costs ~7 % of the pair time
-		Quat       Da, Db;
-		history::unpack(h + kCore, bs, Da, Db);
+		BondRecord& bs = scratch_; // reused: constructing a BondState per bond costs ~7 % of the pair time
+		history::unpackGroup<history::Force>(h + kCore, bs); // the elastic path reads nothing else
+		if (bs.layout != kLayoutVersion) {
+			char what[300];
+			snprintf(what, sizeof(what), "its contact history has layout version %g, this build expects %g (crystal_bond/state.hpp): "
+			         "a restart file from another aniso_bond build cannot be continued", bs.layout, kLayoutVersion);
+			fail(tag[a], tag[b], what);
+		}
+		Quat Da = bs.rotA, Db = bs.rotB;
 		if (boundPass_) { // setup or formation pass: every bond enters the frequency bound
 			const int nlocal = atom->nlocal;
 			double ima, iIa, imb, iIb, rowsA[2] = { 0, 0 }, rowsB[2] = { 0, 0 };
@@ -358,6 +468,9 @@ private:
 		}
 		const double now = static_cast<double>(update->ntimestep);
 		if (sd.shearupdate && now > h[kStep]) {
+			// slip step from the stresses of the previous step, with the rotations of that step
+			// (as YADE's AnisoBondSlip after that step's forces): d_p for this step's force
+			if (slipPass_ && h[kCore + history::offset::tau0] > 0) slip(h, bs, a, b, Da, Db);
 			if (now == h[kStep] + 1 && now == incStep_) { // the usual case: one step since the last update
 				Da = history::advanceRotation(Da, history::unpackQuat(&inc_[4 * static_cast<size_t>(a)]));
 				Db = history::advanceRotation(Db, history::unpackQuat(&inc_[4 * static_cast<size_t>(b)]));
@@ -382,6 +495,17 @@ private:
 
 		BondResponse out;
 		evaluateForces(bs, vec(x[a]), vec(x[b]), Da, Db, out); // force, torques only: no diagnostics needed here
+		if (slipPass_) { // Love-Weber stresses of the local atoms (every owner sees all bonds of its atoms)
+			const Mat3 D = bondDipole(out.force, vec(x[b]) - vec(x[a]));
+			const int  nlocal = atom->nlocal;
+			for (const int k : { a, b }) {
+				if (k >= nlocal) continue;
+				double*      s = &acc_[6 * static_cast<size_t>(k)];
+				const double w = 0.5 * invV_[k];
+				s[0] += w * D(0, 0); s[1] += w * D(1, 1); s[2] += w * D(2, 2);
+				s[3] += w * D(1, 2); s[4] += w * D(0, 2); s[5] += w * D(0, 1);
+			}
+		}
 		// force on b is out.force, on a -out.force
 		const Vec3 fB = out.force, fA = -out.force;
 		const Vec3 fI = iIsA ? fA : fB, fJ = iIsA ? fB : fA;

@@ -5,7 +5,14 @@
    Syntax:
      fix ID all crystal/material type T C11 v C12 v C44 v [formulation imposed|emergent]
                                  [aspectN a] [aspectS a] [bending_factor f] [twisting_factor f]
+                                 [tau0 v] [hardening perfect|linear|voce] [h0 v] [tauSat v]
+                                 [crystal_constants C11 C12 C44]
                                  [type T2 ...]
+   Slip (issue 8; the parameters of YADE's CubicCrystalMat): tau0 the critical resolved shear
+   stress [Pa] (0, the default: no slip, nothing is computed for slip), hardening law with h0
+   [Pa] and tauSat [Pa] (crystal_bond::validate(Hardening)), crystal_constants the single
+   crystal's C11 C12 C44 [Pa] used as local moduli by the return mapping (default, or all
+   zero: the contact-level C11 C12 C44).
    Constants are contact-level C* in Pa (see crystal_bond/stiffness.hpp). Every atom type
    that takes part in a bond needs a block. The constants are validated by crystal_bond
    (Born criteria, finite aspects) and an invalid set stops the run with crystal_bond's
@@ -26,6 +33,7 @@ FixStyle(crystal/material,FixCrystalMaterial)
 #ifndef LMP_FIX_CRYSTAL_MATERIAL_H
 #define LMP_FIX_CRYSTAL_MATERIAL_H
 
+#include <crystal_bond/hardening.hpp>
 #include <crystal_bond/stiffness.hpp>
 
 #include "atom.h"
@@ -49,6 +57,8 @@ public:
 	{
 		const int ntypes = atom->ntypes;
 		mats_.assign(ntypes + 1, crystal_bond::BondMaterial());
+		hard_.assign(ntypes + 1, crystal_bond::Hardening());
+		crystal_.assign(ntypes + 1, crystal_bond::CubicConstants{ 0, 0, 0 });
 		set_.assign(ntypes + 1, 0);
 		int iarg = 3;
 		if (iarg >= narg) error->all(FLERR, "fix crystal/material: expected 'type T C11 v C12 v C44 v ...'");
@@ -60,6 +70,8 @@ public:
 				error->all(FLERR, (std::string("fix crystal/material: atom type ") + arg[iarg + 1] + " out of range 1.." + std::to_string(ntypes)).c_str());
 			iarg += 2;
 			crystal_bond::BondMaterial m;
+			crystal_bond::Hardening    h;
+			crystal_bond::CubicConstants cc{ 0, 0, 0 };
 			bool got[3] = { false, false, false };
 			while (iarg < narg && strcmp(arg[iarg], "type") != 0) {
 				const std::string key = arg[iarg];
@@ -72,21 +84,46 @@ public:
 				else if (key == "aspectS") m.aspectS = number(val, "aspectS");
 				else if (key == "bending_factor") m.bendingFactor = number(val, "bending_factor");
 				else if (key == "twisting_factor") m.twistingFactor = number(val, "twisting_factor");
+				else if (key == "tau0") h.tau0 = number(val, "tau0");
+				else if (key == "h0") h.h0 = number(val, "h0");
+				else if (key == "tauSat") h.tauSat = number(val, "tauSat");
+				else if (key == "hardening") {
+					try { h.law = crystal_bond::parseHardeningLaw(val); }
+					catch (const std::invalid_argument& e) { error->all(FLERR, (std::string("fix crystal/material: ") + e.what()).c_str()); }
+				} else if (key == "crystal_constants") {
+					if (iarg + 3 >= narg) error->all(FLERR, "fix crystal/material: crystal_constants needs three values C11 C12 C44");
+					cc = { number(arg[iarg + 1], "crystal_constants C11"), number(arg[iarg + 2], "crystal_constants C12"),
+					       number(arg[iarg + 3], "crystal_constants C44") };
+					iarg += 2; // + 2 below
+				}
 				else if (key == "formulation") {
 					try { m.formulation = crystal_bond::parseFormulation(val); }
 					catch (const std::invalid_argument& e) { error->all(FLERR, (std::string("fix crystal/material: ") + e.what()).c_str()); }
 				} else
-					error->all(FLERR, ("fix crystal/material: unknown keyword '" + key + "' (C11 C12 C44 formulation aspectN aspectS bending_factor twisting_factor)").c_str());
+					error->all(FLERR, ("fix crystal/material: unknown keyword '" + key + "' (C11 C12 C44 formulation aspectN aspectS bending_factor twisting_factor tau0 hardening h0 tauSat crystal_constants)").c_str());
 				iarg += 2;
 			}
 			if (!got[0] || !got[1] || !got[2])
 				error->all(FLERR, ("fix crystal/material: type " + std::to_string(t) + " needs all of C11, C12, C44").c_str());
+			const std::string who = "fix crystal/material type " + std::to_string(t);
 			try {
-				crystal_bond::validate(m, "fix crystal/material type " + std::to_string(t));
+				crystal_bond::validate(m, who);
+				// as YADE's CubicCrystalMat: tau0 >= 0 (0 = no slip); a slipping material's
+				// hardening and crystal constants are validated by the core
+				if (!(h.tau0 >= 0)) throw std::invalid_argument(who + ": tau0 must be finite and >= 0 (0 = no slip)");
+				if (h.tau0 > 0) crystal_bond::validate(h, who);
+				const bool ccZero = cc.C11 == 0 && cc.C12 == 0 && cc.C44 == 0;
+				if (!ccZero) {
+					if (!(cc.C11 > 0 && cc.C12 > 0 && cc.C44 > 0)) throw std::invalid_argument(who + ": crystal_constants must be > 0 (or all zero)");
+					crystal_bond::validate(cc, who + " crystal_constants");
+				} else
+					cc = m.C; // the contact-level constants
 			} catch (const std::invalid_argument& e) {
 				error->all(FLERR, e.what());
 			}
 			mats_[t] = m;
+			hard_[t] = h;
+			crystal_[t] = cc;
 			set_[t]  = 1;
 		}
 	}
@@ -117,10 +154,21 @@ public:
 
 	bool has(int type) const { return type >= 1 && type < (int)set_.size() && set_[type]; }
 	const crystal_bond::BondMaterial& material(int type) const { return mats_[type]; }
+	const crystal_bond::Hardening& hardening(int type) const { return hard_[type]; }
+	const crystal_bond::CubicConstants& crystalConstants(int type) const { return crystal_[type]; }
+	// some type slips (tau0 > 0): the model then keeps per-atom stresses
+	bool anySlip() const
+	{
+		for (size_t t = 1; t < set_.size(); ++t)
+			if (set_[t] && hard_[t].tau0 > 0) return true;
+		return false;
+	}
 	int ntypes() const { return (int)mats_.size() - 1; }
 
 private:
 	std::vector<crystal_bond::BondMaterial> mats_;
+	std::vector<crystal_bond::Hardening>    hard_;
+	std::vector<crystal_bond::CubicConstants> crystal_;
 	std::vector<char>                       set_;
 	bool                                    noted_ = false;
 	bigint                                  nBonds_ = 0, bondStep_ = 0, noteStep_ = 0;

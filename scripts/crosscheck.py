@@ -55,6 +55,45 @@ TOL = {
     "yade_dynamic": 1e-9,
 }
 
+# ----------------------------------------------------------------------------- bond state
+
+def history_layout():
+    """Offsets of the bond state fields in a LIGGGHTS bond's history columns, parsed from the
+    one state table (crystal_bond/state.hpp, CRYSTAL_BOND_STATE_FIELDS): {name: slice} into
+    the 'hist' array of canonical_bonds (which starts with the adapter's flag and step)."""
+    import re
+    text = open(os.path.join(ROOT, "crystal_bond", "state.hpp")).read()
+    table = text[text.index("#define CRYSTAL_BOND_STATE_FIELDS"):]
+    table = table[:table.index("// clang-format on")]
+    out, k = {"flag": slice(0, 1), "step": slice(1, 2)}, 2
+    for name, n in re.findall(r"X\((\w+),\s*(\d+),", table):
+        out[name] = slice(k, k + int(n))
+        k += int(n)
+    out["_size"] = k
+    return out
+
+
+class _Layout(dict):
+    """history_layout(), parsed on first use (the YADE side of this script never needs it)."""
+    def __missing__(self, key):
+        if not self.get("_loaded"):
+            self.update(history_layout(), _loaded=True)
+            return self[key]
+        raise KeyError(key)
+
+
+HIST = _Layout()
+
+
+def bond_dump_include(d):
+    """bonddump.in: 'write_dump' of all bonds (compute pair/gran/local: tags, periodic flag,
+    force and torque on i, then every history value) to file ${bname}, full precision. The
+    number of columns follows the state table."""
+    n = 9 + HIST["_size"]
+    cols = " ".join(f"c_bonds[{k}]" for k in range(1, n + 1))
+    fmt = " ".join(["%.17g"] * n)
+    open(os.path.join(d, "bonddump.in"), "w").write(f'write_dump all local ${{bname}} {cols} modify format "{fmt}"\n')
+
 # ----------------------------------------------------------------------------- packing
 
 def random_quat(rng):
@@ -142,6 +181,7 @@ def write_liggghts_inputs(p, mat, d, newpos=None, vel=None, omega=None):
     if omega is not None:
         lines += [f"set atom {i + 1} omegax {g(w[0])} omegay {g(w[1])} omegaz {g(w[2])}" for i, w in enumerate(omega)]
     open(os.path.join(d, "disp.in"), "w").write("\n".join(lines) + "\n")
+    bond_dump_include(d)
 
 
 def read_dump(path):
@@ -341,7 +381,8 @@ def main(argv=None):
               f"{len(d1['bonds'])}, {len(d2['bonds'])} of {nb}")
         dx = np.max(np.abs(min_image(p, d1["atoms"][:, 2:5] - d2["atoms"][:, 2:5]))) / (2 * p["radius"][0])
         check("dynamic: positions np1 vs np2 (/diameter)", float(dx), tols["dynamic_pos_np"])
-        rot = max(np.max(np.abs(v["hist"][24:32] - np.array([1, 0, 0, 0, 1, 0, 0, 0]))) for v in d1["bonds"].values())
+        rot = max(np.max(np.abs(np.concatenate([v["hist"][HIST["rotA"]], v["hist"][HIST["rotB"]]]) - np.array([1, 0, 0, 0, 1, 0, 0, 0])))
+                  for v in d1["bonds"].values())
         rows.append(("dynamic: largest |D - I| component (rotations integrated)", rot, None, "info", ""))
 
     if a.cells < 3 and not a.no_yade:  # YADE's periodic collider refuses bodies this large relative to the cell

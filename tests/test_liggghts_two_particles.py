@@ -130,8 +130,8 @@ def test_force_is_minus_K_u(translation_run, kind):
     err = np.linalg.norm(K - Kref) / np.linalg.norm(Kref)
     # measured 5.6e-16 (imposed), 1.5e-15 (emergent), 3.1e-15 (grain boundary, radii)
     assert err < 1e-13, (kind, err, K, Kref)
-    # the stored tensor (contact history, row-major after flag and step) is the same (same figures)
-    Kst = np.array(out["formed"][(2 * 3 * c + 1, 2 * 3 * c + 2)]["hist"][2:11]).reshape(3, 3)
+    # the stored tensor (contact history, row-major; offsets from the state table) is the same (same figures)
+    Kst = np.array(out["formed"][(2 * 3 * c + 1, 2 * 3 * c + 2)]["hist"][cc.HIST["stiffness"]]).reshape(3, 3)
     assert np.linalg.norm(Kst - Kref) / np.linalg.norm(Kref) < 1e-13
 
 
@@ -166,7 +166,7 @@ def test_twist_and_bending_moments(tmp_path):
         assert np.linalg.norm(ta + ref) < 1e-13 * np.linalg.norm(ref)
         assert np.linalg.norm(out["atoms"][b - 1][8:11]) < 5e-14 * k_twist * theta / Rc
         # the rotation integrated in the history is exp(omega dt)
-        Db = out["bonds"][(a, b)]["hist"][28:32]
+        Db = out["bonds"][(a, b)]["hist"][cc.HIST["rotB"]]
         assert abs(Db[0] - np.cos(theta / 2)) < 1e-15 and np.allclose(Db[1:], np.sin(theta / 2) * cs["n"], atol=1e-15)
         # bending
         a, b = 2 * (2 * c + 1) + 1, 2 * (2 * c + 1) + 2

@@ -1,0 +1,229 @@
+// crystal_bond/state.hpp -- the one schema of a bond's state (issue 8, "Structure").
+//
+// Everything an engine keeps per bond is declared once, in the table below: the part fixed
+// at formation (stiffness, geometry, slip parameters, the grains' orientations) and the part
+// that evolves (particle rotations since formation, plastic displacement, accumulated slip).
+// From the table are generated:
+//   * the members of BondRecord (a BondState plus the slip and rotation fields), which
+//     formBond() and evaluate() accept (templates over the bond type);
+//   * the offsets of each field in a flat array of doubles (history::offset::<name>) and the
+//     total size (history::kDoubles), for engines that keep per-contact state as plain
+//     numbers (LIGGGHTS contact history);
+//   * pack/unpack between a BondRecord and that array (a plain copy: bit for bit);
+//   * the names of the values (history::valueName(k): "<name>" or "<name><component>"), used
+//     for the LIGGGHTS history value names; scripts/crosscheck.py parses this table for its
+//     column indices.
+// A layout slot (offset 0, kLayoutVersion, written at formation) lets an engine refuse a
+// bond packed by another layout with a clear error (e.g. from an old restart file).
+// Columns: name, number of doubles, Fixed (set at formation) / Evolving, group (Force: read
+// by the force evaluation; Slip: read by the slip step only), doc.
+#pragma once
+
+#include "bond.hpp"
+#include "bond_slip.hpp"
+
+#include <type_traits>
+
+#include <array>
+#include <string>
+
+// clang-format off
+#define CRYSTAL_BOND_STATE_FIELDS(X) \
+	X(layout,           1, Fixed,    Force, "layout version of this table (kLayoutVersion), written at formation") \
+	X(stiffness,        9, Fixed,    Force, "bond stiffness K [N/m], row-major, global frame at formation") \
+	X(armA,             3, Fixed,    Force, "c0 - x_a at formation [m]") \
+	X(armB,             3, Fixed,    Force, "c0 - x_b at formation [m]") \
+	X(normal0,          3, Fixed,    Force, "branch unit vector a -> b at formation") \
+	X(kBend,            1, Fixed,    Force, "bending stiffness [N m/rad]") \
+	X(kTwist,           1, Fixed,    Force, "twisting stiffness [N m/rad]") \
+	X(length0,          1, Fixed,    Force, "bond length L_b (centre distance at formation) [m]") \
+	X(area,             1, Fixed,    Force, "bond cross-section A_b [m^2]") \
+	X(hardeningLaw,     1, Fixed,    Slip,  "0 perfect, 1 linear, 2 voce (crystal_bond::HardeningLaw)") \
+	X(tau0,             1, Fixed,    Slip,  "initial critical resolved shear stress [Pa]; 0: the bond does not slip") \
+	X(h0,               1, Fixed,    Slip,  "initial hardening modulus [Pa]") \
+	X(tauSat,           1, Fixed,    Slip,  "voce saturation stress [Pa]") \
+	X(crystalConstants, 3, Fixed,    Slip,  "C11, C12, C44 [Pa]: local moduli of the slip return mapping") \
+	X(grainA,           4, Fixed,    Slip,  "crystal orientation (crystal -> global) of grain a at formation, w x y z") \
+	X(grainB,           4, Fixed,    Slip,  "crystal orientation of grain b at formation, w x y z") \
+	X(rotA,             4, Evolving, Force, "D_a: rotation of particle a since formation, w x y z") \
+	X(rotB,             4, Evolving, Force, "D_b: rotation of particle b since formation, w x y z") \
+	X(plasticDisp,      3, Evolving, Force, "plastic displacement d_p, bond reference frame [m]") \
+	X(slipGamma,        1, Evolving, Slip,  "accumulated slip Gamma = sum |delta gamma| (dimensionless)")
+// clang-format on
+
+namespace crystal_bond {
+
+// 1: the 30-double layout before issue 8 (no slot; restart files of that layout have 32
+// history values per pair in LIGGGHTS). 2: this table.
+constexpr double kLayoutVersion = 2;
+
+// A BondState plus everything else of the table (member names = field names).
+struct BondRecord : BondState {
+	double layout           = kLayoutVersion;
+	double hardeningLaw     = 0;
+	double tau0             = 0;
+	double h0               = 0;
+	double tauSat           = 0;
+	Vec3   crystalConstants = Vec3::Zero();
+	Quat   grainA           = Quat::Identity();
+	Quat   grainB           = Quat::Identity();
+	Quat   rotA             = Quat::Identity();
+	Quat   rotB             = Quat::Identity();
+	Vec3   plasticDisp      = Vec3::Zero(); // evaluate() subtracts it (plasticDisplacement())
+	double slipGamma        = 0;
+
+	bool slips() const { return tau0 > 0; }
+	Hardening hardening() const
+	{
+		Hardening h;
+		h.law    = static_cast<HardeningLaw>(static_cast<int>(hardeningLaw));
+		h.tau0   = tau0;
+		h.h0     = h0;
+		h.tauSat = tauSat;
+		return h;
+	}
+};
+
+namespace history {
+
+enum Lifetime { Fixed, Evolving };
+enum Group { Force, Slip };
+
+namespace offset {
+	enum : int {
+#define CRYSTAL_BOND_X(name, n, life, group, doc) name, name##_last_ = name + (n)-1,
+		CRYSTAL_BOND_STATE_FIELDS(CRYSTAL_BOND_X)
+#undef CRYSTAL_BOND_X
+		end_
+	};
+}
+constexpr int kDoubles = offset::end_;
+
+struct Field {
+	const char* name;
+	int         n;
+	Lifetime    lifetime;
+	Group       group;
+	const char* doc;
+	int         offset;
+};
+
+#define CRYSTAL_BOND_X(name, n, life, group, doc) +1
+constexpr int kFields = 0 CRYSTAL_BOND_STATE_FIELDS(CRYSTAL_BOND_X);
+#undef CRYSTAL_BOND_X
+
+inline const std::array<Field, kFields>& fields()
+{
+#define CRYSTAL_BOND_X(name, n, life, group, doc) Field{ #name, n, life, group, doc, offset::name },
+	static const std::array<Field, kFields> f = { { CRYSTAL_BOND_STATE_FIELDS(CRYSTAL_BOND_X) } };
+#undef CRYSTAL_BOND_X
+	return f;
+}
+
+// name of value k of the array: the field name, with the component index when n > 1
+inline std::string valueName(int k)
+{
+	for (const Field& f : fields())
+		if (k >= f.offset && k < f.offset + f.n) return f.n == 1 ? std::string(f.name) : std::string(f.name) + std::to_string(k - f.offset);
+	return "";
+}
+
+namespace detail {
+	template <class T> struct Width;
+	template <> struct Width<double> { static constexpr int width = 1; };
+	template <> struct Width<Vec3> { static constexpr int width = 3; };
+	template <> struct Width<Quat> { static constexpr int width = 4; };
+	template <> struct Width<Mat3> { static constexpr int width = 9; };
+
+	inline void put(double v, double* h) { h[0] = v; }
+	inline void put(const Vec3& v, double* h) { h[0] = v[0]; h[1] = v[1]; h[2] = v[2]; }
+	inline void put(const Quat& q, double* h) { h[0] = q.w(); h[1] = q.x(); h[2] = q.y(); h[3] = q.z(); }
+	inline void put(const Mat3& m, double* h)
+	{
+		for (int r = 0; r < 3; ++r)
+			for (int c = 0; c < 3; ++c) h[3 * r + c] = m(r, c);
+	}
+	inline void get(const double* h, double& v) { v = h[0]; }
+	inline void get(const double* h, Vec3& v) { v = Vec3(h[0], h[1], h[2]); }
+	inline void get(const double* h, Quat& q) { q = Quat(h[0], h[1], h[2], h[3]); }
+	inline void get(const double* h, Mat3& m)
+	{
+		for (int r = 0; r < 3; ++r)
+			for (int c = 0; c < 3; ++c) m(r, c) = h[3 * r + c];
+	}
+} // namespace detail
+
+// the whole record <-> h[0 .. kDoubles-1]
+inline void pack(const BondRecord& r, double* h)
+{
+#define CRYSTAL_BOND_X(name, n, life, group, doc)                                                                   \
+	static_assert(detail::Width<std::decay_t<decltype(r.name)>>::width == (n), "state table: width of " #name); \
+	detail::put(r.name, h + offset::name);
+	CRYSTAL_BOND_STATE_FIELDS(CRYSTAL_BOND_X)
+#undef CRYSTAL_BOND_X
+}
+
+inline void unpack(const double* h, BondRecord& r)
+{
+#define CRYSTAL_BOND_X(name, n, life, group, doc) detail::get(h + offset::name, r.name);
+	CRYSTAL_BOND_STATE_FIELDS(CRYSTAL_BOND_X)
+#undef CRYSTAL_BOND_X
+}
+
+// only the fields of one group (Force: what a force evaluation reads; the elastic path of an
+// engine unpacks nothing else)
+template <Group G>
+inline void unpackGroup(const double* h, BondRecord& r)
+{
+#define CRYSTAL_BOND_X(name, n, life, group, doc) \
+	if constexpr (group == G) detail::get(h + offset::name, r.name);
+	CRYSTAL_BOND_STATE_FIELDS(CRYSTAL_BOND_X)
+#undef CRYSTAL_BOND_X
+}
+
+} // namespace history
+
+// Slip parameters of a bond from its two materials, as YADE's bond formation sets them
+// (yade_plugins/BondFormation.cpp): no slip unless both have tau0 > 0; then the same
+// hardening law is required and tau0, h0, tauSat and the crystal constants are the means.
+// cA, cB: the crystal constants of each material (its contact-level C when none given).
+inline void setSlipParameters(BondRecord& r, const Hardening& hA, const Hardening& hB, const CubicConstants& cA, const CubicConstants& cB,
+                              const Quat& Qa, const Quat& Qb)
+{
+	r.grainA = Qa;
+	r.grainB = Qb;
+	if (!(hA.tau0 > 0 && hB.tau0 > 0)) {
+		r.tau0 = r.h0 = r.tauSat = r.hardeningLaw = 0;
+		r.crystalConstants.setZero();
+		return;
+	}
+	if (hA.law != hB.law) throw std::invalid_argument("the two materials of a slipping bond need the same hardening law");
+	r.hardeningLaw     = static_cast<int>(hA.law);
+	r.tau0             = 0.5 * (hA.tau0 + hB.tau0);
+	r.h0               = 0.5 * (hA.h0 + hB.h0);
+	r.tauSat           = 0.5 * (hA.tauSat + hB.tauSat);
+	r.crystalConstants = 0.5 * (Vec3(cA.C11, cA.C12, cA.C44) + Vec3(cB.C11, cB.C12, cB.C44));
+}
+
+// One slip step of a bond whose particles' Love-Weber stresses (global frame) have the mean
+// sigmaMean, with R the bond's current mid-rotation: the recipe of YADE's AnisoBondSlip
+// (local stress R^T sigma R; the systems of grain a, and of grain b when its orientation
+// differs; local moduli the mean of the two grains' rotated crystal constants; branch
+// l0 = armA - armB). Updates plasticDisp and slipGamma.
+inline SlipProjection slipStep(BondRecord& r, const Mat3& sigmaMean, const Mat3& R)
+{
+	const Mat3 sr = R.transpose() * sigmaMean * R;
+	const Mat3 Qa = r.grainA.toRotationMatrix(), Qb = r.grainB.toRotationMatrix();
+	SlipSet    set;
+	set.addFcc(Qa);
+	if ((Qa - Qb).norm() > 1e-12) set.addFcc(Qb);
+	const CubicConstants   cc{ r.crystalConstants[0], r.crystalConstants[1], r.crystalConstants[2] };
+	const Eigen::LLT<Mat6> C(0.5 * (rotatedCubicVoigt(cc, Qa) + rotatedCubicVoigt(cc, Qb)));
+	SlipBondState          st{ r.plasticDisp, r.slipGamma };
+	const SlipProjection   p = slipStep(st, stressToVoigt(sr), C, set, r.hardening(), r.armA - r.armB);
+	r.plasticDisp            = st.plasticDisp;
+	r.slipGamma              = st.Gamma;
+	return p;
+}
+
+} // namespace crystal_bond

@@ -1,0 +1,149 @@
+// The bond state schema (crystal_bond/state.hpp, issue 8 "Structure"): offsets generated from
+// the table are contiguous and complete, pack/unpack round-trips bit for bit for random
+// states, and a packed record evaluates exactly like the record itself.
+#include <crystal_bond/history.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <random>
+#include <set>
+
+using namespace crystal_bond;
+
+namespace {
+Quat randomRotation(std::mt19937& g)
+{
+	std::normal_distribution<double> N;
+	return Quat(N(g), N(g), N(g), N(g)).normalized();
+}
+
+// every double of the record from a wide random distribution (signs, exponents, subnormal-free)
+BondRecord randomRecord(std::mt19937& g)
+{
+	std::uniform_real_distribution<double> U(-1, 1);
+	std::uniform_int_distribution<int>     E(-300, 300);
+	auto       d = [&] { return std::ldexp(U(g), E(g)); };
+	BondRecord r;
+	for (int i = 0; i < 9; ++i) r.stiffness.data()[i] = d();
+	for (Vec3* v : { &r.armA, &r.armB, &r.normal0, &r.crystalConstants, &r.plasticDisp })
+		for (int k = 0; k < 3; ++k) (*v)[k] = d();
+	for (double* v : { &r.layout, &r.kBend, &r.kTwist, &r.length0, &r.area, &r.hardeningLaw, &r.tau0, &r.h0, &r.tauSat, &r.slipGamma }) *v = d();
+	for (Quat* q : { &r.grainA, &r.grainB, &r.rotA, &r.rotB }) *q = Quat(d(), d(), d(), d()); // not unit: a copy must not normalise
+	return r;
+}
+
+bool sameBits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
+} // namespace
+
+TEST(State, OffsetsAreContiguousAndCoverTheArray)
+{
+	int next = 0;
+	std::set<std::string> names;
+	for (const auto& f : history::fields()) {
+		EXPECT_EQ(f.offset, next) << f.name;
+		EXPECT_GE(f.n, 1) << f.name;
+		EXPECT_TRUE(names.insert(f.name).second) << "duplicate field " << f.name;
+		next += f.n;
+	}
+	EXPECT_EQ(next, history::kDoubles);
+	EXPECT_EQ(history::offset::layout, 0); // the version slot stays at a fixed place in every layout
+	EXPECT_EQ(history::kDoubles, 50);      // this layout (kLayoutVersion 2): a change must bump the version
+	EXPECT_EQ(kLayoutVersion, 2);
+	// value names are unique and non-empty
+	std::set<std::string> vn;
+	for (int k = 0; k < history::kDoubles; ++k) EXPECT_TRUE(vn.insert(history::valueName(k)).second) << k;
+	EXPECT_EQ(history::valueName(history::offset::stiffness + 4), "stiffness4");
+	EXPECT_EQ(history::valueName(history::offset::slipGamma), "slipGamma");
+	EXPECT_EQ(history::valueName(history::kDoubles), "");
+}
+
+TEST(State, PackUnpackRoundTripIsBitForBit)
+{
+	std::mt19937 g(8);
+	for (int trial = 0; trial < 200; ++trial) {
+		const BondRecord r = randomRecord(g);
+		double           h[history::kDoubles];
+		std::memset(h, 0xAB, sizeof(h));
+		history::pack(r, h);
+		BondRecord u;
+		history::unpack(h, u);
+		double h2[history::kDoubles];
+		history::pack(u, h2);
+		for (int k = 0; k < history::kDoubles; ++k) ASSERT_TRUE(sameBits(h[k], h2[k])) << history::valueName(k);
+		// member by member against the original
+		for (int i = 0; i < 9; ++i) ASSERT_TRUE(sameBits(u.stiffness.data()[i], r.stiffness.data()[i]));
+		for (int k = 0; k < 3; ++k) {
+			ASSERT_TRUE(sameBits(u.armA[k], r.armA[k]) && sameBits(u.armB[k], r.armB[k]) && sameBits(u.normal0[k], r.normal0[k]));
+			ASSERT_TRUE(sameBits(u.plasticDisp[k], r.plasticDisp[k]) && sameBits(u.crystalConstants[k], r.crystalConstants[k]));
+		}
+		for (auto [a, b] : { std::pair{ u.layout, r.layout }, { u.kBend, r.kBend }, { u.kTwist, r.kTwist }, { u.length0, r.length0 },
+		                     { u.area, r.area }, { u.hardeningLaw, r.hardeningLaw }, { u.tau0, r.tau0 }, { u.h0, r.h0 },
+		                     { u.tauSat, r.tauSat }, { u.slipGamma, r.slipGamma } })
+			ASSERT_TRUE(sameBits(a, b));
+		for (auto [a, b] : { std::pair{ u.grainA, r.grainA }, { u.grainB, r.grainB }, { u.rotA, r.rotA }, { u.rotB, r.rotB } })
+			for (int k = 0; k < 4; ++k) ASSERT_TRUE(sameBits(a.coeffs()[k], b.coeffs()[k]));
+		// each field lands at its offset (w x y z for quaternions, row-major for K)
+		ASSERT_TRUE(sameBits(h[history::offset::stiffness + 1], r.stiffness(0, 1)));
+		ASSERT_TRUE(sameBits(h[history::offset::rotB], r.rotB.w()) && sameBits(h[history::offset::rotB + 3], r.rotB.z()));
+		ASSERT_TRUE(sameBits(h[history::offset::slipGamma], r.slipGamma));
+		// the force group alone reads exactly the force fields
+		BondRecord f;
+		history::unpackGroup<history::Force>(h, f);
+		ASSERT_TRUE(sameBits(f.plasticDisp[2], r.plasticDisp[2]) && sameBits(f.rotA.x(), r.rotA.x()));
+		ASSERT_EQ(f.tau0, 0); // a Slip field: untouched
+	}
+}
+
+TEST(State, PackedBondEvaluatesLikeTheRecord)
+{
+	std::mt19937 g(3);
+	BondMaterial m;
+	m.C = { 221e9, 145e9, 102e9 };
+	const Quat Qa = randomRotation(g), Qb = randomRotation(g);
+	BondRecord r  = formBond<BondRecord>(m, m, Vec3(0, 0, 0), Vec3(1e-3, 2e-4, -1e-4), 0.5e-3, 0.52e-3, Qa, Qb);
+	Hardening  h;
+	h.tau0 = 100e6;
+	setSlipParameters(r, h, h, m.C, m.C, Qa, Qb);
+	r.plasticDisp = Vec3(1e-8, -2e-8, 3e-9);
+	r.slipGamma   = 0.01;
+	double buf[history::kDoubles];
+	history::pack(r, buf);
+	BondRecord u;
+	history::unpackGroup<history::Force>(buf, u);
+	const Vec3   xa(1e-6, 0, 0), xb(1.0e-3, 2.1e-4, -1e-4);
+	const Quat   Da = randomRotation(g).slerp(0.999, Quat::Identity()), Db = Quat::Identity();
+	BondResponse o1, o2;
+	evaluate(r, xa, xb, Da, Db, o1);
+	evaluate(u, xa, xb, Da, Db, o2);
+	for (int k = 0; k < 3; ++k) {
+		EXPECT_TRUE(sameBits(o1.force[k], o2.force[k]));
+		EXPECT_TRUE(sameBits(o1.torqueA[k], o2.torqueA[k]));
+	}
+	// the plastic displacement is subtracted (BondRecord has the member)
+	BondRecord e = r;
+	e.plasticDisp.setZero();
+	BondResponse o3;
+	evaluate(e, xa, xb, Da, Db, o3);
+	EXPECT_GT((o3.force - o1.force).norm(), 1e-6 * o1.force.norm());
+	EXPECT_LT((o1.relDisp - o3.relDisp + r.plasticDisp).norm(), 1e-12 * o3.relDisp.norm()); // round-off (measured 1.9e-22 m)
+	EXPECT_EQ(r.tau0, 100e6);
+	EXPECT_EQ(r.crystalConstants, Vec3(221e9, 145e9, 102e9));
+}
+
+TEST(State, SlipParametersOnlyWhenBothMaterialsSlip)
+{
+	BondRecord r;
+	Hardening  a, b;
+	a.tau0 = 100e6;
+	setSlipParameters(r, a, b, { 1, 1, 1 }, { 1, 1, 1 }, Quat::Identity(), Quat::Identity());
+	EXPECT_FALSE(r.slips());
+	b.tau0 = 200e6;
+	b.h0   = 1e9;
+	setSlipParameters(r, a, b, { 2, 1, 1 }, { 4, 1, 1 }, Quat::Identity(), Quat::Identity());
+	EXPECT_EQ(r.tau0, 150e6);
+	EXPECT_EQ(r.h0, 0.5e9);
+	EXPECT_EQ(r.crystalConstants[0], 3);
+	b.law = HardeningLaw::Linear;
+	EXPECT_THROW(setSlipParameters(r, a, b, { 2, 1, 1 }, { 4, 1, 1 }, Quat::Identity(), Quat::Identity()), std::invalid_argument);
+}
