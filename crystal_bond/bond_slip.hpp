@@ -30,6 +30,7 @@
 // orientations at formation.
 #pragma once
 
+#include "reform.hpp"
 #include "slip.hpp"
 
 namespace crystal_bond {

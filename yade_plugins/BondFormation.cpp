@@ -83,6 +83,7 @@ namespace {
 		const std::string who = "CubicCrystalMat '" + m.label + "' (id " + std::to_string(m.id) + ")";
 		crystal_bond::validate(p, who);
 		crystal_bond::validate(crystal_bond::ContactParams{ 0, 0, m.friction }, who + " friction");
+		crystal_bond::validateReformDistance(m.reformDistance, who);
 		return p;
 	}
 
@@ -95,6 +96,8 @@ namespace {
 		phys->friction = std::min(m1.friction, m2.friction);
 	}
 } // namespace
+
+crystal_bond::BondMaterial aniso_bond::coreMaterial(const CubicCrystalMat& m) { return toCore(m); }
 
 void CubicCrystalMat::postLoad(CubicCrystalMat&)
 {
@@ -180,6 +183,8 @@ void Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys::formBond(
 			phys->strengths     = 0.5 * Vector3r(f1.tensileStrength + f2.tensileStrength, f1.bendingStrength + f2.bendingStrength,
                                                      f1.twistingStrength + f2.twistingStrength);
 			phys->rotationLimit = 0.5 * (f1.rotationLimit + f2.rotationLimit);
+			phys->reformDistance = 0.5 * (c1.reformDistance + c2.reformDistance);
+			phys->reformCount    = 0;
 			phys->friction      = std::min(c1.friction, c2.friction);
 			phys->plasticRot    = Vector3r::Zero();
 			phys->plasticRotAcc = 0;
@@ -191,7 +196,7 @@ void Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys::formBond(
 		const auto&                   cm1 = static_cast<const CubicCrystalMat&>(*m1);
 		const auto&                   cm2 = static_cast<const CubicCrystalMat&>(*m2);
 		const crystal_bond::Hardening h1 = toHardening(cm1), h2 = toHardening(cm2);
-		phys->plasticDisp               = Vector3r::Zero();
+		phys->plasticDisp = phys->plasticDisp0 = Vector3r::Zero();
 		phys->slipGamma                 = 0;
 		phys->slipping                  = false;
 		if (h1.tau0 > 0 && h2.tau0 > 0) {

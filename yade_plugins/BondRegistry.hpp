@@ -1,5 +1,7 @@
 // Process-wide bookkeeping shared by the plugin's classes (defined in BondFormation.cpp).
 #pragma once
+#include <crystal_bond/stiffness.hpp>
+
 #include <string>
 #include <vector>
 
@@ -14,5 +16,10 @@ namespace aniso_bond {
 	// rebuild what they derive from the bond set.
 	long bondGeneration();
 	void bumpBondGeneration();
+} // namespace aniso_bond
+class CubicCrystalMat;
+namespace aniso_bond {
+	// the core's material of a CubicCrystalMat, validated (used to form and re-form bonds)
+	crystal_bond::BondMaterial coreMaterial(const CubicCrystalMat& m);
 } // namespace aniso_bond
 } // namespace yade

@@ -48,6 +48,7 @@ public:
 		((Real,twistingStrength,0,Attr::triggerPostLoad,"outer-fibre shear stress at which twisting turns plastic, yield moment tau pi R^3/2 [Pa]; 0 = elastic"))
 		((Real,rotationLimit,0,Attr::triggerPostLoad,"accumulated plastic rotation (bending + twisting) at which a bond breaks [rad]; 0 = never"))
 		((Real,friction,0.5,Attr::triggerPostLoad,"Coulomb friction coefficient of contacts between unbonded or broken pairs (a modelling default, not measured data)"))
+		((Real,reformDistance,0,Attr::triggerPostLoad,"a slipping bond is re-formed at the current positions when its plastic displacement exceeds this fraction of the bond radius (force and moment carried over, hardening inherited); 0 = never"))
 		,
 		createIndex(); density = 8400;
 	);
@@ -88,6 +89,9 @@ public:
 		((Real,rotationLimit,0,Attr::readonly,"accumulated plastic rotation at breakage [rad]"))
 		((Real,friction,0,Attr::readonly,"Coulomb coefficient of the contact law (the smaller of the two materials')"))
 		((Vector3r,contactShear,Vector3r::Zero(),Attr::readonly,"tangential force of the contact law on body 2 [N], global frame"))
+		((Real,reformDistance,0,Attr::readonly,"re-forming distance as a fraction of the bond radius (mean of the materials); 0 = never"))
+		((long,reformCount,0,Attr::readonly,"how many times this bond was re-formed"))
+		((Vector3r,plasticDisp0,Vector3r::Zero(),Attr::readonly,"plastic displacement carried over at the last (re-)formation [m]: the slip since then, plasticDisp - plasticDisp0, is what re-forming measures"))
 		,
 		createIndex();
 	);
@@ -186,6 +190,7 @@ public:
 	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(AnisoBondSlip,GlobalEngine,"Crystallographic slip of :yref:`AnisoBondPhys` bonds whose material has tau0 > 0 (engine-neutral core: crystal_bond/bond_slip.hpp, slip.hpp). Each step: the Love-Weber stress of every particle from its bonds' forces (sigma_i = (1/V_i) sum 1/2 D_b, D_b = -sym(f_b (x) l_b)), the mean of the two particles' stresses as the bond's local stress, the return mapping onto the Schmid polyhedron of the bond's grain(s) (rate-independent, implicit hardening), and the plastic displacement eps_p l0 it implies; the law uses it from the next step on. Put it after the InteractionLoop and before :yref:`AnisoBondGuard`.",
 		((Real,volumeFactor,1.0,,"V_i = volumeFactor * 4/3 pi r_i^3 in the particles' Love-Weber stress (1/solid fraction in a packing, so that sum V_i is the volume)"))
 		((long,slippingCount,0,Attr::readonly,"bonds that slipped in the last step"))
+		((long,reformedCount,0,Attr::readonly,"bonds re-formed since the engine was created"))
 		,
 		,
 	);

@@ -141,6 +141,8 @@ void AnisoBondSlip::action()
 	}
 	// 2. return mapping of each slipping bond in its reference frame
 	long count = 0;
+	bool volumetric = false;
+	for (const auto& e : scene->engines) volumetric |= dynamic_cast<const AnisoBondVolumetric*>(e.get()) != nullptr;
 	for (const auto& [I, phys] : slipping) {
 		const State*     s1 = Body::byId(I->getId1(), scene)->state.get();
 		const State*     s2 = Body::byId(I->getId2(), scene)->state.get();
@@ -165,6 +167,44 @@ void AnisoBondSlip::action()
 		phys->tauC        = h.tauC(st.Gamma);
 		phys->slipping    = !r.elastic;
 		count += phys->slipping;
+		// 3. re-form a bond that slipped past its re-forming distance (reform.hpp)
+		if (phys->reformDistance > 0 && (phys->plasticDisp - phys->plasticDisp0).norm() > phys->reformDistance * std::sqrt(phys->area / M_PI)) {
+			if (volumetric)
+				throw std::runtime_error("AnisoBondSlip: re-forming bonds (reformDistance > 0) is not supported together with AnisoBondVolumetric yet "
+				                         "(the volumetric sites would lose their reference state)");
+			const shared_ptr<Body>& b1 = Body::byId(I->getId1(), scene);
+			const shared_ptr<Body>& b2 = Body::byId(I->getId2(), scene);
+			Vector3r                x2 = s2->pos;
+			if (scene->isPeriodic) x2 += scene->cell->intrShiftPos(I->cellDist);
+			crystal_bond::BondResponse resp;
+			crystal_bond::evaluate(*phys, s1->pos, x2, s1->ori * phys->invOriA0, s2->ori * phys->invOriB0, resp);
+			const Real r1 = static_cast<const Sphere*>(b1->shape.get())->radius, r2 = static_cast<const Sphere*>(b2->shape.get())->radius;
+			crystal_bond::BondGeometryOptions opt;
+			opt.radiusFactor = std::sqrt(phys->area / M_PI) * (r1 + r2) / (2 * r1 * r2); // the bond's own
+			const crystal_bond::BondState nb = crystal_bond::formBond(
+			        aniso_bond::coreMaterial(static_cast<const CubicCrystalMat&>(*b1->material)),
+			        aniso_bond::coreMaterial(static_cast<const CubicCrystalMat&>(*b2->material)), s1->pos, x2, r1, r2, s1->ori, s2->ori, opt);
+			Vector3r dp, pr;
+			crystal_bond::carryOver(nb, resp.force, resp.moment, dp, pr);
+			phys->stiffness  = nb.stiffness;
+			phys->armA       = nb.armA;
+			phys->armB       = nb.armB;
+			phys->normal0    = nb.normal0;
+			phys->kBend      = nb.kBend;
+			phys->kTwist     = nb.kTwist;
+			phys->length0    = nb.length0;
+			phys->area       = nb.area;
+			phys->invOriA0   = s1->ori.normalized().conjugate();
+			phys->invOriB0   = s2->ori.normalized().conjugate();
+			phys->kn         = nb.normal0.dot(nb.stiffness * nb.normal0);
+			phys->ks         = 0.5 * (nb.stiffness.trace() - phys->kn);
+			phys->plasticDisp  = dp;
+			phys->plasticDisp0 = dp;
+			phys->plasticRot   = pr;
+			++phys->reformCount;
+			++reformedCount;
+			aniso_bond::bumpBondGeneration();
+		}
 	}
 	slippingCount = count;
 }

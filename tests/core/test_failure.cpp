@@ -2,6 +2,7 @@
 // the contact law of unbonded spheres (issue 8), against closed-form values.
 #include <crystal_bond/contact.hpp>
 #include <crystal_bond/failure.hpp>
+#include <crystal_bond/reform.hpp>
 
 #include <gtest/gtest.h>
 
@@ -136,4 +137,29 @@ TEST(Contact, CompressionOnlyWithCoulombFriction)
 	EXPECT_NEAR(diss / (p.mu * Fn * (200 * v * dt - p.mu * Fn / p.ks)), 1.0, 1e-9);
 	// momentum: torques balance the force couple about the centres
 	EXPECT_LT((c.torqueA + c.torqueB + (xb - Vec3::Zero()).cross(c.force)).norm(), 1e-12 * c.force.norm() * 1e-3);
+}
+
+TEST(Reform, NewBondCarriesTheOldForceAndMoment)
+{
+	// an old bond, strained and bent; a new bond formed at the current positions (other
+	// direction, other stiffness) with carryOver() gives the same force and moment on b
+	RotBond b = makeBond();
+	struct Full : RotBond {
+		Vec3 plasticDisp = Vec3::Zero();
+	};
+	const Vec3   xb(1e-4, -2e-4, 2.01e-3);
+	const Quat   Db(Eigen::AngleAxisd(2e-3, Vec3(1, 2, 0.5).normalized()));
+	BondResponse r;
+	evaluate(b, Vec3::Zero(), xb, Quat::Identity(), Db, r);
+	BondMaterial mat;
+	mat.C = { 221e9, 145e9, 102e9 };
+	Full nb;
+	static_cast<BondState&>(nb) = formBond(mat, mat, Vec3::Zero(), xb, 1e-3, 1e-3, Quat::Identity(), Db);
+	carryOver(nb, r.force, r.moment, nb.plasticDisp, nb.plasticRot);
+	BondResponse r2;
+	evaluate(nb, Vec3::Zero(), xb, Quat::Identity(), Quat::Identity(), r2); // rotations since the new formation: none
+	EXPECT_LT((r2.force - r.force).norm(), 1e-12 * r.force.norm());
+	EXPECT_LT((r2.moment - r.moment).norm(), 1e-12 * r.moment.norm());
+	EXPECT_THROW(validateReformDistance(-0.1, "m"), std::invalid_argument);
+	EXPECT_NO_THROW(validateReformDistance(0.0, "m"));
 }
