@@ -35,9 +35,18 @@
    bond in the whole system (none formed, none read from a restart file) ends with a WARNING
    (printed by fix crystal/material's post_run).
 
+     volume_factor v           slip: V_i = v 4/3 pi r_i^3 in the particles' Love-Weber stress (1)
+
    Per bond, the contact history holds (all symmetric, newton flag 0): the bonded flag, the
-   step of the last rotation update, and crystal_bond::history's 30 doubles (BondState and the
-   two particle rotations since formation D_a, D_b). Particle a is always the atom with the
+   step of the last rotation update, and the bond state table of crystal_bond/state.hpp (50
+   doubles: layout version, BondState, slip parameters and grain orientations, D_a, D_b, d_p,
+   Gamma; offsets and names generated from the table).
+   Slip (a fix crystal/material type with tau0 > 0; docs/liggghts.md "Slip"): each local atom
+   collects its Love-Weber stress from its bonds' forces during the pass of step n (into the
+   fix property/atom aniso_bond_stress, restart yes), ghosts get it at the start of step n+1,
+   and each bond runs crystal_bond::slipStep from it before its rotations advance, then
+   evaluates its force with the new d_p: YADE's AnisoBondSlip sequence. Without slip nothing of
+   this is done. Particle a is always the atom with the
    lower tag, so both processors that see a bond across their boundary compute the same
    numbers. D <- exp(omega dt) D once per time step, with the mid-step omega of
    velocity-Verlet (the one that moved the positions); setup/compute-only passes
@@ -69,6 +78,7 @@ COHESION_MODEL(COHESION_ANISO_BOND,aniso_bond,20)
 #include "update.h"
 
 #include <mpi.h>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -228,7 +238,7 @@ public:
 		if (slipPass_) {
 			fixStress_->do_forward_comm();
 			const int nlocal = atom->nlocal, nall = nlocal + atom->nghost;
-			acc_.assign(6 * static_cast<size_t>(nlocal), 0.0);
+			contrib_.clear();
 			invV_.resize(nall);
 			for (int k = 0; k < nall; ++k) {
 				const double r = atom->radius[k];
@@ -278,11 +288,20 @@ public:
 	void endPass(SurfacesIntersectData&, ForceData&, ForceData&)
 	{
 		if (slipPass_) { // this step's stresses of the local atoms, for the slip of the next step
-			slipPass_       = false;
-			double** s      = fixStress_->array_atom;
+			// summed per atom in the order of the partners' tags, not in neighbour-list order:
+			// the stress (hence every slip step) is then the same bit for bit whatever the
+			// processor layout or the order a rebuilt list has (after read_restart, np 1 vs 2)
+			slipPass_ = false;
+			std::sort(contrib_.begin(), contrib_.end(), [](const Contribution& x, const Contribution& y) {
+				return x.atom != y.atom ? x.atom < y.atom : x.partner < y.partner;
+			});
+			double**  s      = fixStress_->array_atom;
 			const int nlocal = atom->nlocal;
 			for (int k = 0; k < nlocal; ++k)
-				for (int c = 0; c < 6; ++c) s[k][c] = acc_[6 * static_cast<size_t>(k) + c];
+				for (int c = 0; c < 6; ++c) s[k][c] = 0;
+			for (const Contribution& x : contrib_)
+				for (int c = 0; c < 6; ++c) s[x.atom][c] += x.s[c];
+			contrib_.clear();
 		}
 		if (!boundPass_) return;
 		boundPass_ = false;
@@ -341,7 +360,11 @@ private:
 	bool                slipActive_ = false;     // some type has tau0 > 0
 	bool                slipPass_   = false;     // this pass applies slip and accumulates stresses
 	FixPropertyAtom*    fixStress_  = nullptr;   // per-atom Love-Weber stress of the last step
-	std::vector<double> acc_;                    // this step's stresses of local atoms (6 each)
+	struct Contribution {
+		int    atom, partner; // local index, partner's tag
+		double s[6];          // D_b / (2 V_atom), xx yy zz yz xz xy
+	};
+	std::vector<Contribution> contrib_;          // this step's stress contributions to local atoms
 	std::vector<double> invV_;                   // 1 / V_i of owned + ghost atoms
 	FixPropertyAtom*    fixOri_ = nullptr;
 	FixCrystalMaterial* fixMat_ = nullptr;
@@ -500,10 +523,8 @@ private:
 			const int  nlocal = atom->nlocal;
 			for (const int k : { a, b }) {
 				if (k >= nlocal) continue;
-				double*      s = &acc_[6 * static_cast<size_t>(k)];
 				const double w = 0.5 * invV_[k];
-				s[0] += w * D(0, 0); s[1] += w * D(1, 1); s[2] += w * D(2, 2);
-				s[3] += w * D(1, 2); s[4] += w * D(0, 2); s[5] += w * D(0, 1);
+				contrib_.push_back({ k, tag[k == a ? b : a], { w * D(0, 0), w * D(1, 1), w * D(2, 2), w * D(1, 2), w * D(0, 2), w * D(0, 1) } });
 			}
 		}
 		// force on b is out.force, on a -out.force

@@ -53,7 +53,60 @@ TOL = {
     "yade_torque": 2e-9,
     # 200 free steps from random velocities and spins: measured 2.4e-11 (2.4e-11..4.5e-11)
     "yade_dynamic": 1e-9,
+    # slip (issue 8): a two-grain cluster (450 bonds, all slip) on a prescribed path past yield
+    # (slip_path). np1 vs np2 per-bond force / d_p / Gamma: measured 5.3e-14 / 6.5e-14 / 1.7e-14;
+    # YADE vs LIGGGHTS: 2.1e-14 / 3.2e-14 / 1.1e-14 (the issue asks for 1e-10 and 1e-9)
+    "slip_np": 1e-10,
+    "slip_yade": 1e-9,
 }
+
+# Slip cross-check (issue 8): material, path and slip settings shared by both engines
+SLIP_MAT = dict(NI600, tau0=100e6, hardening="linear", h0=2e9)
+SLIP_VF = (2 * np.sqrt(2) * 0.5e-3) ** 3 / 4 / (4.0 / 3.0 * np.pi * 0.5e-3 ** 3)  # FCC: sum V_i = volume
+
+
+def slip_path(cells=3, steps=200, dt=1e-9, strain=4e-3, seed=7):
+    """A free-standing two-grain FCC cluster (grain boundary bonds resolve on both grains'
+    systems) whose atoms move at constant prescribed velocities, no rotation: after `steps`
+    steps the displacement is strain * (A (x - c)) + a non-affine part, A = tension along z
+    with lateral contraction plus a random general part. Yield (tau0 100 MPa, Schmid ~0.4 ->
+    250 MPa, ~1.2e-3 strain) is passed at about a third of the path."""
+    p = fcc_packing(cells=cells, periodic=False, seed=seed)
+    p["box"] = [[lo - 2e-3, hi + 2e-3] for lo, hi in p["box"]]  # room to move (fixed boundaries)
+    rng = np.random.default_rng(seed)
+    x = np.asarray(p["pos"])
+    c = x.mean(axis=0)
+    A = np.diag([-0.35, -0.35, 1.0]) + 0.3 * rng.uniform(-1, 1, size=(3, 3))
+    u = strain * ((x - c) @ A.T + 0.1 * 0.5e-3 * rng.uniform(-1, 1, size=x.shape))
+    return p, u / (steps * dt), steps, dt
+
+
+def compare_slip(A, B):
+    """per-bond (force, d_p, Gamma) differences relative to the largest of each in A."""
+    common = sorted(set(A) & set(B))
+    get = lambda S, k: np.array([np.atleast_1d(S[key][k]) for key in common])
+    out = {}
+    for k in ("force", "dp", "gamma"):
+        a, b = get(A, k), get(B, k)
+        out[k] = float(np.max(np.linalg.norm(a - b, axis=1)) / np.max(np.linalg.norm(a, axis=1)))
+    return out, len(set(A) - set(B)), len(set(B) - set(A))
+
+
+def liggghts_slip_bonds(run):
+    """{(a, b): force, dp, gamma} of a run_liggghts result (history columns from the state table)."""
+    return {k: dict(force=v["force"], dp=v["hist"][HIST["plasticDisp"]], gamma=v["hist"][HIST["slipGamma"]][0])
+            for k, v in run["bonds"].items()}
+
+
+def run_slip(work, nproc, yade=False):
+    p, vel, steps, dt = slip_path()
+    if yade:
+        y = run_yade(p, SLIP_MAT, work, np.asarray(p["pos"]), vel=vel, steps=steps, dt=dt, slip=dict(volume_factor=SLIP_VF))
+        return p, y["bonds"], None
+    r = run_liggghts(p, SLIP_MAT, work, nproc, steps=steps, dt=dt, vel=vel,
+                     bondopts=f"bond_distance_factor {p['factor']} contact_distance_factor 1.2 volume_factor {SLIP_VF!r}",
+                     extra=["unfix integr", "fix integr all nve", "fix zero all setforce 0 0 0"])
+    return p, liggghts_slip_bonds(r), r
 
 # ----------------------------------------------------------------------------- bond state
 
@@ -157,7 +210,7 @@ def g(v):
     return repr(float(v))
 
 
-def write_liggghts_inputs(p, mat, d, newpos=None, vel=None, omega=None):
+def write_liggghts_inputs(p, mat, d, newpos=None, vel=None, omega=None, extra=()):
     bnd = " ".join("p" if per else "f" for per in p["periodic"])
     box = " ".join(f"{g(lo)} {g(hi)}" for lo, hi in p["box"])
     mats = mat if isinstance(mat, list) else [mat]  # one dict per atom type
@@ -180,6 +233,7 @@ def write_liggghts_inputs(p, mat, d, newpos=None, vel=None, omega=None):
         lines += [f"set atom {i + 1} vx {g(v[0])} vy {g(v[1])} vz {g(v[2])}" for i, v in enumerate(vel)]
     if omega is not None:
         lines += [f"set atom {i + 1} omegax {g(w[0])} omegay {g(w[1])} omegaz {g(w[2])}" for i, w in enumerate(omega)]
+    lines += list(extra)
     open(os.path.join(d, "disp.in"), "w").write("\n".join(lines) + "\n")
     bond_dump_include(d)
 
@@ -205,9 +259,9 @@ def canonical_bonds(rows):
 
 
 def run_liggghts(p, mat, workdir, nproc=1, steps=0, dt=1e-9, newpos=None, vel=None, omega=None,
-                 bondopts=None, timeout=1800, extra_env=None, edit_scene=None):
+                 bondopts=None, timeout=1800, extra_env=None, edit_scene=None, extra=()):
     os.makedirs(workdir, exist_ok=True)
-    write_liggghts_inputs(p, mat, workdir, newpos, vel, omega)
+    write_liggghts_inputs(p, mat, workdir, newpos, vel, omega, extra)
     if edit_scene:  # edit_scene(text) is applied to scene.in and orient.in (tests of bad input)
         for name in ("scene.in", "orient.in"):
             path = os.path.join(workdir, name)
@@ -236,7 +290,7 @@ def yade_available():
     return os.path.exists(f) and os.path.exists(open(f).read().strip())
 
 
-def run_yade(p, mat, workdir, newpos, timeout=1800, vel=None, omega=None, steps=0, dt=1e-9):
+def run_yade(p, mat, workdir, newpos, timeout=1800, vel=None, omega=None, steps=0, dt=1e-9, slip=None):
     """Static (steps=0): fixed bodies at newpos, one step, forces of newpos. Dynamic: free
     bodies starting at newpos (must be unstrained for the integrators to coincide) with vel,
     omega; forces after `steps` steps (YADE computes forces before moving, so it runs one
@@ -245,14 +299,14 @@ def run_yade(p, mat, workdir, newpos, timeout=1800, vel=None, omega=None, steps=
     inp, out = os.path.join(workdir, "yade_in.json"), os.path.join(workdir, "yade_out.json")
     json.dump(dict(packing=p, mat=mat, newpos=np.asarray(newpos).tolist(), steps=steps, dt=dt,
                    vel=None if vel is None else np.asarray(vel).tolist(),
-                   omega=None if omega is None else np.asarray(omega).tolist()), open(inp, "w"))
+                   omega=None if omega is None else np.asarray(omega).tolist(), slip=slip), open(inp, "w"))
     env = dict(os.environ, CROSSCHECK_IN=inp, CROSSCHECK_OUT=out, CRYSTAL_DEM_NO_BUILD="1")
     pr = subprocess.run([os.path.join(ROOT, "scripts", "yade"), "-j1", os.path.abspath(__file__)], cwd=workdir,
                         capture_output=True, text=True, errors="replace", timeout=timeout, env=env, stdin=subprocess.DEVNULL)
     if pr.returncode != 0 or not os.path.exists(out):
         raise RuntimeError(f"YADE failed (rc={pr.returncode}):\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
     r = json.load(open(out))
-    return dict(bonds={(a, b): dict(force=np.array(f)) for a, b, f in r["bonds"]},
+    return dict(bonds={(a, b): dict(force=np.array(f), dp=np.array(dp), gamma=gm) for a, b, f, dp, gm in r["bonds"]},
                 atoms_force=np.array(r["force"]), atoms_torque=np.array(r["torque"]))
 
 
@@ -267,18 +321,38 @@ def yade_side():
     if any(p["periodic"]):
         O.periodic = True
         O.cell.hSize = Matrix3(*[(hi - lo) if i == j else 0.0 for i, (lo, hi) in enumerate(p["box"]) for j in range(3)])
+    slip = d.get("slip")
+    extra = {k: float(mat[k]) for k in ("aspectN", "aspectS", "tau0", "h0", "tauSat") if k in mat}
+    if "hardening" in mat:
+        extra["hardening"] = mat["hardening"]
     m = O.materials.append(ys.material(mat["C11"], mat["C12"], mat["C44"], formulation=mat.get("formulation", "imposed"),
-                                       density=p["density"], **{k: float(mat[k]) for k in ("aspectN", "aspectS") if k in mat}))
-    dynamic = d.get("steps", 0) > 0
+                                       density=p["density"], **extra))
+    dynamic = d.get("steps", 0) > 0 and not slip
     ids = O.bodies.append([utils.sphere(tuple(x), r, material=m, fixed=not dynamic) for x, r in zip(p["pos"], p["radius"])])
     for i, q in zip(ids, p["ori"]):
         O.bodies[i].state.ori = Quaternion(*q)
-    O.engines = ys.engines(detection=p["factor"])
+    if slip:
+        from yade import AnisoBondSlip
+        O.engines = ys.engines(detection=p["factor"], extra=[AnisoBondSlip(volumeFactor=slip["volume_factor"])])
+    else:
+        O.engines = ys.engines(detection=p["factor"])
     O.dt = 1e-9
     ys.bond_now()
     for i, x in zip(ids, d["newpos"]):
         O.bodies[i].state.pos = Vector3(*x)
-    if dynamic:
+    plastic = {}
+    if slip:
+        # fixed bodies moving at prescribed constant velocities (no rotation): the same path
+        # as LIGGGHTS' fix nve + setforce 0. The plastic state after `steps` iterations is the
+        # one LIGGGHTS applies at its step `steps`; the forces of the next iteration use it.
+        for i, v in zip(ids, d["vel"]):
+            O.bodies[i].state.vel = Vector3(*v)
+        O.dt = d["dt"]
+        O.run(d["steps"], True)
+        for I in ys.bonds():
+            plastic[(I.id1, I.id2)] = (np.array(I.phys.plasticDisp), I.phys.slipGamma)
+        O.step()
+    elif dynamic:
         for i, v, w in zip(ids, d["vel"], d["omega"]):
             O.bodies[i].state.vel = Vector3(*v)
             O.bodies[i].state.angVel = Vector3(*w)
@@ -290,9 +364,10 @@ def yade_side():
     for I in ys.bonds():
         a, b = I.id1, I.id2
         f = I.phys.normalForce + I.phys.shearForce  # force on id2
-        if a > b:
-            a, b, f = b, a, -f
-        bonds.append([a + 1, b + 1, [f[0], f[1], f[2]]])
+        dp, gm = plastic.get((a, b), (np.zeros(3), 0.0))
+        if a > b:  # canonical: a = lower id; d_p is c_b - c_a, so it changes sign with the order
+            a, b, f, dp = b, a, -f, -dp
+        bonds.append([a + 1, b + 1, [f[0], f[1], f[2]], [float(c) for c in dp], float(gm)])
     json.dump(dict(bonds=bonds, force=[list(O.forces.f(i)) for i in ids], torque=[list(O.forces.t(i)) for i in ids]),
               open(os.environ["CROSSCHECK_OUT"], "w"))
 
@@ -317,6 +392,7 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=400, help="dynamic np1/np2 run length")
     ap.add_argument("--no-yade", action="store_true")
     ap.add_argument("--no-dynamic", action="store_true")
+    ap.add_argument("--no-slip", action="store_true", help="skip the slip cross-check (issue 8)")
     ap.add_argument("--workdir", default=None)
     ap.add_argument("--json", default=None)
     a = ap.parse_args(argv)
@@ -406,6 +482,28 @@ def main(argv=None):
               f"max|f|={scale:.3e} N, only L {only_l}, only Y {only_y}")
     elif not any(r[0] == "YADE crosscheck" for r in rows):
         rows.append(("YADE crosscheck", float("nan"), None, "skipped", "no build/yade-launcher.txt" if not a.no_yade else "--no-yade"))
+
+    if not a.no_slip:
+        # slip: the same prescribed path in LIGGGHTS np1, np2 and YADE
+        ps, l1, r1 = run_slip(os.path.join(work, "slip-np1"), 1)
+        _, l2, _ = run_slip(os.path.join(work, "slip-np2"), 2)
+        nbs = len(ps["bonds"])
+        xs = r1["atoms"][:, 2:5]
+        sd = xs[:, 0] >= 0.5 * (ps["box"][0][0] + ps["box"][0][1])
+        cross = sum(1 for ta, tb in ps["bonds"] if sd[ta - 1] != sd[tb - 1])
+        check("slip: bonds across the processor boundary (must be > 0)", float(cross == 0), 0, f"{cross} of {nbs}")
+        e, o1, o2 = compare_slip(l1, l2)
+        slipped = sum(1 for v in l1.values() if v["gamma"] > 0)
+        check("slip: bonds that slipped (np1; must be > half)", float(slipped <= nbs // 2), 0, f"{slipped} of {nbs}")
+        check("slip: bonds lost np1/np2", float(o1 + o2 + (len(l1) != nbs) + (len(l2) != nbs)), 0, f"{len(l1)}, {len(l2)} of {nbs}")
+        for k in ("force", "dp", "gamma"):
+            check(f"slip: per-bond {k} np1 vs np2", e[k], tols["slip_np"])
+        if not a.no_yade and yade_available():
+            _, yb, _ = run_slip(os.path.join(work, "slip-yade"), 1, yade=True)
+            e, ol, oy = compare_slip(l1, yb)
+            check("slip: YADE vs LIGGGHTS same bond set", float(ol + oy), 0, f"{len(yb)} bonds in YADE")
+            for k in ("force", "dp", "gamma"):
+                check(f"slip: YADE vs LIGGGHTS per-bond {k}", e[k], tols["slip_yade"])
 
     print(f"packing: FCC {a.cells}^3 cells, {len(x0)} atoms, {nb} bonds, {a.formulation}; work dir {work}")
     print(f"{'check':62s} {'value':>11s} {'tol':>8s}  result")

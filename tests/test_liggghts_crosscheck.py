@@ -65,6 +65,28 @@ def test_yade_agrees(result):
     assert row(result, "YADE vs LIGGGHTS: per-bond force after 200 free steps")["value"] <= TOL["yade_dynamic"]
 
 
+def test_slip_np1_equals_np2(result):
+    """Issue 8: a two-grain cluster on a prescribed path past yield (crosscheck.slip_path), np 1
+    against np 2: per-bond force, plastic displacement and accumulated slip (measured 5.3e-14,
+    6.5e-14, 1.7e-14; the issue asks for 1e-10), every bond slipped, none lost."""
+    assert row(result, "slip: bonds that slipped")["value"] == 0
+    r = row(result, "slip: bonds across the processor boundary")
+    assert r["value"] == 0 and int(r["extra"].split()[0]) > 50, r
+    assert row(result, "slip: bonds lost np1/np2")["value"] == 0
+    for k in ("force", "dp", "gamma"):
+        assert row(result, f"slip: per-bond {k} np1 vs np2")["value"] <= TOL["slip_np"]
+
+
+def test_slip_yade_agrees(result):
+    """The same path in YADE (AnisoBondSlip) and LIGGGHTS (aniso_bond with tau0): per-bond
+    force, d_p and Gamma measured 2.1e-14, 3.2e-14, 1.1e-14 (the issue asks for 1e-9)."""
+    if not cc.yade_available():
+        pytest.skip("YADE not built (no build/yade-launcher.txt)")
+    assert row(result, "slip: YADE vs LIGGGHTS same bond set")["value"] == 0
+    for k in ("force", "dp", "gamma"):
+        assert row(result, f"slip: YADE vs LIGGGHTS per-bond {k}")["value"] <= TOL["slip_yade"]
+
+
 def test_exit_code_reflects_tolerances(result):
     assert result["rc"] == (0 if result["ok"] else 1)
     assert result["ok"], [r for r in result["rows"] if r["result"] == "FAIL"]

@@ -135,7 +135,8 @@ include      disp.in
 pair_coeff   * *
 compute      bonds all pair/gran/local id force torque history
 run          0
-fix          def all deform 1 z erate 2e4 x erate -0.6e4 remap x
+{post}
+{deform}
 run          {n1}
 """
 RESTARTED = """read_restart r.100
@@ -149,7 +150,7 @@ pair_coeff   * *
 fix          integr all nve/sphere
 timestep     5e-9
 compute      bonds all pair/gran/local id force torque history
-fix          def all deform 1 z erate 2e4 x erate -0.6e4 remap x
+{deform}
 run          0
 {state}
 run          100
@@ -159,6 +160,7 @@ SDUMP = ('write_dump   all custom {name}.stress id f_aniso_bond_stress[1] f_anis
          'variable bname string {name}.bonds\ninclude bonddump.in\n')
 # 'run 0' first: refreshes the ghosts (after a run they still have the positions before fix deform's
 # remap), a setup pass changes no state
+DEFORM = "fix          def all deform 1 z erate 2e4 x erate -0.6e4 remap x"
 ADUMP = ('run 0\nwrite_dump   all custom {name}.atoms id x y z fx fy fz tqx tqy tqz modify format '
          '"%d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g" sort id\nvariable bname string {name}.bonds\ninclude bonddump.in\n')
 
@@ -171,21 +173,30 @@ def restart_runs(tmp_path_factory):
     x0 = np.asarray(p["pos"])
     vel = rng.normal(scale=0.05, size=x0.shape)
     omega = rng.normal(scale=100.0, size=x0.shape)
-    cc.write_liggghts_inputs(p, dict(C11=221e9, C12=145e9, C44=102e9, tau0=50e6, hardening="linear", h0=2e9), str(d), vel=vel, omega=omega)
+    mat = dict(C11=221e9, C12=145e9, C44=102e9, tau0=50e6, hardening="linear", h0=2e9)
+    cc.write_liggghts_inputs(p, mat, str(d), vel=vel, omega=omega)
     out = {}
-    for tag, neigh in (("", "delay 0"),):
-        (d / f"A{tag}.in").write_text(FRESH.format(n1=100, neigh=neigh).replace("r.100", f"r{tag}.100") + SDUMP.format(name=f"A{tag}100") + f"write_restart r{tag}.100\nrun 100\n" + ADUMP.format(name=f"A{tag}"))
-        _, out["A" + tag] = lmp(["-in", f"A{tag}.in"], d)
-        (d / f"B{tag}.in").write_text(RESTARTED.format(neigh=neigh, state=SDUMP.format(name=f"B{tag}100")).replace("r.100", f"r{tag}.100") + ADUMP.format(name=f"B{tag}"))
-        _, out["B" + tag] = lmp(["-in", f"B{tag}.in"], d)
-        (d / f"B2{tag}.in").write_text(RESTARTED.format(neigh=neigh, state=SDUMP.format(name=f"B2{tag}100")).replace("r.100", f"r{tag}.100") + ADUMP.format(name=f"B2{tag}"))
-        _, out["B2" + tag] = lmp(["-in", f"B2{tag}.in"], d, np_=2)
-    # the same restart with the stress fix under another ID would start from zero stresses:
-    # shows that the per-atom stresses matter (the first slip step after the restart)
+    # runs A, B, B2: pulled by fix deform; runs PA, PB, PB2: no box change, the crystal starts
+    # pre-strained (random displacements of 2 um, bond strains up to 0.4 %: far past yield) and
+    # slips while it vibrates
+    os.makedirs(d / "pre", exist_ok=True)
+    cc.write_liggghts_inputs(p, mat, str(d / "pre"), newpos=x0 + 2e-6 * np.random.default_rng(3).uniform(-1, 1, size=x0.shape), vel=vel, omega=omega)
+    for tag, neigh, deform in (("", "delay 0", DEFORM), ("P", "delay 0", "")):
+        if tag == "P":
+            for f in ("scene.in", "orient.in", "disp.in"):  # the same scene; displaced after formation
+                (d / f"P{f}").write_text((d / f).read_text())
+            (d / "post.in").write_text((d / "pre" / "disp.in").read_text())
+        post = "include post.in" if tag == "P" else ""
+        (d / f"{tag}A.in").write_text(FRESH.format(n1=100, neigh=neigh, deform=deform, post=post).replace("include      ", f"include      {tag}").replace("r.100", f"r{tag}.100") + SDUMP.format(name=f"{tag}A100") + f"write_restart r{tag}.100\nrun 100\n" + ADUMP.format(name=f"{tag}A"))
+        _, out[tag + "A"] = lmp(["-in", f"{tag}A.in"], d)
+        (d / f"{tag}B.in").write_text(RESTARTED.format(neigh=neigh, deform=deform, state=SDUMP.format(name=f"{tag}B100")).replace("r.100", f"r{tag}.100") + ADUMP.format(name=f"{tag}B"))
+        _, out[tag + "B"] = lmp(["-in", f"{tag}B.in"], d)
+        (d / f"{tag}B2.in").write_text(RESTARTED.format(neigh=neigh, deform=deform, state=SDUMP.format(name=f"{tag}B2100")).replace("r.100", f"r{tag}.100") + ADUMP.format(name=f"{tag}B2"))
+        _, out[tag + "B2"] = lmp(["-in", f"{tag}B2.in"], d, np_=2)
     res = {}
-    for k in ("A", "B", "B2"):
+    for k in ("A", "B", "B2", "PA", "PB", "PB2"):
         res[k] = dict(atoms=np.loadtxt(d / f"{k}.atoms", skiprows=9), bonds=cc.canonical_bonds(cc.read_dump(str(d / f"{k}.bonds"))))
-    for k in ("A100", "B100", "B2100"):
+    for k in ("A100", "B100", "B2100", "PA100", "PB100", "PB2100"):
         res[k] = dict(stress=np.loadtxt(d / f"{k}.stress", skiprows=9), bonds=cc.canonical_bonds(cc.read_dump(str(d / f"{k}.bonds"))))
     return dict(d=d, out=out, res=res, nb=len(p["bonds"]))
 
@@ -193,19 +204,23 @@ def restart_runs(tmp_path_factory):
 def test_slip_state_survives_the_restart_bit_for_bit(restart_runs):
     """At step 100, right after read_restart (np 1 and np 2), every bond's history (d_p, Gamma,
     rotations, all of the state table) and every atom's stress of the last step are the ones the
-    uninterrupted run had when it wrote the file: identical bits."""
+    uninterrupted run had when it wrote the file: identical bits (the per-atom stresses are a
+    fix property/atom with restart yes, created by the pair style under the ID
+    aniso_bond_stress, so read_restart gives them back when the pair_style line is repeated)."""
     res = restart_runs["res"]
-    A = res["A100"]
-    assert np.abs(A["stress"][:, 1:]).max() > 1e6  # the crystal is stressed and slipping at step 100
-    assert max(b["hist"][cc.HIST["slipGamma"]][0] for b in A["bonds"].values()) > 0
-    for k in ("B100", "B2100"):
-        B = res[k]
-        assert np.array_equal(A["stress"], B["stress"]), k
-        assert set(A["bonds"]) == set(B["bonds"])
-        for key, v in A["bonds"].items():
-            assert np.array_equal(v["hist"], B["bonds"][key]["hist"]), (k, key)
-            # (not the force column: right after a run, ghosts still have the positions before fix
-            # deform's remap, so the dump of A recomputes bonds across the box with stale images)
+    for t in ("", "P"):
+        A = res[t + "A100"]
+        assert np.abs(A["stress"][:, 1:]).max() > 1e6  # the crystal is stressed and slipping at step 100
+        assert max(b["hist"][cc.HIST["slipGamma"]][0] for b in A["bonds"].values()) > 0
+        for k in (t + "B100", t + "B2100"):
+            B = res[k]
+            assert np.array_equal(A["stress"], B["stress"]), k
+            assert set(A["bonds"]) == set(B["bonds"])
+            for key, v in A["bonds"].items():
+                # (not the force column: right after a run, ghosts still have the positions
+                # before fix deform's remap, so A's dump evaluates bonds across the box with
+                # stale images)
+                assert np.array_equal(v["hist"], B["bonds"][key]["hist"]), (k, key)
 
 
 def restart_errors(A, B):
@@ -222,26 +237,33 @@ def restart_errors(A, B):
 
 
 def test_restart_continues_with_slipped_bonds(restart_runs):
-    """100 steps + write_restart/read_restart + 100 steps against 200 steps, past yield (linear
-    hardening), free spinning particles. With neighbour lists rebuilt every step (runs *S) the
-    pair order, hence every sum, is the same in both runs and the restarted run is bit for bit
-    the uninterrupted one: the slip state (history) and the per-atom stresses (fix
-    property/atom, restart yes) come back exactly. With the default rebuild-on-demand lists the
-    restarted run rebuilds at another step, per-atom sums change order at round-off and slip
-    amplifies it: measured bond forces 9.6e-12, d_p 6.1e-12, Gamma 5.4e-12 of their largest
-    values (atom totals 1.4e-10 of the largest atom force, which is a small net sum); np 2
-    about the same."""
+    """100 steps + write_restart/read_restart + 100 steps against 200 steps (linear hardening,
+    free spinning particles). The state at the restart is exact (test above), and the per-atom
+    stresses are summed in partner-tag order (independent of the neighbour list); what remains
+    is LIGGGHTS' own summation of the per-atom forces in neighbour-list order, which differs
+    after the restart: an ulp of a force flips an ulp of a position now and then, and a bond
+    force is a small difference of positions (eps |x| / |u| ~ 1e-13). Pre-strained crystal,
+    fixed box (runs P*), np 1 and np 2: positions 4.3e-16 of a diameter (2 ulp), bond forces
+    2.0e-13, d_p 1.3e-13, Gamma 8.5e-14. Pulled by fix deform (runs A, B, B2):
+    LIGGGHTS itself does not continue fix deform bit for bit (the elastic model, tau0 = 0,
+    shows positions 4e-19 m apart after the same restart), and slip amplifies that to bond
+    forces 2.6e-12, d_p 1.6e-12, Gamma 1.4e-12 of their largest values (atom totals 4.2e-11
+    of the largest atom force, a small net sum); np 2: 1.4e-12, 8.2e-13, 7.2e-13."""
     res, nb = restart_runs["res"], restart_runs["nb"]
-    for A in (res["A"],):
+    for A in (res["A"], res["PA"]):
         gam = np.array([b["hist"][cc.HIST["slipGamma"]][0] for b in A["bonds"].values()])
         assert len(A["bonds"]) == nb == 648
         assert (gam > 0).sum() > 0.5 * nb, (gam > 0).sum()  # most bonds have slipped by step 200
-    for a, b in (("A", "B"), ("A", "B2")):
+    for a, b in (("PA", "PB"), ("PA", "PB2"), ("A", "B"), ("A", "B2")):
         assert set(res[b]["bonds"]) == set(res[a]["bonds"]), b  # no bond lost or added
         e = restart_errors(res[a], res[b])
         print(f"restart {a} vs {b}: " + ", ".join(f"{k} {v:.2e}" for k, v in e.items()))
-        assert e["bond_force"] < 5e-10 and e["plastic_disp"] < 5e-10 and e["gamma"] < 5e-10, (b, e)
-        assert e["atom_force"] < 1e-8 and e["positions"] < 1e-13, (b, e)
+        if a == "PA":  # measured positions 4.3e-16 (2 ulp), bond forces 2.0e-13, d_p 1.3e-13, Gamma 8.5e-14
+            assert e["positions"] < 5e-15 and e["plastic_disp"] < 5e-12 and e["gamma"] < 5e-12, (b, e)
+            assert e["bond_force"] < 5e-12 and e["atom_force"] < 5e-12, (b, e)
+        else:
+            assert e["bond_force"] < 5e-10 and e["plastic_disp"] < 5e-10 and e["gamma"] < 5e-10, (b, e)
+            assert e["atom_force"] < 1e-8 and e["positions"] < 1e-13, (b, e)
 
 
 # ----------------------------------------------------------------------------- input
