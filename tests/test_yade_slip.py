@@ -23,3 +23,9 @@ def test_single_crystal_yield_follows_schmid_factors(yade):
     assert abs(p["011"] / p["001"] - 1) < 1e-2, p
     assert abs(p["123"] / p["001"] / 0.875 - 1) < 1e-2, p
     assert min(p, key=p.get) == "123", p  # single slip yields first
+    # the same crystal with the ids in reverse order (every bond's two particles swap roles):
+    # identical to round-off while elastic (measured 5e-13); on the perfectly plastic plateau
+    # round-off grows (the lattice has no plastic tangent stiffness), measured 1.2e-5
+    assert r["123_swapped_bonds"] == 648
+    assert abs(r["123_swapped_elastic_sum"] / r["123_elastic_sum"] - 1) < 5e-12, r
+    assert abs(r["123_swapped_plateau"] / r["123_plateau"] - 1) < 1e-4, r

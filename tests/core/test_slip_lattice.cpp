@@ -186,3 +186,26 @@ TEST(SlipLattice, PlasticDisplacementShiftsTheElasticForceOnlyForBondsThatHaveIt
 	evaluate(pb, xa, xb + u, Quat::Identity(), Quat::Identity(), r1);
 	EXPECT_LT((r1.force - 0.75 * r0.force).norm(), 1e-12 * r0.force.norm());
 }
+
+TEST(SlipLattice, SwappingTheTwoParticlesOfABondGivesTheSameSlip)
+{
+	// l0 -> -l0 (a and b exchanged), same local stress: the plastic displacement of b
+	// relative to a is the negative, bit for bit, and the accumulated slip is the same
+	const Eigen::LLT<Mat6> C(rotatedCubicVoigt({ 221e9, 145e9, 102e9 }, Mat3::Identity()));
+	SlipSet                set;
+	set.addFcc(Quat(0.8, 0.1, 0.5, -0.3).normalized().toRotationMatrix());
+	Hardening h;
+	h.law = HardeningLaw::Voce, h.tau0 = 100e6, h.h0 = 3e9, h.tauSat = 200e6;
+	const Vec3 l0(1.1e-3, -0.4e-3, 1.7e-3);
+	SlipBondState ab, ba;
+	for (int k = 1; k <= 50; ++k) {
+		Vec6 s;
+		s << 3e8, -1e8, 2e8, 1.5e8, -0.5e8, 0.7e8;
+		s *= k / 25.0;
+		slipStep(ab, s, C, set, h, l0);
+		slipStep(ba, s, C, set, h, -l0);
+	}
+	EXPECT_GT(ab.Gamma, 0);
+	EXPECT_EQ(ab.Gamma, ba.Gamma);
+	EXPECT_EQ((ab.plasticDisp + ba.plasticDisp).norm(), 0.0);
+}

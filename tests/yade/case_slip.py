@@ -25,12 +25,19 @@ def axis_to_z(hkl):
     return Quaternion(Vector3(*(v / s)), float(np.arctan2(s, c)))
 
 
-def pull(hkl):
+def pull(hkl, reverse=False):
     O.reset()
     O.periodic = True
     O.cell.setBox(3 * a0, 3 * a0, 3 * a0)
     mat = O.materials.append(ys.material(*NI600, tau0=TAU0))
     ys.fcc_lattice(3, a0, R, mat, orientation=axis_to_z(hkl))
+    if reverse:  # the same spheres in the opposite id order: every bond's two particles swap roles
+        spheres = [(Vector3(b.state.pos), Quaternion(b.state.ori)) for b in O.bodies][::-1]
+        O.bodies.clear()
+        for x, q in spheres:
+            sph = utils.sphere(x, R, material=mat)
+            sph.state.ori = q
+            O.bodies.append(sph)
     slip = AnisoBondSlip(volumeFactor=vf, label="slip")
     O.engines = ys.engines(detection=1.01, extra=[slip])
     O.dt = 1e-12
@@ -58,7 +65,7 @@ def pull(hkl):
     c = np.array(curve)
     tail = c[int(0.8 * len(c)):]
     m = cubic_max_schmid(hkl)
-    key = "".join(map(str, hkl))
+    key = "".join(map(str, hkl)) + ("_swapped" if reverse else "")
     out[f"{key}_bonds"] = nb
     out[f"{key}_plateau"] = float(tail[:, 1].mean())
     out[f"{key}_plateau_spread"] = float(np.ptp(tail[:, 1]) / tail[:, 1].mean())
@@ -66,6 +73,8 @@ def pull(hkl):
     out[f"{key}_schmid"] = m
     out[f"{key}_slipping_end"] = int(c[-1, 3])
     out[f"{key}_gamma_max"] = float(max(i.phys.slipGamma for i in ys.bonds()))
+    out[f"{key}_curve_sum"] = float(c[:, 1].sum())
+    out[f"{key}_elastic_sum"] = float(c[:10, 1].sum())  # before yield
     out[f"{key}_stress_early"] = float(c[5, 1])  # at 0.01 % strain, well below yield
     out[f"{key}_slipping_early"] = int(c[5, 3])
     print(key, out[f"{key}_plateau"] * m / TAU0, out[f"{key}_lateral"], flush=True)
@@ -85,4 +94,5 @@ def cubic_max_schmid(hkl):
 
 for hkl in ((0, 0, 1), (0, 1, 1), (1, 1, 1), (1, 2, 3)):
     pull(hkl)
+pull((1, 2, 3), reverse=True)
 write(out)
