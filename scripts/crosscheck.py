@@ -53,10 +53,13 @@ TOL = {
     "yade_torque": 2e-9,
     # 200 free steps from random velocities and spins: measured 2.4e-11 (2.4e-11..4.5e-11)
     "yade_dynamic": 1e-9,
-    # slip (issue 8): a two-grain cluster (450 bonds, all slip) on a prescribed path past yield
-    # (slip_path). np1 vs np2 per-bond force / d_p / Gamma: measured 5.3e-14 / 6.5e-14 / 1.7e-14;
-    # YADE vs LIGGGHTS: 2.1e-14 / 3.2e-14 / 1.1e-14 (the issue asks for 1e-10 and 1e-9)
-    "slip_np": 1e-10,
+    # slip (issue 8): a two-grain cluster (450 bonds, all slip, 60 across the processor
+    # boundary) on a prescribed path past yield (slip_path). np1 vs np2 per-bond force, d_p,
+    # Gamma: measured 0.0 (bit-identical: positions are prescribed and the per-atom stresses
+    # are summed in partner-tag order; before that order, 5e-14); the issue asks for 1e-10, the
+    # tolerance leaves a few ulps. YADE vs LIGGGHTS: 7.4e-14 / 9.4e-14 / 2.5e-14 (YADE sums the
+    # stresses in interaction order); the issue asks for 1e-9, kept as the tolerance.
+    "slip_np": 1e-14,
     "slip_yade": 1e-9,
 }
 

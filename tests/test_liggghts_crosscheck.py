@@ -67,8 +67,9 @@ def test_yade_agrees(result):
 
 def test_slip_np1_equals_np2(result):
     """Issue 8: a two-grain cluster on a prescribed path past yield (crosscheck.slip_path), np 1
-    against np 2: per-bond force, plastic displacement and accumulated slip (measured 5.3e-14,
-    6.5e-14, 1.7e-14; the issue asks for 1e-10), every bond slipped, none lost."""
+    against np 2: per-bond force, plastic displacement and accumulated slip bit-identical
+    (measured 0.0; the issue asks for 1e-10), every bond slipped, none lost, 60 of the 450
+    bonds across the processor boundary."""
     assert row(result, "slip: bonds that slipped")["value"] == 0
     r = row(result, "slip: bonds across the processor boundary")
     assert r["value"] == 0 and int(r["extra"].split()[0]) > 50, r
@@ -79,7 +80,7 @@ def test_slip_np1_equals_np2(result):
 
 def test_slip_yade_agrees(result):
     """The same path in YADE (AnisoBondSlip) and LIGGGHTS (aniso_bond with tau0): per-bond
-    force, d_p and Gamma measured 2.1e-14, 3.2e-14, 1.1e-14 (the issue asks for 1e-9)."""
+    force, d_p and Gamma measured 7.4e-14, 9.4e-14, 2.5e-14 (the issue asks for 1e-9)."""
     if not cc.yade_available():
         pytest.skip("YADE not built (no build/yade-launcher.txt)")
     assert row(result, "slip: YADE vs LIGGGHTS same bond set")["value"] == 0
