@@ -63,6 +63,46 @@ inline SlipProjection slipStep(SlipBondState& st, const Vec6& localStress, const
 	return r;
 }
 
+// Voigt matrix of a cubic crystal of orientation Q (defined below)
+inline Mat6 rotatedCubicVoigt(const CubicConstants& c, const Mat3& Q);
+
+// The slip step of a bond as both engines run it. sigmaRef: local stress in the bond's
+// reference frame; Qa, Qb: orientations (crystal -> reference frame) of the two grains at
+// formation; crystal: the crystal's C11, C12, C44 (local moduli of the return mapping).
+// A bond within one grain is solved in that grain's crystal frame, where the systems and
+// the moduli are the same for every bond (no per-bond rotation of 12 systems and of C, no
+// per-bond factorisation: measured 972 -> see docs/performance.md). A grain-boundary bond
+// resolves on both grains' systems with the mean of their rotated moduli.
+inline SlipProjection bondSlipStep(SlipBondState& st, const Mat3& sigmaRef, const Mat3& Qa, const Mat3& Qb, const CubicConstants& crystal,
+                                   const Hardening& h, const Vec3& l0)
+{
+	if ((Qa - Qb).norm() <= 1e-12) {
+		static const SlipSet kCrystal = [] {
+			SlipSet s;
+			s.addFcc(Mat3::Identity());
+			return s;
+		}();
+		thread_local CubicConstants   cached{ 0, 0, 0 };
+		thread_local Eigen::LLT<Mat6> C;
+		if (cached.C11 != crystal.C11 || cached.C12 != crystal.C12 || cached.C44 != crystal.C44) {
+			C.compute(voigt(crystal));
+			cached = crystal;
+		}
+		const SlipProjection r = slipReturn(stressToVoigt(Qa.transpose() * sigmaRef * Qa), C, kCrystal, h, st.Gamma);
+		if (!r.elastic) {
+			const Mat3 B = plasticDistortion(r, kCrystal); // crystal frame
+			st.plasticDisp += Qa * (0.5 * (B + B.transpose())) * (Qa.transpose() * l0);
+			st.Gamma += r.dGammaSum;
+		}
+		return r;
+	}
+	SlipSet set;
+	set.addFcc(Qa);
+	set.addFcc(Qb);
+	const Eigen::LLT<Mat6> C(0.5 * (rotatedCubicVoigt(crystal, Qa) + rotatedCubicVoigt(crystal, Qb)));
+	return slipStep(st, stressToVoigt(sigmaRef), C, set, h, l0);
+}
+
 // Voigt matrix of a cubic crystal of orientation Q (crystal -> frame): C'_ijkl =
 // Q_ia Q_jb Q_kc Q_ld C_abcd, through the 6x6 Bond transformation matrix M: C' = M C M^T.
 inline Mat6 rotatedCubicVoigt(const CubicConstants& c, const Mat3& Q)

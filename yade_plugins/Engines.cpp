@@ -150,18 +150,14 @@ void AnisoBondSlip::action()
 		const Matrix3r   Rm = R.toRotationMatrix();
 		const Matrix3r   sr = Rm.transpose() * (0.5 * (sig[I->getId1()] + sig[I->getId2()])) * Rm;
 		const Matrix3r   Qa = phys->invOriA0.conjugate().toRotationMatrix(), Qb = phys->invOriB0.conjugate().toRotationMatrix();
-		crystal_bond::SlipSet set;
-		set.addFcc(Qa);
-		if ((Qa - Qb).norm() > 1e-12) set.addFcc(Qb); // grain boundary: both grains' systems
 		const crystal_bond::CubicConstants cc{ phys->crystalConstants[0], phys->crystalConstants[1], phys->crystalConstants[2] };
-		const Eigen::LLT<crystal_bond::Mat6> C(0.5 * (crystal_bond::rotatedCubicVoigt(cc, Qa) + crystal_bond::rotatedCubicVoigt(cc, Qb)));
 		crystal_bond::Hardening h;
 		h.law    = static_cast<crystal_bond::HardeningLaw>(phys->hardeningLaw);
 		h.tau0   = phys->hardeningParams[0];
 		h.h0     = phys->hardeningParams[1];
 		h.tauSat = phys->hardeningParams[2];
 		crystal_bond::SlipBondState st{ phys->plasticDisp, phys->slipGamma };
-		const auto r = crystal_bond::slipStep(st, crystal_bond::stressToVoigt(sr), C, set, h, phys->armA - phys->armB);
+		const auto r = crystal_bond::bondSlipStep(st, sr, Qa, Qb, cc, h, phys->armA - phys->armB);
 		phys->plasticDisp = st.plasticDisp;
 		phys->slipGamma   = st.Gamma;
 		phys->tauC        = h.tauC(st.Gamma);

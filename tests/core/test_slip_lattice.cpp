@@ -209,3 +209,28 @@ TEST(SlipLattice, SwappingTheTwoParticlesOfABondGivesTheSameSlip)
 	EXPECT_EQ(ab.Gamma, ba.Gamma);
 	EXPECT_EQ((ab.plasticDisp + ba.plasticDisp).norm(), 0.0);
 }
+
+TEST(SlipLattice, CrystalFrameShortcutEqualsTheRotatedProblem)
+{
+	// bondSlipStep solves one-grain bonds in the crystal frame; the same step in the
+	// reference frame (rotated systems and moduli) must give the same slip
+	const CubicConstants c{ 221e9, 145e9, 102e9 };
+	const Mat3           Q = Quat(0.3, -0.6, 0.2, 0.7).normalized().toRotationMatrix();
+	SlipSet              set;
+	set.addFcc(Q);
+	const Eigen::LLT<Mat6> C(rotatedCubicVoigt(c, Q));
+	Hardening              h;
+	h.law = HardeningLaw::Linear, h.tau0 = 80e6, h.h0 = 1e9;
+	const Vec3    l0(0.9e-3, 1.2e-3, -0.8e-3);
+	SlipBondState fast, ref;
+	for (int k = 1; k <= 40; ++k) {
+		Mat3 s;
+		s << 2e8, 0.5e8, -0.3e8, 0.5e8, -1e8, 0.8e8, -0.3e8, 0.8e8, 1.5e8;
+		s *= k / 20.0;
+		bondSlipStep(fast, s, Q, Q, c, h, l0);
+		slipStep(ref, stressToVoigt(s), C, set, h, l0);
+	}
+	EXPECT_GT(ref.Gamma, 1e-4);
+	EXPECT_NEAR(fast.Gamma / ref.Gamma, 1.0, 1e-10);
+	EXPECT_LT((fast.plasticDisp - ref.plasticDisp).norm(), 1e-10 * ref.plasticDisp.norm());
+}
