@@ -71,8 +71,10 @@ inline Mat6 rotatedCubicVoigt(const CubicConstants& c, const Mat3& Q);
 // formation; crystal: the crystal's C11, C12, C44 (local moduli of the return mapping).
 // A bond within one grain is solved in that grain's crystal frame, where the systems and
 // the moduli are the same for every bond (no per-bond rotation of 12 systems and of C, no
-// per-bond factorisation: measured 972 -> see docs/performance.md). A grain-boundary bond
-// resolves on both grains' systems with the mean of their rotated moduli.
+// per-bond factorisation). A grain-boundary bond
+// resolves on both grains' systems with the mean of their rotated moduli. (YADE, elastic
+// check of 5184 bonds: 972 ns per bond-step with per-bond systems and factorisation, 619 with
+// this shortcut; docs/performance.md.)
 inline SlipProjection bondSlipStep(SlipBondState& st, const Mat3& sigmaRef, const Mat3& Qa, const Mat3& Qb, const CubicConstants& crystal,
                                    const Hardening& h, const Vec3& l0)
 {

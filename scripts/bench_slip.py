@@ -1,0 +1,76 @@
+# Cost of crystallographic slip per bond-step in YADE (issue 8 speed goal: a scene with slip
+# active on most bonds at most 1.3x the elastic law). Three scenes of the same periodic FCC
+# crystal (6^3 cells, 864 spheres, 5184 bonds) in one process, stepped block by block in
+# rotation so that machine noise cancels out of the ratios:
+#   elastic : no slip parameters, no AnisoBondSlip (what an elastic scene pays)
+#   check   : tau0 far above the stress: AnisoBondSlip runs, every bond stays elastic
+#   active  : tau0 = 1 MPa, strained into the plastic range: most bonds slip every step
+# Printed: median ns per bond-step of each, and the ratios to the elastic scene (median and
+# min-max over the rounds). Figures, not a test.
+#     scripts/yade -j1 scripts/bench_slip.py [--rounds 8] [--block 100] [--out file.json]
+import argparse
+import json
+import time
+
+import numpy as np
+from yade import O, Matrix3, AnisoBondSlip
+from crystal_dem import yadescene as ys
+
+ap = argparse.ArgumentParser()
+ap.add_argument("--rounds", type=int, default=8)
+ap.add_argument("--block", type=int, default=100)
+ap.add_argument("--cells", type=int, default=6)
+ap.add_argument("--out")
+a = ap.parse_args()
+
+R = 1e-3
+A0 = 2 * np.sqrt(2) * R
+NI600 = (221e9, 145e9, 102e9)
+
+
+def build(tau0):
+    O.periodic = True
+    O.cell.setBox(a.cells * A0, a.cells * A0, a.cells * A0)
+    mat = O.materials.append(ys.material(*NI600, **({"tau0": tau0} if tau0 else {})))
+    ys.fcc_lattice(a.cells, A0, R, mat)
+    extra = [AnisoBondSlip(volumeFactor=(A0 ** 3 / 4) / (4 / 3 * np.pi * R ** 3), label="slip")] if tau0 else []
+    O.engines = ys.engines(detection=1.01, extra=extra)
+    O.dt = 1e-12
+    nb = ys.bond_now()
+    ys.set_critical_dt(0.5)
+    O.cell.velGrad = Matrix3(0, 0, 0, 0, 0, 0, 0, 0, 2e-3 / (1000 * O.dt))  # 0.2 % strain in 1000 steps
+    for _ in range(1000):
+        O.step()
+    O.cell.velGrad = Matrix3(0, 0, 0, 0, 0, 0, 0, 0, 1e-5 / (1000 * O.dt))  # keep loading slowly
+    return nb
+
+
+scenes, nbonds = {}, {}
+for k, (name, tau0) in enumerate((("elastic", 0), ("check", 1e12), ("active", 1e6))):
+    sc = 0 if k == 0 else O.addScene()
+    O.switchToScene(sc)
+    nbonds[name] = build(tau0)
+    scenes[name] = sc
+
+times = {n: [] for n in scenes}
+slipping = {}
+for r in range(a.rounds):
+    for name, sc in scenes.items():
+        O.switchToScene(sc)
+        O.step()  # untimed: caches after the switch
+        t0 = time.perf_counter()
+        for _ in range(a.block):
+            O.step()
+        times[name].append((time.perf_counter() - t0) / a.block / nbonds[name] * 1e9)
+        if name != "elastic":
+            slipping[name] = next(e for e in O.engines if isinstance(e, AnisoBondSlip)).slippingCount
+    print(f"round {r + 1}/{a.rounds}: " + ", ".join(f"{n} {times[n][-1]:.0f}" for n in scenes) + " ns/bond-step", flush=True)
+
+res = {"bonds": nbonds, "slipping_last_step": slipping, "ns_per_bond_step": {n: float(np.median(t)) for n, t in times.items()}}
+for n in ("check", "active"):
+    rat = np.array(times[n]) / np.array(times["elastic"])
+    res[f"ratio_{n}"] = {"median": float(np.median(rat)), "min": float(rat.min()), "max": float(rat.max())}
+print(json.dumps(res, indent=1))
+if a.out:
+    with open(a.out, "w") as f:
+        json.dump(res, f, indent=1)
