@@ -15,8 +15,10 @@
 //     column indices.
 // A layout slot (offset 0, kLayoutVersion, written at formation) lets an engine refuse a
 // bond packed by another layout with a clear error (e.g. from an old restart file).
-// Columns: name, number of doubles, Fixed (set at formation) / Evolving, group (Force: read
-// by the force evaluation; Slip: read by the slip step only), doc.
+// Columns: name, number of doubles, Fixed (set at formation) / Evolving, group (Force: what
+// every bond needs; Slip: what only a slipping scene stores, d_p included: zero without
+// slip), doc. The Force fields come first (checked), so an engine may store only them in a
+// scene without slip (history::kForceDoubles; LIGGGHTS: 33 instead of 52 history values).
 #pragma once
 
 #include "bond.hpp"
@@ -38,6 +40,9 @@
 	X(kTwist,           1, Fixed,    Force, "twisting stiffness [N m/rad]") \
 	X(length0,          1, Fixed,    Force, "bond length L_b (centre distance at formation) [m]") \
 	X(area,             1, Fixed,    Force, "bond cross-section A_b [m^2]") \
+	X(rotA,             4, Evolving, Force, "D_a: rotation of particle a since formation, w x y z") \
+	X(rotB,             4, Evolving, Force, "D_b: rotation of particle b since formation, w x y z") \
+	X(plasticDisp,      3, Evolving, Slip,  "plastic displacement d_p, bond reference frame [m]") \
 	X(hardeningLaw,     1, Fixed,    Slip,  "0 perfect, 1 linear, 2 voce (crystal_bond::HardeningLaw)") \
 	X(tau0,             1, Fixed,    Slip,  "initial critical resolved shear stress [Pa]; 0: the bond does not slip") \
 	X(h0,               1, Fixed,    Slip,  "initial hardening modulus [Pa]") \
@@ -45,9 +50,6 @@
 	X(crystalConstants, 3, Fixed,    Slip,  "C11, C12, C44 [Pa]: local moduli of the slip return mapping") \
 	X(grainA,           4, Fixed,    Slip,  "crystal orientation (crystal -> global) of grain a at formation, w x y z") \
 	X(grainB,           4, Fixed,    Slip,  "crystal orientation of grain b at formation, w x y z") \
-	X(rotA,             4, Evolving, Force, "D_a: rotation of particle a since formation, w x y z") \
-	X(rotB,             4, Evolving, Force, "D_b: rotation of particle b since formation, w x y z") \
-	X(plasticDisp,      3, Evolving, Force, "plastic displacement d_p, bond reference frame [m]") \
 	X(slipGamma,        1, Evolving, Slip,  "accumulated slip Gamma = sum |delta gamma| (dimensionless)")
 // clang-format on
 
@@ -98,6 +100,8 @@ namespace offset {
 	};
 }
 constexpr int kDoubles = offset::end_;
+// the Force fields form the leading block [0, kForceDoubles)
+constexpr int kForceDoubles = offset::plasticDisp;
 
 struct Field {
 	const char* name;
@@ -119,6 +123,21 @@ inline const std::array<Field, kFields>& fields()
 #undef CRYSTAL_BOND_X
 	return f;
 }
+
+namespace detail {
+	constexpr bool forceBlockLeads()
+	{
+		bool slipSeen = false, ok = true;
+#define CRYSTAL_BOND_X(name, n, life, group, doc) \
+	if (group == Slip) slipSeen = true;          \
+	else if (slipSeen) ok = false;               \
+	if (group == Force && offset::name >= kForceDoubles) ok = false;
+		CRYSTAL_BOND_STATE_FIELDS(CRYSTAL_BOND_X)
+#undef CRYSTAL_BOND_X
+		return ok;
+	}
+} // namespace detail
+static_assert(detail::forceBlockLeads(), "state table: the Force fields must come first, plasticDisp first of the Slip fields");
 
 // name of value k of the array: the field name, with the component index when n > 1
 inline std::string valueName(int k)
@@ -170,13 +189,32 @@ inline void unpack(const double* h, BondRecord& r)
 #undef CRYSTAL_BOND_X
 }
 
-// only the fields of one group (Force: what a force evaluation reads; the elastic path of an
-// engine unpacks nothing else)
+// only the fields of one group (Force: what a force evaluation of a bond without slip reads)
 template <Group G>
 inline void unpackGroup(const double* h, BondRecord& r)
 {
 #define CRYSTAL_BOND_X(name, n, life, group, doc) \
 	if constexpr (group == G) detail::get(h + offset::name, r.name);
+	CRYSTAL_BOND_STATE_FIELDS(CRYSTAL_BOND_X)
+#undef CRYSTAL_BOND_X
+}
+
+// the fields of one group and lifetime (e.g. <Force, Fixed>: what a force evaluation reads
+// besides the rotations, which an engine may keep in locals)
+template <Group G, Lifetime L>
+inline void unpackGroup(const double* h, BondRecord& r)
+{
+#define CRYSTAL_BOND_X(name, n, life, group, doc) \
+	if constexpr (group == G && life == L) detail::get(h + offset::name, r.name);
+	CRYSTAL_BOND_STATE_FIELDS(CRYSTAL_BOND_X)
+#undef CRYSTAL_BOND_X
+}
+
+template <Group G>
+inline void packGroup(const BondRecord& r, double* h)
+{
+#define CRYSTAL_BOND_X(name, n, life, group, doc) \
+	if constexpr (group == G) detail::put(r.name, h + offset::name);
 	CRYSTAL_BOND_STATE_FIELDS(CRYSTAL_BOND_X)
 #undef CRYSTAL_BOND_X
 }

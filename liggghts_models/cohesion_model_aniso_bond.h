@@ -91,7 +91,10 @@ template <>
 class CohesionModel<COHESION_ANISO_BOND> : public CohesionModelBase {
 	// history slots (relative to histOffset_): the adapter's two, then the core's state table
 	// (crystal_bond/state.hpp), whose names are generated from the table
-	enum { kFlag = 0, kStep = 1, kCore = 2, kSize = 2 + crystal_bond::history::kDoubles };
+	// (all of it when some material slips; else only its leading Force block, history::
+	// kForceDoubles: 33 values per bond instead of 52)
+	enum { kFlag = 0, kStep = 1, kCore = 2, kSize = 2 + crystal_bond::history::kDoubles,
+	       kElasticSize = 2 + crystal_bond::history::kForceDoubles };
 
 public:
 	CohesionModel(LAMMPS* lmp, IContactHistorySetup* hsetup, class ContactModelBase* cmb)
@@ -102,7 +105,11 @@ public:
 			names = { "abond_flag", "abond_step" };
 			for (int k = 0; k < crystal_bond::history::kDoubles; ++k) names.push_back("abond_" + crystal_bond::history::valueName(k));
 		}
-		for (int k = 0; k < kSize; ++k) {
+		// slip layout when fix crystal/material (defined before the pair style) has tau0 > 0
+		FixCrystalMaterial* mat = static_cast<FixCrystalMaterial*>(modify->find_fix_style("crystal/material", 0));
+		slipLayout_ = mat && mat->anySlip() && !cmb->is_wall();
+		const int n = slipLayout_ ? kSize : kElasticSize;
+		for (int k = 0; k < n; ++k) {
 			const int off = hsetup->add_history_value(names[k].c_str(), "0"); // symmetric: a/b are chosen by tag
 			if (k == 0) histOffset_ = off;
 			else if (off != histOffset_ + k) error->all(FLERR, "cohesion model aniso_bond: contact history offsets are not contiguous");
@@ -194,7 +201,7 @@ public:
 			error->all(FLERR, "cohesion model aniso_bond: define only one fix crystal/material (it takes several 'type T ...' blocks)");
 		ensureHistoryPages(true);
 		if (!(volumeFactor_ > 0) || !std::isfinite(volumeFactor_)) error->all(FLERR, "cohesion model aniso_bond: volume_factor must be finite and > 0");
-		if (fixMat_->anySlip() && !fixStress_)
+		if (fixMat_->anySlip() && (!fixStress_ || !slipLayout_))
 			error->all(FLERR, "cohesion model aniso_bond: fix crystal/material has a type with tau0 > 0 (slip) but was defined after the "
 			                  "pair_style line: define it before pair_style (the model then keeps the per-atom stresses slip needs)");
 		if (fixStress_) {
@@ -358,6 +365,7 @@ private:
 	bool                isWall_     = false;
 	double              bondStep_ = 0, bondDistance_ = 1.001, contactDistance_ = 1.2, radiusFactor_ = 1.0, volumeFactor_ = 1.0;
 	bool                slipActive_ = false;     // some type has tau0 > 0
+	bool                slipLayout_ = false;     // the history holds the whole state table
 	bool                slipPass_   = false;     // this pass applies slip and accumulates stresses
 	FixPropertyAtom*    fixStress_  = nullptr;   // per-atom Love-Weber stress of the last step
 	struct Contribution {
@@ -400,6 +408,28 @@ private:
 
 	static crystal_bond::Vec3 vec(const double* v) { return crystal_bond::Vec3(v[0], v[1], v[2]); }
 
+	// this bond's dipole into the stresses of its local atoms (with newton off every owner sees
+	// all bonds of its atoms)
+	__attribute__((noinline)) void addStress(int a, int b, const crystal_bond::Vec3& forceOnB)
+	{
+		double**                 x = atom->x;
+		const crystal_bond::Mat3 D = crystal_bond::bondDipole(forceOnB, vec(x[b]) - vec(x[a]));
+		const int                nlocal = atom->nlocal;
+		for (const int k : { a, b }) {
+			if (k >= nlocal) continue;
+			const double w = 0.5 * invV_[k];
+			contrib_.push_back({ k, atom->tag[k == a ? b : a], { w * D(0, 0), w * D(1, 1), w * D(2, 2), w * D(1, 2), w * D(0, 2), w * D(0, 1) } });
+		}
+	}
+
+	__attribute__((noinline, cold)) void failLayout(int ta, int tb, double layout)
+	{
+		char what[300];
+		snprintf(what, sizeof(what), "its contact history has layout version %g, this build expects %g (crystal_bond/state.hpp): "
+		         "a restart file from another aniso_bond build cannot be continued", layout, crystal_bond::kLayoutVersion);
+		fail(ta, tb, what);
+	}
+
 	static crystal_bond::Mat3 stressOf(const double* s)
 	{
 		crystal_bond::Mat3 m;
@@ -409,7 +439,8 @@ private:
 
 	// one slip step of the bond in history h (crystal_bond::slipStep of the state table):
 	// updates d_p in bs and in the history, and Gamma in the history
-	void slip(double* h, crystal_bond::BondRecord& bs, int a, int b, const crystal_bond::Quat& Da, const crystal_bond::Quat& Db)
+	// (noinline: kept out of the elastic bond loop, which it would otherwise bloat)
+	__attribute__((noinline)) void slip(double* h, crystal_bond::BondRecord& bs, int a, int b, const crystal_bond::Quat& Da, const crystal_bond::Quat& Db)
 	{
 		using namespace crystal_bond;
 		history::unpackGroup<history::Slip>(h + kCore, bs);
@@ -461,7 +492,8 @@ private:
 				                                    atom->radius[a], atom->radius[b], Qa, Qb, opt);
 				setSlipParameters(r, fixMat_->hardening(type[a]), fixMat_->hardening(type[b]), fixMat_->crystalConstants(type[a]),
 				                  fixMat_->crystalConstants(type[b]), checkedOrientation(Qa, "a"), checkedOrientation(Qb, "b"));
-				history::pack(r, h + kCore);
+				history::packGroup<history::Force>(r, h + kCore);
+				if (slipLayout_) history::packGroup<history::Slip>(r, h + kCore);
 			} catch (const std::invalid_argument& e) {
 				fail(tag[a], tag[b], e.what());
 			}
@@ -472,14 +504,13 @@ private:
 		if (sd.contact_flags) *sd.contact_flags |= CONTACT_COHESION_MODEL;
 
 		BondRecord& bs = scratch_; // reused: constructing a BondState per bond costs ~7 % of the pair time
-		history::unpackGroup<history::Force>(h + kCore, bs); // the elastic path reads nothing else
-		if (bs.layout != kLayoutVersion) {
-			char what[300];
-			snprintf(what, sizeof(what), "its contact history has layout version %g, this build expects %g (crystal_bond/state.hpp): "
-			         "a restart file from another aniso_bond build cannot be continued", bs.layout, kLayoutVersion);
-			fail(tag[a], tag[b], what);
-		}
-		Quat Da = bs.rotA, Db = bs.rotB;
+		// the fixed force fields (BondState + layout slot) into bs, the rotations into locals:
+		// the elastic path reads nothing else (measured: unpacking the rotations through the
+		// record instead cost 13 % of an elastic scene's pair time)
+		history::unpackGroup<history::Force, history::Fixed>(h + kCore, bs);
+		if (slipLayout_) history::detail::get(h + kCore + history::offset::plasticDisp, bs.plasticDisp); // else stays 0
+		if (bs.layout != kLayoutVersion) failLayout(tag[a], tag[b], bs.layout);
+		Quat Da = history::unpackQuat(h + kCore + history::kRotA), Db = history::unpackQuat(h + kCore + history::kRotB);
 		if (boundPass_) { // setup or formation pass: every bond enters the frequency bound
 			const int nlocal = atom->nlocal;
 			double ima, iIa, imb, iIb, rowsA[2] = { 0, 0 }, rowsB[2] = { 0, 0 };
@@ -518,15 +549,7 @@ private:
 
 		BondResponse out;
 		evaluateForces(bs, vec(x[a]), vec(x[b]), Da, Db, out); // force, torques only: no diagnostics needed here
-		if (slipPass_) { // Love-Weber stresses of the local atoms (every owner sees all bonds of its atoms)
-			const Mat3 D = bondDipole(out.force, vec(x[b]) - vec(x[a]));
-			const int  nlocal = atom->nlocal;
-			for (const int k : { a, b }) {
-				if (k >= nlocal) continue;
-				const double w = 0.5 * invV_[k];
-				contrib_.push_back({ k, tag[k == a ? b : a], { w * D(0, 0), w * D(1, 1), w * D(2, 2), w * D(1, 2), w * D(0, 2), w * D(0, 1) } });
-			}
-		}
+		if (slipPass_) addStress(a, b, out.force); // Love-Weber stresses of the local atoms
 		// force on b is out.force, on a -out.force
 		const Vec3 fB = out.force, fA = -out.force;
 		const Vec3 fI = iIsA ? fA : fB, fJ = iIsA ? fB : fA;

@@ -122,7 +122,10 @@ def history_layout():
     table = text[text.index("#define CRYSTAL_BOND_STATE_FIELDS"):]
     table = table[:table.index("// clang-format on")]
     out, k = {"flag": slice(0, 1), "step": slice(1, 2)}, 2
-    for name, n in re.findall(r"X\((\w+),\s*(\d+),", table):
+    out["_size_elastic"] = None
+    for name, n, group in re.findall(r"X\((\w+),\s*(\d+),\s*\w+,\s*(\w+),", table):
+        if group == "Slip" and out["_size_elastic"] is None:
+            out["_size_elastic"] = k  # a scene without slip stores only the leading Force block
         out[name] = slice(k, k + int(n))
         k += int(n)
     out["_size"] = k
@@ -141,11 +144,12 @@ class _Layout(dict):
 HIST = _Layout()
 
 
-def bond_dump_include(d):
+def bond_dump_include(d, slip=False):
     """bonddump.in: 'write_dump' of all bonds (compute pair/gran/local: tags, periodic flag,
     force and torque on i, then every history value) to file ${bname}, full precision. The
-    number of columns follows the state table."""
-    n = 9 + HIST["_size"]
+    number of columns follows the state table: all of it when some material slips (tau0 > 0),
+    else its Force block."""
+    n = 9 + (HIST["_size"] if slip else HIST["_size_elastic"])
     cols = " ".join(f"c_bonds[{k}]" for k in range(1, n + 1))
     fmt = " ".join(["%.17g"] * n)
     open(os.path.join(d, "bonddump.in"), "w").write(f'write_dump all local ${{bname}} {cols} modify format "{fmt}"\n')
@@ -238,7 +242,7 @@ def write_liggghts_inputs(p, mat, d, newpos=None, vel=None, omega=None, extra=()
         lines += [f"set atom {i + 1} omegax {g(w[0])} omegay {g(w[1])} omegaz {g(w[2])}" for i, w in enumerate(omega)]
     lines += list(extra)
     open(os.path.join(d, "disp.in"), "w").write("\n".join(lines) + "\n")
-    bond_dump_include(d)
+    bond_dump_include(d, slip=any(float(m.get("tau0", 0)) > 0 for m in mats))
 
 
 def read_dump(path):

@@ -50,7 +50,7 @@ def lmp(args, d, np_=1, expect_ok=True):
 
 def slip_box(d, hkl, np_=1, **var):
     os.makedirs(d, exist_ok=True)
-    cc.bond_dump_include(d)
+    cc.bond_dump_include(d, slip=float(var.get("tau0", TAU0)) > 0)
     q = axis_to_z(hkl)
     args = ["-in", os.path.join(ROOT, "scripts", "liggghts_decks", "slip_box.in"), "-var", "out", "box.json"]
     for k, v in zip(("qw", "qx", "qy", "qz"), q):
@@ -105,12 +105,13 @@ def test_schmid_ratios(boxes):
 
 def test_no_slip_below_tau0_and_zero_tau0_is_elastic(tmp_path):
     """tau0 = 0 (no slip): the same box stays elastic (stress grows linearly with strain far
-    past the slipping plateau); the history holds no plastic state."""
+    past the slipping plateau); the history holds no slip values at all (the Force block of the
+    state table only: 2 + 31 values, which keeps an elastic scene as fast as before issue 8)."""
     curve, bonds, _ = slip_box(str(tmp_path), [0, 0, 1], tau0=0, steps=1000, strain=0.002)
     s = np.array([c["szz"] for c in curve]); e = np.array([c["strain"] for c in curve])
     assert s[-1] > 1.2 * TAU0 / SCHMID["001"]  # beyond the plateau of the slipping crystal
     assert abs((s[-1] / e[-1]) / (s[len(s) // 2] / e[len(e) // 2]) - 1) < 2e-3  # linear (secant constant)
-    assert all(np.all(b["hist"][cc.HIST["plasticDisp"]] == 0) and b["hist"][cc.HIST["slipGamma"]][0] == 0 for b in bonds.values())
+    assert all(len(b["hist"]) == cc.HIST["_size_elastic"] == 33 for b in bonds.values())
 
 
 # ----------------------------------------------------------------------------- restart

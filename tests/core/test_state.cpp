@@ -50,6 +50,7 @@ TEST(State, OffsetsAreContiguousAndCoverTheArray)
 	EXPECT_EQ(history::offset::layout, 0); // the version slot stays at a fixed place in every layout
 	EXPECT_EQ(history::kDoubles, 50);      // this layout (kLayoutVersion 2): a change must bump the version
 	EXPECT_EQ(kLayoutVersion, 2);
+	EXPECT_EQ(history::kForceDoubles, 31); // the layout of a bond without slip: the 30 values before issue 8 + the slot
 	// value names are unique and non-empty
 	std::set<std::string> vn;
 	for (int k = 0; k < history::kDoubles; ++k) EXPECT_TRUE(vn.insert(history::valueName(k)).second) << k;
@@ -90,8 +91,18 @@ TEST(State, PackUnpackRoundTripIsBitForBit)
 		// the force group alone reads exactly the force fields
 		BondRecord f;
 		history::unpackGroup<history::Force>(h, f);
-		ASSERT_TRUE(sameBits(f.plasticDisp[2], r.plasticDisp[2]) && sameBits(f.rotA.x(), r.rotA.x()));
-		ASSERT_EQ(f.tau0, 0); // a Slip field: untouched
+		ASSERT_TRUE(sameBits(f.rotA.x(), r.rotA.x()) && sameBits(f.area, r.area));
+		ASSERT_EQ(f.tau0, 0); // Slip fields: untouched
+		ASSERT_EQ(f.plasticDisp, Vec3::Zero());
+		history::unpackGroup<history::Slip>(h, f);
+		ASSERT_TRUE(sameBits(f.plasticDisp[2], r.plasticDisp[2]) && sameBits(f.tau0, r.tau0));
+		// the groups pack what pack() packs, the Force group in the leading block only
+		double g[history::kDoubles];
+		std::memset(g, 0xCD, sizeof(g));
+		history::packGroup<history::Force>(r, g);
+		for (int k = history::kForceDoubles; k < history::kDoubles; ++k) ASSERT_EQ(std::memcmp(&g[k], "\xCD\xCD\xCD\xCD\xCD\xCD\xCD\xCD", 8), 0) << k;
+		history::packGroup<history::Slip>(r, g);
+		for (int k = 0; k < history::kDoubles; ++k) ASSERT_TRUE(sameBits(g[k], h[k])) << history::valueName(k);
 	}
 }
 
@@ -111,6 +122,7 @@ TEST(State, PackedBondEvaluatesLikeTheRecord)
 	history::pack(r, buf);
 	BondRecord u;
 	history::unpackGroup<history::Force>(buf, u);
+	history::unpackGroup<history::Slip>(buf, u);
 	const Vec3   xa(1e-6, 0, 0), xb(1.0e-3, 2.1e-4, -1e-4);
 	const Quat   Da = randomRotation(g).slerp(0.999, Quat::Identity()), Db = Quat::Identity();
 	BondResponse o1, o2;
