@@ -244,23 +244,18 @@ inline void setSlipParameters(BondRecord& r, const Hardening& hA, const Hardenin
 }
 
 // One slip step of a bond whose particles' Love-Weber stresses (global frame) have the mean
-// sigmaMean, with R the bond's current mid-rotation: the recipe of YADE's AnisoBondSlip
-// (local stress R^T sigma R; the systems of grain a, and of grain b when its orientation
-// differs; local moduli the mean of the two grains' rotated crystal constants; branch
-// l0 = armA - armB). Updates plasticDisp and slipGamma.
+// sigmaMean, with R the bond's current mid-rotation: local stress R^T sigma R, then the core's
+// bondSlipStep (bond_slip.hpp, the recipe YADE's AnisoBondSlip runs too) with the grains'
+// orientations at formation, the bond's crystal constants and hardening, branch
+// l0 = armA - armB. Updates plasticDisp and slipGamma.
 inline SlipProjection slipStep(BondRecord& r, const Mat3& sigmaMean, const Mat3& R)
 {
-	const Mat3 sr = R.transpose() * sigmaMean * R;
-	const Mat3 Qa = r.grainA.toRotationMatrix(), Qb = r.grainB.toRotationMatrix();
-	SlipSet    set;
-	set.addFcc(Qa);
-	if ((Qa - Qb).norm() > 1e-12) set.addFcc(Qb);
-	const CubicConstants   cc{ r.crystalConstants[0], r.crystalConstants[1], r.crystalConstants[2] };
-	const Eigen::LLT<Mat6> C(0.5 * (rotatedCubicVoigt(cc, Qa) + rotatedCubicVoigt(cc, Qb)));
-	SlipBondState          st{ r.plasticDisp, r.slipGamma };
-	const SlipProjection   p = slipStep(st, stressToVoigt(sr), C, set, r.hardening(), r.armA - r.armB);
-	r.plasticDisp            = st.plasticDisp;
-	r.slipGamma              = st.Gamma;
+	const Mat3           sr = R.transpose() * sigmaMean * R;
+	const CubicConstants cc{ r.crystalConstants[0], r.crystalConstants[1], r.crystalConstants[2] };
+	SlipBondState        st{ r.plasticDisp, r.slipGamma };
+	const SlipProjection p = bondSlipStep(st, sr, r.grainA.toRotationMatrix(), r.grainB.toRotationMatrix(), cc, r.hardening(), r.armA - r.armB);
+	r.plasticDisp          = st.plasticDisp;
+	r.slipGamma            = st.Gamma;
 	return p;
 }
 

@@ -57,7 +57,7 @@ TOL = {
     # boundary) on a prescribed path past yield (slip_path). np1 vs np2 per-bond force, d_p,
     # Gamma: measured 0.0 (bit-identical: positions are prescribed and the per-atom stresses
     # are summed in partner-tag order; before that order, 5e-14); the issue asks for 1e-10, the
-    # tolerance leaves a few ulps. YADE vs LIGGGHTS: 7.4e-14 / 9.4e-14 / 2.5e-14 (YADE sums the
+    # tolerance leaves a few ulps. YADE vs LIGGGHTS: 1.2e-13 / 1.5e-13 / 4.0e-14 (YADE sums the
     # stresses in interaction order); the issue asks for 1e-9, kept as the tolerance.
     "slip_np": 1e-14,
     "slip_yade": 1e-9,

@@ -80,7 +80,8 @@ def test_slip_np1_equals_np2(result):
 
 def test_slip_yade_agrees(result):
     """The same path in YADE (AnisoBondSlip) and LIGGGHTS (aniso_bond with tau0): per-bond
-    force, d_p and Gamma measured 7.4e-14, 9.4e-14, 2.5e-14 (the issue asks for 1e-9)."""
+    force, d_p and Gamma measured 1.2e-13, 1.5e-13, 4.0e-14 (the issue asks for 1e-9); a one-step
+    offset of the slip sequence gives 1e-2."""
     if not cc.yade_available():
         pytest.skip("YADE not built (no build/yade-launcher.txt)")
     assert row(result, "slip: YADE vs LIGGGHTS same bond set")["value"] == 0

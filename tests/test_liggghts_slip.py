@@ -80,7 +80,7 @@ def test_single_crystal_plateau_at_tau0_over_schmid(boxes, ax):
     szz = np.array([c["szz"] for c in curve])
     tail = szz[int(0.8 * len(szz)):]
     plateau = tail.mean()
-    # measured: 001 -0.015 %, 011 +0.11 %, 111 +0.02 % off tau0 / m; bar 1 %
+    # measured: 001 -0.08 %, 011 +0.11 %, 111 +0.02 % off tau0 / m; bar 1 %
     assert abs(plateau * SCHMID[ax] / TAU0 - 1) < 1e-2, (ax, plateau * SCHMID[ax] / TAU0)
     assert np.ptp(tail) / plateau < 1e-2, (ax, np.ptp(tail) / plateau)  # flat: perfectly plastic
     # uniaxial: lateral and shear stresses held below 0.5 % of the axial one on the plateau
