@@ -13,7 +13,7 @@
 
 namespace yade {
 
-YADE_PLUGIN((CubicCrystalMat)(AnisoBondPhys)(Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys));
+YADE_PLUGIN((CubicCrystalMat)(AnisoBondPhys)(AnisoPlasticBondPhys)(Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys));
 
 namespace aniso_bond {
 	namespace {
@@ -125,8 +125,13 @@ void Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys::go(
 {
 	const bool bondNow = (bondNowIter == scene->iter); // read-only here: see pySetBondNow
 	if (!I->phys) {
-		auto phys = shared_ptr<AnisoBondPhys>(new AnisoBondPhys());
-		I->phys   = phys;
+		// the plastic state only for pairs whose materials need it (elastic bonds stay small)
+		auto needsPlastic = [](const CubicCrystalMat& m) {
+			return m.tau0 > 0 || m.tensileStrength > 0 || m.bendingStrength > 0 || m.twistingStrength > 0 || m.reformDistance > 0;
+		};
+		const bool plastic = needsPlastic(static_cast<const CubicCrystalMat&>(*m1)) || needsPlastic(static_cast<const CubicCrystalMat&>(*m2));
+		auto       phys    = plastic ? shared_ptr<AnisoBondPhys>(new AnisoPlasticBondPhys()) : shared_ptr<AnisoBondPhys>(new AnisoBondPhys());
+		I->phys            = phys;
 		const auto* s1 = dynamic_cast<const Sphere*>(Body::byId(I->getId1(), scene)->shape.get());
 		const auto* s2 = dynamic_cast<const Sphere*>(Body::byId(I->getId2(), scene)->shape.get());
 		if (s1 && s2)
@@ -176,40 +181,39 @@ void Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys::formBond(
 		phys->invOriB0  = b2->state->ori.normalized().conjugate();
 		phys->kn        = bs.normal0.dot(bs.stiffness * bs.normal0);
 		phys->ks        = 0.5 * (bs.stiffness.trace() - phys->kn);
-		{
-			const auto& c1 = static_cast<const CubicCrystalMat&>(*m1);
-			const auto& c2 = static_cast<const CubicCrystalMat&>(*m2);
-			const crystal_bond::FailureParams f1 = toFailure(c1), f2 = toFailure(c2);
-			phys->strengths     = 0.5 * Vector3r(f1.tensileStrength + f2.tensileStrength, f1.bendingStrength + f2.bendingStrength,
-                                                     f1.twistingStrength + f2.twistingStrength);
-			phys->rotationLimit = 0.5 * (f1.rotationLimit + f2.rotationLimit);
-			phys->reformDistance = 0.5 * (c1.reformDistance + c2.reformDistance);
-			phys->reformCount    = 0;
-			phys->friction      = std::min(c1.friction, c2.friction);
-			phys->plasticRot    = Vector3r::Zero();
-			phys->plasticRotAcc = 0;
-			phys->failureMode   = 0;
-			phys->broken        = false;
-		}
+		const auto& c1 = static_cast<const CubicCrystalMat&>(*m1);
+		const auto& c2 = static_cast<const CubicCrystalMat&>(*m2);
+		phys->friction    = std::min(c1.friction, c2.friction);
+		phys->broken      = false;
 		phys->normalForce = phys->shearForce = phys->moment = Vector3r::Zero();
-		// slip: mean of the two materials' parameters (the same when one material)
-		const auto&                   cm1 = static_cast<const CubicCrystalMat&>(*m1);
-		const auto&                   cm2 = static_cast<const CubicCrystalMat&>(*m2);
-		const crystal_bond::Hardening h1 = toHardening(cm1), h2 = toHardening(cm2);
-		phys->plasticDisp = phys->plasticDisp0 = Vector3r::Zero();
-		phys->slipGamma                 = 0;
-		phys->slipping                  = false;
-		if (h1.tau0 > 0 && h2.tau0 > 0) {
-			if (h1.law != h2.law) throw std::invalid_argument("the two materials of a slipping bond need the same hardening law");
-			phys->hardeningLaw    = static_cast<int>(h1.law);
-			phys->hardeningParams = 0.5 * Vector3r(h1.tau0 + h2.tau0, h1.h0 + h2.h0, h1.tauSat + h2.tauSat);
-			phys->tauC            = phys->hardeningParams[0];
-			auto crystal          = [](const CubicCrystalMat& m) {
-                                return m.crystalConstants != Vector3r::Zero() ? m.crystalConstants : Vector3r(m.C11, m.C12, m.C44);
-			};
-			phys->crystalConstants = 0.5 * (crystal(cm1) + crystal(cm2));
-		} else {
-			phys->tauC = 0;
+		if (phys->plastic) {
+			// failure, re-forming and slip parameters: mean of the two materials' (the same when one)
+			auto*                             pp = static_cast<AnisoPlasticBondPhys*>(phys);
+			const crystal_bond::FailureParams f1 = toFailure(c1), f2 = toFailure(c2);
+			pp->strengths      = 0.5 * Vector3r(f1.tensileStrength + f2.tensileStrength, f1.bendingStrength + f2.bendingStrength,
+                                                 f1.twistingStrength + f2.twistingStrength);
+			pp->rotationLimit  = 0.5 * (f1.rotationLimit + f2.rotationLimit);
+			pp->reformDistance = 0.5 * (c1.reformDistance + c2.reformDistance);
+			pp->reformCount    = 0;
+			pp->plasticRot     = Vector3r::Zero();
+			pp->plasticRotAcc  = 0;
+			pp->failureMode    = 0;
+			const crystal_bond::Hardening h1 = toHardening(c1), h2 = toHardening(c2);
+			pp->plasticDisp = pp->plasticDisp0 = Vector3r::Zero();
+			pp->slipGamma                      = 0;
+			pp->slipping                       = false;
+			if (h1.tau0 > 0 && h2.tau0 > 0) {
+				if (h1.law != h2.law) throw std::invalid_argument("the two materials of a slipping bond need the same hardening law");
+				pp->hardeningLaw    = static_cast<int>(h1.law);
+				pp->hardeningParams = 0.5 * Vector3r(h1.tau0 + h2.tau0, h1.h0 + h2.h0, h1.tauSat + h2.tauSat);
+				pp->tauC            = pp->hardeningParams[0];
+				auto crystal        = [](const CubicCrystalMat& m) {
+                                        return m.crystalConstants != Vector3r::Zero() ? m.crystalConstants : Vector3r(m.C11, m.C12, m.C44);
+				};
+				pp->crystalConstants = 0.5 * (crystal(c1) + crystal(c2));
+			} else {
+				pp->tauC = 0;
+			}
 		}
 		phys->bonded                                      = true;
 		aniso_bond::bumpBondGeneration();

@@ -12,7 +12,10 @@ YADE_PLUGIN((Law2_ScGeom6D_AnisoBondPhys_AnisoBond));
 namespace {
 	// The core's response of one formed bond, from the current state of its two bodies
 	// (body 2 shifted by the periodic cell when the bond crosses it).
-	void respond(Scene* scene, const Interaction& I, const AnisoBondPhys& phys, crystal_bond::BondResponse& r)
+	// Phys is AnisoBondPhys (elastic: no plastic members, the core's zero path) or
+	// AnisoPlasticBondPhys (the core subtracts its plasticDisp and plasticRot).
+	template <class Phys>
+	void respond(Scene* scene, const Interaction& I, const Phys& phys, crystal_bond::BondResponse& r)
 	{
 		const State* s1 = Body::byId(I.getId1(), scene)->state.get();
 		const State* s2 = Body::byId(I.getId2(), scene)->state.get();
@@ -28,26 +31,30 @@ bool Law2_ScGeom6D_AnisoBondPhys_AnisoBond::go(shared_ptr<IGeom>& ig, shared_ptr
 	const Body::id_t id1 = I->getId1(), id2 = I->getId2();
 	if (phys->bonded) {
 		crystal_bond::BondResponse r;
-		respond(scene, *I, *phys, r);
-		if (phys->strengths != Vector3r::Zero()) {
+		if (!phys->plastic) respond(scene, *I, *phys, r);
+		else {
+			auto* pp = static_cast<AnisoPlasticBondPhys*>(phys);
+			respond(scene, *I, *pp, r);
+			if (pp->strengths != Vector3r::Zero()) {
 			crystal_bond::FailureParams p;
-			p.tensileStrength  = phys->strengths[0];
-			p.bendingStrength  = phys->strengths[1];
-			p.twistingStrength = phys->strengths[2];
-			p.rotationLimit    = phys->rotationLimit;
-			crystal_bond::FailureState st{ phys->plasticRot, phys->plasticRotAcc, crystal_bond::BondMode::Intact };
-			const crystal_bond::BondMode m = crystal_bond::failureStep(*phys, st, p, r);
-			phys->plasticRot    = st.plasticRot;
-			phys->plasticRotAcc = st.plasticRotAcc;
+			p.tensileStrength  = pp->strengths[0];
+			p.bendingStrength  = pp->strengths[1];
+			p.twistingStrength = pp->strengths[2];
+			p.rotationLimit    = pp->rotationLimit;
+			crystal_bond::FailureState st{ pp->plasticRot, pp->plasticRotAcc, crystal_bond::BondMode::Intact };
+			const crystal_bond::BondMode m = crystal_bond::failureStep(*pp, st, p, r);
+			pp->plasticRot    = st.plasticRot;
+			pp->plasticRotAcc = st.plasticRotAcc;
 			if (m != crystal_bond::BondMode::Intact) { // broken: from now on a contact
 				phys->bonded      = false;
 				phys->broken      = true;
-				phys->failureMode = static_cast<int>(m);
+				pp->failureMode   = static_cast<int>(m);
 				phys->normalForce = phys->shearForce = phys->moment = Vector3r::Zero();
 				aniso_bond::bumpBondGeneration();
 				// kept for this step so that the break can be seen (mode, plastic state);
 				// from the next step on a contact, or dropped when apart
 				if (static_cast<ScGeom*>(ig.get())->penetrationDepth <= 0) return true;
+			}
 			}
 		}
 		if (phys->bonded) {
@@ -91,7 +98,8 @@ Real Law2_ScGeom6D_AnisoBondPhys_AnisoBond::elasticEnergy()
 	for (const auto& I : *scene->interactions) {
 		if (const auto* phys = formedBond(I)) {
 			crystal_bond::BondResponse r;
-			respond(scene, *I, *phys, r);
+			if (phys->plastic) respond(scene, *I, *static_cast<const AnisoPlasticBondPhys*>(phys), r);
+			else respond(scene, *I, *phys, r);
 			E += r.energy;
 		}
 	}

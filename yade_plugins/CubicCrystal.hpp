@@ -74,24 +74,10 @@ public:
 		((Real,length0,0,Attr::readonly,"bond length L_b (centre distance at formation) [m]"))
 		((Real,area,0,Attr::readonly,"bond cross-section A_b [m^2]"))
 		((Vector3r,moment,Vector3r::Zero(),Attr::readonly,"bending+twisting moment on body 2 [N m] (body 1 gets the opposite)"))
-		((Vector3r,plasticDisp,Vector3r::Zero(),Attr::readonly,"plastic relative displacement of the bond's ends from crystallographic slip, reference frame [m]; the force is -R K (R^T d - plasticDisp)"))
-		((Real,slipGamma,0,Attr::readonly,"accumulated slip Gamma = sum of |delta gamma| over steps and systems (dimensionless)"))
-		((Real,tauC,0,Attr::readonly,"current critical resolved shear stress [Pa]; 0: the bond does not slip"))
-		((bool,slipping,false,Attr::readonly,"whether the bond slipped in the last step"))
-		((Vector3r,hardeningParams,Vector3r::Zero(),Attr::readonly,"tau0, h0, tauSat [Pa] of the bond (mean of its two materials at formation)"))
-		((int,hardeningLaw,0,Attr::readonly,"0 perfect, 1 linear, 2 voce"))
-		((Vector3r,crystalConstants,Vector3r::Zero(),Attr::readonly,"C11, C12, C44 [Pa] used as local moduli by the slip return mapping"))
 		((bool,broken,false,Attr::readonly,"the bond broke (it is never re-formed; the pair interacts by contact)"))
-		((int,failureMode,0,Attr::readonly,"0 intact, 1 tension (crack), 2 bending (tilt), 3 twisting (twist)"))
-		((Vector3r,plasticRot,Vector3r::Zero(),Attr::readonly,"plastic relative rotation psi_p of the bond, reference frame [rad]; the moments act on psi - psi_p"))
-		((Real,plasticRotAcc,0,Attr::readonly,"accumulated plastic rotation [rad]"))
-		((Vector3r,strengths,Vector3r::Zero(),Attr::readonly,"tensile, bending and twisting strengths of the bond [Pa] (mean of its materials)"))
-		((Real,rotationLimit,0,Attr::readonly,"accumulated plastic rotation at breakage [rad]"))
 		((Real,friction,0,Attr::readonly,"Coulomb coefficient of the contact law (the smaller of the two materials')"))
 		((Vector3r,contactShear,Vector3r::Zero(),Attr::readonly,"tangential force of the contact law on body 2 [N], global frame"))
-		((Real,reformDistance,0,Attr::readonly,"re-forming distance as a fraction of the bond radius (mean of the materials); 0 = never"))
-		((long,reformCount,0,Attr::readonly,"how many times this bond was re-formed"))
-		((Vector3r,plasticDisp0,Vector3r::Zero(),Attr::readonly,"plastic displacement carried over at the last (re-)formation [m]: the slip since then, plasticDisp - plasticDisp0, is what re-forming measures"))
+		((bool,plastic,false,Attr::readonly,"whether this is an :yref:`AnisoPlasticBondPhys` (a bond whose materials slip, break or re-form)"))
 		,
 		createIndex();
 	);
@@ -99,6 +85,37 @@ public:
 	REGISTER_CLASS_INDEX(AnisoBondPhys, NormShearPhys);
 };
 REGISTER_SERIALIZABLE(AnisoBondPhys);
+
+// A bond of materials that slip, break or re-form: the state those modes need. Elastic
+// bonds are plain AnisoBondPhys and carry none of it (the interaction loop reads every
+// bond's object each step, so its size is part of the elastic law's cost).
+class AnisoPlasticBondPhys : public AnisoBondPhys {
+public:
+	virtual ~AnisoPlasticBondPhys() = default;
+	// clang-format off
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR(AnisoPlasticBondPhys,AnisoBondPhys,"An :yref:`AnisoBondPhys` with the state of crystallographic slip (:yref:`AnisoBondSlip`), failure (tension, plastic bending and twisting) and re-forming; created by the Ip2 functor for pairs whose materials have tau0, a strength or reformDistance set.",
+		((Vector3r,plasticDisp,Vector3r::Zero(),Attr::readonly,"plastic relative displacement of the bond's ends from crystallographic slip, reference frame [m]; the force is -R K (R^T d - plasticDisp)"))
+		((Real,slipGamma,0,Attr::readonly,"accumulated slip Gamma = sum of |delta gamma| over steps and systems (dimensionless)"))
+		((Real,tauC,0,Attr::readonly,"current critical resolved shear stress [Pa]; 0: the bond does not slip"))
+		((bool,slipping,false,Attr::readonly,"whether the bond slipped in the last step"))
+		((Vector3r,hardeningParams,Vector3r::Zero(),Attr::readonly,"tau0, h0, tauSat [Pa] of the bond (mean of its two materials at formation)"))
+		((int,hardeningLaw,0,Attr::readonly,"0 perfect, 1 linear, 2 voce"))
+		((Vector3r,crystalConstants,Vector3r::Zero(),Attr::readonly,"C11, C12, C44 [Pa] used as local moduli by the slip return mapping"))
+		((int,failureMode,0,Attr::readonly,"0 intact, 1 tension (crack), 2 bending (tilt), 3 twisting (twist)"))
+		((Vector3r,plasticRot,Vector3r::Zero(),Attr::readonly,"plastic relative rotation psi_p of the bond, reference frame [rad]; the moments act on psi - psi_p"))
+		((Real,plasticRotAcc,0,Attr::readonly,"accumulated plastic rotation [rad]"))
+		((Vector3r,strengths,Vector3r::Zero(),Attr::readonly,"tensile, bending and twisting strengths of the bond [Pa] (mean of its materials)"))
+		((Real,rotationLimit,0,Attr::readonly,"accumulated plastic rotation at breakage [rad]"))
+		((Real,reformDistance,0,Attr::readonly,"re-forming distance as a fraction of the bond radius (mean of the materials); 0 = never"))
+		((long,reformCount,0,Attr::readonly,"how many times this bond was re-formed"))
+		((Vector3r,plasticDisp0,Vector3r::Zero(),Attr::readonly,"plastic displacement carried over at the last (re-)formation [m]: the slip since then, plasticDisp - plasticDisp0, is what re-forming measures"))
+		,
+		createIndex(); plastic = true;
+	);
+	// clang-format on
+	REGISTER_CLASS_INDEX(AnisoPlasticBondPhys, AnisoBondPhys);
+};
+REGISTER_SERIALIZABLE(AnisoPlasticBondPhys);
 
 // The formed bond of an interaction, or nullptr (not real, not ours, or not bonded yet).
 inline const AnisoBondPhys* formedBond(const shared_ptr<Interaction>& I)

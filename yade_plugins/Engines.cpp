@@ -127,7 +127,7 @@ void AnisoBondSlip::action()
 		if (!b) continue;
 		if (const auto* sph = dynamic_cast<const Sphere*>(b->shape.get())) invV[b->id] = 1.0 / (volumeFactor * 4.0 / 3.0 * M_PI * std::pow(sph->radius, 3));
 	}
-	std::vector<std::pair<Interaction*, AnisoBondPhys*>> slipping;
+	std::vector<std::pair<Interaction*, AnisoPlasticBondPhys*>> slipping;
 	for (const auto& I : *scene->interactions) {
 		const AnisoBondPhys* phys = formedBond(I);
 		if (!phys) continue;
@@ -137,7 +137,10 @@ void AnisoBondSlip::action()
 		const Matrix3r D = crystal_bond::bondDipole(phys->normalForce + phys->shearForce, l);
 		sig[a] += 0.5 * invV[a] * D;
 		sig[b] += 0.5 * invV[b] * D;
-		if (phys->tauC > 0) slipping.push_back({ I.get(), const_cast<AnisoBondPhys*>(phys) });
+		if (phys->plastic) {
+			auto* pp = static_cast<AnisoPlasticBondPhys*>(const_cast<AnisoBondPhys*>(phys));
+			if (pp->tauC > 0) slipping.push_back({ I.get(), pp });
+		}
 	}
 	// 2. return mapping of each slipping bond in its reference frame
 	long count = 0;
