@@ -39,6 +39,8 @@ namespace aniso_bond {
 } // namespace aniso_bond
 
 namespace {
+	std::string who(const CubicCrystalMat& m) { return "CubicCrystalMat '" + m.label + "' (id " + std::to_string(m.id) + ")"; }
+
 	crystal_bond::BondMaterial toCore(const CubicCrystalMat& m)
 	{
 		crystal_bond::BondMaterial c;
@@ -48,10 +50,9 @@ namespace {
 		c.aspectS        = m.aspectS;
 		c.bendingFactor  = m.bendingFactor;
 		c.twistingFactor = m.twistingFactor;
-		const std::string who = "CubicCrystalMat '" + m.label + "' (id " + std::to_string(m.id) + ")";
-		crystal_bond::validate(c, who);
+		crystal_bond::validate(c, who(m));
 		if (!(m.density > 0) || !std::isfinite(m.density))
-			throw std::invalid_argument(who + ": density must be finite and > 0 (got " + std::to_string(m.density) + " kg/m^3)");
+			throw std::invalid_argument(who(m) + ": density must be finite and > 0 (got " + std::to_string(m.density) + " kg/m^3)");
 		return c;
 	}
 
@@ -59,17 +60,16 @@ namespace {
 	crystal_bond::Hardening toHardening(const CubicCrystalMat& m)
 	{
 		crystal_bond::Hardening h;
-		const std::string       who = "CubicCrystalMat '" + m.label + "' (id " + std::to_string(m.id) + ")";
-		if (!(m.tau0 >= 0) || !std::isfinite(m.tau0)) throw std::invalid_argument(who + ": tau0 must be finite and >= 0 (0 = no slip)");
+		if (!(m.tau0 >= 0) || !std::isfinite(m.tau0)) throw std::invalid_argument(who(m) + ": tau0 must be finite and >= 0 (0 = no slip)");
 		h.law    = crystal_bond::parseHardeningLaw(m.hardening);
 		h.tau0   = m.tau0;
 		h.h0     = m.h0;
 		h.tauSat = m.tauSat;
-		if (m.tau0 > 0) crystal_bond::validate(h, who);
+		if (m.tau0 > 0) crystal_bond::validate(h, who(m));
 		if (!m.crystalConstants.allFinite() || (m.crystalConstants != Vector3r::Zero() && !(m.crystalConstants.minCoeff() > 0)))
-			throw std::invalid_argument(who + ": crystalConstants must be finite and > 0 (or all zero)");
+			throw std::invalid_argument(who(m) + ": crystalConstants must be finite and > 0 (or all zero)");
 		if (m.crystalConstants != Vector3r::Zero())
-			crystal_bond::validate(crystal_bond::CubicConstants{ m.crystalConstants[0], m.crystalConstants[1], m.crystalConstants[2] }, who + " crystalConstants");
+			crystal_bond::validate(crystal_bond::CubicConstants{ m.crystalConstants[0], m.crystalConstants[1], m.crystalConstants[2] }, who(m) + " crystalConstants");
 		return h;
 	}
 
@@ -80,10 +80,9 @@ namespace {
 		p.bendingStrength  = m.bendingStrength;
 		p.twistingStrength = m.twistingStrength;
 		p.rotationLimit    = m.rotationLimit;
-		const std::string who = "CubicCrystalMat '" + m.label + "' (id " + std::to_string(m.id) + ")";
-		crystal_bond::validate(p, who);
-		crystal_bond::validate(crystal_bond::ContactParams{ 0, 0, m.friction }, who + " friction");
-		crystal_bond::validateReformDistance(m.reformDistance, who);
+		crystal_bond::validate(p, who(m));
+		crystal_bond::validate(crystal_bond::ContactParams{ 0, 0, m.friction }, who(m) + " friction");
+		crystal_bond::validateReformDistance(m.reformDistance, who(m));
 		return p;
 	}
 
@@ -98,6 +97,22 @@ namespace {
 } // namespace
 
 crystal_bond::BondMaterial aniso_bond::coreMaterial(const CubicCrystalMat& m) { return toCore(m); }
+
+void aniso_bond::storeBond(AnisoBondPhys& phys, const crystal_bond::BondState& bs, const Quaternionr& ori1, const Quaternionr& ori2)
+{
+	phys.stiffness = bs.stiffness;
+	phys.armA      = bs.armA;
+	phys.armB      = bs.armB;
+	phys.normal0   = bs.normal0;
+	phys.kBend     = bs.kBend;
+	phys.kTwist    = bs.kTwist;
+	phys.length0   = bs.length0;
+	phys.area      = bs.area;
+	phys.invOriA0  = ori1.normalized().conjugate();
+	phys.invOriB0  = ori2.normalized().conjugate();
+	phys.kn        = bs.normal0.dot(bs.stiffness * bs.normal0); // axial and mean shear, for tools that expect them
+	phys.ks        = 0.5 * (bs.stiffness.trace() - phys.kn);
+}
 
 void CubicCrystalMat::postLoad(CubicCrystalMat&)
 {
@@ -169,18 +184,7 @@ void Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys::formBond(
 		        b1->state->ori,
 		        b2->state->ori,
 		        opt);
-		phys->stiffness = bs.stiffness;
-		phys->armA      = bs.armA;
-		phys->armB      = bs.armB;
-		phys->normal0   = bs.normal0;
-		phys->kBend     = bs.kBend;
-		phys->kTwist    = bs.kTwist;
-		phys->length0   = bs.length0;
-		phys->area      = bs.area;
-		phys->invOriA0  = b1->state->ori.normalized().conjugate();
-		phys->invOriB0  = b2->state->ori.normalized().conjugate();
-		phys->kn        = bs.normal0.dot(bs.stiffness * bs.normal0);
-		phys->ks        = 0.5 * (bs.stiffness.trace() - phys->kn);
+		aniso_bond::storeBond(*phys, bs, b1->state->ori, b2->state->ori);
 		const auto& c1 = static_cast<const CubicCrystalMat&>(*m1);
 		const auto& c2 = static_cast<const CubicCrystalMat&>(*m2);
 		phys->friction    = std::min(c1.friction, c2.friction);

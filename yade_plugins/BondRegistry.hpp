@@ -1,6 +1,7 @@
 // Process-wide bookkeeping shared by the plugin's classes (defined in BondFormation.cpp).
 #pragma once
-#include <crystal_bond/stiffness.hpp>
+#include <crystal_bond/bond.hpp>
+#include <lib/base/Math.hpp>
 
 #include <string>
 #include <vector>
@@ -18,8 +19,11 @@ namespace aniso_bond {
 	void bumpBondGeneration();
 } // namespace aniso_bond
 class CubicCrystalMat;
+class AnisoBondPhys;
 namespace aniso_bond {
 	// the core's material of a CubicCrystalMat, validated (used to form and re-form bonds)
 	crystal_bond::BondMaterial coreMaterial(const CubicCrystalMat& m);
+	// a formed core bond into the phys: reference state, stiffness, orientations at formation
+	void storeBond(AnisoBondPhys& phys, const crystal_bond::BondState& bs, const Quaternionr& ori1, const Quaternionr& ori2);
 } // namespace aniso_bond
 } // namespace yade
