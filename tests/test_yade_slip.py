@@ -1,9 +1,16 @@
 """Crystallographic slip in YADE (issue 8): single-crystal tension along four axes through
 AnisoBondSlip; the plateau stresses must follow Schmid's law."""
+import pytest
+from conftest import run_yade
 
 
-def test_single_crystal_yield_follows_schmid_factors(yade):
-    r = yade("tests/yade/case_slip.py")
+@pytest.fixture(scope="module")
+def slip_runs(tmp_path_factory):
+    return run_yade("tests/yade/case_slip.py", tmp_path_factory.mktemp("slip"))  # one run, ~50 s
+
+
+def test_single_crystal_yield_follows_schmid_factors(slip_runs):
+    r = slip_runs
     p = {}
     for ax in ("001", "011", "111", "123"):
         assert r[f"{ax}_bonds"] == 648, r  # 108-sphere periodic FCC: 12 neighbours each
@@ -29,3 +36,18 @@ def test_single_crystal_yield_follows_schmid_factors(yade):
     assert r["123_swapped_bonds"] == 648
     assert abs(r["123_swapped_elastic_sum"] / r["123_elastic_sum"] - 1) < 5e-12, r
     assert abs(r["123_swapped_plateau"] / r["123_plateau"] - 1) < 1e-4, r
+
+
+def test_hard_anisotropy_zener8_same_schmid_plateaus(slip_runs):
+    # Zener ratio 8 (C11 221, C12 200, C44 84 GPa): elastic anisotropy does not change where
+    # the crystal yields; measured plateaus 0.998 tau0/m along [001] and [111]
+    r = slip_runs
+    for ax in ("001", "111"):
+        k = f"{ax}_zener8"
+        # slipping on the plateau (in a given step some bonds sit just inside the yield
+        # surface because slip lags the force by a step: 331 and 645 of 648 slipped in the
+        # last step); accumulated slip 0.018 and 0.026, flat plateau
+        assert r[f"{k}_bonds"] == 648 and r[f"{k}_slipping_end"] > 0 and r[f"{k}_gamma_max"] > 1e-2, r
+        assert r[f"{k}_plateau_spread"] < 1e-2 and r[f"{k}_lateral"] < 5e-3, r
+        assert abs(r[f"{k}_plateau"] * r[f"{k}_schmid"] / 100e6 - 1) < 1e-2, r
+    assert abs(r["111_zener8_plateau"] / r["001_zener8_plateau"] / 1.5 - 1) < 1e-2, r

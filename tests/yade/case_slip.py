@@ -25,11 +25,14 @@ def axis_to_z(hkl):
     return Quaternion(Vector3(*(v / s)), float(np.arctan2(s, c)))
 
 
-def pull(hkl, reverse=False):
+ZENER8 = (221e9, 200e9, 84e9)  # 2 C44 / (C11 - C12) = 8
+
+
+def pull(hkl, reverse=False, constants=NI600, tag=""):
     O.reset()
     O.periodic = True
     O.cell.setBox(3 * a0, 3 * a0, 3 * a0)
-    mat = O.materials.append(ys.material(*NI600, tau0=TAU0))
+    mat = O.materials.append(ys.material(*constants, tau0=TAU0, crystalConstants=constants))
     ys.fcc_lattice(3, a0, R, mat, orientation=axis_to_z(hkl))
     if reverse:  # the same spheres in the opposite id order: every bond's two particles swap roles
         spheres = [(Vector3(b.state.pos), Quaternion(b.state.ori)) for b in O.bodies][::-1]
@@ -65,7 +68,7 @@ def pull(hkl, reverse=False):
     c = np.array(curve)
     tail = c[int(0.8 * len(c)):]
     m = cubic_max_schmid(hkl)
-    key = "".join(map(str, hkl)) + ("_swapped" if reverse else "")
+    key = "".join(map(str, hkl)) + ("_swapped" if reverse else "") + tag
     out[f"{key}_bonds"] = nb
     out[f"{key}_plateau"] = float(tail[:, 1].mean())
     out[f"{key}_plateau_spread"] = float(np.ptp(tail[:, 1]) / tail[:, 1].mean())
@@ -95,4 +98,6 @@ def cubic_max_schmid(hkl):
 for hkl in ((0, 0, 1), (0, 1, 1), (1, 1, 1), (1, 2, 3)):
     pull(hkl)
 pull((1, 2, 3), reverse=True)
+pull((0, 0, 1), constants=ZENER8, tag="_zener8")  # hard anisotropy: the same Schmid plateau
+pull((1, 1, 1), constants=ZENER8, tag="_zener8")
 write(out)
