@@ -146,7 +146,18 @@ void AnisoBondSlip::action()
 	long count = 0;
 	bool volumetric = false;
 	for (const auto& e : scene->engines) volumetric |= dynamic_cast<const AnisoBondVolumetric*>(e.get()) != nullptr;
-	for (const auto& [I, phys] : slipping) {
+	// Bonds are independent here (each writes only its own phys; the stresses are read only),
+	// so the loop runs in parallel and gives the same numbers for any thread count. An error
+	// cannot leave the parallel region: the first is kept and raised after it.
+	std::string error;
+	long        reformed = 0;
+#ifdef YADE_OPENMP
+#pragma omp parallel for schedule(dynamic, 64) reduction(+ : count, reformed)
+#endif
+	for (long k = 0; k < (long)slipping.size(); ++k) {
+		Interaction* const          I    = slipping[k].first;
+		AnisoPlasticBondPhys* const phys = slipping[k].second;
+		try {
 		const State*     s1 = Body::byId(I->getId1(), scene)->state.get();
 		const State*     s2 = Body::byId(I->getId2(), scene)->state.get();
 		const crystal_bond::Quat R = crystal_bond::midRotation(s1->ori * phys->invOriA0, s2->ori * phys->invOriB0);
@@ -169,7 +180,7 @@ void AnisoBondSlip::action()
 		// 3. re-form a bond that slipped past its re-forming distance (reform.hpp)
 		if (phys->reformDistance > 0 && (phys->plasticDisp - phys->plasticDisp0).norm() > phys->reformDistance * std::sqrt(phys->area / M_PI)) {
 			if (volumetric)
-				throw std::runtime_error("AnisoBondSlip: re-forming bonds (reformDistance > 0) is not supported together with AnisoBondVolumetric yet "
+				throw std::runtime_error("re-forming bonds (reformDistance > 0) is not supported together with AnisoBondVolumetric yet "
 				                         "(the volumetric sites would lose their reference state)");
 			const shared_ptr<Body>& b1 = Body::byId(I->getId1(), scene);
 			const shared_ptr<Body>& b2 = Body::byId(I->getId2(), scene);
@@ -190,10 +201,18 @@ void AnisoBondSlip::action()
 			phys->plasticDisp0 = dp;
 			phys->plasticRot   = pr;
 			++phys->reformCount;
-			++reformedCount;
+			++reformed;
 			aniso_bond::bumpBondGeneration();
 		}
+		} catch (const std::exception& e) {
+#ifdef YADE_OPENMP
+#pragma omp critical(aniso_slip_error)
+#endif
+			if (error.empty()) error = "bond #" + std::to_string(I->getId1()) + "+#" + std::to_string(I->getId2()) + ": " + e.what();
+		}
 	}
+	if (!error.empty()) throw std::runtime_error("AnisoBondSlip: " + error);
+	reformedCount += reformed;
 	slippingCount = count;
 }
 
