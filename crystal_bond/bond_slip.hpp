@@ -63,8 +63,22 @@ inline SlipProjection slipStep(SlipBondState& st, const Vec6& localStress, const
 	return r;
 }
 
-// Voigt matrix of a cubic crystal of orientation Q (defined below)
-inline Mat6 rotatedCubicVoigt(const CubicConstants& c, const Mat3& Q);
+// Voigt matrix of a cubic crystal of orientation Q (crystal -> frame): C'_ijkl =
+// Q_ia Q_jb Q_kc Q_ld C_abcd, through the 6x6 Bond transformation matrix M: C' = M C M^T.
+inline Mat6 rotatedCubicVoigt(const CubicConstants& c, const Mat3& Q)
+{
+	Mat6      M;
+	const int idx[6][2] = { { 0, 0 }, { 1, 1 }, { 2, 2 }, { 1, 2 }, { 0, 2 }, { 0, 1 } };
+	for (int I = 0; I < 6; ++I) {
+		const int i = idx[I][0], j = idx[I][1];
+		for (int J = 0; J < 6; ++J) {
+			const int k = idx[J][0], l = idx[J][1];
+			// stress transformation: sigma'_ij = Q_ik Q_jl sigma_kl (kl and lk both for shears)
+			M(I, J) = (J < 3) ? Q(i, k) * Q(j, k) : Q(i, k) * Q(j, l) + Q(i, l) * Q(j, k);
+		}
+	}
+	return M * voigt(c) * M.transpose();
+}
 
 // The slip step of a bond as both engines run it. sigmaRef: local stress in the bond's
 // reference frame; Qa, Qb: orientations (crystal -> reference frame) of the two grains at
@@ -103,23 +117,6 @@ inline SlipProjection bondSlipStep(SlipBondState& st, const Mat3& sigmaRef, cons
 	set.addFcc(Qb);
 	const Eigen::LLT<Mat6> C(0.5 * (rotatedCubicVoigt(crystal, Qa) + rotatedCubicVoigt(crystal, Qb)));
 	return slipStep(st, stressToVoigt(sigmaRef), C, set, h, l0);
-}
-
-// Voigt matrix of a cubic crystal of orientation Q (crystal -> frame): C'_ijkl =
-// Q_ia Q_jb Q_kc Q_ld C_abcd, through the 6x6 Bond transformation matrix M: C' = M C M^T.
-inline Mat6 rotatedCubicVoigt(const CubicConstants& c, const Mat3& Q)
-{
-	Mat6      M;
-	const int idx[6][2] = { { 0, 0 }, { 1, 1 }, { 2, 2 }, { 1, 2 }, { 0, 2 }, { 0, 1 } };
-	for (int I = 0; I < 6; ++I) {
-		const int i = idx[I][0], j = idx[I][1];
-		for (int J = 0; J < 6; ++J) {
-			const int k = idx[J][0], l = idx[J][1];
-			// stress transformation: sigma'_ij = Q_ik Q_jl sigma_kl (kl and lk both for shears)
-			M(I, J) = (J < 3) ? Q(i, k) * Q(j, k) : Q(i, k) * Q(j, l) + Q(i, l) * Q(j, k);
-		}
-	}
-	return M * voigt(c) * M.transpose();
 }
 
 } // namespace crystal_bond

@@ -1,4 +1,4 @@
-// The elastic bond law (YADE adapter; the physics is crystal_bond::evaluate).
+// The bond law (YADE adapter; the physics is crystal_bond::evaluate, failureStep, contactStep).
 #include "BondRegistry.hpp"
 #include "CubicCrystal.hpp"
 
@@ -9,32 +9,16 @@ namespace yade {
 
 YADE_PLUGIN((Law2_ScGeom6D_AnisoBondPhys_AnisoBond));
 
-namespace {
-	// The core's response of one formed bond, from the current state of its two bodies
-	// (body 2 shifted by the periodic cell when the bond crosses it).
-	// Phys is AnisoBondPhys (elastic: no plastic members, the core's zero path) or
-	// AnisoPlasticBondPhys (the core subtracts its plasticDisp and plasticRot).
-	template <class Phys>
-	void respond(Scene* scene, const Interaction& I, const Phys& phys, crystal_bond::BondResponse& r)
-	{
-		const State* s1 = Body::byId(I.getId1(), scene)->state.get();
-		const State* s2 = Body::byId(I.getId2(), scene)->state.get();
-		Vector3r     x2 = s2->pos;
-		if (scene->isPeriodic) x2 += scene->cell->intrShiftPos(I.cellDist);
-		crystal_bond::evaluate(phys, s1->pos, x2, s1->ori * phys.invOriA0, s2->ori * phys.invOriB0, r);
-	}
-} // namespace
-
 bool Law2_ScGeom6D_AnisoBondPhys_AnisoBond::go(shared_ptr<IGeom>& ig, shared_ptr<IPhys>& ip, Interaction* I)
 {
 	auto*            phys = static_cast<AnisoBondPhys*>(ip.get());
 	const Body::id_t id1 = I->getId1(), id2 = I->getId2();
 	if (phys->bonded) {
 		crystal_bond::BondResponse r;
-		if (!phys->plastic) respond(scene, *I, *phys, r);
+		if (!phys->plastic) bondResponse(scene, *I, *phys, r);
 		else {
 			auto* pp = static_cast<AnisoPlasticBondPhys*>(phys);
-			respond(scene, *I, *pp, r);
+			bondResponse(scene, *I, *pp, r);
 			if (pp->strengths != Vector3r::Zero()) {
 			crystal_bond::FailureParams p;
 			p.tensileStrength  = pp->strengths[0];
@@ -98,8 +82,8 @@ Real Law2_ScGeom6D_AnisoBondPhys_AnisoBond::elasticEnergy()
 	for (const auto& I : *scene->interactions) {
 		if (const auto* phys = formedBond(I)) {
 			crystal_bond::BondResponse r;
-			if (phys->plastic) respond(scene, *I, *static_cast<const AnisoPlasticBondPhys*>(phys), r);
-			else respond(scene, *I, *phys, r);
+			if (phys->plastic) bondResponse(scene, *I, *static_cast<const AnisoPlasticBondPhys*>(phys), r);
+			else bondResponse(scene, *I, *phys, r);
 			E += r.energy;
 		}
 	}

@@ -17,6 +17,7 @@
 #include <crystal_bond/volumetric.hpp>
 
 #include <core/GlobalEngine.hpp>
+#include <core/Scene.hpp>
 #include <core/Material.hpp>
 #include <core/Dispatching.hpp>
 #include <pkg/common/NormShearPhys.hpp>
@@ -123,6 +124,20 @@ inline const AnisoBondPhys* formedBond(const shared_ptr<Interaction>& I)
 	if (!I->isReal()) return nullptr;
 	const auto* phys = dynamic_cast<const AnisoBondPhys*>(I->phys.get());
 	return (phys && phys->bonded) ? phys : nullptr;
+}
+
+// The core's response of one formed bond from the current state of its two bodies (body 2
+// shifted by the periodic cell when the bond crosses it). Phys is AnisoBondPhys (elastic: no
+// plastic members, the core's zero path) or AnisoPlasticBondPhys (the core subtracts its
+// plasticDisp and plasticRot). Used by the law and by re-forming.
+template <class Phys>
+void bondResponse(Scene* scene, const Interaction& I, const Phys& phys, crystal_bond::BondResponse& r)
+{
+	const State* s1 = Body::byId(I.getId1(), scene)->state.get();
+	const State* s2 = Body::byId(I.getId2(), scene)->state.get();
+	Vector3r     x2 = s2->pos;
+	if (scene->isPeriodic) x2 += scene->cell->intrShiftPos(I.cellDist);
+	crystal_bond::evaluate(phys, s1->pos, x2, s1->ori * phys.invOriA0, s2->ori * phys.invOriB0, r);
 }
 
 class Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys : public IPhysFunctor {

@@ -187,7 +187,7 @@ void AnisoBondSlip::action()
 			Vector3r                x2 = s2->pos;
 			if (scene->isPeriodic) x2 += scene->cell->intrShiftPos(I->cellDist);
 			crystal_bond::BondResponse resp;
-			crystal_bond::evaluate(*phys, s1->pos, x2, s1->ori * phys->invOriA0, s2->ori * phys->invOriB0, resp);
+			bondResponse(scene, *I, *phys, resp);
 			const Real r1 = static_cast<const Sphere*>(b1->shape.get())->radius, r2 = static_cast<const Sphere*>(b2->shape.get())->radius;
 			crystal_bond::BondGeometryOptions opt;
 			opt.radiusFactor = std::sqrt(phys->area / M_PI) * (r1 + r2) / (2 * r1 * r2); // the bond's own

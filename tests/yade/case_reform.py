@@ -24,7 +24,7 @@ v = 2.5e3 / i.phys.ks / (2500 * O.dt)
 b.state.vel = Vector3(v, 0, 0)
 from crystal_dem import reference
 systems = [(np.array(n, float) / np.linalg.norm(n), np.array(d, float) / np.linalg.norm(d))
-           for n, d in reference.load()["slip"]["fcc"]["systems"]]
+           for n, d in reference.slip_systems()]
 V = 4.0 / 3.0 * np.pi * R ** 3  # volumeFactor 1
 
 

@@ -84,11 +84,11 @@ def pull(hkl, reverse=False, constants=NI600, tag=""):
 
 
 def cubic_max_schmid(hkl):
-    import tomllib
+    """largest Schmid factor of the 12 systems of the reference data (computed, not read)"""
+    from crystal_dem import reference
     a = np.array(hkl, float) / np.linalg.norm(hkl)
     best = 0
-    from crystal_dem import reference
-    for n, d in reference.load()["slip"]["fcc"]["systems"]:
+    for n, d in reference.slip_systems():
         n = np.array(n, float) / np.linalg.norm(n)
         d = np.array(d, float) / np.linalg.norm(d)
         best = max(best, abs((a @ n) * (a @ d)))
