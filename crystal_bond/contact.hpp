@@ -31,6 +31,25 @@ inline void validate(const ContactParams& p, const std::string& who = "contact")
 		throw std::invalid_argument(who + ": contact stiffnesses and friction coefficient must be finite and >= 0");
 }
 
+// --- Contact parameters of a pair (added for the LIGGGHTS adapter, issue 8; the rule YADE's
+// Ip2 functor and storeBond apply, so both engines use the same numbers) ---
+// An unbonded pair: k_n = (A/L) C11*, k_s = (A/L) C44* (means of the two materials), A the
+// section pi R_c^2 of a bond between them (R_c = radiusFactor * harmonic mean of the radii),
+// L = r_a + r_b; mu the smaller friction coefficient.
+inline ContactParams pairContactParams(double C11a, double C44a, double C11b, double C44b, double ra, double rb, double radiusFactor, double mu)
+{
+	const double Rc = radiusFactor * 2 * ra * rb / (ra + rb), A = M_PI * Rc * Rc, L = ra + rb;
+	return ContactParams{ A / L * 0.5 * (C11a + C11b), A / L * 0.5 * (C44a + C44b), mu };
+}
+// A broken bond, while its faces stay in contact: the axial stiffness n0.K.n0 of the bond and
+// its mean shear stiffness (tr K - k_n)/2, so a crack that closes is as stiff as the bond was.
+template <class Bond>
+inline ContactParams brokenBondContactParams(const Bond& b, double mu)
+{
+	const double kn = b.normal0.dot(b.stiffness * b.normal0);
+	return ContactParams{ kn, 0.5 * (b.stiffness.trace() - kn), mu };
+}
+
 struct ContactResponse {
 	Vec3   force   = Vec3::Zero(); // on b (a gets -force)
 	Vec3   torqueA = Vec3::Zero(), torqueB = Vec3::Zero();

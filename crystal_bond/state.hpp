@@ -17,12 +17,17 @@
 // bond packed by another layout with a clear error (e.g. from an old restart file).
 // Columns: name, number of doubles, Fixed (set at formation) / Evolving, group (Force: what
 // every bond needs; Slip: what only a slipping scene stores, d_p included: zero without
-// slip), doc. The Force fields come first (checked), so an engine may store only them in a
-// scene without slip (history::kForceDoubles; LIGGGHTS: 33 instead of 52 history values).
+// slip; Failure: breakage, plastic bending/twisting, the contact spring of a broken or
+// unbonded pair and re-forming, stored only by a scene that has strengths, re-forming or
+// contacts), doc. The groups are contiguous blocks in the order Force, Slip, Failure
+// (checked), so an engine may store any leading subset or, with the *At functions below,
+// each block where it likes (LIGGGHTS: Force, then Slip if some material slips, then
+// Failure if needed: 33, 52, 50 or 69 history values).
 #pragma once
 
 #include "bond.hpp"
 #include "bond_slip.hpp"
+#include "failure.hpp"
 
 #include <type_traits>
 
@@ -50,14 +55,24 @@
 	X(crystalConstants, 3, Fixed,    Slip,  "C11, C12, C44 [Pa]: local moduli of the slip return mapping") \
 	X(grainA,           4, Fixed,    Slip,  "crystal orientation (crystal -> global) of grain a at formation, w x y z") \
 	X(grainB,           4, Fixed,    Slip,  "crystal orientation of grain b at formation, w x y z") \
-	X(slipGamma,        1, Evolving, Slip,  "accumulated slip Gamma = sum |delta gamma| (dimensionless)")
+	X(slipGamma,        1, Evolving, Slip,  "accumulated slip Gamma = sum |delta gamma| (dimensionless)") \
+	X(strengths,        3, Fixed,    Failure, "tensile, bending, twisting strength [Pa] (mean of the two materials; 0: mode off)") \
+	X(rotationLimit,    1, Fixed,    Failure, "accumulated plastic rotation at breakage [rad]; 0: never") \
+	X(plasticRot,       3, Evolving, Failure, "plastic relative rotation psi_p, bond reference frame [rad]") \
+	X(plasticRotAcc,    1, Evolving, Failure, "accumulated plastic rotation sum |delta psi_p| [rad]") \
+	X(failureMode,      1, Evolving, Failure, "0 intact, 1 tension, 2 bending, 3 twisting (crystal_bond::BondMode)") \
+	X(contactShear,     3, Evolving, Failure, "tangential force of the contact law on b (global frame) [N]: broken or unbonded pairs") \
+	X(reformDistance,   1, Fixed,    Failure, "re-forming distance, a fraction of the bond radius; 0: never") \
+	X(plasticDisp0,     3, Evolving, Failure, "d_p carried over at the last (re-)formation [m]") \
+	X(reformCount,      1, Evolving, Failure, "how many times the bond was re-formed")
 // clang-format on
 
 namespace crystal_bond {
 
 // 1: the 30-double layout before issue 8 (no slot; restart files of that layout have 32
-// history values per pair in LIGGGHTS). 2: this table.
-constexpr double kLayoutVersion = 2;
+// history values per pair in LIGGGHTS). 2: Force + Slip (50 doubles). 3: this table (+ the
+// Failure block, 67 doubles).
+constexpr double kLayoutVersion = 3;
 
 // A BondState plus everything else of the table (member names = field names).
 struct BondRecord : BondState {
@@ -73,8 +88,26 @@ struct BondRecord : BondState {
 	Quat   rotB             = Quat::Identity();
 	Vec3   plasticDisp      = Vec3::Zero(); // evaluate() subtracts it (plasticDisplacement())
 	double slipGamma        = 0;
+	Vec3   strengths        = Vec3::Zero(); // tensile, bending, twisting [Pa]
+	double rotationLimit    = 0;
+	Vec3   plasticRot       = Vec3::Zero(); // evaluate() subtracts it (plasticRotation())
+	double plasticRotAcc    = 0;
+	double failureMode      = 0;
+	Vec3   contactShear     = Vec3::Zero();
+	double reformDistance   = 0;
+	Vec3   plasticDisp0     = Vec3::Zero();
+	double reformCount      = 0;
 
 	bool slips() const { return tau0 > 0; }
+	FailureParams failureParams() const
+	{
+		FailureParams p;
+		p.tensileStrength  = strengths[0];
+		p.bendingStrength  = strengths[1];
+		p.twistingStrength = strengths[2];
+		p.rotationLimit    = rotationLimit;
+		return p;
+	}
 	Hardening hardening() const
 	{
 		Hardening h;
@@ -89,7 +122,7 @@ struct BondRecord : BondState {
 namespace history {
 
 enum Lifetime { Fixed, Evolving };
-enum Group { Force, Slip };
+enum Group { Force, Slip, Failure };
 
 namespace offset {
 	enum : int {
@@ -100,8 +133,13 @@ namespace offset {
 	};
 }
 constexpr int kDoubles = offset::end_;
-// the Force fields form the leading block [0, kForceDoubles)
+// the Force fields form the leading block [0, kForceDoubles), then Slip, then Failure
 constexpr int kForceDoubles = offset::plasticDisp;
+constexpr int kSlipDoubles    = offset::strengths - offset::plasticDisp;
+constexpr int kFailureDoubles = offset::end_ - offset::strengths;
+// first offset and size of each group's block
+constexpr int groupBegin(Group g) { return g == Force ? 0 : g == Slip ? offset::plasticDisp : offset::strengths; }
+constexpr int groupSize(Group g) { return g == Force ? kForceDoubles : g == Slip ? kSlipDoubles : kFailureDoubles; }
 
 struct Field {
 	const char* name;
@@ -127,17 +165,16 @@ inline const std::array<Field, kFields>& fields()
 namespace detail {
 	constexpr bool forceBlockLeads()
 	{
-		bool slipSeen = false, ok = true;
+		bool ok = true;
 #define CRYSTAL_BOND_X(name, n, life, group, doc) \
-	if (group == Slip) slipSeen = true;          \
-	else if (slipSeen) ok = false;               \
-	if (group == Force && offset::name >= kForceDoubles) ok = false;
+	if (offset::name < groupBegin(group) || offset::name + (n) > groupBegin(group) + groupSize(group)) ok = false;
 		CRYSTAL_BOND_STATE_FIELDS(CRYSTAL_BOND_X)
 #undef CRYSTAL_BOND_X
 		return ok;
 	}
 } // namespace detail
-static_assert(detail::forceBlockLeads(), "state table: the Force fields must come first, plasticDisp first of the Slip fields");
+static_assert(detail::forceBlockLeads(), "state table: the groups must be contiguous blocks in the order Force, Slip, Failure "
+                                         "(plasticDisp first of Slip, strengths first of Failure)");
 
 // name of value k of the array: the field name, with the component index when n > 1
 inline std::string valueName(int k)
@@ -210,6 +247,26 @@ inline void unpackGroup(const double* h, BondRecord& r)
 #undef CRYSTAL_BOND_X
 }
 
+// the fields of group G to/from its block stored at hb (hb[0] = the group's first value),
+// wherever the engine keeps that block
+template <Group G>
+inline void unpackGroupAt(const double* hb, BondRecord& r)
+{
+#define CRYSTAL_BOND_X(name, n, life, group, doc) \
+	if constexpr (group == G) detail::get(hb + (offset::name - groupBegin(G)), r.name);
+	CRYSTAL_BOND_STATE_FIELDS(CRYSTAL_BOND_X)
+#undef CRYSTAL_BOND_X
+}
+
+template <Group G>
+inline void packGroupAt(const BondRecord& r, double* hb)
+{
+#define CRYSTAL_BOND_X(name, n, life, group, doc) \
+	if constexpr (group == G) detail::put(r.name, hb + (offset::name - groupBegin(G)));
+	CRYSTAL_BOND_STATE_FIELDS(CRYSTAL_BOND_X)
+#undef CRYSTAL_BOND_X
+}
+
 template <Group G>
 inline void packGroup(const BondRecord& r, double* h)
 {
@@ -241,6 +298,54 @@ inline void setSlipParameters(BondRecord& r, const Hardening& hA, const Hardenin
 	r.h0               = 0.5 * (hA.h0 + hB.h0);
 	r.tauSat           = 0.5 * (hA.tauSat + hB.tauSat);
 	r.crystalConstants = 0.5 * (Vec3(cA.C11, cA.C12, cA.C44) + Vec3(cB.C11, cB.C12, cB.C44));
+}
+
+// Failure and re-forming parameters of a bond from its two materials, as YADE's bond
+// formation sets them (yade_plugins/BondFormation.cpp): the means of the two materials'
+// strengths, rotation limits and re-forming distances; the failure state starts intact.
+inline void setFailureParameters(BondRecord& r, const FailureParams& a, const FailureParams& b, double reformA, double reformB)
+{
+	r.strengths      = 0.5 * Vec3(a.tensileStrength + b.tensileStrength, a.bendingStrength + b.bendingStrength, a.twistingStrength + b.twistingStrength);
+	r.rotationLimit  = 0.5 * (a.rotationLimit + b.rotationLimit);
+	r.reformDistance = 0.5 * (reformA + reformB);
+	r.plasticRot.setZero();
+	r.plasticRotAcc = r.failureMode = r.reformCount = 0;
+	r.contactShear.setZero();
+	r.plasticDisp0.setZero();
+}
+
+// The failure step of a bond record (failure.hpp's failureStep on the record's plastic
+// rotation and mode) after its Full elastic response resp; returns the mode.
+inline BondMode failureStep(BondRecord& r, BondResponse& resp)
+{
+	FailureState   st{ r.plasticRot, r.plasticRotAcc, static_cast<BondMode>(static_cast<int>(r.failureMode)) };
+	const BondMode m = failureStep(r, st, r.failureParams(), resp);
+	r.plasticRot     = st.plasticRot;
+	r.plasticRotAcc  = st.plasticRotAcc;
+	r.failureMode    = static_cast<int>(m);
+	return m;
+}
+
+// Re-forming (reform.hpp): the bond has slipped farther than reformDistance bond radii since
+// its last (re-)formation.
+inline bool needsReform(const BondRecord& r)
+{
+	return r.reformDistance > 0 && (r.plasticDisp - r.plasticDisp0).norm() > r.reformDistance * std::sqrt(r.area / M_PI);
+}
+
+// Replace the bond by nb, formed at the current geometry with the particles' current crystal
+// orientations Qa, Qb, carrying the old bond's force and moment on b (carryOver); the slip and
+// failure parameters, the accumulated slip and plastic rotation (hardening) are inherited,
+// the rotations since formation restart at the identity. YADE's AnisoBondSlip does the same.
+inline void reform(BondRecord& r, const BondState& nb, const Quat& Qa, const Quat& Qb, const Vec3& forceOnB, const Vec3& momentOnB)
+{
+	static_cast<BondState&>(r) = nb;
+	r.grainA                   = Qa;
+	r.grainB                   = Qb;
+	r.rotA = r.rotB = Quat::Identity();
+	carryOver(nb, forceOnB, momentOnB, r.plasticDisp, r.plasticRot);
+	r.plasticDisp0 = r.plasticDisp;
+	r.reformCount += 1;
 }
 
 // One slip step of a bond whose particles' Love-Weber stresses (global frame) have the mean

@@ -60,6 +60,8 @@ COHESION_MODEL(COHESION_ANISO_BOND,aniso_bond,20)
 #define COHESION_MODEL_ANISO_BOND_H_
 
 #include <crystal_bond/bond.hpp>
+#include <crystal_bond/contact.hpp>
+#include <crystal_bond/failure.hpp>
 #include <crystal_bond/history.hpp>
 #include <crystal_bond/state.hpp>
 
@@ -93,22 +95,34 @@ class CohesionModel<COHESION_ANISO_BOND> : public CohesionModelBase {
 	// (crystal_bond/state.hpp), whose names are generated from the table
 	// (all of it when some material slips; else only its leading Force block, history::
 	// kForceDoubles: 33 values per bond instead of 52)
+	// (all of it when some material slips; else only its leading Force block, history::
+	// kForceDoubles: 33 values per bond instead of 52), then the Failure block when some
+	// material has a strength or re-forms (+17 values)
 	enum { kFlag = 0, kStep = 1, kCore = 2, kSize = 2 + crystal_bond::history::kDoubles,
 	       kElasticSize = 2 + crystal_bond::history::kForceDoubles };
+	// kFlag values: what the pair is. Bonds form only from kUnbonded (never across a crack)
+	static constexpr double kUnbonded = 0, kBonded = 1,
+	                        kBroken = 2,      // broke; faces touching since: contact with the bond's stiffness
+	                        kBrokenOpen = 3;  // broke and opened since: contact with the materials' stiffness
 
 public:
 	CohesionModel(LAMMPS* lmp, IContactHistorySetup* hsetup, class ContactModelBase* cmb)
 	    : CohesionModelBase(lmp, hsetup, cmb)
 	{
-		static std::vector<std::string> names;
-		if (names.empty()) {
-			names = { "abond_flag", "abond_step" };
-			for (int k = 0; k < crystal_bond::history::kDoubles; ++k) names.push_back("abond_" + crystal_bond::history::valueName(k));
-		}
-		// slip layout when fix crystal/material (defined before the pair style) has tau0 > 0
+		// slip layout when fix crystal/material (defined before the pair style) has tau0 > 0;
+		// failure layout when it has a strength or a re-forming distance
 		FixCrystalMaterial* mat = static_cast<FixCrystalMaterial*>(modify->find_fix_style("crystal/material", 0));
-		slipLayout_ = mat && mat->anySlip() && !cmb->is_wall();
-		const int n = slipLayout_ ? kSize : kElasticSize;
+		slipLayout_    = mat && mat->anySlip() && !cmb->is_wall();
+		failureLayout_ = mat && mat->anyFailure() && !cmb->is_wall();
+		// stored groups: Force, [Slip], [Failure]; the names are the table's
+		std::vector<std::string> names = { "abond_flag", "abond_step" };
+		namespace cbh = crystal_bond::history;
+		for (const cbh::Group gr : { cbh::Force, cbh::Slip, cbh::Failure }) {
+			if ((gr == cbh::Slip && !slipLayout_) || (gr == cbh::Failure && !failureLayout_)) continue;
+			if (gr == cbh::Failure) failAt_ = static_cast<int>(names.size());
+			for (int k = cbh::groupBegin(gr); k < cbh::groupBegin(gr) + cbh::groupSize(gr); ++k) names.push_back("abond_" + cbh::valueName(k));
+		}
+		const int n = static_cast<int>(names.size());
 		for (int k = 0; k < n; ++k) {
 			const int off = hsetup->add_history_value(names[k].c_str(), "0"); // symmetric: a/b are chosen by tag
 			if (k == 0) histOffset_ = off;
@@ -159,6 +173,7 @@ public:
 		if (isWall_) return;
 		ensureHistoryPages(false);
 		FixCrystalMaterial* mat = static_cast<FixCrystalMaterial*>(modify->find_fix_style("crystal/material", 0));
+		failureActive_ = failureLayout_;
 		slipActive_ = mat && mat->anySlip();
 		if (!slipActive_) return;
 		fixStress_ = static_cast<FixPropertyAtom*>(modify->find_fix_property("anisoBondStress", "property/atom", "vector", 6, 0, "aniso_bond", false));
@@ -204,6 +219,9 @@ public:
 		if (fixMat_->anySlip() && (!fixStress_ || !slipLayout_))
 			error->all(FLERR, "cohesion model aniso_bond: fix crystal/material has a type with tau0 > 0 (slip) but was defined after the "
 			                  "pair_style line: define it before pair_style (the model then keeps the per-atom stresses slip needs)");
+		if (fixMat_->anyFailure() && !failureLayout_)
+			error->all(FLERR, "cohesion model aniso_bond: fix crystal/material has a strength or reformDistance (failure) but was "
+			                  "defined after the pair_style line: define it before pair_style (the model then keeps the failure state)");
 		if (fixStress_) {
 			fixStress_ = static_cast<FixPropertyAtom*>(modify->find_fix_property("anisoBondStress", "property/atom", "vector", 6, 0, caller));
 			slipActive_ = true;
@@ -213,6 +231,9 @@ public:
 	void beginPass(SurfacesIntersectData& sidata, ForceData&, ForceData&)
 	{
 		nFormedLocal_ = 0;
+		nIntactLocal_ = nBrokenSeenLocal_ = 0;
+		timePass_     = sidata.shearupdate != 0;
+		if (update->setupflag) nBreaksRunLocal_ = nReformedRunLocal_ = 0;
 		// rotation increment exp(omega dt) of every owned and ghost atom, once per step (the
 		// bonds of an atom all apply the same one); only on passes that advance rotations
 		incStep_ = -1;
@@ -310,23 +331,26 @@ public:
 				for (int c = 0; c < 6; ++c) s[x.atom][c] += x.s[c];
 			contrib_.clear();
 		}
+		if (failureActive_ && timePass_ && update->ntimestep == update->laststep) reportCounts();
 		if (!boundPass_) return;
 		boundPass_ = false;
 		// bonds formed in this pass and bonds that exist (each counted once, on the processor
-		// that owns its lower-tag atom)
-		bigint mine[2] = { nFormedLocal_, nBondsLocal_ }, all[2] = { 0, 0 };
-		MPI_Allreduce(mine, all, 2, MPI_LMP_BIGINT, MPI_SUM, world);
+		// that owns its lower-tag atom), and bonds that broke since the last bound pass
+		bigint mine[3] = { nFormedLocal_, nBondsLocal_, nBreaksSinceBound_ }, all[3] = { 0, 0, 0 };
+		MPI_Allreduce(mine, all, 3, MPI_LMP_BIGINT, MPI_SUM, world);
+		nBreaksSinceBound_ = 0;
+		nBondsKnown_ -= all[2]; // broken bonds are no longer bonds
 		// critical time step: per-atom rows were summed over the bonds of each local atom
 		// (with newton off every processor sees all bonds of its own atoms)
 		double w2 = 0, w2all = 0;
 		for (double r : rows_) w2 = std::max(w2, r);
 		MPI_Allreduce(&w2, &w2all, 1, MPI_DOUBLE, MPI_MAX, world);
 		criticalDt_ = crystal_bond::criticalTimeStepFromBound(w2all);
-		// bonds do not break: fewer than before means a bonded pair left the neighbour list
+		// fewer bonds than before, less those that broke, means a bonded pair left the neighbour list
 		// (and its history with it), e.g. after 'set diameter' shrank a particle
-		if (all[1] < nBondsKnown_) {
+		if (all[1] < nBondsKnown_) { // (bonds that broke are no longer counted)
 			char msg[600];
-			snprintf(msg, sizeof(msg), "cohesion model aniso_bond: %lld of the %lld bonds are no longer seen at step %lld (bonds do not "
+			snprintf(msg, sizeof(msg), "cohesion model aniso_bond: %lld of the %lld bonds are no longer seen at step %lld (and did not "
 			         "break): a bonded pair left the neighbour list, which keeps pairs within contact_distance_factor * (ri + rj) + skin; "
 			         "e.g. a radius was reduced with 'set diameter', or atoms were deleted",
 			         (long long)(nBondsKnown_ - all[1]), (long long)nBondsKnown_, (long long)update->ntimestep);
@@ -365,6 +389,11 @@ private:
 	bool                isWall_     = false;
 	double              bondStep_ = 0, bondDistance_ = 1.001, contactDistance_ = 1.2, radiusFactor_ = 1.0, volumeFactor_ = 1.0;
 	bool                slipActive_ = false;     // some type has tau0 > 0
+	bool                failureLayout_ = false;  // the history holds the Failure block (at failAt_)
+	bool                failureActive_ = false;  // breakage, plastic moments and contacts are computed
+	int                 failAt_        = 0;      // history index of the Failure block
+	bool                timePass_      = false;  // this pass is a time step (shearupdate): state may change
+	bigint              nIntactLocal_ = 0, nBrokenSeenLocal_ = 0, nBreaksRunLocal_ = 0, nReformedRunLocal_ = 0, nBreaksSinceBound_ = 0;
 	bool                slipLayout_ = false;     // the history holds the whole state table
 	bool                slipPass_   = false;     // this pass applies slip and accumulates stresses
 	FixPropertyAtom*    fixStress_  = nullptr;   // per-atom Love-Weber stress of the last step
@@ -462,7 +491,120 @@ private:
 		error->one(FLERR, msg);
 	}
 
-	// returns true when the pair is bonded (and its force/torque were added)
+	// counts of the pass that ends a run (failure scenes), printed: intact bonds, broken pairs
+	// still in the neighbour lists, breaks and re-formings during the run (collective)
+	void reportCounts()
+	{
+		bigint mine[4] = { nIntactLocal_, nBrokenSeenLocal_, nBreaksRunLocal_, nReformedRunLocal_ }, all[4] = { 0, 0, 0, 0 };
+		MPI_Allreduce(mine, all, 4, MPI_LMP_BIGINT, MPI_SUM, world);
+		if (comm->me != 0) return;
+		char msg[400];
+		snprintf(msg, sizeof(msg), "aniso_bond: step %lld: %lld intact bonds, %lld broken pairs in the neighbour lists; "
+		         "%lld bonds broke and %lld re-formed during this run\n", (long long)update->ntimestep, (long long)all[0],
+		         (long long)all[1], (long long)all[2], (long long)all[3]);
+		if (screen) fputs(msg, screen);
+		if (logfile) fputs(msg, logfile);
+	}
+
+	// add a pair force (on b) and the torques on a and b to i and j
+	static void apply(bool iIsA, const crystal_bond::Vec3& fB, const crystal_bond::Vec3& tA, const crystal_bond::Vec3& tB, ForceData& i_forces,
+	                  ForceData& j_forces)
+	{
+		const crystal_bond::Vec3 fA = -fB;
+		const crystal_bond::Vec3 fI = iIsA ? fA : fB, fJ = iIsA ? fB : fA;
+		const crystal_bond::Vec3 tI = iIsA ? tA : tB, tJ = iIsA ? tB : tA;
+		for (int k = 0; k < 3; ++k) {
+			i_forces.delta_F[k] += fI[k];
+			i_forces.delta_torque[k] += tI[k];
+			j_forces.delta_F[k] += fJ[k];
+			j_forces.delta_torque[k] += tJ[k];
+		}
+	}
+
+	// Contact of a broken or unbonded pair (crystal_bond::contactStep): compression only,
+	// Coulomb friction, the tangential spring in the Failure block. Stiffness from the broken
+	// bond's K while its faces stayed in contact since the break (flag kBroken), else from
+	// the materials (YADE's rule: its broken interaction is dropped once apart and a new
+	// contact gets the materials' stiffness). A setup or compute-only pass (shearupdate 0)
+	// evaluates the stored spring without an increment and changes nothing. Returns whether
+	// a force update is to be recorded (pairs that keep a history are listed by
+	// compute pair/gran/local, with a zero force when apart).
+	// justBroke: the bond broke in this pass (kept as kBroken for this step even when apart,
+	// as YADE keeps the broken interaction for the step of the break)
+	__attribute__((noinline)) bool contactForce(SurfacesCloseData& sd, double* h, int a, int b, bool iIsA, ForceData& i_forces, ForceData& j_forces,
+	                                            bool justBroke = false)
+	{
+		using namespace crystal_bond;
+		double* const hf   = h + failAt_;
+		const double  flag = h[kFlag];
+		const int*    type = atom->type;
+		const double  mu   = std::min(fixMat_->friction(type[a]), fixMat_->friction(type[b]));
+		ContactParams cp;
+		if (flag == kBroken) {
+			BondRecord& bs = scratch_;
+			history::unpackGroup<history::Force, history::Fixed>(h + kCore, bs);
+			cp = brokenBondContactParams(bs, mu);
+		} else {
+			const BondMaterial &ma = fixMat_->material(type[a]), &mb = fixMat_->material(type[b]);
+			cp = pairContactParams(ma.C.C11, ma.C.C44, mb.C.C11, mb.C.C44, atom->radius[a], atom->radius[b], radiusFactor_, mu);
+		}
+		double** x = atom->x;
+		double** v = atom->v;
+		double** w = atom->omega;
+		const int    o = offsetOf(history::offset::contactShear);
+		Vec3         shear(hf[o], hf[o + 1], hf[o + 2]);
+		const ContactResponse c = contactStep(shear, cp, vec(x[a]), vec(x[b]), atom->radius[a], atom->radius[b], vec(v[a]), vec(v[b]), vec(w[a]), vec(w[b]),
+		                                      timePass_ ? update->dt : 0.0);
+		if (timePass_) {
+			hf[o] = shear[0]; hf[o + 1] = shear[1]; hf[o + 2] = shear[2];
+			if (flag == kBroken && !c.touching && !justBroke) h[kFlag] = kBrokenOpen;
+		}
+		if (flag == kUnbonded && !c.touching) { // an unbonded pair apart keeps no history
+			if (sd.contact_flags) *sd.contact_flags &= ~CONTACT_COHESION_MODEL;
+			return false;
+		}
+		if (sd.contact_flags) *sd.contact_flags |= CONTACT_COHESION_MODEL;
+		if (flag != kUnbonded && a < atom->nlocal) ++nBrokenSeenLocal_;
+		if (c.touching) apply(iIsA, c.force, c.torqueA, c.torqueB, i_forces, j_forces);
+		return true;
+	}
+
+	// offset of a Failure field in the stored Failure block
+	static constexpr int offsetOf(int tableOffset) { return tableOffset - crystal_bond::history::groupBegin(crystal_bond::history::Failure); }
+
+	// Re-forming (crystal_bond::reform, YADE's AnisoBondSlip sequence): after the slip step of
+	// step n (applied in this pass, n+1, before the rotations advance), a bond that slipped
+	// past its re-forming distance is formed anew at the geometry of step n: x(n) = x(n+1) -
+	// dt v(n+1/2) (velocity Verlet: the velocity that moved the positions), rotations and
+	// crystal orientations D(n), D(n) Q0, carrying the old bond's force and moment.
+	__attribute__((noinline)) void reformBond(double* h, crystal_bond::BondRecord& bs, int a, int b, crystal_bond::Quat& Da, crystal_bond::Quat& Db)
+	{
+		using namespace crystal_bond;
+		double** x = atom->x;
+		double** v = atom->v;
+		const double dt = update->dt;
+		const Vec3   xa = vec(x[a]) - dt * vec(v[a]), xb = vec(x[b]) - dt * vec(v[b]);
+		BondResponse old;
+		evaluateForces(bs, xa, xb, Da, Db, old);
+		const Quat   Qa = (Da * bs.grainA).normalized(), Qb = (Db * bs.grainB).normalized();
+		const double ra = atom->radius[a], rb = atom->radius[b];
+		BondGeometryOptions opt;
+		opt.radiusFactor = std::sqrt(bs.area / M_PI) * (ra + rb) / (2 * ra * rb); // the bond's own
+		const int* type = atom->type;
+		try {
+			const BondState nb = formBond<BondState>(fixMat_->material(type[a]), fixMat_->material(type[b]), xa, xb, ra, rb, Qa, Qb, opt);
+			reform(bs, nb, Qa, Qb, old.force, old.moment);
+		} catch (const std::invalid_argument& e) {
+			fail(atom->tag[a], atom->tag[b], (std::string("re-forming: ") + e.what()).c_str());
+		}
+		history::packGroup<history::Force>(bs, h + kCore);
+		history::packGroup<history::Slip>(bs, h + kCore);
+		history::packGroupAt<history::Failure>(bs, h + failAt_);
+		Da = Db = Quat::Identity();
+		if (a < atom->nlocal) ++nReformedRunLocal_;
+	}
+
+	// returns true when the pair has a force update (bond, contact, or a broken pair kept)
 	bool bondForce(SurfacesCloseData& sd, ForceData& i_forces, ForceData& j_forces)
 	{
 		using namespace crystal_bond;
@@ -474,9 +616,10 @@ private:
 		const int     a = iIsA ? i : j, b = iIsA ? j : i;
 		double**      x = atom->x;
 
-		if (h[kFlag] != 1.0) {
+		if (h[kFlag] != kBonded) {
 			const double rf = bondDistance_ * sd.radsum;
-			if (!formingNow_ || sd.rsq > rf * rf) {
+			if (h[kFlag] != kUnbonded || !formingNow_ || sd.rsq > rf * rf) { // never across a crack
+				if (failureActive_) return contactForce(sd, h, a, b, iIsA, i_forces, j_forces);
 				if (sd.contact_flags) *sd.contact_flags &= ~CONTACT_COHESION_MODEL;
 				return false;
 			}
@@ -494,10 +637,15 @@ private:
 				                  fixMat_->crystalConstants(type[b]), checkedOrientation(Qa, "a"), checkedOrientation(Qb, "b"));
 				history::packGroup<history::Force>(r, h + kCore);
 				if (slipLayout_) history::packGroup<history::Slip>(r, h + kCore);
+				if (failureLayout_) {
+					setFailureParameters(r, fixMat_->failure(type[a]), fixMat_->failure(type[b]), fixMat_->reformDistance(type[a]),
+					                     fixMat_->reformDistance(type[b]));
+					history::packGroupAt<history::Failure>(r, h + failAt_);
+				}
 			} catch (const std::invalid_argument& e) {
 				fail(tag[a], tag[b], e.what());
 			}
-			h[kFlag] = 1.0;
+			h[kFlag] = kBonded;
 			h[kStep] = static_cast<double>(update->ntimestep);
 			if (a < atom->nlocal) ++nFormedLocal_; // counted once per bond over all processors
 		}
@@ -510,6 +658,7 @@ private:
 		history::unpackGroup<history::Force, history::Fixed>(h + kCore, bs);
 		if (slipLayout_) history::detail::get(h + kCore + history::offset::plasticDisp, bs.plasticDisp); // else stays 0
 		if (bs.layout != kLayoutVersion) failLayout(tag[a], tag[b], bs.layout);
+		if (failureLayout_) history::unpackGroupAt<history::Failure>(h + failAt_, bs); // else plasticRot stays 0
 		Quat Da = history::unpackQuat(h + kCore + history::kRotA), Db = history::unpackQuat(h + kCore + history::kRotB);
 		if (boundPass_) { // setup or formation pass: every bond enters the frequency bound
 			const int nlocal = atom->nlocal;
@@ -524,7 +673,10 @@ private:
 		if (sd.shearupdate && now > h[kStep]) {
 			// slip step from the stresses of the previous step, with the rotations of that step
 			// (as YADE's AnisoBondSlip after that step's forces): d_p for this step's force
-			if (slipPass_ && h[kCore + history::offset::tau0] > 0) slip(h, bs, a, b, Da, Db);
+			if (slipPass_ && h[kCore + history::offset::tau0] > 0) {
+				slip(h, bs, a, b, Da, Db);
+				if (failureLayout_ && bs.reformDistance > 0 && needsReform(bs)) reformBond(h, bs, a, b, Da, Db);
+			}
 			if (now == h[kStep] + 1 && now == incStep_) { // the usual case: one step since the last update
 				Da = history::advanceRotation(Da, history::unpackQuat(&inc_[4 * static_cast<size_t>(a)]));
 				Db = history::advanceRotation(Db, history::unpackQuat(&inc_[4 * static_cast<size_t>(b)]));
@@ -548,18 +700,38 @@ private:
 		}
 
 		BondResponse out;
-		evaluateForces(bs, vec(x[a]), vec(x[b]), Da, Db, out); // force, torques only: no diagnostics needed here
-		if (slipPass_) addStress(a, b, out.force); // Love-Weber stresses of the local atoms
-		// force on b is out.force, on a -out.force
-		const Vec3 fB = out.force, fA = -out.force;
-		const Vec3 fI = iIsA ? fA : fB, fJ = iIsA ? fB : fA;
-		const Vec3 tI = iIsA ? out.torqueA : out.torqueB, tJ = iIsA ? out.torqueB : out.torqueA;
-		for (int k = 0; k < 3; ++k) {
-			i_forces.delta_F[k] += fI[k];
-			i_forces.delta_torque[k] += tI[k];
-			j_forces.delta_F[k] += fJ[k];
-			j_forces.delta_torque[k] += tJ[k];
+		if (!failureLayout_) {
+			evaluateForces(bs, vec(x[a]), vec(x[b]), Da, Db, out); // force, torques only: no diagnostics needed here
+		} else if (failureStepOf(h, bs, a, b, Da, Db, out)) { // broke in this step: from now on a contact
+			return contactForce(sd, h, a, b, iIsA, i_forces, j_forces, true);
 		}
+		if (slipPass_) addStress(a, b, out.force); // Love-Weber stresses of the local atoms
+		if (a < atom->nlocal) ++nIntactLocal_;
+		apply(iIsA, out.force, out.torqueA, out.torqueB, i_forces, j_forces);
+		return true;
+	}
+
+	// Response of an intact bond of a failure scene (the Failure block unpacked in bs):
+	// elastic response, then crystal_bond::failureStep (moments capped by plastic bending and
+	// twisting, breakage in tension or at the rotation limit). A time step stores the new
+	// failure state; a setup or compute-only pass evaluates it on a copy and changes nothing.
+	// Returns true when the bond broke in this step (then it is a contact from now on).
+	__attribute__((noinline)) bool failureStepOf(double* h, crystal_bond::BondRecord& bs, int a, int b, const crystal_bond::Quat& Da,
+	                                             const crystal_bond::Quat& Db, crystal_bond::BondResponse& out)
+	{
+		using namespace crystal_bond;
+		double** x = atom->x;
+		evaluate(bs, vec(x[a]), vec(x[b]), Da, Db, out);
+		FailureState st{ bs.plasticRot, bs.plasticRotAcc, BondMode::Intact };
+		const BondMode m = failureStep(bs, st, bs.failureParams(), out);
+		if (!timePass_) return false;
+		double* const hf = h + failAt_;
+		history::detail::put(st.plasticRot, hf + offsetOf(history::offset::plasticRot));
+		hf[offsetOf(history::offset::plasticRotAcc)] = st.plasticRotAcc;
+		if (m == BondMode::Intact) return false;
+		hf[offsetOf(history::offset::failureMode)] = static_cast<int>(m);
+		h[kFlag]                                    = kBroken;
+		if (a < atom->nlocal) { ++nBreaksRunLocal_; ++nBreaksSinceBound_; }
 		return true;
 	}
 };

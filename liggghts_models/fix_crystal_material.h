@@ -7,7 +7,20 @@
                                  [aspectN a] [aspectS a] [bending_factor f] [twisting_factor f]
                                  [tau0 v] [hardening perfect|linear|voce] [h0 v] [tauSat v]
                                  [crystal_constants C11 C12 C44]
+                                 [tensileStrength v] [bendingStrength v] [twistingStrength v]
+                                 [rotationLimit v] [friction v] [reformDistance v]
                                  [type T2 ...]
+   Failure, contact and re-forming (issue 8; names and meaning of YADE's CubicCrystalMat,
+   crystal_bond/failure.hpp, contact.hpp, reform.hpp): tensileStrength [Pa] (bond breaks when
+   the normal traction passes it), bendingStrength, twistingStrength [Pa] (outer-fibre
+   stresses of the yield moments; plastic bending/twisting beyond), rotationLimit [rad]
+   (breakage at this accumulated plastic rotation), all 0 by default (mode off); friction
+   (Coulomb coefficient of broken and unbonded touching pairs, default 0.5 as YADE's; a pair
+   takes the smaller of its two types'); reformDistance (fraction of the bond radius; a
+   slipping bond re-forms after slipping that far; 0 = never). Any strength or reformDistance
+   > 0 in some type switches on the failure state and the contacts (the history then holds
+   the Failure block of crystal_bond/state.hpp); without them nothing of it is stored or
+   computed.
    Slip (issue 8; the parameters of YADE's CubicCrystalMat): tau0 the critical resolved shear
    stress [Pa] (0, the default: no slip, nothing is computed for slip), hardening law with h0
    [Pa] and tauSat [Pa] (crystal_bond::validate(Hardening)), crystal_constants the single
@@ -33,7 +46,10 @@ FixStyle(crystal/material,FixCrystalMaterial)
 #ifndef LMP_FIX_CRYSTAL_MATERIAL_H
 #define LMP_FIX_CRYSTAL_MATERIAL_H
 
+#include <crystal_bond/contact.hpp>
+#include <crystal_bond/failure.hpp>
 #include <crystal_bond/hardening.hpp>
+#include <crystal_bond/reform.hpp>
 #include <crystal_bond/stiffness.hpp>
 
 #include "atom.h"
@@ -60,6 +76,9 @@ public:
 		hard_.assign(ntypes + 1, crystal_bond::Hardening());
 		crystal_.assign(ntypes + 1, crystal_bond::CubicConstants{ 0, 0, 0 });
 		set_.assign(ntypes + 1, 0);
+		fail_.assign(ntypes + 1, crystal_bond::FailureParams());
+		friction_.assign(ntypes + 1, 0.5);
+		reform_.assign(ntypes + 1, 0.0);
 		int iarg = 3;
 		if (iarg >= narg) error->all(FLERR, "fix crystal/material: expected 'type T C11 v C12 v C44 v ...'");
 		while (iarg < narg) {
@@ -72,6 +91,8 @@ public:
 			crystal_bond::BondMaterial m;
 			crystal_bond::Hardening    h;
 			crystal_bond::CubicConstants cc{ 0, 0, 0 };
+			crystal_bond::FailureParams  fp;
+			double                       friction = 0.5, reformDistance = 0;
 			bool got[3] = { false, false, false };
 			while (iarg < narg && strcmp(arg[iarg], "type") != 0) {
 				const std::string key = arg[iarg];
@@ -87,6 +108,12 @@ public:
 				else if (key == "tau0") h.tau0 = number(val, "tau0");
 				else if (key == "h0") h.h0 = number(val, "h0");
 				else if (key == "tauSat") h.tauSat = number(val, "tauSat");
+				else if (key == "tensileStrength") fp.tensileStrength = number(val, "tensileStrength");
+				else if (key == "bendingStrength") fp.bendingStrength = number(val, "bendingStrength");
+				else if (key == "twistingStrength") fp.twistingStrength = number(val, "twistingStrength");
+				else if (key == "rotationLimit") fp.rotationLimit = number(val, "rotationLimit");
+				else if (key == "friction") friction = number(val, "friction");
+				else if (key == "reformDistance") reformDistance = number(val, "reformDistance");
 				else if (key == "hardening") {
 					try { h.law = crystal_bond::parseHardeningLaw(val); }
 					catch (const std::invalid_argument& e) { error->all(FLERR, (std::string("fix crystal/material: ") + e.what()).c_str()); }
@@ -100,7 +127,7 @@ public:
 					try { m.formulation = crystal_bond::parseFormulation(val); }
 					catch (const std::invalid_argument& e) { error->all(FLERR, (std::string("fix crystal/material: ") + e.what()).c_str()); }
 				} else
-					error->all(FLERR, ("fix crystal/material: unknown keyword '" + key + "' (C11 C12 C44 formulation aspectN aspectS bending_factor twisting_factor tau0 hardening h0 tauSat crystal_constants)").c_str());
+					error->all(FLERR, ("fix crystal/material: unknown keyword '" + key + "' (C11 C12 C44 formulation aspectN aspectS bending_factor twisting_factor tau0 hardening h0 tauSat crystal_constants tensileStrength bendingStrength twistingStrength rotationLimit friction reformDistance)").c_str());
 				iarg += 2;
 			}
 			if (!got[0] || !got[1] || !got[2])
@@ -118,12 +145,21 @@ public:
 					crystal_bond::validate(cc, who + " crystal_constants");
 				} else
 					cc = m.C; // the contact-level constants
+				// failure, contact and re-forming: the core's checks (YADE's CubicCrystalMat runs the same)
+				crystal_bond::validate(fp, who);
+				crystal_bond::validate(crystal_bond::ContactParams{ 0, 0, friction }, who + " friction");
+				crystal_bond::validateReformDistance(reformDistance, who);
+				if (reformDistance > 0 && !(h.tau0 > 0))
+					throw std::invalid_argument(who + ": reformDistance > 0 needs tau0 > 0 (only slipping bonds re-form)");
 			} catch (const std::invalid_argument& e) {
 				error->all(FLERR, e.what());
 			}
 			mats_[t] = m;
 			hard_[t] = h;
 			crystal_[t] = cc;
+			fail_[t]     = fp;
+			friction_[t] = friction;
+			reform_[t]   = reformDistance;
 			set_[t]  = 1;
 		}
 	}
@@ -164,12 +200,25 @@ public:
 		return false;
 	}
 	int ntypes() const { return (int)mats_.size() - 1; }
+	const crystal_bond::FailureParams& failure(int type) const { return fail_[type]; }
+	double friction(int type) const { return friction_[type]; }
+	double reformDistance(int type) const { return reform_[type]; }
+	// some type has a strength or re-forms: the model then keeps the Failure block of the
+	// state table (plastic rotation, mode, contact spring, re-forming) and computes contacts
+	bool anyFailure() const
+	{
+		for (size_t t = 1; t < set_.size(); ++t)
+			if (set_[t] && (fail_[t].any() || fail_[t].rotationLimit > 0 || reform_[t] > 0)) return true;
+		return false;
+	}
 
 private:
 	std::vector<crystal_bond::BondMaterial> mats_;
 	std::vector<crystal_bond::Hardening>    hard_;
 	std::vector<crystal_bond::CubicConstants> crystal_;
 	std::vector<char>                       set_;
+	std::vector<crystal_bond::FailureParams> fail_;
+	std::vector<double>                     friction_, reform_;
 	bool                                    noted_ = false;
 	bigint                                  nBonds_ = 0, bondStep_ = 0, noteStep_ = 0;
 

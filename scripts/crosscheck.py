@@ -61,6 +61,9 @@ TOL = {
     # stresses in interaction order); the issue asks for 1e-9, kept as the tolerance.
     "slip_np": 1e-14,
     "slip_yade": 1e-9,
+    # slip + breakage (fail_path): the issue asks for 1e-10 (np) and 1e-9 (YADE); measured below
+    "fail_np": 1e-10,
+    "fail_yade": 1e-9,
 }
 
 # Slip cross-check (issue 8): material, path and slip settings shared by both engines
@@ -111,25 +114,114 @@ def run_slip(work, nproc, yade=False):
                      extra=["unfix integr", "fix integr all nve", "fix zero all setforce 0 0 0"])
     return p, liggghts_slip_bonds(r), r
 
+# Failure cross-check (issue 8): slip AND breakage on one prescribed path. Strengths chosen so
+# that along the path some bonds break in tension, some yield in bending/twisting and break at
+# the rotation limit, most slip and stay intact (counts printed by the crosscheck).
+FAIL_MAT = dict(SLIP_MAT, tensileStrength=340e6, bendingStrength=60e6, twistingStrength=45e6, rotationLimit=1.2e-3, friction=0.4)
+
+
+def fail_path(cells=3, steps=200, dt=1e-9, strain=6e-3, spin=5e-4, seed=7):
+    """slip_path's two-grain cluster with a larger strain, prescribed spins (rotations of
+    order spin rad over the path, so bonds bend and twist past their yield moments) and a
+    drift along x of a third of the cluster, so atoms and bonds move across the processor
+    boundary (np 2: the domain is cut at the middle of x) with neighbour-list rebuilds."""
+    p, vel, steps, dt = slip_path(cells=cells, steps=steps, dt=dt, strain=strain, seed=seed)
+    rng = np.random.default_rng(seed + 1)
+    x = np.asarray(p["pos"])
+    vel = vel + np.array([0.35 * (x[:, 0].max() - x[:, 0].min()) / (steps * dt), 0, 0])
+    omega = spin / (steps * dt) * rng.normal(size=x.shape)
+    return p, vel, omega, steps, dt
+
+
+def liggghts_fail_bonds(run, slip=True):
+    """{(a, b): flag, mode, force, dp, gamma, prot, pracc} of the bonds (intact and broken) of a
+    run_liggghts result of a failure scene (history columns from the state table)."""
+    L = history_layout(slip, True)
+    out = {}
+    for k, v in run["bonds"].items():
+        h = v["hist"]
+        if h[0] == 0:  # an unbonded touching pair (a contact, no bond)
+            continue
+        out[k] = dict(flag=h[0], mode=h[L["failureMode"]][0], force=v["force"], dp=h[L["plasticDisp"]], gamma=h[L["slipGamma"]][0],
+                      prot=h[L["plasticRot"]], pracc=h[L["plasticRotAcc"]][0])
+    return out
+
+
+def counts_line(stdout):
+    """(intact, broken in lists, broke during the run, re-formed) of the last run, from the
+    line aniso_bond prints at the end of a run of a failure scene."""
+    import re
+    m = re.findall(r"aniso_bond: step \d+: (\d+) intact bonds, (\d+) broken pairs in the neighbour lists; (\d+) bonds broke and (\d+) re-formed", stdout)
+    return tuple(int(c) for c in m[-1]) if m else None
+
+
+def run_fail(work, nproc, yade=False, mat=None):
+    p, vel, omega, steps, dt = fail_path()
+    mat = mat or FAIL_MAT
+    if yade:
+        y = run_yade(p, mat, work, np.asarray(p["pos"]), vel=vel, omega=omega, steps=steps, dt=dt, slip=dict(volume_factor=SLIP_VF, track_broken=True))
+        return p, y, None
+    r = run_liggghts(p, mat, work, nproc, steps=steps, dt=dt, vel=vel, omega=omega,
+                     bondopts=f"bond_distance_factor {p['factor']} contact_distance_factor 1.2 volume_factor {SLIP_VF!r}",
+                     extra=["unfix integr", "fix integr all nve", "fix zero all setforce 0 0 0"])
+    return p, liggghts_fail_bonds(r), r
+
+
+def compare_fail(A, B, keys=("force", "dp", "gamma", "prot", "pracc"), intact_only=("force",)):
+    """per-bond differences relative to the largest of each in A over the bonds in both
+    (force: intact bonds only, the others over intact and broken), and the pairs whose flag
+    (intact / broken) or failure mode differ."""
+    common = sorted(set(A) & set(B))
+    out = {}
+    for k in keys:
+        sel = [c for c in common if k not in intact_only or A[c]["flag"] == 1]
+        a = np.array([np.atleast_1d(A[c][k]) for c in sel])
+        b = np.array([np.atleast_1d(B[c][k]) for c in sel])
+        scale = np.max(np.linalg.norm(a, axis=1))
+        out[k] = float(np.max(np.linalg.norm(a - b, axis=1)) / scale) if scale > 0 else float(np.max(np.abs(b)))
+    state = sum(1 for c in common if (A[c]["flag"] == 1) != (B[c]["flag"] == 1) or A[c]["mode"] != B[c]["mode"])
+    return out, state, len(set(A) - set(B)), len(set(B) - set(A))
+
 # ----------------------------------------------------------------------------- bond state
 
-def history_layout():
-    """Offsets of the bond state fields in a LIGGGHTS bond's history columns, parsed from the
-    one state table (crystal_bond/state.hpp, CRYSTAL_BOND_STATE_FIELDS): {name: slice} into
-    the 'hist' array of canonical_bonds (which starts with the adapter's flag and step)."""
+def state_table():
+    """[(name, n, group)] of the one state table (crystal_bond/state.hpp, CRYSTAL_BOND_STATE_FIELDS)."""
     import re
     text = open(os.path.join(ROOT, "crystal_bond", "state.hpp")).read()
     table = text[text.index("#define CRYSTAL_BOND_STATE_FIELDS"):]
     table = table[:table.index("// clang-format on")]
+    return [(name, int(n), group) for name, n, group in re.findall(r"X\((\w+),\s*(\d+),\s*\w+,\s*(\w+),", table)]
+
+
+def history_layout(slip=True, failure=False):
+    """Offsets of the bond state fields in a LIGGGHTS bond's history columns: {name: slice}
+    into the 'hist' array of canonical_bonds (which starts with the adapter's flag and step).
+    LIGGGHTS stores the Force block, then the Slip block when some material slips (slip), then
+    the Failure block when some material has a strength or re-forms (failure). '_size' is the
+    number of values; '_size_elastic' that of the Force block alone (+2)."""
     out, k = {"flag": slice(0, 1), "step": slice(1, 2)}, 2
-    out["_size_elastic"] = None
-    for name, n, group in re.findall(r"X\((\w+),\s*(\d+),\s*\w+,\s*(\w+),", table):
-        if group == "Slip" and out["_size_elastic"] is None:
-            out["_size_elastic"] = k  # a scene without slip stores only the leading Force block
-        out[name] = slice(k, k + int(n))
-        k += int(n)
+    fields = state_table()
+    out["_size_elastic"] = 2 + sum(n for _, n, g in fields if g == "Force")
+    for want in ("Force", "Slip", "Failure"):
+        if (want == "Slip" and not slip) or (want == "Failure" and not failure):
+            continue
+        for name, n, group in fields:
+            if group == want:
+                out[name] = slice(k, k + n)
+                k += n
     out["_size"] = k
     return out
+
+
+def layout_of(mats):
+    """(slip, failure) layout flags of a scene with these materials (one dict per atom type)."""
+    mats = mats if isinstance(mats, list) else [mats]
+    slip = any(float(m.get("tau0", 0)) > 0 for m in mats)
+    failure = any(float(m.get(k, 0)) > 0 for m in mats for k in FAILURE_KEYS)
+    return slip, failure
+
+
+FAILURE_KEYS = ("tensileStrength", "bendingStrength", "twistingStrength", "rotationLimit", "reformDistance")
 
 
 class _Layout(dict):
@@ -144,12 +236,12 @@ class _Layout(dict):
 HIST = _Layout()
 
 
-def bond_dump_include(d, slip=False):
+def bond_dump_include(d, slip=False, failure=False):
     """bonddump.in: 'write_dump' of all bonds (compute pair/gran/local: tags, periodic flag,
     force and torque on i, then every history value) to file ${bname}, full precision. The
-    number of columns follows the state table: all of it when some material slips (tau0 > 0),
-    else its Force block."""
-    n = 9 + (HIST["_size"] if slip else HIST["_size_elastic"])
+    number of columns follows the state table: the Force block, the Slip block when some
+    material slips (tau0 > 0), the Failure block when some material has a strength."""
+    n = 9 + history_layout(slip, failure)["_size"]
     cols = " ".join(f"c_bonds[{k}]" for k in range(1, n + 1))
     fmt = " ".join(["%.17g"] * n)
     open(os.path.join(d, "bonddump.in"), "w").write(f'write_dump all local ${{bname}} {cols} modify format "{fmt}"\n')
@@ -242,7 +334,8 @@ def write_liggghts_inputs(p, mat, d, newpos=None, vel=None, omega=None, extra=()
         lines += [f"set atom {i + 1} omegax {g(w[0])} omegay {g(w[1])} omegaz {g(w[2])}" for i, w in enumerate(omega)]
     lines += list(extra)
     open(os.path.join(d, "disp.in"), "w").write("\n".join(lines) + "\n")
-    bond_dump_include(d, slip=any(float(m.get("tau0", 0)) > 0 for m in mats))
+    slip, failure = layout_of(mats)
+    bond_dump_include(d, slip=slip, failure=failure)
 
 
 def read_dump(path):
@@ -313,8 +406,14 @@ def run_yade(p, mat, workdir, newpos, timeout=1800, vel=None, omega=None, steps=
     if pr.returncode != 0 or not os.path.exists(out):
         raise RuntimeError(f"YADE failed (rc={pr.returncode}):\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
     r = json.load(open(out))
-    return dict(bonds={(a, b): dict(force=np.array(f), dp=np.array(dp), gamma=gm) for a, b, f, dp, gm in r["bonds"]},
-                atoms_force=np.array(r["force"]), atoms_torque=np.array(r["torque"]))
+    bonds = {}
+    for a, b, f, dp, gm, *rest in r["bonds"]:
+        bonds[(a, b)] = dict(force=np.array(f), dp=np.array(dp), gamma=gm, flag=1.0, mode=0.0)
+        if rest:  # failure state (a failure scene)
+            bonds[(a, b)].update(prot=np.array(rest[0]), pracc=rest[1])
+    for a, b, mode, dp, gm, prot, pracc in r.get("broken", []):
+        bonds[(a, b)] = dict(force=np.zeros(3), dp=np.array(dp), gamma=gm, flag=2.0, mode=float(mode), prot=np.array(prot), pracc=pracc)
+    return dict(bonds=bonds, atoms_force=np.array(r["force"]), atoms_torque=np.array(r["torque"]))
 
 
 def yade_side():
@@ -329,7 +428,7 @@ def yade_side():
         O.periodic = True
         O.cell.hSize = Matrix3(*[(hi - lo) if i == j else 0.0 for i, (lo, hi) in enumerate(p["box"]) for j in range(3)])
     slip = d.get("slip")
-    extra = {k: float(mat[k]) for k in ("aspectN", "aspectS", "tau0", "h0", "tauSat") if k in mat}
+    extra = {k: float(mat[k]) for k in ("aspectN", "aspectS", "tau0", "h0", "tauSat", "friction") + FAILURE_KEYS if k in mat}
     if "hardening" in mat:
         extra["hardening"] = mat["hardening"]
     m = O.materials.append(ys.material(mat["C11"], mat["C12"], mat["C44"], formulation=mat.get("formulation", "imposed"),
@@ -348,17 +447,39 @@ def yade_side():
     for i, x in zip(ids, d["newpos"]):
         O.bodies[i].state.pos = Vector3(*x)
     plastic = {}
+    broken = {}
+
+    def canon(a, b, *vecs):  # canonical: a = lower id; relative quantities (b - a) change sign
+        return (a, b, *vecs) if a < b else (b, a, *[-v for v in vecs])
+
+    def record_broken():  # failure state of bonds that broke (frozen from the break on)
+        for I in O.interactions:
+            if I.isReal and getattr(I.phys, "plastic", False) and I.phys.broken:
+                a, b, dp, prot = canon(I.id1, I.id2, np.array(I.phys.plasticDisp), np.array(I.phys.plasticRot))
+                if (a, b) not in broken:
+                    broken[(a, b)] = [a + 1, b + 1, int(I.phys.failureMode), dp.tolist(), float(I.phys.slipGamma), prot.tolist(), float(I.phys.plasticRotAcc)]
     if slip:
-        # fixed bodies moving at prescribed constant velocities (no rotation): the same path
-        # as LIGGGHTS' fix nve + setforce 0. The plastic state after `steps` iterations is the
-        # one LIGGGHTS applies at its step `steps`; the forces of the next iteration use it.
+        # fixed bodies moving at prescribed constant velocities (and spins, if given): the same
+        # path as LIGGGHTS' fix nve + setforce 0 (which keeps omega as set). The plastic state
+        # after `steps` iterations is the one LIGGGHTS applies at its step `steps`; the forces
+        # (and the failure state) of the next iteration use it.
         for i, v in zip(ids, d["vel"]):
             O.bodies[i].state.vel = Vector3(*v)
+        if d.get("omega") is not None:
+            for i, w in zip(ids, d["omega"]):
+                O.bodies[i].state.angVel = Vector3(*w)
         O.dt = d["dt"]
-        O.run(d["steps"], True)
+        if slip.get("track_broken"):
+            for k in range(d["steps"]):
+                O.step()
+                record_broken()
+        else:
+            O.run(d["steps"], True)
         for I in ys.bonds():
             plastic[(I.id1, I.id2)] = (np.array(I.phys.plasticDisp), I.phys.slipGamma)
         O.step()
+        if slip.get("track_broken"):
+            record_broken()
     elif dynamic:
         for i, v, w in zip(ids, d["vel"], d["omega"]):
             O.bodies[i].state.vel = Vector3(*v)
@@ -372,10 +493,15 @@ def yade_side():
         a, b = I.id1, I.id2
         f = I.phys.normalForce + I.phys.shearForce  # force on id2
         dp, gm = plastic.get((a, b), (np.zeros(3), 0.0))
+        prot = np.array(I.phys.plasticRot) if getattr(I.phys, "plastic", False) else np.zeros(3)
+        pracc = float(I.phys.plasticRotAcc) if getattr(I.phys, "plastic", False) else 0.0
         if a > b:  # canonical: a = lower id; d_p is c_b - c_a, so it changes sign with the order
-            a, b, f, dp = b, a, -f, -dp
-        bonds.append([a + 1, b + 1, [f[0], f[1], f[2]], [float(c) for c in dp], float(gm)])
-    json.dump(dict(bonds=bonds, force=[list(O.forces.f(i)) for i in ids], torque=[list(O.forces.t(i)) for i in ids]),
+            a, b, f, dp, prot = b, a, -f, -dp, -prot
+        row = [a + 1, b + 1, [f[0], f[1], f[2]], [float(c) for c in dp], float(gm)]
+        if slip and slip.get("track_broken"):
+            row += [prot.tolist(), pracc]
+        bonds.append(row)
+    json.dump(dict(bonds=bonds, broken=list(broken.values()), force=[list(O.forces.f(i)) for i in ids], torque=[list(O.forces.t(i)) for i in ids]),
               open(os.environ["CROSSCHECK_OUT"], "w"))
 
 # ----------------------------------------------------------------------------- comparisons
@@ -400,6 +526,7 @@ def main(argv=None):
     ap.add_argument("--no-yade", action="store_true")
     ap.add_argument("--no-dynamic", action="store_true")
     ap.add_argument("--no-slip", action="store_true", help="skip the slip cross-check (issue 8)")
+    ap.add_argument("--no-fail", action="store_true", help="skip the slip + breakage cross-check (issue 8)")
     ap.add_argument("--workdir", default=None)
     ap.add_argument("--json", default=None)
     a = ap.parse_args(argv)
@@ -511,6 +638,43 @@ def main(argv=None):
             check("slip: YADE vs LIGGGHTS same bond set", float(ol + oy), 0, f"{len(yb)} bonds in YADE")
             for k in ("force", "dp", "gamma"):
                 check(f"slip: YADE vs LIGGGHTS per-bond {k}", e[k], tols["slip_yade"])
+
+    if not a.no_fail:
+        # slip AND breakage (tension, bending/twisting at the rotation limit) on one prescribed
+        # path with drift across the processor boundary: LIGGGHTS np1, np2 and YADE
+        pf, f1, r1 = run_fail(os.path.join(work, "fail-np1"), 1)
+        _, f2, r2 = run_fail(os.path.join(work, "fail-np2"), 2)
+        nbf = len(pf["bonds"])
+        c1, c2 = counts_line(r1["stdout"]), counts_line(r2["stdout"])
+        modes = {m: sum(1 for v in f1.values() if v["flag"] >= 2 and v["mode"] == m) for m in (1, 2, 3)}
+        intact = sum(1 for v in f1.values() if v["flag"] == 1)
+        slipped = sum(1 for v in f1.values() if v["gamma"] > 0)
+        bent = sum(1 for v in f1.values() if v["flag"] == 1 and v["pracc"] > 0)
+        check("fail: bonds broke in tension and in bending or twisting (np1)", float(not (modes[1] > 0 and modes[2] + modes[3] > 0)), 0,
+              f"tension {modes[1]}, bending {modes[2]}, twisting {modes[3]} of {nbf}")
+        check("fail: intact bonds that slipped / bent plastically (np1)", float(not (slipped > nbf // 2 and bent > 0)), 0,
+              f"{intact} intact, {slipped} slipped, {bent} intact with plastic rotation")
+        check("fail: intact + broken == formed, np1 and np2 (none lost or duplicated)",
+              float(len(f1) != nbf or len(f2) != nbf or set(f1) != {tuple(b) for b in pf["bonds"]}), 0, f"{len(f1)}, {len(f2)} of {nbf}")
+        check("fail: printed counts np1 == np2 and == the dump", float(c1 is None or c1 != c2 or c1[0] != intact or c1[1] + c1[0] != nbf),
+              0, f"np1 {c1}, np2 {c2} (intact, broken, broke in run, re-formed)")
+        x0f = np.asarray(pf["pos"])[:, 0]
+        xm = 0.5 * (pf["box"][0][0] + pf["box"][0][1])
+        moved = int(np.sum((x0f >= xm) != (r1["atoms"][:, 2] >= xm)))
+        check("fail: atoms that changed processor during the run (np2; > 0)", float(moved == 0), 0, f"{moved} of {len(x0f)}")
+        e, st, o1, o2 = compare_fail(f1, f2)
+        check("fail: bond state (intact/broken, mode) np1 vs np2", float(st + o1 + o2), 0, f"{st} differ, only np1 {o1}, only np2 {o2}")
+        for k in ("force", "dp", "gamma", "prot", "pracc"):
+            check(f"fail: per-bond {k} np1 vs np2", e[k], tols["fail_np"])
+        if not a.no_yade and yade_available():
+            _, yf, _ = run_fail(os.path.join(work, "fail-yade"), 1, yade=True)
+            yb = yf["bonds"]
+            e, st, ol, oy = compare_fail(f1, yb)
+            yb_broken = sum(1 for v in yb.values() if v["flag"] >= 2)
+            check("fail: YADE vs LIGGGHTS same bonds, same intact/broken and modes", float(st + ol + oy), 0,
+                  f"{st} differ, only L {ol}, only Y {oy}; YADE {len(yb) - yb_broken} intact, {yb_broken} broken")
+            for k in ("force", "dp", "gamma", "prot", "pracc"):
+                check(f"fail: YADE vs LIGGGHTS per-bond {k}", e[k], tols["fail_yade"])
 
     print(f"packing: FCC {a.cells}^3 cells, {len(x0)} atoms, {nb} bonds, {a.formulation}; work dir {work}")
     print(f"{'check':62s} {'value':>11s} {'tol':>8s}  result")

@@ -26,9 +26,10 @@ BondRecord randomRecord(std::mt19937& g)
 	auto       d = [&] { return std::ldexp(U(g), E(g)); };
 	BondRecord r;
 	for (int i = 0; i < 9; ++i) r.stiffness.data()[i] = d();
-	for (Vec3* v : { &r.armA, &r.armB, &r.normal0, &r.crystalConstants, &r.plasticDisp })
+	for (Vec3* v : { &r.armA, &r.armB, &r.normal0, &r.crystalConstants, &r.plasticDisp, &r.strengths, &r.plasticRot, &r.contactShear, &r.plasticDisp0 })
 		for (int k = 0; k < 3; ++k) (*v)[k] = d();
-	for (double* v : { &r.layout, &r.kBend, &r.kTwist, &r.length0, &r.area, &r.hardeningLaw, &r.tau0, &r.h0, &r.tauSat, &r.slipGamma }) *v = d();
+	for (double* v : { &r.layout, &r.kBend, &r.kTwist, &r.length0, &r.area, &r.hardeningLaw, &r.tau0, &r.h0, &r.tauSat, &r.slipGamma, &r.rotationLimit,
+	                   &r.plasticRotAcc, &r.failureMode, &r.reformDistance, &r.reformCount }) *v = d();
 	for (Quat* q : { &r.grainA, &r.grainB, &r.rotA, &r.rotB }) *q = Quat(d(), d(), d(), d()); // not unit: a copy must not normalise
 	return r;
 }
@@ -48,8 +49,11 @@ TEST(State, OffsetsAreContiguousAndCoverTheArray)
 	}
 	EXPECT_EQ(next, history::kDoubles);
 	EXPECT_EQ(history::offset::layout, 0); // the version slot stays at a fixed place in every layout
-	EXPECT_EQ(history::kDoubles, 50);      // this layout (kLayoutVersion 2): a change must bump the version
-	EXPECT_EQ(kLayoutVersion, 2);
+	EXPECT_EQ(history::kDoubles, 67);      // this layout (kLayoutVersion 3): a change must bump the version
+	EXPECT_EQ(kLayoutVersion, 3);
+	EXPECT_EQ(history::kSlipDoubles, 19);    // the slip block of layout 2, unchanged
+	EXPECT_EQ(history::kFailureDoubles, 17);
+	EXPECT_EQ(history::groupBegin(history::Failure), 50);
 	EXPECT_EQ(history::kForceDoubles, 31); // the layout of a bond without slip: the 30 values before issue 8 + the slot
 	// value names are unique and non-empty
 	std::set<std::string> vn;
@@ -102,7 +106,22 @@ TEST(State, PackUnpackRoundTripIsBitForBit)
 		history::packGroup<history::Force>(r, g);
 		for (int k = history::kForceDoubles; k < history::kDoubles; ++k) ASSERT_EQ(std::memcmp(&g[k], "\xCD\xCD\xCD\xCD\xCD\xCD\xCD\xCD", 8), 0) << k;
 		history::packGroup<history::Slip>(r, g);
+		for (int k = history::groupBegin(history::Failure); k < history::kDoubles; ++k)
+			ASSERT_EQ(std::memcmp(&g[k], "\xCD\xCD\xCD\xCD\xCD\xCD\xCD\xCD", 8), 0) << k;
+		history::packGroup<history::Failure>(r, g);
 		for (int k = 0; k < history::kDoubles; ++k) ASSERT_TRUE(sameBits(g[k], h[k])) << history::valueName(k);
+		// a block stored elsewhere (LIGGGHTS: Failure right after Force when nothing slips)
+		double fb[history::kFailureDoubles];
+		history::packGroupAt<history::Failure>(r, fb);
+		for (int k = 0; k < history::kFailureDoubles; ++k) ASSERT_TRUE(sameBits(fb[k], h[history::groupBegin(history::Failure) + k]));
+		BondRecord fu;
+		history::unpackGroupAt<history::Failure>(fb, fu);
+		for (int k = 0; k < 3; ++k)
+			ASSERT_TRUE(sameBits(fu.plasticRot[k], r.plasticRot[k]) && sameBits(fu.contactShear[k], r.contactShear[k]) &&
+			            sameBits(fu.plasticDisp0[k], r.plasticDisp0[k]) && sameBits(fu.strengths[k], r.strengths[k]));
+		ASSERT_TRUE(sameBits(fu.failureMode, r.failureMode) && sameBits(fu.reformCount, r.reformCount) && sameBits(fu.plasticRotAcc, r.plasticRotAcc));
+		ASSERT_EQ(fu.tau0, 0); // other groups untouched
+		ASSERT_EQ(fu.area, 0);
 	}
 }
 
@@ -158,4 +177,90 @@ TEST(State, SlipParametersOnlyWhenBothMaterialsSlip)
 	EXPECT_EQ(r.crystalConstants[0], 3);
 	b.law = HardeningLaw::Linear;
 	EXPECT_THROW(setSlipParameters(r, a, b, { 2, 1, 1 }, { 4, 1, 1 }, Quat::Identity(), Quat::Identity()), std::invalid_argument);
+}
+
+TEST(State, FailureParametersAreTheMaterialsMeans)
+{
+	BondRecord    r;
+	FailureParams a, b;
+	a.tensileStrength = 100e6;
+	b.tensileStrength = 300e6;
+	b.bendingStrength = 50e6;
+	a.rotationLimit   = 0.02;
+	r.plasticRot      = Vec3(1, 2, 3);
+	r.failureMode     = 1;
+	setFailureParameters(r, a, b, 0.1, 0.3);
+	EXPECT_EQ(r.strengths, Vec3(200e6, 25e6, 0));
+	EXPECT_EQ(r.rotationLimit, 0.01);
+	EXPECT_EQ(r.reformDistance, 0.2);
+	EXPECT_EQ(r.plasticRot, Vec3::Zero()); // a new bond starts intact
+	EXPECT_EQ(r.failureMode, 0);
+	EXPECT_EQ(r.failureParams().tensileStrength, 200e6);
+}
+
+// the record's failure step is failure.hpp's on the record's fields: a bent bond past its
+// yield moment keeps the moment at M_y and stores psi_p; a stretched one breaks in tension
+TEST(State, RecordFailureStepCapsTheMomentAndBreaks)
+{
+	BondMaterial m;
+	m.C = { 221e9, 145e9, 102e9 };
+	BondRecord r = formBond<BondRecord>(m, m, Vec3(0, 0, 0), Vec3(0, 0, 1e-3), 0.5e-3, 0.5e-3, Quat::Identity(), Quat::Identity());
+	FailureParams p;
+	p.bendingStrength = 50e6;
+	p.tensileStrength = 400e6;
+	setFailureParameters(r, p, p, 0, 0);
+	const double Rb = std::sqrt(r.area / M_PI), My = 50e6 * M_PI * Rb * Rb * Rb / 4;
+	const double theta = 3 * My / r.kBend; // three times the elastic limit, about x
+	const Quat   Db(Eigen::AngleAxisd(theta, Vec3::UnitX()));
+	BondResponse o;
+	evaluate(r, Vec3::Zero(), Vec3(0, 0, 1e-3), Quat::Identity(), Db, o);
+	EXPECT_EQ(failureStep(r, o), BondMode::Intact);
+	EXPECT_NEAR(o.moment.norm() / My, 1.0, 1e-12);
+	EXPECT_GT(r.plasticRot.norm(), 0);
+	EXPECT_NEAR(r.plasticRotAcc, theta - My / r.kBend, 1e-12 * theta); // bend theta about x, elastic part M_y / k_bend
+	// evaluated again with the stored psi_p: the moment is at the yield moment, no further flow
+	BondResponse o2;
+	evaluate(r, Vec3::Zero(), Vec3(0, 0, 1e-3), Quat::Identity(), Db, o2);
+	EXPECT_NEAR(o2.moment.norm() / My, 1.0, 1e-12);
+	// tension: the bond breaks at the first evaluation above the strength
+	const double u = 1.01 * 400e6 * r.area / r.normal0.dot(r.stiffness * r.normal0);
+	BondResponse o3;
+	evaluate(r, Vec3::Zero(), Vec3(0, 0, 1e-3 + u), Quat::Identity(), Db, o3);
+	EXPECT_EQ(failureStep(r, o3), BondMode::Tension);
+	EXPECT_EQ(r.failureMode, 1);
+}
+
+// re-forming through the record: the new bond, formed at the current geometry, carries the
+// old force and moment (continuity) and inherits the slip and failure history
+TEST(State, ReformCarriesForceAndMoment)
+{
+	std::mt19937 g(11);
+	BondMaterial m;
+	m.C = { 221e9, 145e9, 102e9 };
+	const Quat Qa = randomRotation(g), Qb = randomRotation(g);
+	BondRecord r  = formBond<BondRecord>(m, m, Vec3(0, 0, 0), Vec3(1e-3, 0, 0), 0.5e-3, 0.5e-3, Qa, Qb);
+	Hardening  h;
+	h.tau0 = 100e6;
+	setSlipParameters(r, h, h, m.C, m.C, Qa, Qb);
+	FailureParams p;
+	setFailureParameters(r, p, p, 0.05, 0.05);
+	r.plasticDisp = Vec3(2e-6, 1e-5, -3e-6);
+	r.plasticRot  = Vec3(1e-4, -2e-4, 3e-4);
+	r.slipGamma   = 0.3;
+	EXPECT_TRUE(needsReform(r)); // |d_p| 1.1e-5 > 0.05 R_b (R_b = 0.5e-3)
+	const Vec3 xa(1e-6, -2e-6, 0), xb(1.0e-3 + 3e-6, 1e-5, 2e-6);
+	const Quat Da = Quat(Eigen::AngleAxisd(0.01, Vec3(1, 2, 3).normalized())), Db = Quat(Eigen::AngleAxisd(0.02, Vec3(-1, 0, 2).normalized()));
+	BondResponse before;
+	evaluate(r, xa, xb, Da, Db, before);
+	const BondState nb = formBond<BondState>(m, m, xa, xb, 0.5e-3, 0.5e-3, Da * Qa, Db * Qb);
+	reform(r, nb, Da * Qa, Db * Qb, before.force, before.moment);
+	BondResponse after;
+	evaluate(r, xa, xb, Quat::Identity(), Quat::Identity(), after);
+	EXPECT_LT((after.force - before.force).norm(), 1e-12 * before.force.norm());
+	EXPECT_LT((after.moment - before.moment).norm(), 1e-12 * before.moment.norm());
+	EXPECT_EQ(r.slipGamma, 0.3); // hardening inherited
+	EXPECT_EQ(r.reformCount, 1);
+	EXPECT_EQ(r.plasticDisp0, r.plasticDisp);
+	EXPECT_FALSE(needsReform(r));
+	EXPECT_EQ(r.tau0, 100e6);
 }
