@@ -43,15 +43,17 @@ def pair(gap=0.0):
 
 
 def run(tmp, name, p, mat, phases, dt=1e-8, quantity="fz[2]", nproc=1, every=1):
-    """phases: [(steps, vz of atom 2, omega_x of atom 2)], atom 1 fixed. Records `quantity`
+    """phases: [(steps, vz of atom 2, relative spin omega_x)], atom 1 fixed in place; the two
+    atoms spin in opposite senses at omega_x / 2 (pure bending: the material points at the
+    contact move together, no shear). Records `quantity`
     (a LIGGGHTS atom variable of atom 2) every step; returns (values, run result)."""
     d = tmp / name
     extra = ["unfix integr", "group g2 id 2", f"variable q equal {quantity}", f"variable z2 equal z[2]",
              f'fix pr all print {every} "${{q}} ${{z2}}" file q.txt screen no']
     for k, (n, vz, wx) in enumerate(phases[:-1]):
-        extra += [f"fix mv{k} g2 move linear 0 0 {vz!r}", f"set atom 2 omegax {wx!r}", f"run {n}", f"unfix mv{k}"]
+        extra += [f"fix mv{k} g2 move linear 0 0 {vz!r}", f"set atom 2 omegax {wx / 2!r}", f"set atom 1 omegax {-wx / 2!r}", f"run {n}", f"unfix mv{k}"]
     n, vz, wx = phases[-1]
-    extra += [f"fix mvl g2 move linear 0 0 {vz!r}", f"set atom 2 omegax {wx!r}"]
+    extra += [f"fix mvl g2 move linear 0 0 {vz!r}", f"set atom 2 omegax {wx / 2!r}", f"set atom 1 omegax {-wx / 2!r}"]
     r = cc.run_liggghts(p, mat, str(d), nproc, steps=n, dt=dt, extra=extra)
     q = np.loadtxt(d / "q.txt", comments="#")
     return q, r
@@ -61,7 +63,7 @@ def test_tension_breaks_at_the_strength_then_contact_repels(tmp_path):
     sig = 400e6
     u_break = sig * A / KN  # stretch at the strength
     dt = 1e-8
-    v = u_break / (1000 * dt)  # the strength is reached after 1000 steps
+    v = u_break / (1000.5 * dt)  # the strength is reached between steps 1000 and 1001
     q, r = run(tmp_path, "tension", pair(), dict(MAT, tensileStrength=sig), [(1500, v, 0.0), (3000, -v, 0.0)], dt=dt)
     fz, z = q[:, 0], q[:, 1]
     # the bond: -(A/L) C11 u on atom 2 while intact (one step of stretch is 1e-3 of the strength)
@@ -69,8 +71,11 @@ def test_tension_breaks_at_the_strength_then_contact_repels(tmp_path):
     intact = slice(0, k_break)
     u = z[intact] - 2 * R
     assert np.max(np.abs(fz[intact] + KN * u)) < 1e-9 * sig * A  # measured (round-off of u)
+    # the last intact step is the last one at or below the strength (one step is 1e-3 of it),
+    # the bond breaks at the first step above it
     peak = -fz[intact].min() / (sig * A)
-    assert 1.0 <= peak <= 1.0 + 1.5e-3, peak  # breaks at the first step above the strength
+    assert 1.0 - 1.01e-3 <= peak <= 1.0 + 1e-12, peak
+    assert k_break == 1001 - 1, k_break  # q.txt starts with step 1
     # broken and apart: no force, until the faces touch again
     apart = (z > 2 * R) & (np.arange(len(z)) >= k_break)
     assert np.all(fz[apart] == 0)
@@ -95,16 +100,21 @@ def test_bending_yields_and_breaks_at_the_rotation_limit(tmp_path):
     q, r = run(tmp_path, "bend", p, dict(MAT, bendingStrength=sigb, rotationLimit=rotlim), [(n, 0.0, w)], dt=dt, quantity="tqx[2]")
     tq = q[:, 0]
     theta = w * dt * np.arange(1, len(tq) + 1)  # rotation at the force evaluation of each step
-    # torque on atom 2 about x: -(moment) + arm x F; the pair stays on z, the bond's shear force
-    # from the rotated arm is second order, so tqx ~ -k_bend theta, then -M_y
+    # opposite spins: the contact points move apart only at second order (axial stretch
+    # R theta^2 / 4, whose couple adds theta^2 / 2 of the torque), so the torque on atom 2 is
+    # the bond moment, -k_bend theta, then -M_y, to within theta^2 / 2 (measured 2.4e-6 at
+    # theta = 2.2e-3, the elastic limit)
     el = theta < 0.95 * My / kbend
-    assert np.max(np.abs(-tq[el] / (kbend * theta[el]) - 1)) < 1e-3  # first order in theta (theta <~ 2e-3)
+    assert el.sum() > 400
+    assert np.all(np.abs(-tq[el] / (kbend * theta[el]) - 1) <= 0.55 * theta[el] ** 2 + 1e-12)
     broken_at = int(np.argmax(tq == 0)) if np.any(tq == 0) else None
     assert broken_at is not None, "the bond did not break"
     plastic = (theta > 1.05 * My / kbend) & (np.arange(len(tq)) < broken_at)
     assert plastic.sum() > 100
-    plateau = np.max(np.abs(np.abs(tq[plastic]) / My - 1))
-    assert plateau < 2e-3, plateau  # the moment holds M_y (shear-force couple: second order)
+    # the moment holds M_y (return mapping); the couple of the second-order stretch is
+    # k_bend theta^3 / 2 as above (3.8e-4 M_y at theta = 1.3e-2)
+    plateau = np.abs(np.abs(tq[plastic]) - My)
+    assert np.all(plateau <= 0.55 * kbend * theta[plastic] ** 3 + 1e-12 * My), (plateau / My).max()
     # breaks when the plastic rotation passes the limit: theta_break = M_y/k_bend + rotationLimit
     theta_break = theta[broken_at]
     assert abs(theta_break - (My / kbend + rotlim)) <= 1.01 * w * dt, (theta_break, My / kbend + rotlim)
