@@ -114,10 +114,12 @@ def run_slip(work, nproc, yade=False):
                      extra=["unfix integr", "fix integr all nve", "fix zero all setforce 0 0 0"])
     return p, liggghts_slip_bonds(r), r
 
-# Failure cross-check (issue 8): slip AND breakage on one prescribed path. Strengths chosen so
-# that along the path some bonds break in tension, some yield in bending/twisting and break at
-# the rotation limit, most slip and stay intact (counts printed by the crosscheck).
-FAIL_MAT = dict(SLIP_MAT, tensileStrength=340e6, bendingStrength=60e6, twistingStrength=45e6, rotationLimit=1.2e-3, friction=0.4)
+# Failure cross-check (issue 8): slip, re-forming AND breakage on one prescribed path. Strengths
+# chosen so that along the path some bonds break in tension, some yield in bending/twisting and
+# break at the rotation limit, most slip and stay intact, and slipping bonds re-form (0.004 of
+# the bond radius: 535 re-formings of 401 bonds; counts printed by the crosscheck).
+FAIL_MAT = dict(SLIP_MAT, tensileStrength=340e6, bendingStrength=60e6, twistingStrength=45e6, rotationLimit=1.2e-3, friction=0.4,
+                reformDistance=0.004)
 
 
 def fail_path(cells=3, steps=200, dt=1e-9, strain=6e-3, spin=5e-4, seed=7):
@@ -143,7 +145,7 @@ def liggghts_fail_bonds(run, slip=True):
         if h[0] == 0:  # an unbonded touching pair (a contact, no bond)
             continue
         out[k] = dict(flag=h[0], mode=h[L["failureMode"]][0], force=v["force"], dp=h[L["plasticDisp"]], gamma=h[L["slipGamma"]][0],
-                      prot=h[L["plasticRot"]], pracc=h[L["plasticRotAcc"]][0])
+                      prot=h[L["plasticRot"]], pracc=h[L["plasticRotAcc"]][0], reforms=int(h[L["reformCount"]][0]))
     return out
 
 
@@ -175,11 +177,16 @@ def compare_fail(A, B, keys=("force", "dp", "gamma", "prot", "pracc"), intact_on
     out = {}
     for k in keys:
         sel = [c for c in common if k not in intact_only or A[c]["flag"] == 1]
+        if k == "prot":  # YADE's psi_p of a bond it re-formed in its last slip step is the next step's
+            sel = [c for c in sel if not B[c].get("reformed_last")]
         a = np.array([np.atleast_1d(A[c][k]) for c in sel])
         b = np.array([np.atleast_1d(B[c][k]) for c in sel])
         scale = np.max(np.linalg.norm(a, axis=1))
         out[k] = float(np.max(np.linalg.norm(a - b, axis=1)) / scale) if scale > 0 else float(np.max(np.abs(b)))
-    state = sum(1 for c in common if (A[c]["flag"] == 1) != (B[c]["flag"] == 1) or A[c]["mode"] != B[c]["mode"])
+    # intact/broken, mode, and the number of re-formings of the intact bonds (YADE reports the
+    # count before its last slip step: the LIGGGHTS count at the same instant)
+    state = sum(1 for c in common if (A[c]["flag"] == 1) != (B[c]["flag"] == 1) or A[c]["mode"] != B[c]["mode"]
+                or (A[c]["flag"] == 1 and "reforms" in B[c] and A[c].get("reforms") != B[c]["reforms"]))
     return out, state, len(set(A) - set(B)), len(set(B) - set(A))
 
 # ----------------------------------------------------------------------------- bond state
@@ -410,7 +417,7 @@ def run_yade(p, mat, workdir, newpos, timeout=1800, vel=None, omega=None, steps=
     for a, b, f, dp, gm, *rest in r["bonds"]:
         bonds[(a, b)] = dict(force=np.array(f), dp=np.array(dp), gamma=gm, flag=1.0, mode=0.0)
         if rest:  # failure state (a failure scene)
-            bonds[(a, b)].update(prot=np.array(rest[0]), pracc=rest[1])
+            bonds[(a, b)].update(prot=np.array(rest[0]), pracc=rest[1], reformed_last=rest[2], reforms=rest[3])
     for a, b, mode, dp, gm, prot, pracc in r.get("broken", []):
         bonds[(a, b)] = dict(force=np.zeros(3), dp=np.array(dp), gamma=gm, flag=2.0, mode=float(mode), prot=np.array(prot), pracc=pracc)
     return dict(bonds=bonds, atoms_force=np.array(r["force"]), atoms_torque=np.array(r["torque"]))
@@ -475,8 +482,10 @@ def yade_side():
                 record_broken()
         else:
             O.run(d["steps"], True)
+        reforms = {}
         for I in ys.bonds():
             plastic[(I.id1, I.id2)] = (np.array(I.phys.plasticDisp), I.phys.slipGamma)
+            reforms[(I.id1, I.id2)] = I.phys.reformCount
         O.step()
         if slip.get("track_broken"):
             record_broken()
@@ -499,7 +508,10 @@ def yade_side():
             a, b, f, dp, prot = b, a, -f, -dp, -prot
         row = [a + 1, b + 1, [f[0], f[1], f[2]], [float(c) for c in dp], float(gm)]
         if slip and slip.get("track_broken"):
-            row += [prot.tolist(), pracc]
+            # a bond YADE re-formed in the slip step of this last iteration has the carried-over
+            # psi_p already; LIGGGHTS does that at the start of its next step, which is not run
+            rc = reforms.get((I.id1, I.id2), I.phys.reformCount)
+            row += [prot.tolist(), pracc, bool(I.phys.reformCount != rc), int(rc)]
         bonds.append(row)
     json.dump(dict(bonds=bonds, broken=list(broken.values()), force=[list(O.forces.f(i)) for i in ids], torque=[list(O.forces.t(i)) for i in ids]),
               open(os.environ["CROSSCHECK_OUT"], "w"))
@@ -656,6 +668,8 @@ def main(argv=None):
               f"{intact} intact, {slipped} slipped, {bent} intact with plastic rotation")
         check("fail: intact + broken == formed, np1 and np2 (none lost or duplicated)",
               float(len(f1) != nbf or len(f2) != nbf or set(f1) != {tuple(b) for b in pf["bonds"]}), 0, f"{len(f1)}, {len(f2)} of {nbf}")
+        check("fail: bonds re-formed (np1; > 0)", float(c1 is None or c1[3] == 0), 0,
+              f"{c1[3] if c1 else None} re-formings of {sum(1 for v in f1.values() if v['reforms'] > 0)} bonds")
         check("fail: printed counts np1 == np2 and == the dump", float(c1 is None or c1 != c2 or c1[0] != intact or c1[1] + c1[0] != nbf),
               0, f"np1 {c1}, np2 {c2} (intact, broken, broke in run, re-formed)")
         x0f = np.asarray(pf["pos"])[:, 0]
@@ -663,7 +677,7 @@ def main(argv=None):
         moved = int(np.sum((x0f >= xm) != (r1["atoms"][:, 2] >= xm)))
         check("fail: atoms that changed processor during the run (np2; > 0)", float(moved == 0), 0, f"{moved} of {len(x0f)}")
         e, st, o1, o2 = compare_fail(f1, f2)
-        check("fail: bond state (intact/broken, mode) np1 vs np2", float(st + o1 + o2), 0, f"{st} differ, only np1 {o1}, only np2 {o2}")
+        check("fail: bond state (intact/broken, mode, re-formings) np1 vs np2", float(st + o1 + o2), 0, f"{st} differ, only np1 {o1}, only np2 {o2}")
         for k in ("force", "dp", "gamma", "prot", "pracc"):
             check(f"fail: per-bond {k} np1 vs np2", e[k], tols["fail_np"])
         if not a.no_yade and yade_available():
@@ -671,7 +685,7 @@ def main(argv=None):
             yb = yf["bonds"]
             e, st, ol, oy = compare_fail(f1, yb)
             yb_broken = sum(1 for v in yb.values() if v["flag"] >= 2)
-            check("fail: YADE vs LIGGGHTS same bonds, same intact/broken and modes", float(st + ol + oy), 0,
+            check("fail: YADE vs LIGGGHTS same bonds, same intact/broken, modes and re-formings", float(st + ol + oy), 0,
                   f"{st} differ, only L {ol}, only Y {oy}; YADE {len(yb) - yb_broken} intact, {yb_broken} broken")
             for k in ("force", "dp", "gamma", "prot", "pracc"):
                 check(f"fail: YADE vs LIGGGHTS per-bond {k}", e[k], tols["fail_yade"])

@@ -92,3 +92,27 @@ def test_slip_yade_agrees(result):
 def test_exit_code_reflects_tolerances(result):
     assert result["rc"] == (0 if result["ok"] else 1)
     assert result["ok"], [r for r in result["rows"] if r["result"] == "FAIL"]
+
+
+def test_fail_np1_equals_np2(result):
+    """Issue 8, MPI: slip AND breakage on one prescribed path (crosscheck.fail_path: 450 bonds,
+    tension, bending and twisting breaks, drift across the processor boundary), np 1 against
+    np 2: the same bonds intact and broken with the same modes, none lost or duplicated, the
+    printed counts equal, per-bond force, d_p, Gamma, psi_p and accumulated plastic rotation
+    within 1e-10 (the issue's figure; measured 0.0, bit-identical)."""
+    for name in ("fail: bonds broke in tension and in bending or twisting", "fail: intact bonds that slipped",
+                 "fail: intact + broken == formed", "fail: printed counts np1 == np2", "fail: atoms that changed processor",
+                 "fail: bond state (intact/broken, mode, re-formings) np1 vs np2", "fail: bonds re-formed"):
+        assert row(result, name)["value"] == 0, row(result, name)
+    for k in ("force", "dp", "gamma", "prot", "pracc"):
+        assert row(result, f"fail: per-bond {k} np1 vs np2")["value"] <= TOL["fail_np"]
+
+
+def test_fail_yade_agrees(result):
+    """The same slip + breakage path in YADE (AnisoBondSlip, Law2 with strengths) and LIGGGHTS:
+    the same bonds break, in the same modes; per-bond state within 1e-9 (the issue's figure)."""
+    if not cc.yade_available():
+        pytest.skip("YADE not built (no build/yade-launcher.txt)")
+    assert row(result, "fail: YADE vs LIGGGHTS same bonds")["value"] == 0, row(result, "fail: YADE vs LIGGGHTS same bonds")
+    for k in ("force", "dp", "gamma", "prot", "pracc"):
+        assert row(result, f"fail: YADE vs LIGGGHTS per-bond {k}")["value"] <= TOL["fail_yade"]

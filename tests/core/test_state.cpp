@@ -243,11 +243,14 @@ TEST(State, ReformCarriesForceAndMoment)
 	h.tau0 = 100e6;
 	setSlipParameters(r, h, h, m.C, m.C, Qa, Qb);
 	FailureParams p;
-	setFailureParameters(r, p, p, 0.05, 0.05);
+	setFailureParameters(r, p, p, 0.01, 0.01);
 	r.plasticDisp = Vec3(2e-6, 1e-5, -3e-6);
 	r.plasticRot  = Vec3(1e-4, -2e-4, 3e-4);
 	r.slipGamma   = 0.3;
-	EXPECT_TRUE(needsReform(r)); // |d_p| 1.1e-5 > 0.05 R_b (R_b = 0.5e-3)
+	EXPECT_TRUE(needsReform(r)); // |d_p| 1.06e-5 > 0.01 R_b = 5e-6 (R_b = 0.5e-3)
+	r.reformDistance = 0.05;
+	EXPECT_FALSE(needsReform(r)); // 0.05 R_b = 2.5e-5
+	r.reformDistance = 0.01;
 	const Vec3 xa(1e-6, -2e-6, 0), xb(1.0e-3 + 3e-6, 1e-5, 2e-6);
 	const Quat Da = Quat(Eigen::AngleAxisd(0.01, Vec3(1, 2, 3).normalized())), Db = Quat(Eigen::AngleAxisd(0.02, Vec3(-1, 0, 2).normalized()));
 	BondResponse before;
