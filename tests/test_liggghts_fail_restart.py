@@ -1,12 +1,12 @@
 """LIGGGHTS aniso_bond: write_restart / read_restart in the middle of a tension-to-failure path
-with slip (issue 8: "restart continues exactly with slipped and broken bonds").
+with slip and re-forming (issue 8: "restart continues exactly with slipped and broken bonds").
 
 The path is scripts/crosscheck.py's fail_path (two-grain cluster of 108 atoms, 450 bonds,
 prescribed velocities and spins past yield, drift across the processor boundary; slip with
-linear hardening, breakage in tension, plastic bending/twisting with breakage at the rotation
-limit). Reference A: 100 steps, write_restart, 100 steps (np 1). B: read_restart at step 100
-and 100 steps, on 1 and on 2 processes. Before the restart 8 bonds broke and the intact ones
-slip; after it 97 more break (345 intact at the end). Every bond (intact and broken) must continue
+linear hardening, re-forming at 0.004 of the bond radius, breakage in tension, plastic
+bending/twisting with breakage at the rotation limit). Reference A: 100 steps, write_restart, 100 steps (np 1). B: read_restart at step 100
+and 100 steps, on 1 and on 2 processes. Before the restart 8 bonds broke, 128 re-formed and
+the intact ones slip; after it 98 more break and 407 re-form (344 intact at the end). Every bond (intact and broken) must continue
 with the same state: flag, mode, force, d_p, Gamma, psi_p, accumulated plastic rotation.
 """
 import importlib.util
@@ -79,7 +79,8 @@ def test_the_path_breaks_bonds_before_and_after_the_restart(runs):
                            runs["A"]["stdout"].split("aniso_bond: step 100:")[1].split("\n")[0])
     last = cc.counts_line(runs["A"]["stdout"])
     assert first is not None and last is not None
-    assert first[2] >= 5 and last[2] >= 50, (first, last)  # breaks in both halves (measured 8 and 97 of 450)
+    assert first[2] >= 5 and last[2] >= 50, (first, last)  # breaks in both halves (measured 8 and 98 of 450)
+    assert first[3] >= 50 and last[3] >= 200, (first, last)  # re-formings (measured 128 and 407)
     b = runs["A_bonds"]
     assert sum(v["gamma"] > 0 for v in b.values()) > 400  # slipped
     assert sum(v["pracc"] > 0 for v in b.values()) > 100  # plastic bending/twisting
@@ -95,5 +96,7 @@ def test_restart_continues_exactly(runs, n):
     # continues bit for bit (measured 0.0 for every quantity, np 1 and np 2)
     for k, v in e.items():
         assert v == 0.0, (k, v)
-    # the counts printed at the end: intact bonds and broken pairs, and the breaks of the second half
-    assert cc.counts_line(runs[f"B{n}"]["stdout"])[:3] == cc.counts_line(runs["A"]["stdout"])[:3]
+    # the counts printed at the end: intact bonds, broken pairs, breaks and re-formings of the second half
+    assert cc.counts_line(runs[f"B{n}"]["stdout"]) == cc.counts_line(runs["A"]["stdout"])
+    # and the re-forming count of every bond
+    assert all(A[k]["reforms"] == B[k]["reforms"] for k in A)
