@@ -144,3 +144,34 @@ def test_bad_failure_parameters_are_refused(tmp_path):
         with pytest.raises(RuntimeError) as e:
             cc.run_liggghts(p, dict(MAT, **{key: val}), str(tmp_path / f"bad-{key}"), 1)
         assert msg in str(e.value), (key, str(e.value)[-600:])
+
+
+def test_sheared_bond_reforms_twenty_times_without_a_jump(tmp_path):
+    """Issue 8 hard case in LIGGGHTS: a single slipping bond (tau0 100 MPa, perfect plasticity)
+    sheared at constant rate (atom 2 along x, the bond along z) through 28 re-formings
+    (reformDistance 0.01 of the bond radius), against the same bond without re-forming.
+    The plastic force decreases slowly in both (the axis tilts by 0.15 rad over the path and
+    the particles do not spin, so the bond's frame does not follow it: geometry, not
+    re-forming). Re-forming carries the force over: the two curves agree within 2 % (measured
+    1.1 %), and no step changes the force by more than a tenth of an elastic step's increment
+    (measured 0.045 with re-forming, 0.017 without)."""
+    p = pair()
+    dt = 1e-8
+    curves, counts = {}, {}
+    for rd in (0.01, 0.0):
+        mat = dict(MAT, tau0=100e6, hardening="perfect", reformDistance=rd, tensileStrength=1e12)
+        d = tmp_path / f"reform{rd}"
+        extra = ["unfix integr", "group g2 id 2", "variable q equal fx[2]", "variable z2 equal x[2]",
+                 'fix pr all print 1 "${q} ${z2}" file q.txt screen no', "fix mv g2 move linear 1.0 0 0"]
+        if rd == 0:
+            mat.pop("reformDistance")
+        r = cc.run_liggghts(p, mat, str(d), 1, steps=15000, dt=dt, extra=extra,
+                            bondopts=f"bond_distance_factor {p['factor']} contact_distance_factor 1.2 volume_factor 1.35")
+        curves[rd] = np.loadtxt(d / "q.txt")[:, 0]
+        counts[rd] = cc.counts_line(r["stdout"])
+    assert counts[0.01][0] == 1 and counts[0.01][1] == 0 and counts[0.01][3] >= 20, counts  # measured 28 re-formings
+    a, b = curves[0.01], curves[0.0]
+    elastic_step = np.abs(np.diff(b[:50])).mean()  # force increment per step while elastic
+    assert np.max(np.abs(a - b) / np.abs(b)) < 0.02
+    assert np.max(np.abs(np.diff(a[1000:]))) < 0.1 * elastic_step  # yield at ~870 steps
+    assert np.abs(a[1000:]).min() > 0.75 * np.abs(a).max()  # stays on the plastic branch (no drop to zero)
