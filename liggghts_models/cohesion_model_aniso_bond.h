@@ -37,10 +37,17 @@
 
      volume_factor v           slip: V_i = v 4/3 pi r_i^3 in the particles' Love-Weber stress (1)
 
-   Per bond, the contact history holds (all symmetric, newton flag 0): the bonded flag, the
-   step of the last rotation update, and the bond state table of crystal_bond/state.hpp (50
-   doubles: layout version, BondState, slip parameters and grain orientations, D_a, D_b, d_p,
-   Gamma; offsets and names generated from the table).
+   Per bond, the contact history holds (all symmetric, newton flag 0): the pair flag (0
+   unbonded, 1 bonded, 2 broken with faces touching since, 3 broken and opened), the step of
+   the last rotation update, and the blocks of the bond state table of crystal_bond/state.hpp
+   this scene needs: Force (31 doubles: layout version, BondState, D_a, D_b), Slip (19: d_p,
+   slip parameters, grain orientations, Gamma) when a type has tau0 > 0, Failure (17:
+   strengths, psi_p, mode, contact spring, re-forming) when a type has a strength or a
+   re-forming distance; offsets and names generated from the table.
+   Failure (docs/liggghts.md "Failure"): crystal_bond::failureStep after the bond's elastic
+   response, crystal_bond::contactStep for broken and unbonded touching pairs, re-forming
+   (crystal_bond::reform) after the slip step at YADE's geometry. Without strengths none of it
+   is stored or run.
    Slip (a fix crystal/material type with tau0 > 0; docs/liggghts.md "Slip"): each local atom
    collects its Love-Weber stress from its bonds' forces during the pass of step n (into the
    fix property/atom aniso_bond_stress, restart yes), ghosts get it at the start of step n+1,
@@ -706,7 +713,7 @@ private:
 			return contactForce(sd, h, a, b, iIsA, i_forces, j_forces, true);
 		}
 		if (slipPass_) addStress(a, b, out.force); // Love-Weber stresses of the local atoms
-		if (a < atom->nlocal) ++nIntactLocal_;
+		if (failureActive_ && a < atom->nlocal) ++nIntactLocal_; // counted for the report of a failure scene only
 		apply(iIsA, out.force, out.torqueA, out.torqueB, i_forces, j_forces);
 		return true;
 	}

@@ -1,5 +1,10 @@
 #!/usr/bin/python3
 """Cross-engine benchmark (figures, not a test), all measured in one run:
+  * --slip: only the cost of slip and of failure in LIGGGHTS per bond-step (slip_box.in, [001]
+    single crystal pulled past yield, so every bond slips): elastic (tau0 0), slip active
+    (tau0 100 MPa), slip + failure state active (strengths too high to break: the failure step,
+    the full response and the Failure block are paid, nothing breaks), interleaved, best of
+    --repeat;
   * LIGGGHTS: aniso_bond vs pair gran hooke/tangential history on the same FCC packing
     (scripts/liggghts_decks/bench_pair.in), serial and mpirun -np 2, best of --repeat
     interleaved runs, 'Pair time' and 'Loop time' per bond-step;
@@ -18,8 +23,42 @@ ap.add_argument("--cells", type=int, default=12)
 ap.add_argument("--steps", type=int, default=300)
 ap.add_argument("--repeat", type=int, default=3)
 ap.add_argument("--out", default=os.path.join(ROOT, "results", "bench_liggghts.json"))
+ap.add_argument("--slip", action="store_true", help="only the slip / failure cost in LIGGGHTS (slip_box.in)")
 a = ap.parse_args()
 env = dict(os.environ, CRYSTAL_DEM_NO_BUILD="1")
+
+
+def slip_bench():
+    import tempfile
+    sys_path = os.path.join(ROOT, "scripts")
+    import sys
+    sys.path.insert(0, sys_path)
+    import crosscheck as cc
+    cells, steps = 4, 1000
+    bonds = 6 * 4 * cells ** 3
+    cases = {"elastic": dict(tau0="0"), "slip": dict(tau0="100e6"),
+             "slip+failure": dict(tau0="100e6", matextra="tensileStrength 1e12 bendingStrength 1e12 twistingStrength 1e12")}
+    best = {k: 1e30 for k in cases}
+    for _ in range(a.repeat):
+        for k, v in cases.items():  # interleaved: every case sees the same machine load
+            d = tempfile.mkdtemp(prefix="bench-slip-")
+            cc.bond_dump_include(d, slip=float(v["tau0"]) > 0, failure="matextra" in v)
+            args = sum((["-var", key, val] for key, val in v.items()), [])
+            out = subprocess.run([os.path.join(ROOT, "scripts", "liggghts"), "-in", os.path.join(ROOT, "scripts", "liggghts_decks", "slip_box.in"),
+                                  "-var", "cells", str(cells), "-var", "steps", str(steps), "-var", "strain", "0.004", "-var", "out", "b.json"] + args,
+                                 capture_output=True, text=True, env=env, cwd=d, stdin=subprocess.DEVNULL).stdout
+            t = float(re.findall(r"^Pair\s+time \(%\) = ([0-9.eE+-]+)", out, re.M)[-1])
+            best[k] = min(best[k], t)
+    res = {k: 1e9 * t / (steps * bonds) for k, t in best.items()}
+    for k, ns in res.items():
+        print(f"LIGGGHTS {k:14s} pair time {ns:8.1f} ns per bond-step   x{ns / res['elastic']:.2f} the elastic law")
+    os.makedirs(os.path.dirname(a.out), exist_ok=True)
+    json.dump(dict(slip_ns_per_bond_step=res, cells=cells, steps=steps, bonds=bonds, repeat=a.repeat), open(a.out.replace(".json", "_slip.json"), "w"), indent=1)
+
+
+if a.slip:
+    slip_bench()
+    raise SystemExit(0)
 pairs = 6 * 4 * a.cells ** 3
 
 

@@ -9,6 +9,10 @@ One packing (positions, radii, crystal orientations, bond list) is run
     boundary, neighbour lists are rebuilt) as well; no bond may be lost;
   * in YADE (through scripts/yade, only if YADE and our plugin are built: build/yade-launcher.txt)
     with the same displacement field, and after 200 free steps.
+  * slip (slip_path) and slip + re-forming + breakage (fail_path, issue 8): a two-grain cluster
+    on a prescribed path past yield, np 1 vs np 2 and YADE vs LIGGGHTS, per-bond force, plastic
+    displacement, accumulated slip, plastic rotation, intact/broken state, failure mode and
+    re-forming count.
 Each comparison has its own tolerance (TOL below), set 10-50x above the value measured on
 this machine (written next to it), so a real regression fails; --tol-np / --tol-yade replace
 all np1/np2 resp. YADE tolerances. Prints a table; exits non-zero when a tolerance fails.
