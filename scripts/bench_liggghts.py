@@ -47,11 +47,13 @@ def slip_bench():
             out = subprocess.run([os.path.join(ROOT, "scripts", "liggghts"), "-in", os.path.join(ROOT, "scripts", "liggghts_decks", "slip_box.in"),
                                   "-var", "cells", str(cells), "-var", "steps", str(steps), "-var", "strain", "0.004", "-var", "out", "b.json"] + args,
                                  capture_output=True, text=True, env=env, cwd=d, stdin=subprocess.DEVNULL).stdout
-            t = float(re.findall(r"^Pair\s+time \(%\) = ([0-9.eE+-]+)", out, re.M)[-1])
+            # the deck runs in blocks of "run N pre no post no" (no per-block pair timing): the
+            # loop times of all blocks (pair + neighbour + communication + the servo, the same in every case)
+            t = sum(float(x) for x in re.findall(r"^Loop time of ([0-9.eE+-]+)", out, re.M))
             best[k] = min(best[k], t)
     res = {k: 1e9 * t / (steps * bonds) for k, t in best.items()}
     for k, ns in res.items():
-        print(f"LIGGGHTS {k:14s} pair time {ns:8.1f} ns per bond-step   x{ns / res['elastic']:.2f} the elastic law")
+        print(f"LIGGGHTS {k:14s} loop time {ns:8.1f} ns per bond-step   x{ns / res['elastic']:.2f} the elastic law")
     os.makedirs(os.path.dirname(a.out), exist_ok=True)
     json.dump(dict(slip_ns_per_bond_step=res, cells=cells, steps=steps, bonds=bonds, repeat=a.repeat), open(a.out.replace(".json", "_slip.json"), "w"), indent=1)
 
