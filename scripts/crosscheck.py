@@ -68,6 +68,9 @@ TOL = {
     # slip + breakage (fail_path): the issue asks for 1e-10 (np) and 1e-9 (YADE); measured below
     "fail_np": 1e-10,
     "fail_yade": 1e-9,
+    # free tension to failure (fail_dynamic_path), np1 vs np2: measured 1.2e-11 (largest of
+    # force 5.8e-12, d_p 2.8e-12, Gamma 2.5e-12, psi_p 4.8e-12, plastic rotation 1.2e-11); the issue asks for 1e-10
+    "fail_dyn_np": 1e-10,
 }
 
 # Slip cross-check (issue 8): material, path and slip settings shared by both engines
@@ -136,6 +139,23 @@ def fail_path(cells=3, steps=200, dt=1e-9, strain=6e-3, spin=5e-4, seed=7):
     x = np.asarray(p["pos"])
     vel = vel + np.array([0.35 * (x[:, 0].max() - x[:, 0].min()) / (steps * dt), 0, 0])
     omega = spin / (steps * dt) * rng.normal(size=x.shape)
+    return p, vel, omega, steps, dt
+
+
+def fail_dynamic_path(cells=3, steps=400, dt=5e-9, rate=8000.0, spin=1500.0, seed=7):
+    """Free tension to failure: the two-grain cluster, free particles (nve/sphere) started with
+    an axial velocity field rate * (z - z_c) (the cluster pulls itself apart), random spins
+    (spin rad/s) and a drift along x across the processor boundary. Bonds slip, bend
+    plastically and break; broken faces come back into contact. Measured (FAIL_MAT): 397 intact,
+    53 broken (2 tension, 51 bending), 322 slipped, 10 broken pairs touching at the end."""
+    p = fcc_packing(cells=cells, periodic=False, seed=seed)
+    p["box"] = [[lo - 2e-3, hi + 2e-3] for lo, hi in p["box"]]
+    x = np.asarray(p["pos"])
+    rng = np.random.default_rng(3)
+    vel = np.zeros_like(x)
+    vel[:, 2] = rate * (x[:, 2] - x[:, 2].mean())
+    vel[:, 0] += 0.35 * (x[:, 0].max() - x[:, 0].min()) / (steps * dt)
+    omega = rng.normal(scale=spin, size=x.shape)
     return p, vel, omega, steps, dt
 
 
@@ -684,6 +704,25 @@ def main(argv=None):
         check("fail: bond state (intact/broken, mode, re-formings) np1 vs np2", float(st + o1 + o2), 0, f"{st} differ, only np1 {o1}, only np2 {o2}")
         for k in ("force", "dp", "gamma", "prot", "pracc"):
             check(f"fail: per-bond {k} np1 vs np2", e[k], tols["fail_np"])
+        # free dynamics: forces move the particles, so np1 and np2 differ by summation order
+        # (round-off), which the breaks must not amplify
+        pd, vd, wd, nd, dtd = fail_dynamic_path()
+        dyn = {}
+        for n in (1, 2):
+            rr = run_liggghts(pd, FAIL_MAT, os.path.join(work, f"faildyn-np{n}"), n, steps=nd, dt=dtd, vel=vd, omega=wd,
+                              bondopts=f"bond_distance_factor {pd['factor']} contact_distance_factor 1.2 volume_factor {SLIP_VF!r}")
+            dyn[n] = (liggghts_fail_bonds(rr), rr)
+        e, st, o1, o2 = compare_fail(dyn[1][0], dyn[2][0])
+        cd1, cd2 = counts_line(dyn[1][1]["stdout"]), counts_line(dyn[2][1]["stdout"])
+        touching = sum(1 for v in dyn[1][1]["bonds"].values() if v["hist"][0] == 2)
+        check("fail dynamic (free particles, 400 steps): bonds broke, same counts np1/np2", float(cd1 is None or cd1 != cd2 or cd1[1] == 0), 0,
+              f"np1 {cd1}, np2 {cd2}; {touching} broken pairs touching")
+        check("fail dynamic: bond state (intact/broken, mode) np1 vs np2, none lost", float(st + o1 + o2 + (len(dyn[1][0]) != len(pd["bonds"]))), 0,
+              f"{st} differ, only np1 {o1}, only np2 {o2}")
+        check("fail dynamic: per-bond force, d_p, Gamma, psi_p np1 vs np2 (largest)", max(e.values()), tols["fail_dyn_np"],
+              ", ".join(f"{k} {v:.1e}" for k, v in e.items()))
+        dxd = np.max(np.abs(dyn[1][1]["atoms"][:, 2:5] - dyn[2][1]["atoms"][:, 2:5])) / (2 * pd["radius"][0])
+        check("fail dynamic: positions np1 vs np2 (/diameter)", float(dxd), tols["dynamic_pos_np"])
         if not a.no_yade and yade_available():
             _, yf, _ = run_fail(os.path.join(work, "fail-yade"), 1, yade=True)
             yb = yf["bonds"]

@@ -116,3 +116,13 @@ def test_fail_yade_agrees(result):
     assert row(result, "fail: YADE vs LIGGGHTS same bonds")["value"] == 0, row(result, "fail: YADE vs LIGGGHTS same bonds")
     for k in ("force", "dp", "gamma", "prot", "pracc"):
         assert row(result, f"fail: YADE vs LIGGGHTS per-bond {k}")["value"] <= TOL["fail_yade"]
+
+
+def test_free_tension_to_failure_np1_equals_np2(result):
+    """Issue 8, MPI, free dynamics: the cluster pulls itself apart (crosscheck.fail_dynamic_path:
+    53 of 450 bonds break, slip, plastic bending, broken faces in contact), np 1 against np 2:
+    same counts and states, none lost, per-bond state within 1e-10 (measured 1.2e-11)."""
+    assert row(result, "fail dynamic (free particles")["value"] == 0, row(result, "fail dynamic (free particles")
+    assert row(result, "fail dynamic: bond state")["value"] == 0, row(result, "fail dynamic: bond state")
+    assert row(result, "fail dynamic: per-bond force, d_p")["value"] <= TOL["fail_dyn_np"]
+    assert row(result, "fail dynamic: positions")["value"] <= TOL["dynamic_pos_np"]
