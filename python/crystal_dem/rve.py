@@ -43,9 +43,14 @@ def _np3(m):
 
 
 class RVE:
-    def __init__(self, params, n=2000, seed=1, orientation=(1, 0, 0, 0), gap=0.05, radius=1e-3, log=print):
+    def __init__(self, params, n=2000, seed=1, orientation=(1, 0, 0, 0), gap=0.05, radius=1e-3, log=print,
+                 orientations=None):
         """params: dict with C11, C12, C44 (Pa, contact level), formulation, aspectN, aspectS,
-        bendingFactor, twistingFactor, radiusFactor, lambdaV (Pa, 0 = no volumetric term)."""
+        bendingFactor, twistingFactor, radiusFactor, lambdaV (Pa, 0 = no volumetric term).
+        orientations: per-sphere crystal orientations (N, 4) (w, x, y, z), crystal -> lab, for
+        a polycrystal (crystal_dem.polycrystal.voronoi_grains(...).quats), overriding the single
+        `orientation`; or a callable (positions, radii, box) -> (N, 4), called with the packing
+        (the packing is only known here). self.Q is then the identity (global frame)."""
         self.log = log
         t0 = time.time()
         pos, radii, box = packing.random_packing(n, seed=seed, radius=radius)
@@ -60,9 +65,21 @@ class RVE:
         q = Quaternion(*orientation)
         q.normalize()
         self.Q = _np3(q.toRotationMatrix())
-        for p, r in zip(pos, radii):
+        oris = [q] * len(pos)
+        self.orientations = None
+        if orientations is not None:
+            qs = orientations(pos, radii, box) if callable(orientations) else orientations
+            qs = np.asarray(qs, float)
+            if qs.shape != (len(pos), 4) or not np.all(np.isfinite(qs)) or np.any(np.linalg.norm(qs, axis=1) < 1e-12):
+                raise ValueError(f"orientations must be {len(pos)} finite non-zero quaternions (w, x, y, z), "
+                                 f"one per sphere; got shape {qs.shape}")
+            self.orientations = qs / np.linalg.norm(qs, axis=1)[:, None]
+            oris = [Quaternion(*[float(v) for v in qq]) for qq in self.orientations]
+            self.Q = np.eye(3)
+        self.positions, self.radii, self.box = pos, radii, box
+        for p, r, qq in zip(pos, radii, oris):
             b = utils.sphere(tuple(p), r, material=mat)
-            b.state.ori = q
+            b.state.ori = qq
             O.bodies.append(b)
         extra = []
         self.solid_fraction = float(np.sum(4 / 3 * np.pi * radii ** 3) / box ** 3)
