@@ -91,7 +91,8 @@ Bond formBond(
 
 	const Mat3 Ta = globalModulusTensor(matA, Qa.toRotationMatrix(), n);
 	const Mat3 Tb = globalModulusTensor(matB, Qb.toRotationMatrix(), n);
-	const Mat3 T  = seriesCombination(Ta, Tb, ra / (ra + rb)); // each grain owns its part of the bond
+	if (matA.grainBoundary != matB.grainBoundary) throw std::invalid_argument("formBond: the two materials have different grain-boundary rules");
+	const Mat3 T  = grainBoundaryCombination(matA.grainBoundary, Ta, Tb, ra / (ra + rb)); // each grain owns its part of the bond
 	const double lmin = minEigenvalue(T);
 	if (!(lmin > 0)) {
 		std::ostringstream msg;

@@ -26,6 +26,22 @@ namespace crystal_bond {
 
 enum class Formulation { Imposed, Emergent };
 
+// How a bond between two grains combines the two grains' modulus tensors (docs/theory.md,
+// "Grain boundaries"): Series = two bars in series (compliances add), Voigt = one bar of
+// mixed material under one strain (moduli add, weighted by length), Hill = the mean of the
+// two, Dominant = the bond is a bar of the one grain that owns the longer part of it (the
+// larger sphere's; equal radii: Voigt).
+enum class GrainBoundaryRule { Series, Voigt, Hill, Dominant };
+
+inline GrainBoundaryRule parseGrainBoundaryRule(const std::string& s)
+{
+	if (s == "series") return GrainBoundaryRule::Series;
+	if (s == "voigt") return GrainBoundaryRule::Voigt;
+	if (s == "hill") return GrainBoundaryRule::Hill;
+	if (s == "dominant") return GrainBoundaryRule::Dominant;
+	throw std::invalid_argument("grainBoundaryRule must be 'series', 'voigt', 'hill' or 'dominant', got '" + s + "'");
+}
+
 inline Formulation parseFormulation(const std::string& s)
 {
 	if (s == "imposed") return Formulation::Imposed;
@@ -40,6 +56,7 @@ struct BondMaterial {
 	double         aspectS     = 1.0;         // emergent: aspect of the <100> shear spheroids
 	double         bendingFactor  = 1.0;      // bending stiffness / Euler-Bernoulli value
 	double         twistingFactor = 1.0;      // twisting stiffness / circular-shaft value
+	GrainBoundaryRule grainBoundary = GrainBoundaryRule::Series; // rule for bonds between two grains
 };
 
 inline void validate(const BondMaterial& m, const std::string& who = "CubicCrystalMat")
@@ -108,6 +125,64 @@ inline Mat3 seriesCombination(const Mat3& Ta, const Mat3& Tb, double fa = 0.5)
 	if ((Ta - Tb).norm() <= 1e-14 * Ta.norm()) return Ta;
 	const Mat3 T = (fa * Ta.inverse() + (1.0 - fa) * Tb.inverse()).inverse();
 	return 0.5 * (T + T.transpose()); // remove round-off asymmetry
+}
+
+// Grain-boundary combination, Voigt rule: the bond is one bar whose two parts (lengths fa L
+// and fb L, the grains of a and b) carry the same strain, so the moduli add, weighted by
+// length:  T = fa Ta + fb Tb.  This is what a constant-strain element straddling two
+// materials does (the bond has no node at the contact point). Why it is needed: a cubic
+// polycrystal has exactly the crystal's bulk modulus, and under affine strain this rule
+// keeps it (the orientation average of fa Ta + fb Tb is the single crystal's average),
+// while the series rule (a harmonic mean) lowers it; docs/validation.md, "Polycrystal
+// elasticity", measures both.
+inline Mat3 voigtCombination(const Mat3& Ta, const Mat3& Tb, double fa = 0.5)
+{
+	if (!(fa > 0 && fa < 1)) throw std::invalid_argument("voigtCombination: length fraction fa must be in (0, 1)");
+	return fa * Ta + (1.0 - fa) * Tb;
+}
+
+// Hill rule: the mean of the series (compliant) and Voigt (stiff) tensors, by analogy with
+// Hill's average of the Reuss and Voigt bounds. Dominant rule: every bond is a bar of one
+// crystal, the grain owning the longer part (fa > 1/2: a), so the polycrystal is made of
+// exactly the single-crystal bonds the calibration saw and a boundary runs between bonds,
+// not through them; a tie (equal radii) takes the Voigt mean so that the bond stays
+// symmetric in its two particles. docs/validation.md, "Polycrystal elasticity", measures
+// all four rules.
+inline Mat3 grainBoundaryCombination(GrainBoundaryRule rule, const Mat3& Ta, const Mat3& Tb, double fa)
+{
+	switch (rule) {
+		case GrainBoundaryRule::Voigt: return voigtCombination(Ta, Tb, fa);
+		case GrainBoundaryRule::Hill: return 0.5 * (voigtCombination(Ta, Tb, fa) + seriesCombination(Ta, Tb, fa));
+		case GrainBoundaryRule::Dominant: return fa > 0.5 ? Ta : (fa < 0.5 ? Tb : voigtCombination(Ta, Tb, fa));
+		default: return seriesCombination(Ta, Tb, fa);
+	}
+}
+
+// Misorientation angle (radians, 0 .. 62.8 deg) between two cubic crystal orientations
+// (crystal -> global): the smallest rotation angle of Qa^-1 Qb S over the 24 rotations S of
+// the cube. For q = Qa^-1 Qb with |w|,|x|,|y|,|z| sorted a >= b >= c >= d, the largest
+// |scalar part| of q S over the group is max(a, (a+b)/sqrt2, (a+b+c+d)/2) (the group's
+// quaternions are the 8 units +-1, +-i.., the 24 (+-1 +-i..)/sqrt2 pairs and the 16
+// (+-1 +-i +-j +-k)/2), and the angle is 2 acos of it.
+inline double cubicMisorientation(const Quat& Qa, const Quat& Qb)
+{
+	const Quat q = Qa.normalized().conjugate() * Qb.normalized();
+	double     v[4] = { std::abs(q.w()), std::abs(q.x()), std::abs(q.y()), std::abs(q.z()) };
+	std::sort(v, v + 4, [](double p, double r) { return p > r; });
+	const double w = std::min(1.0, std::max({ v[0], (v[0] + v[1]) / std::sqrt(2.0), 0.5 * (v[0] + v[1] + v[2] + v[3]) }));
+	return 2.0 * std::acos(w);
+}
+
+// A bond joins two grains when its particles' orientations differ by more than this
+// (radians): grains of a builder share one orientation exactly, so this only absorbs the
+// round-off of quaternions written and read back.
+constexpr double grainBoundaryAngle = 1e-6;
+
+// Strength factor of a bond: the mean of the two materials' grain-boundary factors for a
+// bond between two grains, 1 inside a grain.
+inline double grainBoundaryStrengthFactor(double misorientation, double factorA, double factorB)
+{
+	return misorientation > grainBoundaryAngle ? 0.5 * (factorA + factorB) : 1.0;
 }
 
 } // namespace crystal_bond

@@ -2,6 +2,10 @@
 #   scripts/yade scripts/elasticity.py [--material ni_600C] [--formulation imposed]
 #        [--n 1000] [--seed S] [--held-out S1,S2|none] [--orientation w,x,y,z|random]
 #        [--params FILE] [--affine] [--strain 1e-5] [--tol 1e-4] [--out results/elasticity.json] [--no-plot]
+#        [--grains N|spheres] [--euler FILE] [--grain-seed S] [--gb-rule dominant|hill|voigt|series]
+# With --grains (or --euler) the RVE is a polycrystal of periodic Voronoi grains
+# (crystal_dem.polycrystal) and the result is its isotropic K, G, E against the Voigt, Reuss
+# and Hill averages of the target crystal (docs/validation.md, "Polycrystal elasticity").
 # Contact parameters come from --params, else calibration/params/<material>_<formulation>.json
 # (written by calibration/calibrate.py), else the affine estimate for the target.
 # Without --seed (the README's main job) it runs seed 1, one of the packings the parameters
@@ -35,7 +39,13 @@ ap.add_argument("--tol", type=float, default=1e-4, help="relaxation tolerance (r
 ap.add_argument("--relax-steps", type=int, help="relax exactly this many steps per strain (instead of --tol)")
 ap.add_argument("--out", default=os.path.join(ROOT, "results", "elasticity.json"))
 ap.add_argument("--no-plot", action="store_true")
+ap.add_argument("--grains", help="polycrystal: number of Voronoi grains, or 'spheres' (every sphere its own grain)")
+ap.add_argument("--euler", help="polycrystal: file of Bunge Euler angles (phi1 Phi phi2, degrees), one grain a line")
+ap.add_argument("--grain-seed", type=int, help="seed of the grain seeds and orientations (default: the packing seed)")
+ap.add_argument("--gb-rule", choices=["dominant", "hill", "voigt", "series"],
+                help="grain-boundary rule of the bonds (default: the parameter file's, else dominant; docs/theory.md)")
 args = ap.parse_args(argv)
+poly = args.grains is not None or args.euler is not None
 
 target = np.array(reference.elastic_target(args.material)) * 1e9
 seed = 1 if args.seed is None else args.seed
@@ -63,6 +73,9 @@ else:
     cs, lam = calibrate.solve_imposed(target, rho)
     params = dict(C11=cs[0], C12=cs[1], C44=cs[2], lambdaV=lam, formulation="imposed")
     source = "affine estimate (uncalibrated)"
+if poly:
+    params = dict(params)
+    params["grainBoundaryRule"] = args.gb_rule or params.get("grainBoundaryRule", "dominant")
 print(f"target {args.material}: C11={target[0]/1e9:.1f} C12={target[1]/1e9:.1f} C44={target[2]/1e9:.1f} GPa")
 print(f"contact parameters ({source}): " + ", ".join(
     f"{k}={v/1e9:.2f} GPa" if k in ("C11", "C12", "C44", "lambdaV") else f"{k}={v}" for k, v in params.items()
@@ -81,7 +94,68 @@ def sample_label(s):
     return "held out"
 
 
+def grains_for(s):
+    """Per-sphere orientations of the polycrystal on packing seed s, and the builder."""
+    from scipy.spatial.transform import Rotation
+    from crystal_dem import polycrystal
+    gseed = s if args.grain_seed is None else args.grain_seed
+    built = {}
+
+    def make(pos, radii, box):
+        if args.grains == "spheres":
+            q = Rotation.random(len(pos), random_state=gseed).as_quat()
+            built["stats"] = dict(grains=len(pos), spheres=len(pos), note="every sphere its own grain")
+            return np.c_[q[:, 3:], q[:, :3]]
+        ng = None if args.grains is None else int(args.grains)
+        if ng is None:
+            ng = len(polycrystal.read_euler_file(args.euler))
+        pcx = polycrystal.voronoi_grains(pos, box, n_grains=ng, seed=gseed, euler_file=args.euler, radii=radii)
+        built["stats"] = pcx.stats()
+        built["poly"] = pcx
+        return pcx.quats
+    return make, built
+
+
+def run_poly(s):
+    from crystal_dem import polycrystal
+    t0 = time.time()
+    make, built = grains_for(s)
+    r = rve.RVE(params, n=args.n, seed=s, orientations=make)
+    C, Ca, steps = r.stiffness(amp=args.strain, tol=None if args.affine else args.tol, fixed_steps=args.relax_steps)
+    wall = time.time() - t0
+    res, aff = r.isotropic_constants(C), r.isotropic_constants(Ca)
+    bounds = polycrystal.hill_average(*target)
+    gb = [i.phys.misorientation for i in rve.ys.bonds()]
+    gbf = float(np.mean(np.array(gb) > 1e-4))
+    st = built["stats"]
+    print(f"\nseed {s}: polycrystal, {st['grains']} grains ({r.n} spheres, {r.nbonds} bonds, "
+          f"{100*gbf:.0f} % grain-boundary bonds, rule {params['grainBoundaryRule']}; {steps} steps, {wall:.0f} s)")
+    if "esd_mean" in st:
+        print(f"  grain size (equivalent-sphere diameter) {st['esd_mean']*1e3:.2f} +- {st['esd_std']*1e3:.2f} mm, "
+              f"{st['spheres_per_grain_mean']:.1f} spheres per grain ({st['spheres_per_grain_min']}..{st['spheres_per_grain_max']})")
+    print(f"{'':4s}{'model':>9s}{'Voigt':>9s}{'Reuss':>9s}{'Hill':>9s}{'vs Hill':>9s}{'affine':>9s}   (GPa)")
+    errors = {}
+    for k in ("K", "G", "E"):
+        errors[k] = res[k] / bounds["hill"][k] - 1
+        print(f"{k:4s}{res[k]/1e9:9.1f}{bounds['voigt'][k]/1e9:9.1f}{bounds['reuss'][k]/1e9:9.1f}{bounds['hill'][k]/1e9:9.1f}"
+              f"{100*errors[k]:8.1f}%{aff[k]/1e9:9.1f}")
+    inside = {k: bool(bounds["reuss"][k] * (1 - 1e-9) <= res[k] <= bounds["voigt"][k] * (1 + 1e-9)) for k in ("G", "E")}
+    print(f"nu {res['nu']:.3f} (Hill {bounds['hill']['nu']:.3f}); E, G between Reuss and Voigt: "
+          f"{'yes' if all(inside.values()) else 'NO'}; anisotropy residual {100*res['anisotropy']:.2f} % of the tensor norm")
+    return dict(seed=s, sample="polycrystal", n=r.n, bonds=r.nbonds, coordination=r.coordination,
+                grain_seed=s if args.grain_seed is None else args.grain_seed, grains=st,
+                grain_boundary_bond_fraction=gbf, misorientation_mean_deg=float(np.mean(gb)),
+                grain_boundary_rule=params["grainBoundaryRule"],
+                result={k: res[k] for k in ("K", "G", "E", "nu", "anisotropy")},
+                affine={k: aff[k] for k in ("K", "G", "E", "nu", "anisotropy")},
+                bounds=bounds, errors=errors, between_bounds=inside, C6x6_global=C.tolist(),
+                rho=rve.ys.bond_density(), steps=steps, wall_s=wall, packing_s=r.t_packing,
+                run_s=wall - r.t_packing, _rve=r, _res=res, _aff=aff)
+
+
 def run(s):
+    if poly:
+        return run_poly(s)
     t0 = time.time()
     r = rve.RVE(params, n=args.n, seed=s, orientation=orientation)
     t_setup = time.time() - t0
@@ -110,7 +184,7 @@ def run(s):
 
 main = run(seed)
 extra = [run(s) for s in held_out]
-if extra:
+if extra and not poly:
     print(f"\n{args.material}, {args.n} spheres: error against the target "
           f"(C11 {target[0]/1e9:.1f} / C12 {target[1]/1e9:.1f} / C44 {target[2]/1e9:.1f} GPa)")
     for d in [main] + extra:
@@ -127,7 +201,10 @@ out = dict(material=args.material, formulation=args.formulation, orientation=ori
 os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
 json.dump(out, open(args.out, "w"), indent=1)
 print(f"wrote {args.out}")
-if not args.no_plot:
+if poly:
+    out.pop("target")
+    out["target"] = dict(zip(("C11", "C12", "C44"), target.tolist()))
+if not args.no_plot and not poly:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

@@ -50,6 +50,9 @@ namespace {
 		c.aspectS        = m.aspectS;
 		c.bendingFactor  = m.bendingFactor;
 		c.twistingFactor = m.twistingFactor;
+		c.grainBoundary  = crystal_bond::parseGrainBoundaryRule(m.grainBoundaryRule);
+		if (!(m.grainBoundaryStrength > 0) || !std::isfinite(m.grainBoundaryStrength))
+			throw std::invalid_argument(who(m) + ": grainBoundaryStrength must be finite and > 0 (got " + std::to_string(m.grainBoundaryStrength) + ")");
 		crystal_bond::validate(c, who(m));
 		if (!(m.density > 0) || !std::isfinite(m.density))
 			throw std::invalid_argument(who(m) + ": density must be finite and > 0 (got " + std::to_string(m.density) + " kg/m^3)");
@@ -218,6 +221,17 @@ void Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys::formBond(
 			} else {
 				pp->tauC = 0;
 			}
+		}
+		// grain boundary (issue 9): misorientation of the two grains, and their strength factor
+		const double mis  = crystal_bond::cubicMisorientation(b1->state->ori, b2->state->ori);
+		phys->misorientation = mis * 180.0 / M_PI;
+		if (phys->plastic) {
+			auto*        pp = static_cast<AnisoPlasticBondPhys*>(phys);
+			const double gb = crystal_bond::grainBoundaryStrengthFactor(mis, c1.grainBoundaryStrength, c2.grainBoundaryStrength);
+			pp->strengths *= gb;
+			pp->hardeningParams[0] *= gb; // tau0
+			pp->hardeningParams[2] *= gb; // tauSat
+			pp->tauC = pp->hardeningParams[0];
 		}
 		phys->bonded                                      = true;
 		aniso_bond::bumpBondGeneration();

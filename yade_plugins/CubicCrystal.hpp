@@ -50,6 +50,9 @@ public:
 		((Real,rotationLimit,0,Attr::triggerPostLoad,"accumulated plastic rotation (bending + twisting) at which a bond breaks [rad]; 0 = never"))
 		((Real,friction,0.5,Attr::triggerPostLoad,"Coulomb friction coefficient of contacts between unbonded or broken pairs (a modelling default, not measured data)"))
 		((Real,reformDistance,0,Attr::triggerPostLoad,"a slipping bond is re-formed at the current positions when its plastic displacement exceeds this fraction of the bond radius (force and moment carried over, hardening inherited); 0 = never"))
+		// polycrystals (issue 9): grain-boundary bonds
+		((string,grainBoundaryRule,"series",Attr::triggerPostLoad,"how a bond between two grains (different orientations) combines their modulus tensors Ta, Tb (length fractions f1 = R1/(R1+R2), f2): 'series' (two bars in series, T = [f1 Ta^-1 + f2 Tb^-1]^-1), 'voigt' (one bar under one strain, T = f1 Ta + f2 Tb), 'hill' (the mean of the two) or 'dominant' (the tensor of the grain owning the longer part, i.e. of the larger sphere; equal radii: voigt); measured on polycrystals in docs/validation.md, 'Polycrystal elasticity'. Both materials of a bond must agree"))
+		((Real,grainBoundaryStrength,1.0,Attr::triggerPostLoad,"factor on the strengths of bonds between two grains (misorientation above 1e-6 rad): tau0 and tauSat of slip, tensile, bending and twisting strengths (mean of the two materials'); 1 = a boundary as strong as the grains (finite, > 0)"))
 		,
 		createIndex(); density = 8400;
 	);
@@ -79,6 +82,7 @@ public:
 		((Real,friction,0,Attr::readonly,"Coulomb coefficient of the contact law (the smaller of the two materials')"))
 		((Vector3r,contactShear,Vector3r::Zero(),Attr::readonly,"tangential force of the contact law on body 2 [N], global frame"))
 		((bool,plastic,false,Attr::readonly,"whether this is an :yref:`AnisoPlasticBondPhys` (a bond whose materials slip, break or re-form)"))
+		((Real,misorientation,0,Attr::readonly,"cubic misorientation of the two bodies' orientations at formation [deg] (0 .. 62.8; 0 inside a grain); bonds above 1e-6 rad are grain-boundary bonds"))
 		,
 		createIndex();
 	);

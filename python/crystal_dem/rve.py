@@ -61,7 +61,8 @@ class RVE:
         mat = O.materials.append(ys.material(
             params["C11"], params["C12"], params["C44"], params.get("formulation", "imposed"),
             aspectN=params.get("aspectN", 1.0), aspectS=params.get("aspectS", 1.0),
-            bendingFactor=params.get("bendingFactor", 1.0), twistingFactor=params.get("twistingFactor", 1.0)))
+            bendingFactor=params.get("bendingFactor", 1.0), twistingFactor=params.get("twistingFactor", 1.0),
+            **{k: params[k] for k in ("grainBoundaryRule", "grainBoundaryStrength") if k in params}))
         q = Quaternion(*orientation)
         q.normalize()
         self.Q = _np3(q.toRotationMatrix())
@@ -155,6 +156,14 @@ class RVE:
                 self.log(f"  strain {k + 1}/6 ({'e11 e22 e33 g23 g13 g12'.split()[k]}): {steps} steps, {time.time() - t0:.1f} s")
         self.reset()
         return C, Ca, total
+
+    def isotropic_constants(self, C):
+        """A polycrystal's 6x6 (global frame) projected onto isotropy: K, G, E, nu and the
+        anisotropy residual |C - C_iso| / |C| (crystal_dem.polycrystal.isotropic_projection)."""
+        from .polycrystal import isotropic_projection
+        out = isotropic_projection(C)
+        out["C6x6_global"] = (0.5 * (C + C.T)).tolist()
+        return out
 
     def crystal_constants(self, C):
         """Rotate a global-frame 6x6 to the crystal frame and project onto cubic symmetry."""
