@@ -1,0 +1,78 @@
+// YADE adapter of the time-dependent bond law (crystal_bond/creep.hpp): the creep clock.
+//
+// Creep at 600 C runs for hundreds of hours; the explicit dynamic step of the bonded
+// spheres is nanoseconds. AnisoBondCreep decouples the two: every cycleSteps dynamic steps
+// (the inertial dynamics only re-equilibrate the assembly under its loads) it advances the
+// rate laws of every bond by one creep step dt_creep at the current (equilibrium) stresses,
+// with dt_creep chosen so that no bond's inelastic strain grows by more than
+// maxStrainIncrement in one cycle. creepTime is the physical time of creep; O.time is not.
+//
+// Where the parameters live: all of them on the engine. Temperature is the environment of the
+// test; the creep law (rate constant, exponents, hardening, recovery, dashpots) is one law for
+// every bond of the scene (one alloy, all grains), so it sits with the temperature rather than
+// on each CubicCrystalMat. A multi-phase scene would need per-material creep blocks (not done).
+//
+// The creep state of each bond (slip resistance s, accumulated creep slip, viscous
+// displacement) is kept by the engine, keyed by the bond's two body ids; the inelastic
+// displacement goes into the bond's plasticDisp, which the law already subtracts, so the
+// law and the bonds of a scene without this engine are untouched (a scene without creep pays
+// nothing). This needs AnisoPlasticBondPhys bonds: a material with tau0 > 0 or a strength.
+#pragma once
+
+#include "CubicCrystal.hpp"
+
+#include <crystal_bond/creep.hpp>
+
+#include <unordered_map>
+
+namespace yade {
+
+class AnisoBondCreep : public GlobalEngine {
+	std::unordered_map<uint64_t, crystal_bond::CreepBondState> states;
+	long                                                       lastCycleIter = -1;
+	crystal_bond::CreepLaw                                     law() const;
+
+public:
+	void action() override;
+	void postLoad(AnisoBondCreep&); // validates the law
+	void cycle();                   // one creep step now, at the bonds' current forces
+	void advance(long n);           // n creep steps without dynamics (forces refreshed statically)
+	void resetState();
+	// clang-format off
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(AnisoBondCreep,GlobalEngine,"Creep clock for :yref:`AnisoPlasticBondPhys` bonds (engine-neutral law: crystal_bond/creep.hpp). Every cycleSteps dynamic steps it advances, over a creep time step dt_creep, the thermally activated slip of every bond (gamma_dot_a = A(T) (|tau_a|/s)^m sign tau_a on the bond's {111}<110> systems, from the particles' Love-Weber stress as :yref:`AnisoBondSlip`), its slip resistance (s_dot = h Gamma_dot - r(T) (s/s0)^p, s >= s0) and its series dashpots (relaxation times tauN, tauS), and moves the bond's plasticDisp accordingly. dt_creep is adaptive: the largest step for which no bond's inelastic strain grows by more than maxStrainIncrement, at most growth times the last step and at most dtMax. Rate constants are given at Tref and scaled by exp(-Q/R (1/T - 1/Tref)). Put it after the InteractionLoop and before :yref:`AnisoBondGuard`. Bad parameters raise ValueError.",
+		((Real,T,873.15,Attr::triggerPostLoad,"temperature [K] (> 0)"))
+		((Real,Tref,873.15,Attr::triggerPostLoad,"temperature at which the rate constants are given [K] (> 0)"))
+		((Real,Q,276e3,Attr::triggerPostLoad,"activation energy of glide, recovery and the dashpots [J/mol] (>= 0)"))
+		((Real,gamma0Dot,0,Attr::triggerPostLoad,"slip rate constant A at Tref [1/s] (>= 0; 0 = no creep slip)"))
+		((Real,m,10,Attr::triggerPostLoad,"stress exponent of the glide rate (>= 1)"))
+		((Real,s0,0,Attr::triggerPostLoad,"initial (annealed) slip resistance [Pa] (> 0 with gamma0Dot > 0)"))
+		((Real,h,0,Attr::triggerPostLoad,"hardening modulus ds/dGamma [Pa] (>= 0)"))
+		((Real,r0,0,Attr::triggerPostLoad,"static recovery rate at s = s0 and Tref [Pa/s] (>= 0; > 0 needs h > 0)"))
+		((Real,p,10,Attr::triggerPostLoad,"recovery exponent (>= 1); steady-state Norton exponent n = m p / (m + p)"))
+		((Real,tauN,0,Attr::triggerPostLoad,"relaxation time of the normal dashpot at Tref [s] (>= 0; 0 = none)"))
+		((Real,tauS,0,Attr::triggerPostLoad,"relaxation time of the shear dashpot at Tref [s] (>= 0; 0 = none)"))
+		((Real,volumeFactor,1.0,,"V_i = volumeFactor * 4/3 pi r_i^3 in the particles' Love-Weber stress (1/solid fraction)"))
+		((long,cycleSteps,100,,"dynamic (re-equilibration) steps between two creep steps (>= 1)"))
+		((Real,maxStrainIncrement,1e-5,,"bound on the inelastic strain increment of any bond in one creep step (creep slip, dashpot displacement / bond length)"))
+		((Real,growth,2.0,,"dt_creep grows by at most this factor from one creep step to the next (>= 1)"))
+		((Real,dtMax,1e6,,"largest creep time step [s]"))
+		((Real,creepTime,0,,"creep (physical) time [s] advanced by the clock"))
+		((long,cycles,0,,"creep steps done"))
+		((Real,lastDt,0,Attr::readonly,"last creep time step [s]"))
+		((Real,maxRate,0,Attr::readonly,"largest creep slip rate of a bond at the last creep step [1/s]"))
+		((Real,meanGamma,0,Attr::readonly,"mean accumulated creep slip of the bonds"))
+		((Real,meanS,0,Attr::readonly,"mean slip resistance of the bonds [Pa]"))
+		((Matrix3r,strainIncrement,Matrix3r::Zero(),Attr::readonly,"least-squares mean inelastic strain of the last creep step, sym((sum dd l^T)(sum l l^T)^-1) over the bonds (global frame): the affine deformation a stress-controlled cell needs to follow it"))
+		((long,bondCount,0,Attr::readonly,"bonds advanced at the last creep step"))
+		,
+		,
+		.def("cycle",&AnisoBondCreep::cycle,"Do one creep step now, at the bonds' current forces.")
+		.def("advance",&AnisoBondCreep::advance,(boost::python::arg("n")),"Do n creep steps without dynamic steps in between; before each the bond forces are re-evaluated at the current positions (a static scene).")
+		.def("resetState",&AnisoBondCreep::resetState,"Forget the creep state of all bonds (slip resistance back to s0); plasticDisp is kept.")
+	);
+	// clang-format on
+	DECLARE_LOGGER;
+};
+REGISTER_SERIALIZABLE(AnisoBondCreep);
+
+} // namespace yade
