@@ -215,7 +215,8 @@ inline int resolvedShear(const CreepSlipFrame& f, const Mat3& sigmaRef, double* 
 }
 
 // Creep slip of a bond over dt at its fixed local stress sigmaRef (reference frame). l0:
-// branch x_b - x_a at formation (reference frame). Moves st.creepDisp by eps_p l0 (the
+// branch x_b - x_a in the reference frame; the creep clock passes the current branch (R^T l),
+// since the plastic velocity gradient acts on the current lattice vector. Moves st.creepDisp by eps_p l0 (the
 // symmetric plastic distortion, as rate-independent slip) and returns that increment.
 inline Vec3 creepBondSlip(CreepBondState& st, const Mat3& sigmaRef, const Mat3& Qa, const Mat3& Qb, const CreepLaw& c, const Vec3& l0, double dt)
 {

@@ -38,7 +38,8 @@ void AnisoBondCreep::resetState() { states.clear(); }
 void AnisoBondCreep::action()
 {
 	if (cycleSteps < 1) throw std::invalid_argument("AnisoBondCreep.cycleSteps must be >= 1 (got " + std::to_string(cycleSteps) + ")");
-	if (lastCycleIter >= 0 && scene->iter - lastCycleIter < cycleSteps) return;
+	if (lastCycleIter < 0) lastCycleIter = scene->iter; // the first creep step after the first cycleSteps steps
+	if (scene->iter - lastCycleIter < cycleSteps) return;
 	cycle();
 	lastCycleIter = scene->iter;
 }
@@ -161,7 +162,10 @@ void AnisoBondCreep::cycle()
 			Vector3r dd = Vector3r::Zero();
 			if (c.slips()) {
 				const Matrix3r Qa = it.phys->invOriA0.conjugate().toRotationMatrix(), Qb = it.phys->invOriB0.conjugate().toRotationMatrix();
-				dd += crystal_bond::creepBondSlip(*it.st, sr[k], Qa, Qb, c, it.phys->armA - it.phys->armB, dt);
+				// the current branch in the reference frame: the plastic velocity gradient acts on the
+				// current lattice vector, so the creep strain rate stays gamma_dot (a.s)(a.m) at finite
+				// strain (the formation branch l0 would lag it by the factor l0/l: -4 % at 4 % strain)
+				dd += crystal_bond::creepBondSlip(*it.st, sr[k], Qa, Qb, c, Rm[k].transpose() * it.l, dt);
 			}
 			if (c.viscous()) {
 				const Vector3r dv = crystal_bond::maxwellIncrement(it.phys->stiffness, it.phys->normal0, e[k], c, dt);
