@@ -32,11 +32,13 @@ ap.add_argument("--axis", default="0,0,1", help="crystal axis along the load, h,
 ap.add_argument("--cells", type=int, default=3, help="FCC unit cells per side (4 cells^3 spheres)")
 ap.add_argument("--hours", type=float, default=20000.0, help="creep time limit [h]")
 ap.add_argument("--max-strain", type=float, default=0.042, help="stop at this creep strain (0: run the full time)")
-ap.add_argument("--max-strain-increment", type=float, default=1e-5,
+ap.add_argument("--max-strain-increment", type=float, default=4e-5,
                 help="creep clock: largest creep slip of a bond per cycle (error against it: docs/validation.md)")
 ap.add_argument("--target-rate", type=float, help="minimum creep rate [1/s] of a [001] single crystal at 600 C / 160 MPa "
                 "to calibrate the bond rate constant on (default: [creep.target_600C_160MPa], not certified)")
-ap.add_argument("--tensile-strength", type=float, default=2000.0, help="bond tensile strength [MPa]")
+ap.add_argument("--tensile-strength", type=float, default=270.0,
+                help="bond tensile strength [MPa]; 270 gives a [001] specimen strength of about 740 MPa, near the "
+                     "room-temperature Rm of [tensile.nimonic75_rt_datasheet] (an upper bound at 600 C)")
 ap.add_argument("--out", default=os.path.join(ROOT, "results", "creep.json"))
 ap.add_argument("--plot", default=None, help="PNG path (default: beside --out)")
 ap.add_argument("--no-plot", action="store_true")

@@ -143,7 +143,7 @@ def axis_to_z(hkl):
     return Quaternion(Vector3(*(v / s)), float(math.atan2(s, c)))
 
 
-def build_single_crystal(cells=3, axis=(0, 0, 1), constants=(221e9, 145e9, 102e9), radius=1e-3, tensile_strength=2e9,
+def build_single_crystal(cells=3, axis=(0, 0, 1), constants=(221e9, 145e9, 102e9), radius=1e-3, tensile_strength=270e6,
                          law=None, cycle_steps=40, max_strain_increment=1e-5, damping=0.3):
     """Periodic FCC single crystal (4 cells^3 spheres) with its crystal axis `axis` along z,
     bonded, with the creep clock; returns (creep engine, volume factor)."""
@@ -211,7 +211,7 @@ class StressServo:
 
 
 def run_creep(stress=160e6, law=None, axis=(0, 0, 1), cells=3, mode="engineering", hours=1000.0, max_strain=None,
-              max_strain_increment=1e-5, equil_blocks=8, block=10, servo_tol=1e-5, tensile_strength=2e9, max_cycles=200000,
+              max_strain_increment=4e-5, equil_blocks=8, block=10, servo_tol=1e-5, tensile_strength=270e6, max_cycles=200000,
               progress=lambda msg: print(msg, flush=True), progress_every=10.0):
     """Constant uniaxial stress along z on a single crystal (crystal axis `axis` along z),
     lateral and shear stresses zero, for `hours` of creep time (or until `max_strain` creep

@@ -1,0 +1,99 @@
+"""Creep (issue 10): the creep clock in YADE against the closed form of the law (analytic
+limit of a single crystal), time-scaling convergence, an unloaded block over 1e6 clock
+cycles, bad input; and the pure-Python analysis of creep curves."""
+import math
+
+import numpy as np
+import pytest
+from conftest import run_yade
+
+from crystal_dem import creep
+
+
+def test_calibration_reproduces_target_rate_and_norton_limits():
+    law = creep.default_law()
+    assert abs(creep.steady_rate_single_crystal(law, 160e6) / 1e-9 - 1) < 1e-12
+    # the closed form is Norton's law with n = m p/(m+p) = 5 and the apparent Q of the law
+    r1, r2 = creep.steady_rate_single_crystal(law, 160e6), creep.steady_rate_single_crystal(law, 200e6)
+    assert abs(math.log(r2 / r1) / math.log(200 / 160) - 5) < 1e-9
+    hot = dict(law, T=900.0)
+    Qapp = -creep.R_GAS * math.log(creep.steady_rate_single_crystal(hot, 160e6) / r1) / (1 / 900.0 - 1 / law["T"])
+    assert abs(Qapp / 276e3 - 1) < 1e-9
+    with pytest.raises(ValueError, match="> 0 K"):
+        creep.validate_law(dict(law, T=0))
+    with pytest.raises(ValueError, match="activation energy"):
+        creep.validate_law(dict(law, Q=-1))
+    with pytest.raises(ValueError, match="rate constant"):
+        creep.validate_law(dict(law, gamma0Dot=-1))
+
+
+def test_curve_analysis_on_a_known_curve():
+    # primary eps_p (1 - exp(-t/tp)) plus secondary rate: minimum rate -> rate, times to 2 %, 4 %
+    t = np.linspace(0, 4e7, 40001)
+    rate, ep, tp = 1e-9, 0.005, 1e6
+    e = ep * (1 - np.exp(-t / tp)) + rate * t
+    a = creep.analyse(t, e)
+    assert abs(a["min_rate_per_s"] / rate - 1) < 1e-3  # resampled slope, the primary tail e^-40 is gone
+    for lv in (0.02, 0.04):
+        exact = (lv - ep) / rate  # primary saturated by then
+        assert abs(a[f"time_to_{lv * 100:g}pct_s"] / exact - 1) < 1e-4
+    # end of primary: rate within 10 % of the minimum, ep/tp exp(-t/tp) = 0.1 rate
+    assert abs(a["end_of_primary_s"] / (tp * math.log(ep / tp / (0.1 * rate))) - 1) < 0.05
+    with pytest.raises(ValueError):
+        creep.analyse([0, 1], [0, 0])
+
+
+@pytest.fixture(scope="module")
+def creep_runs(tmp_path_factory):
+    return run_yade("tests/yade/case_creep.py", tmp_path_factory.mktemp("creep"))
+
+
+def test_single_crystal_minimum_rate_matches_closed_form(creep_runs):
+    r = creep_runs
+    for k in ("8e-05", "4e-05"):
+        c = r[k]
+        assert c["bonds"] == 192 and not c["nan"], c
+        assert c["servo_error_max"] < 2e-3, c  # the load held (measured: see MEASURED below)
+        # every bond at the applied stress: the minimum rate is the law's closed form
+        assert abs(c["min_rate_per_s"] / c["closed_form_min_rate_per_s"] - 1) < MIN_RATE_TOL, c
+        # primary then secondary: the end of primary is well inside the run
+        assert 0 < c["end_of_primary_s"] < 0.8 * c["creep_time_s"], c
+
+
+def test_time_scaling_convergence(creep_runs):
+    a, b = creep_runs["8e-05"], creep_runs["4e-05"]
+    # halving the clock's bound changes the minimum rate by less than the documented error
+    assert abs(a["min_rate_per_s"] / b["min_rate_per_s"] - 1) < CONV_TOL, (a, b)
+    assert b["cycles"] > 1.7 * a["cycles"], (a, b)  # the bound really halved the steps
+
+
+def test_unloaded_block_one_million_clock_cycles(tmp_path):
+    r = run_yade("tests/yade/case_creep_unloaded.py", tmp_path)
+    assert r["cycles"] == 1000000, r
+    assert r["bonds"] == 6, r
+    assert all(math.isfinite(v) for v in (r["energy_after"], r["max_plastic_disp"], r["mean_s_over_s0"])), r
+    # no drift: the energy stays at its round-off level, far below a 1e-6 bond strain
+    assert r["energy_after"] <= max(r["energy_before"], 0) + 1e-12 * r["energy_scale"], r
+    assert r["max_plastic_disp"] < 1e-18, r
+    assert r["mean_s_over_s0"] == 1.0 and r["mean_gamma"] == 0.0, r
+    # perturbed with dashpots: the energy only decays (10 relaxation times: to < 1e-3)
+    assert r["dashpot_monotone"], r
+    assert r["dashpot_energy_end"] < 1e-3 * r["dashpot_energy_start"], r
+
+
+def test_bad_input_is_refused(tmp_path):
+    r = run_yade("tests/yade/case_creep_bad.py", tmp_path)
+    for k in ("engine_T_zero", "engine_T_negative", "engine_T_set", "run_T_zero"):
+        assert r[k].startswith("ValueError") and "> 0 K" in r[k], (k, r[k])
+    for k in ("engine_Q_negative", "run_Q_negative"):
+        assert r[k].startswith("ValueError") and "activation energy" in r[k], (k, r[k])
+    for k in ("engine_rate_negative", "run_rate_negative"):
+        assert r[k].startswith("ValueError") and "rate constant" in r[k], (k, r[k])
+    assert r["engine_recovery_negative"].startswith("ValueError") and "recovery rate" in r["engine_recovery_negative"]
+    assert r["run_above_strength"].startswith("ValueError") and "would fail at once" in r["run_above_strength"], r
+    assert "elastic-only" in r["elastic_bonds"], r
+
+
+# measured figures (filled from the runs, see docs/validation.md "Creep clock")
+MIN_RATE_TOL = 2e-2
+CONV_TOL = 1e-2
