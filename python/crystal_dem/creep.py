@@ -235,24 +235,25 @@ def run_creep(stress=160e6, law=None, axis=(0, 0, 1), cells=3, mode="engineering
         s = stress
         if mode == "engineering":
             h = O.cell.hSize
-            s = stress * (h[0, 0] * h[1, 1]) / A0  # Cauchy stress of a constant force on the initial section
+            s = stress * A0 / (h[0, 0] * h[1, 1])  # Cauchy stress of a constant force on the initial section
         return np.diag([0.0, 0.0, s])
 
     # 1. elastic loading (the creep clock stopped), then the strength check: elastic, so the
     #    largest bond traction scales with the load and the specimen's tensile strength
     #    (the stress at which the first bond breaks) is stress * strength / max traction
     ramp = 20
+    nb0 = len(ys.bonds())
     for k in range(1, ramp + 1):
         f = k / ramp
         servo.run(lambda: f * target(), 3)
         tr = max_bond_traction()
-        if tr >= tensile_strength:
+        if tr >= tensile_strength or len(ys.bonds()) < nb0:  # bonds at or past their strength break in the law
             raise ValueError(f"the specimen would fail at once: {f * stress / 1e6:.1f} MPa already breaks bonds "
                              f"(bond tensile strength {tensile_strength / 1e6:.0f} MPa)")
     servo.run(target, 30, tol=1e-4 * stress)
     tr = max_bond_traction()
     strength = stress * tensile_strength / tr
-    if strength <= stress:
+    if strength <= stress or len(ys.bonds()) < nb0:
         raise ValueError(f"the specimen would fail at once: stress {stress / 1e6:.1f} MPa is above its tensile strength "
                          f"{strength / 1e6:.1f} MPa")
     eps0 = strain(h0, mode)
