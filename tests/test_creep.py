@@ -53,9 +53,12 @@ def test_single_crystal_minimum_rate_matches_closed_form(creep_runs):
     for k in ("8e-05", "4e-05"):
         c = r[k]
         assert c["bonds"] == 192 and not c["nan"], c
-        assert c["servo_error_max"] < 2e-3, c  # the load held (measured: see MEASURED below)
-        # every bond at the applied stress: the minimum rate is the law's closed form
-        assert abs(c["min_rate_per_s"] / c["closed_form_min_rate_per_s"] - 1) < MIN_RATE_TOL, c
+        # the load held to 1e-5 of the stress at the end of each cycle (measured max 1.1e-5)
+        assert c["servo_error_max"] < 3e-5, c
+        # every bond at the applied stress: the minimum rate is the law's closed form; measured
+        # -5.3e-4 at both bounds (so not the clock's error); an O(elastic strain) effect of the
+        # lattice on the local stress would be n * 5.7e-4 = 2.8e-3 at most
+        assert abs(c["min_rate_per_s"] / c["closed_form_min_rate_per_s"] - 1) < 1.5e-3, c
         # primary then secondary: the end of primary is well inside the run
         assert 0 < c["end_of_primary_s"] < 0.8 * c["creep_time_s"], c
 
@@ -63,7 +66,10 @@ def test_single_crystal_minimum_rate_matches_closed_form(creep_runs):
 def test_time_scaling_convergence(creep_runs):
     a, b = creep_runs["8e-05"], creep_runs["4e-05"]
     # halving the clock's bound changes the minimum rate by less than the documented error
-    assert abs(a["min_rate_per_s"] / b["min_rate_per_s"] - 1) < CONV_TOL, (a, b)
+    # (docs/validation.md "Creep clock": measured 3.7e-6 on the minimum rate, 8.2e-5 on the
+    # strain at 1000 h, in primary creep; the servo's 6e-6 stress error is 3e-5 on a rate)
+    assert abs(a["min_rate_per_s"] / b["min_rate_per_s"] - 1) < 3e-5, (a, b)
+    assert abs(a["strain_at_1000h"] / b["strain_at_1000h"] - 1) < 2e-4, (a, b)
     assert b["cycles"] > 1.7 * a["cycles"], (a, b)  # the bound really halved the steps
 
 
@@ -72,7 +78,7 @@ def test_unloaded_block_one_million_clock_cycles(tmp_path):
     assert r["cycles"] == 1000000, r
     assert r["bonds"] == 6, r
     assert all(math.isfinite(v) for v in (r["energy_after"], r["max_plastic_disp"], r["mean_s_over_s0"])), r
-    # no drift: the energy stays at its round-off level, far below a 1e-6 bond strain
+    # no drift: the energy stays at its round-off level (measured 0 before and after), far below a 1e-6 bond strain
     assert r["energy_after"] <= max(r["energy_before"], 0) + 1e-12 * r["energy_scale"], r
     assert r["max_plastic_disp"] < 1e-18, r
     assert r["mean_s_over_s0"] == 1.0 and r["mean_gamma"] == 0.0, r
@@ -93,7 +99,3 @@ def test_bad_input_is_refused(tmp_path):
     assert r["run_above_strength"].startswith("ValueError") and "would fail at once" in r["run_above_strength"], r
     assert "elastic-only" in r["elastic_bonds"], r
 
-
-# measured figures (filled from the runs, see docs/validation.md "Creep clock")
-MIN_RATE_TOL = 2e-2
-CONV_TOL = 1e-2
