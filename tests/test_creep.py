@@ -99,3 +99,16 @@ def test_bad_input_is_refused(tmp_path):
     assert r["run_above_strength"].startswith("ValueError") and "would fail at once" in r["run_above_strength"], r
     assert "elastic-only" in r["elastic_bonds"], r
 
+
+
+def test_sweeps_recover_norton_exponent_and_activation_energy(tmp_path):
+    # every bond with the same law on a single crystal: the analytic limit, n = m p/(m+p) = 5
+    # and Q = 276 kJ/mol must come back within 2 % (issue bar). Measured n = 5.0010 +- 0.0009
+    # (the -5e-4 .. +1e-4 offsets of the points from the closed form) and Q = 276.00 kJ/mol
+    # (exact: the Arrhenius factor is common to every rate, so a temperature only rescales the
+    # creep time of an otherwise identical run); asserted at 2e-3
+    r = run_yade("tests/yade/case_creep_sweep.py", tmp_path)
+    assert abs(r["n"] / r["law_n"] - 1) < 2e-3, r
+    assert r["n_stderr"] < 5e-3, r
+    assert abs(r["Q_J_per_mol"] / r["law_Q"] - 1) < 2e-3, r
+    assert len(r["points"]) == 5, r  # the shared centre point runs once
