@@ -53,7 +53,7 @@ public:
 		((Real,tauS,0,Attr::triggerPostLoad,"relaxation time of the shear dashpot at Tref [s] (>= 0; 0 = none)"))
 		((Real,volumeFactor,1.0,,"V_i = volumeFactor * 4/3 pi r_i^3 in the particles' Love-Weber stress (1/solid fraction)"))
 		((long,cycleSteps,100,,"dynamic (re-equilibration) steps between two creep steps (>= 1)"))
-		((Real,maxStrainIncrement,1e-5,,"bound on the inelastic strain increment of any bond in one creep step (creep slip, dashpot displacement / bond length)"))
+		((Real,maxStrainIncrement,4e-5,,"bound on the inelastic strain increment of any bond in one creep step (creep slip, dashpot displacement / bond length); 4e-5: error about 1e-4 on the primary strain, none measurable on the minimum rate (docs/validation.md)"))
 		((Real,growth,2.0,,"dt_creep grows by at most this factor from one creep step to the next (>= 1)"))
 		((Real,dtMax,1e6,,"largest creep time step [s]"))
 		((Real,creepTime,0,,"creep (physical) time [s] advanced by the clock"))
