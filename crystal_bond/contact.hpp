@@ -35,10 +35,21 @@ struct ContactResponse {
 	Vec3   force   = Vec3::Zero(); // on b (a gets -force)
 	Vec3   torqueA = Vec3::Zero(), torqueB = Vec3::Zero();
 	double normalForce = 0;        // F_n >= 0
-	double dissipated  = 0;        // frictional work of this step [J]
+	double dissipated  = 0;        // frictional work of this step [J], at the end-of-step force (first order)
+	// energy bookkeeping (energy.hpp): frictional work against the mean of the tangential
+	// force before and after the slide (second order), and the energy in the springs after the step
+	double friction    = 0;        // [J]
+	double elastic     = 0;        // 1/2 F_n^2/k_n + 1/2 |F_t|^2/k_s [J]
 	bool   touching    = false;
 	bool   sliding     = false;
 };
+
+// Energy stored in the springs of a contact with normal force Fn and tangential spring force
+// shear (energy bookkeeping, energy.hpp).
+inline double contactSpringEnergy(const ContactParams& p, double Fn, const Vec3& shear)
+{
+	return 0.5 * ((p.kn > 0 ? Fn * Fn / p.kn : 0.0) + (p.ks > 0 ? shear.squaredNorm() / p.ks : 0.0));
+}
 
 // One step of the contact law. shear: the tangential force on b (global frame), the only
 // state; v, w: translational and angular velocities (b's already shifted for a periodic
@@ -65,14 +76,19 @@ inline ContactResponse contactStep(Vec3& shear, const ContactParams& p, const Ve
 	if (s1 > 0) shear *= s0 / s1;
 	const Vec3 vrel = (vb + wb.cross(armB)) - (va + wa.cross(armA));
 	const Vec3 vt   = vrel - vrel.dot(n) * n;
+	const Vec3 before = shear; // the spring before this step's increment, in the current plane
 	shear -= p.ks * dt * vt;
 	const double cap = p.mu * out.normalForce, st = shear.norm();
 	if (st > cap) {
 		if (p.ks > 0) out.dissipated = cap * (st - cap) / p.ks;
+		// slide (st - cap)/k_s along the trial direction e; the force along e went from
+		// before . e to cap during it (docs/theory.md, "Energy")
+		if (p.ks > 0 && st > 0) out.friction = 0.5 * (before.dot(shear) / st + cap) * (st - cap) / p.ks;
 		shear *= (st > 0 ? cap / st : 0.0);
 		out.sliding = true;
 	}
 	out.force   = out.normalForce * n + shear;
+	out.elastic = contactSpringEnergy(p, out.normalForce, shear);
 	out.torqueA = armA.cross(-out.force);
 	out.torqueB = armB.cross(out.force);
 	return out;
