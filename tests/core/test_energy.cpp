@@ -79,11 +79,11 @@ TEST(Energy, SlipDissipationOfALinearlyHardeningBondIsTheClosedForm)
 	EXPECT_NEAR(st.plasticDisp.y(), m * st.Gamma * kL / 2, 1e-10 * st.plasticDisp.y());
 	const double closed = V * (h.tau0 * st.Gamma + 0.5 * h.h0 * st.Gamma * st.Gamma);
 	ASSERT_GT(st.Gamma, 1e-3); // yields through 9 times the yield displacement
-	EXPECT_NEAR(D / closed, 1.0, 1e-12) << "D " << D << " closed " << closed;
+	EXPECT_NEAR(D / closed, 1.0, 1e-14) << "D " << D << " closed " << closed;
 	// and the work done on the bond is what it stores plus what slip dissipated
 	BondResponse r;
 	evaluate(b, Vec3::Zero(), Vec3(kL, 200 * gy / 20, 0), Quat::Identity(), Quat::Identity(), r);
-	EXPECT_NEAR((r.energy + D) / W, 1.0, 1e-12);
+	EXPECT_NEAR((r.energy + D) / W, 1.0, 1e-13);
 }
 
 // The scheme of the engines: the law applies the force with the plastic displacement of the
@@ -126,10 +126,10 @@ TEST(Energy, LaggedSlipOfTheEnginesClosesTheBalanceToRoundOff)
 	}
 	ASSERT_GT(st.Gamma, 5e-3);
 	ASSERT_GT(Dslip, 0.3 * W); // mostly plastic
-	EXPECT_NEAR((E + Dslip) / W, 1.0, 1e-12) << "E " << E << " D " << Dslip << " W " << W;
-	// the first-order formula misses half a step's elastic work per slipping step: measured
-	// 1e-4 of the work here; this is what the midpoint formula is for
-	EXPECT_GT(std::abs((E + Dfirst) / W - 1), 1e-5);
+	EXPECT_NEAR((E + Dslip) / W, 1.0, 1e-13) << "E " << E << " D " << Dslip << " W " << W;
+	// measured 9e-16 (3000 steps). The first-order formula misses half a step's elastic work
+	// per slipping step: measured -5.9e-4 of the work here; this is what the midpoint is for
+	EXPECT_GT(std::abs((E + Dfirst) / W - 1), 1e-4);
 }
 
 // Plastic bending at the yield moment M_y, then breakage at the rotation limit. Both particles
@@ -170,11 +170,12 @@ TEST(Energy, PlasticBendingAndBreakageEnergiesAreTheClosedForms)
 	}
 	ASSERT_EQ(broke, 26); // plastic rotation 1.6 theta_y > 1.55 theta_y after 16 plastic steps
 	const double thLast = 25 * dth;
-	EXPECT_NEAR(Dbend / (My * (thLast - thy)), 1.0, 1e-12);
+	// measured 4e-16, 2e-16, 0
+	EXPECT_NEAR(Dbend / (My * (thLast - thy)), 1.0, 1e-14);
 	EXPECT_EQ(Dtwist, 0.0);
-	EXPECT_NEAR(E / (0.5 * My * thy), 1.0, 1e-12);
-	EXPECT_NEAR((E + Dbend) / W, 1.0, 1e-12);
-	EXPECT_NEAR(released / (0.5 * My * (thy + dth)), 1.0, 1e-12);
+	EXPECT_NEAR(E / (0.5 * My * thy), 1.0, 1e-14);
+	EXPECT_NEAR((E + Dbend) / W, 1.0, 1e-14);
+	EXPECT_NEAR(released / (0.5 * My * (thy + dth)), 1.0, 1e-14);
 }
 
 // Coulomb sliding at a fixed overlap: the tangential spring reaches mu F_n after u_y = mu F_n / k_s
@@ -195,7 +196,7 @@ TEST(Energy, FrictionWorkOfASlideIsTheClosedFormAndClosesTheBalance)
 			old += c.dissipated;
 			EXPECT_NEAR(c.elastic, 0.5 * (cap / p.mu) * (cap / p.mu) / p.kn + 0.5 * shear.squaredNorm() / p.ks, 1e-12 * c.elastic);
 		}
-		EXPECT_NEAR(fr / (cap * (50 * uy / 10 - uy)), 1.0, 1e-12);
+		EXPECT_NEAR(fr / (cap * (50 * uy / 10 - uy)), 1.0, 1e-14);
 		EXPECT_NEAR(old / fr, 1.0, 1e-12); // steady sliding: the two formulas agree
 	}
 	Vec3   shear = Vec3::Zero(), sPrev = Vec3::Zero();
@@ -211,6 +212,7 @@ TEST(Energy, FrictionWorkOfASlideIsTheClosedFormAndClosesTheBalance)
 		E = 0.5 * shear.squaredNorm() / p.ks;
 	}
 	ASSERT_GT(D, 0.5 * W);
-	EXPECT_NEAR((E + D) / W, 1.0, 1e-12);
+	// measured 4e-16; the end-of-step formula (dissipated) 1.1e-3
+	EXPECT_NEAR((E + D) / W, 1.0, 1e-14);
 	EXPECT_GT(std::abs((E + Dold) / W - 1), 1e-4);
 }
