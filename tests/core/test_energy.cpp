@@ -196,7 +196,9 @@ TEST(Energy, FrictionWorkOfASlideIsTheClosedFormAndClosesTheBalance)
 			old += c.dissipated;
 			EXPECT_NEAR(c.elastic, 0.5 * (cap / p.mu) * (cap / p.mu) / p.kn + 0.5 * shear.squaredNorm() / p.ks, 1e-12 * c.elastic);
 		}
-		EXPECT_NEAR(fr / (cap * (50 * uy / 10 - uy)), 1.0, 1e-14);
+		// measured 4e-16 (-O1) and 1e-13 (-O3): the step that lands on the cap decides by
+		// round-off whether the slide starts there
+		EXPECT_NEAR(fr / (cap * (50 * uy / 10 - uy)), 1.0, 1e-12);
 		EXPECT_NEAR(old / fr, 1.0, 1e-12); // steady sliding: the two formulas agree
 	}
 	Vec3   shear = Vec3::Zero(), sPrev = Vec3::Zero();
