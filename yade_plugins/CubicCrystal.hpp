@@ -13,6 +13,7 @@
 #include <crystal_bond/bond.hpp>
 #include <crystal_bond/bond_slip.hpp>
 #include <crystal_bond/contact.hpp>
+#include <crystal_bond/energy.hpp>
 #include <crystal_bond/failure.hpp>
 #include <crystal_bond/volumetric.hpp>
 
@@ -115,6 +116,13 @@ public:
 	);
 	// clang-format on
 	REGISTER_CLASS_INDEX(AnisoPlasticBondPhys, AnisoBondPhys);
+
+public:
+	// --- energy bookkeeping (O.trackEnergy; crystal_bond/energy.hpp) ---
+	// Transient (not saved): after O.load the first step of each bond falls back to first order.
+	crystal_bond::BondEnergyMemory energyMemory;                    // the law's last force and moment, reference frame
+	Vector3r                       slipSinceLaw = Vector3r::Zero(); // d_p change made by AnisoBondSlip since the law's last step
+	// --- end energy bookkeeping ---
 };
 REGISTER_SERIALIZABLE(AnisoPlasticBondPhys);
 
@@ -177,6 +185,10 @@ public:
 	);
 	// clang-format on
 	FUNCTOR2D(ScGeom6D, AnisoBondPhys);
+
+	// --- energy bookkeeping: O.energy indices (O.trackEnergy) ---
+	int bondElasticIx = -1, contactElasticIx = -1, slipIx = -1, bendingIx = -1, twistingIx = -1, breakageIx = -1, frictionIx = -1;
+	// --- end energy bookkeeping ---
 };
 REGISTER_SERIALIZABLE(Law2_ScGeom6D_AnisoBondPhys_AnisoBond);
 
@@ -212,6 +224,7 @@ public:
 	);
 	// clang-format on
 	DECLARE_LOGGER;
+	int energyIx = -1; // O.energy index of "volumetricElastic" (O.trackEnergy)
 };
 REGISTER_SERIALIZABLE(AnisoBondVolumetric);
 
@@ -228,6 +241,7 @@ public:
 	);
 	// clang-format on
 	DECLARE_LOGGER;
+	int slipIx = -1, reformIx = -1; // O.energy indices (O.trackEnergy): slip charged at re-forming, re-forming
 };
 REGISTER_SERIALIZABLE(AnisoBondSlip);
 

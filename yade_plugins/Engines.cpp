@@ -101,6 +101,7 @@ void AnisoBondVolumetric::action()
 	const Real V = scene->isPeriodic ? scene->cell->hSize.determinant() : 1.0;
 	stress       = -0.5 * (W + W.transpose()) / V;
 	energy       = E;
+	if (scene->trackEnergy) scene->energy->add(E, "volumetricElastic", energyIx, /*reset*/ true);
 }
 
 void AnisoBondVolumetric::addFrequencyBound(std::vector<double>& rows, const std::vector<double>& ism)
@@ -151,6 +152,7 @@ void AnisoBondSlip::action()
 	// cannot leave the parallel region: the first is kept and raised after it.
 	std::string error;
 	long        reformed = 0;
+	const bool  trackEnergy = scene->trackEnergy;
 #ifdef YADE_OPENMP
 #pragma omp parallel for schedule(dynamic, 64) reduction(+ : count, reformed)
 #endif
@@ -172,6 +174,7 @@ void AnisoBondSlip::action()
 		h.tauSat = phys->hardeningParams[2];
 		crystal_bond::SlipBondState st{ phys->plasticDisp, phys->slipGamma };
 		const auto r = crystal_bond::bondSlipStep(st, sr, Qa, Qb, cc, h, phys->armA - phys->armB);
+		if (trackEnergy) phys->slipSinceLaw += st.plasticDisp - phys->plasticDisp; // charged by the next law step (energy.hpp)
 		phys->plasticDisp = st.plasticDisp;
 		phys->slipGamma   = st.Gamma;
 		phys->tauC        = h.tauC(st.Gamma);
@@ -196,6 +199,18 @@ void AnisoBondSlip::action()
 			        aniso_bond::coreMaterial(static_cast<const CubicCrystalMat&>(*b2->material)), s1->pos, x2, r1, r2, s1->ori, s2->ori, opt);
 			Vector3r dp, pr;
 			crystal_bond::carryOver(nb, resp.force, resp.moment, dp, pr);
+			if (trackEnergy) {
+				// the slip of this step at the current geometry (the old bond's frame), and the
+				// energy change of swapping the old bond for the new one that carries its force
+				const bool fresh = phys->energyMemory.step == scene->iter;
+				if (fresh && phys->slipSinceLaw != Vector3r::Zero())
+					scene->energy->add(crystal_bond::slipWorkAtCurrentGeometry(*phys, phys->slipSinceLaw, phys->energyMemory.force), "slipDissip", slipIx, false);
+				scene->energy->add(resp.energy - crystal_bond::carriedEnergy(nb, resp.force, resp.moment, dp), "reformDissip", reformIx, false);
+				phys->slipSinceLaw          = Vector3r::Zero();
+				phys->energyMemory.force    = -resp.force; // the new bond's reference frame is the global frame now
+				phys->energyMemory.moment   = -resp.moment;
+				phys->energyMemory.step     = scene->iter;
+			}
 			aniso_bond::storeBond(*phys, nb, s1->ori, s2->ori);
 			phys->plasticDisp  = dp;
 			phys->plasticDisp0 = dp;
