@@ -100,13 +100,27 @@ BondEnergyStep bondEnergyStep(const Bond& b, const BondResponse& r, const Vec3& 
 	return e;
 }
 
-// Slip of a bond that is re-formed in the same step (reform.hpp): the slip dDp is charged at
-// the current geometry, against the force fBefore = K (g_n - p_{n-1}) of this step's law and
-// the force after it, fBefore - K dDp (first order in the step: re-forming happens rarely).
-template <class Bond>
-double slipWorkAtCurrentGeometry(const Bond& b, const Vec3& dDp, const Vec3& fBefore)
+// A bond re-formed in the step of its slip dDp (reform.hpp): the new bond nb takes over from
+// the next law step on, so for the leapfrog the swap, like any plastic change, happens at the
+// mid-step. Seen from nb (reference frame: the global frame of now), the force applied in this
+// step, Rold f_trial (f_trial = mem.force, before the slip), differs from the force nb carries,
+// Rold (f_trial - Kold dDp), by Rold Kold dDp: the equivalent plastic increment of nb is
+// Knew^-1 Rold Kold dDp, charged by the next law step against the mean of the two forces as any
+// slip (second order). Rotates the memory into nb's frame and returns that increment. The
+// moment is carried unchanged (no plastic rotation in the swap). Rold: the old bond's
+// mid-rotation R now. swapCorrection: what charging the increment to the new bond's stiffness
+// instead of the old one's adds, (dDp' - Rold dDp) . Rold (f_trial - Kold dDp / 2); subtract it
+// from the swap's energy change and the balance stays exact for the leapfrog (the derivation
+// is in docs/theory.md, "Re-forming").
+template <class Bond, class NewBond>
+Vec3 carryEnergyMemory(const Bond& old, const NewBond& nb, const Mat3& Rold, const Vec3& dDp, BondEnergyMemory& mem, double& swapCorrection)
 {
-	return plasticWork(dDp, fBefore, fBefore - b.stiffness * dDp);
+	const Vec3 KdDp = old.stiffness * dDp;
+	const Vec3 inc  = nb.stiffness.ldlt().solve(Vec3(Rold * KdDp));
+	swapCorrection  = (inc - Rold * dDp).dot(Rold * (mem.force - 0.5 * KdDp));
+	mem.force       = Rold * mem.force;
+	mem.moment      = Rold * mem.moment;
+	return inc;
 }
 
 // Elastic energy of a freshly formed bond nb that carries forceOnB and momentOnB through its

@@ -241,7 +241,7 @@ public:
 	);
 	// clang-format on
 	DECLARE_LOGGER;
-	int slipIx = -1, reformIx = -1; // O.energy indices (O.trackEnergy): slip charged at re-forming, re-forming
+	int reformIx = -1; // O.energy index of "reformDissip" (O.trackEnergy)
 };
 REGISTER_SERIALIZABLE(AnisoBondSlip);
 

@@ -200,16 +200,12 @@ void AnisoBondSlip::action()
 			Vector3r dp, pr;
 			crystal_bond::carryOver(nb, resp.force, resp.moment, dp, pr);
 			if (trackEnergy) {
-				// the slip of this step at the current geometry (the old bond's frame), and the
-				// energy change of swapping the old bond for the new one that carries its force
-				const bool fresh = phys->energyMemory.step == scene->iter;
-				if (fresh && phys->slipSinceLaw != Vector3r::Zero())
-					scene->energy->add(crystal_bond::slipWorkAtCurrentGeometry(*phys, phys->slipSinceLaw, phys->energyMemory.force), "slipDissip", slipIx, false);
-				scene->energy->add(resp.energy - crystal_bond::carriedEnergy(nb, resp.force, resp.moment, dp), "reformDissip", reformIx, false);
-				phys->slipSinceLaw          = Vector3r::Zero();
-				phys->energyMemory.force    = -resp.force; // the new bond's reference frame is the global frame now
-				phys->energyMemory.moment   = -resp.moment;
-				phys->energyMemory.step     = scene->iter;
+				// the energy change of swapping the old bond for the new one that carries its
+				// force, and this step's slip as seen from the new bond (charged by the next law step)
+				double swap = resp.energy - crystal_bond::carriedEnergy(nb, resp.force, resp.moment, dp), correction = 0;
+				if (phys->energyMemory.step == scene->iter)
+					phys->slipSinceLaw = crystal_bond::carryEnergyMemory(*phys, nb, resp.rotation, phys->slipSinceLaw, phys->energyMemory, correction);
+				scene->energy->add(swap - correction, "reformDissip", reformIx, false);
 			}
 			aniso_bond::storeBond(*phys, nb, s1->ori, s2->ori);
 			phys->plasticDisp  = dp;

@@ -218,3 +218,63 @@ TEST(Energy, FrictionWorkOfASlideIsTheClosedFormAndClosesTheBalance)
 	EXPECT_NEAR((E + D) / W, 1.0, 1e-14);
 	EXPECT_GT(std::abs((E + Dold) / W - 1), 1e-4);
 }
+
+// Re-forming in the lagged scheme: when a bond has slipped past a distance it is formed anew at
+// the current positions, carrying its force (carryOver); the swap's energy change is booked at
+// once, and the slip of that step, seen from the new bond (carryEnergyMemory), is charged by the
+// next step against the mean of the forces like any slip; with the swap correction (the new
+// bond's stiffness is not the old one's) the balance closes to round-off.
+TEST(Energy, ReformingKeepsTheBalance)
+{
+	BondMaterial mat;
+	mat.C = kNi;
+	EBond        b = bondAlongX();
+	const double V = b.area * kL / 4;
+	Hardening    h;
+	h.law  = HardeningLaw::Linear;
+	h.tau0 = 80e6;
+	h.h0   = 2e9;
+	const Mat3       Q = Quat(Eigen::AngleAxisd(0.4, Vec3(1, 2, 3).normalized())).toRotationMatrix();
+	SlipBondState    st;
+	BondEnergyMemory mem;
+	Vec3             pending = Vec3::Zero(), xPrev(kL, 0, 0), fPrev = Vec3::Zero(), dp0 = Vec3::Zero();
+	double           W = 0, Dslip = 0, Dreform = 0, E = 0;
+	int              reformed = 0;
+	const int        N = 3000;
+	for (int n = 0; n <= N; ++n) {
+		const double t = double(n) / N;
+		const Vec3   x(kL * (1 + 2e-3 * std::sin(3 * t)), 6e-3 * kR * std::sin(2 * M_PI * t), 2e-3 * kR * (1 - std::cos(M_PI * t)));
+		BondResponse r;
+		evaluate(b, Vec3::Zero(), x, Quat::Identity(), Quat::Identity(), r);
+		const BondEnergyStep e = bondEnergyStep(b, r, pending, Vec3::Zero(), false, n, mem);
+		Dslip += e.slip;
+		E = e.elastic;
+		const Vec3 f = referenceForce(r);
+		W += 0.5 * (fPrev + f).dot(x - xPrev);
+		fPrev = f, xPrev = x;
+		const Vec3 before = st.plasticDisp;
+		bondSlipStep(st, bondDipole(r.force, b.armA - b.armB) / V, Q, Q, kNi, h, b.armA - b.armB);
+		pending       = st.plasticDisp - before;
+		b.plasticDisp = st.plasticDisp;
+		if ((st.plasticDisp - dp0).norm() > 1e-3 * std::sqrt(b.area / M_PI)) {
+			BondResponse ra;
+			evaluate(b, Vec3::Zero(), x, Quat::Identity(), Quat::Identity(), ra); // after this step's slip
+			EBond nb;
+			static_cast<BondState&>(nb) = formBond(mat, mat, Vec3::Zero(), x, kR, kR, Quat::Identity(), Quat::Identity());
+			Vec3 dp, pr;
+			carryOver(nb, ra.force, ra.moment, dp, pr);
+			double correction = 0;
+			pending = carryEnergyMemory(b, nb, ra.rotation, pending, mem, correction);
+			Dreform += ra.energy - carriedEnergy(nb, ra.force, ra.moment, dp) - correction;
+			nb.plasticDisp = dp;
+			b              = nb;
+			st.plasticDisp = dp0 = dp; // the slip step works on the new bond's plastic displacement
+			++reformed;
+		}
+	}
+	ASSERT_GT(reformed, 5);
+	ASSERT_GT(Dslip, 0.3 * W);
+	// measured 19 re-formings, swaps 8e-5 of the work, balance 3.8e-15 (without the swap
+	// correction of carryEnergyMemory -1.2e-6)
+	EXPECT_NEAR((E + Dslip + Dreform) / W, 1.0, 1e-13);
+}
