@@ -1,14 +1,18 @@
 """Energy bookkeeping in YADE (issue 8, item 6): O.energy closes the balance of a quasi-static
 simple shear with slip, and of a break cascade (hard case)."""
-import math
-
 import pytest
 from conftest import run_yade
 
 
+
 @pytest.fixture(scope="module")
 def shear(tmp_path_factory):
-    return run_yade("tests/yade/case_energy_balance.py", tmp_path_factory.mktemp("energy"))  # ~25 s
+    return run_yade("tests/yade/case_energy_balance.py", tmp_path_factory.mktemp("energy"))  # ~20 s
+
+
+@pytest.fixture(scope="module")
+def shear_reform(tmp_path_factory):
+    return run_yade("tests/yade/case_energy_balance.py", tmp_path_factory.mktemp("energy_reform"), args=("reform",))  # ~25 s
 
 
 @pytest.fixture(scope="module")
@@ -38,6 +42,20 @@ def test_simple_shear_with_slip_closes_the_energy_balance(shear):
     # half-step velocities 1e-8. Both are O(dt^2) offsets of K, the time-centred form is not.
     assert abs(r["residual_naive"]) > 10 * abs(r["residual"]), r
     assert r["dt"] <= 0.31 * r["crit"], r
+
+
+def test_simple_shear_with_re_forming_closes_the_energy_balance(shear_reform):
+    # the same shear with slipped bonds re-formed past 0.3 % of the bond radius: each swap of a
+    # bond for one that carries its force changes the stored energy a little (reformDissip,
+    # either sign) and the step's slip is charged to the new bond (energy.hpp)
+    r = shear_reform
+    assert r["reformed"] > 500, r["reformed"]  # measured 864 re-formings of the 648 bonds
+    assert "reformDissip" in r["energy_names"], r["energy_names"]
+    assert r["diss"]["slipDissip"] > 0.5 * r["W"], r
+    # measured -3.0e-11 of the work (at most 4.7e-11 along the path); charging the slip of a
+    # re-forming step at the end-of-step geometry instead (first order) gave 3.9e-6
+    assert abs(r["residual"]) < 1e-9, r["residual"]
+    assert r["max_abs_residual_curve"] < 1e-9, r["max_abs_residual_curve"]
 
 
 def test_break_cascade(cascade):
