@@ -15,6 +15,8 @@
 # by dt F/m exactly). Leapfrog work then telescopes exactly (docs/theory.md, "Energy").
 # Also written: the naive K from the half-step velocities (what NewtonIntegrator reports as
 # "kinetic") and the average of the two half-step velocities.
+import sys
+
 import numpy as np
 from common import *
 from yade import AnisoBondSlip, PyRunner, Matrix3
@@ -23,6 +25,8 @@ TAU0 = 60e6
 a0 = 2 * np.sqrt(2) * R
 vf = (a0 ** 3 / 4) / (4.0 / 3.0 * np.pi * R ** 3)  # sum V_i = cell volume
 STEPS, STRAIN, FRACTION = 2500, 0.008, 0.3
+# argument "reform": slipped bonds re-form past 0.3 % of the bond radius (several times each)
+REFORM = 3e-3 if "reform" in sys.argv[1:] else 0.0
 
 O.reset()
 O.periodic = True
@@ -30,7 +34,7 @@ O.cell.setBox(3 * a0, 3 * a0, 3 * a0)
 # bending and twisting strengths low enough that the (small) relative rotations of a shear
 # turn some moments plastic: they are booked, though they carry little energy here
 mat = O.materials.append(ys.material(*NI600, tau0=TAU0, hardening="linear", h0=2e9, crystalConstants=NI600,
-                                     bendingStrength=1e6, twistingStrength=0.5e6))
+                                     bendingStrength=1e6, twistingStrength=0.5e6, reformDistance=REFORM))
 rng = np.random.default_rng(7)
 q = random_quat(rng)
 ys.fcc_lattice(3, a0, R, mat, orientation=q)
@@ -114,5 +118,5 @@ write({"bonds": nb, "dt": dt, "crit": ys.guard().criticalDt, "steps": STEPS, "W"
        "residual_avg": res("K_avg"), "max_abs_residual_curve": float(max(abs(c[1]) for c in curve[4:])), "curve": curve,
        "slipping_end": e["slipping"], "gamma_max": float(max(i.phys.slipGamma for i in ys.bonds())),
        "plastic_rot_max": float(max(i.phys.plasticRotAcc for i in ys.bonds())), "broken": sum(1 for i in O.interactions if i.isReal and i.phys.broken),
-       "energy_names": sorted(O.energy.keys())})
+       "energy_names": sorted(O.energy.keys()), "reformed": slip.reformedCount})
 print("residual", res("K"), "naive", res("K_naive"), "avg", res("K_avg"), diss, flush=True)
