@@ -120,3 +120,28 @@ write({"bonds": nb, "dt": dt, "crit": ys.guard().criticalDt, "steps": STEPS, "W"
        "plastic_rot_max": float(max(i.phys.plasticRotAcc for i in ys.bonds())), "broken": sum(1 for i in O.interactions if i.isReal and i.phys.broken),
        "energy_names": sorted(O.energy.keys()), "reformed": slip.reformedCount})
 print("residual", res("K"), "naive", res("K_naive"), "avg", res("K_avg"), diss, flush=True)
+
+# figure for docs/theory.md ("Energy"): ENERGY_PLOT=docs/figures/energy_balance.png scripts/yade tests/yade/case_energy_balance.py
+if __import__("os").environ.get("ENERGY_PLOT"):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    c = np.array(curve)
+    fig, (ax, bx) = plt.subplots(2, 1, figsize=(6.4, 6.4), sharex=True)
+    g = 100 * c[:, 0]
+    ax.plot(g, c[:, 2], "k-", lw=2, label="work of the cell W")
+    ax.plot(g, c[:, 3] - c[0, 3] + c[:, 6] - c[0, 6] + c[:, 4] - c[0, 4], "r--", label="stored + kinetic + dissipated")
+    ax.plot(g, c[:, 6] - c[0, 6], "b-", label="dissipated (slip, bending, twisting)")
+    ax.plot(g, c[:, 3] - c[0, 3], "g-", label="stored in the bonds")
+    ax.set_ylabel("energy [J]")
+    ax.legend(fontsize=8)
+    ax.set_title("simple shear of a 108-sphere crystal with slip, dt = 0.3 critical", fontsize=9)
+    bx.semilogy(g[1:], np.abs(c[1:, 1]), "k.-", label="time-centred kinetic energy")
+    nv = [(r["W"] - (r["stored"] - a["stored"] + r["K_naive"] - a["K_naive"] + sum(r[d] - a[d] for d in DISS))) / max(r["W"], 1e-300) for r in rows]
+    bx.semilogy(g[1:], np.abs(nv[1:]), "r.-", label="half-step kinetic energy")
+    bx.axhline(1e-3, color="gray", ls=":", label="issue's bar 1e-3")
+    bx.set_xlabel("shear strain gamma_xy [%]")
+    bx.set_ylabel("|balance residual| / W")
+    bx.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(__import__("os").environ["ENERGY_PLOT"], dpi=110)
