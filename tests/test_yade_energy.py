@@ -7,17 +7,17 @@ from conftest import run_yade
 
 @pytest.fixture(scope="module")
 def shear(tmp_path_factory):
-    return run_yade("tests/yade/case_energy_balance.py", tmp_path_factory.mktemp("energy"))  # ~20 s
+    return run_yade("tests/yade/case_energy_balance.py", tmp_path_factory.mktemp("energy"))  # 18 s measured (2 cores shared)
 
 
 @pytest.fixture(scope="module")
 def shear_reform(tmp_path_factory):
-    return run_yade("tests/yade/case_energy_balance.py", tmp_path_factory.mktemp("energy_reform"), args=("reform",))  # ~25 s
+    return run_yade("tests/yade/case_energy_balance.py", tmp_path_factory.mktemp("energy_reform"), args=("reform",))  # 20 s
 
 
 @pytest.fixture(scope="module")
 def cascade(tmp_path_factory):
-    return run_yade("tests/yade/case_cascade.py", tmp_path_factory.mktemp("cascade"))  # ~10 s
+    return run_yade("tests/yade/case_cascade.py", tmp_path_factory.mktemp("cascade"))  # 8 s
 
 
 def test_simple_shear_with_slip_closes_the_energy_balance(shear):
