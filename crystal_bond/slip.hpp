@@ -155,7 +155,97 @@ namespace detail {
 			lambdaSigned[j] = t * (lp - lm) / an[j];
 		}
 	}
+
+	// Fast path of the projection: guess the active set, solve the equality-constrained
+	// projection onto those faces, and accept the point only if it satisfies every
+	// optimality (Kuhn-Tucker) condition of the full problem: non-negative multipliers, all
+	// n systems within the strength, the chosen ones on it. Such a point is the projection
+	// (it is unique), so an accepted result equals the active-set solver's to round-off. The
+	// first guess is the systems the trial violates; a few primal-dual corrections follow
+	// (drop systems whose multiplier is negative, add the most violated one). This is right
+	// at once for single slip and for the symmetric multiple slip of high-symmetry axes
+	// (8 systems under <001>, 6 under <111>), i.e. for most steps of a slipping crystal;
+	// when no guess passes, the caller runs the full Lawson-Hanson solver. Degenerate sets
+	// (8 systems of rank 5) are solved for the minimum-norm multipliers (complete orthogonal
+	// decomposition), a valid choice of slips.
+	inline bool projectGuessed(const Vec6& yTr, const std::array<Vec6, SlipSet::kMax>& a, int n, double t, Vec6& y,
+	                           std::array<double, SlipSet::kMax>& lambdaSigned, int& nActive)
+	{
+		using VecK = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, SlipSet::kMax, 1>;
+		const Vec6 yt = yTr / t; // units of the strength: faces at sgn a . y = 1
+		double     sgn[SlipSet::kMax];
+		bool       in[SlipSet::kMax];
+		int        k = 0;
+		for (int j = 0; j < n; ++j) {
+			const double tj = a[j].dot(yt);
+			sgn[j]          = tj > 0 ? 1.0 : -1.0;
+			in[j]           = std::abs(tj) > 1;
+			k += in[j];
+		}
+		for (int attempt = 0; attempt < 4 && k > 0; ++attempt) {
+			int idx[SlipSet::kMax], m = 0;
+			for (int j = 0; j < n; ++j)
+				if (in[j]) idx[m++] = j;
+			Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, SlipSet::kMax> N(6, m);
+			for (int i = 0; i < m; ++i) N.col(i) = sgn[idx[i]] * a[idx[i]];
+			const VecK rhs = N.transpose() * yt - VecK::Ones(m);
+			VecK       mu(m);
+			if (m == 1)
+				mu[0] = rhs[0] / N.col(0).squaredNorm();
+			else {
+				const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, SlipSet::kMax, SlipSet::kMax> G = N.transpose() * N;
+				mu = G.completeOrthogonalDecomposition().solve(rhs);
+			}
+			const double muMax = mu.cwiseAbs().maxCoeff();
+			if (!(muMax > 0)) return false;
+			if (mu.minCoeff() < -1e-12 * muMax) { // these systems would un-slip: drop them
+				for (int i = 0; i < m; ++i)
+					if (mu[i] < -1e-12 * muMax) in[idx[i]] = false, --k;
+				continue;
+			}
+			const Vec6 yh = yt - N * mu;
+			int        worst = -1;
+			double     over  = 1 + 1e-11;
+			for (int j = 0; j < n; ++j) {
+				const double tj = std::abs(a[j].dot(yh));
+				if (!in[j] && tj > over) over = tj, worst = j;
+			}
+			if (worst >= 0) { // a system outside the set is now beyond the strength: add it
+				sgn[worst] = a[worst].dot(yh) > 0 ? 1.0 : -1.0;
+				in[worst]  = true, ++k;
+				continue;
+			}
+			for (int i = 0; i < m; ++i)
+				if (std::abs(N.col(i).dot(yh) - 1) > 1e-11) return false; // faces not all reachable
+			y = t * yh;
+			lambdaSigned.fill(0);
+			nActive = 0;
+			for (int i = 0; i < m; ++i) {
+				lambdaSigned[idx[i]] = sgn[idx[i]] * t * mu[i]; // y = yTr - sum dgamma_j a_j
+				if (mu[i] > 0) ++nActive;
+			}
+			return true;
+		}
+		return false;
+	}
 } // namespace detail
+
+// A rigorous, frame-free elastic screen: for any slip system (unit s, m, s . m = 0)
+//     |tau| = |s . sigma . m| = |sym(s (x) m) : dev sigma| <= |sym(s (x) m)| |dev sigma| = |dev sigma| / sqrt 2
+// (Cauchy-Schwarz; the trace drops out because s . m = 0), so a stress whose deviator is
+// below sqrt 2 tauC cannot slip on any system of any grain, in any frame. Bonds far below
+// their strength are decided with 15 flops instead of rotating the stress into the crystal
+// and resolving it on 12 or 24 systems. The margin (1 - 1e-12) keeps round-off of the two
+// computations from ever deciding differently: when the screen says elastic, the full
+// check would say so too, so results are unchanged.
+inline bool belowAnySchmidLimit(const Mat3& sigma, double tauC)
+{
+	const double p   = sigma.trace() / 3.0;
+	const double dxx = sigma(0, 0) - p, dyy = sigma(1, 1) - p, dzz = sigma(2, 2) - p;
+	const double sxy = 0.5 * (sigma(0, 1) + sigma(1, 0)), sxz = 0.5 * (sigma(0, 2) + sigma(2, 0)), syz = 0.5 * (sigma(1, 2) + sigma(2, 1));
+	const double dev2 = dxx * dxx + dyy * dyy + dzz * dzz + 2 * (sxy * sxy + sxz * sxz + syz * syz);
+	return 0.5 * dev2 <= tauC * tauC * (1 - 1e-12);
+}
 
 // Return mapping at a fixed strength tauC > 0. C: local elastic moduli (Voigt, engineering
 // shear strains, same frame as the systems), symmetric positive definite.
@@ -173,7 +263,8 @@ inline SlipProjection projectSchmid(const Vec6& sigmaTrial, const Eigen::LLT<Mat
 	const Vec6 yTr = L.triangularView<Eigen::Lower>().solve(sigmaTrial);
 	Vec6       y;
 	int        iters = 0;
-	detail::projectPolytope(yTr, a, set.n, tauC, y, out.dGamma, out.active, iters);
+	if (!detail::projectGuessed(yTr, a, set.n, tauC, y, out.dGamma, out.active))
+		detail::projectPolytope(yTr, a, set.n, tauC, y, out.dGamma, out.active, iters);
 	out.iterations = iters;
 	out.stress     = L * y;
 	out.elastic    = false;

@@ -216,6 +216,18 @@ public:
 REGISTER_SERIALIZABLE(AnisoBondVolumetric);
 
 class AnisoBondSlip : public GlobalEngine {
+	// The formed bonds, gathered once per bond generation (bonds formed, broken or
+	// re-formed) instead of walking the whole interaction container every step: that walk,
+	// two pointer hops per interaction, was most of this engine's cost in elastic steps.
+	struct BondRef {
+		shared_ptr<Interaction> I;       // keeps the interaction alive while cached
+		AnisoBondPhys*          phys;
+		AnisoPlasticBondPhys*   slipping; // non-null for bonds that can slip (tauC > 0)
+	};
+	std::vector<BondRef> bonds;
+	long                 builtGeneration = -1;
+	void                 gatherBonds();
+
 public:
 	void action() override;
 	// clang-format off

@@ -117,8 +117,22 @@ void AnisoBondVolumetric::addFrequencyBound(std::vector<double>& rows, const std
 	}
 }
 
+void AnisoBondSlip::gatherBonds()
+{
+	bonds.clear();
+	for (const auto& I : *scene->interactions) {
+		const AnisoBondPhys* phys = formedBond(I);
+		if (!phys) continue;
+		auto*                 p  = const_cast<AnisoBondPhys*>(phys);
+		AnisoPlasticBondPhys* pp = phys->plastic ? static_cast<AnisoPlasticBondPhys*>(p) : nullptr;
+		bonds.push_back({ I, p, (pp && pp->tauC > 0) ? pp : nullptr });
+	}
+	builtGeneration = aniso_bond::bondGeneration();
+}
+
 void AnisoBondSlip::action()
 {
+	if (builtGeneration != aniso_bond::bondGeneration()) gatherBonds();
 	// 1. Love-Weber stress of every particle from the forces the law computed this step
 	const size_t          n = scene->bodies->size();
 	std::vector<Matrix3r> sig(n, Matrix3r::Zero());
@@ -128,19 +142,26 @@ void AnisoBondSlip::action()
 		if (const auto* sph = dynamic_cast<const Sphere*>(b->shape.get())) invV[b->id] = 1.0 / (volumeFactor * 4.0 / 3.0 * M_PI * std::pow(sph->radius, 3));
 	}
 	std::vector<std::pair<Interaction*, AnisoPlasticBondPhys*>> slipping;
-	for (const auto& I : *scene->interactions) {
-		const AnisoBondPhys* phys = formedBond(I);
-		if (!phys) continue;
-		const auto a = I->getId1(), b = I->getId2();
-		Vector3r   l = Body::byId(b, scene)->state->pos - Body::byId(a, scene)->state->pos;
-		if (scene->isPeriodic) l += scene->cell->intrShiftPos(I->cellDist);
+	for (const BondRef& br : bonds) {
+		const Interaction&   I    = *br.I;
+		const AnisoBondPhys* phys = br.phys;
+		const auto           a = I.getId1(), b = I.getId2();
+		Vector3r             l = Body::byId(b, scene)->state->pos - Body::byId(a, scene)->state->pos;
+		if (scene->isPeriodic) l += scene->cell->intrShiftPos(I.cellDist);
 		const Matrix3r D = crystal_bond::bondDipole(phys->normalForce + phys->shearForce, l);
 		sig[a] += 0.5 * invV[a] * D;
 		sig[b] += 0.5 * invV[b] * D;
-		if (phys->plastic) {
-			auto* pp = static_cast<AnisoPlasticBondPhys*>(const_cast<AnisoBondPhys*>(phys));
-			if (pp->tauC > 0) slipping.push_back({ I.get(), pp });
+	}
+	// bonds that may slip: those whose local stress passes the frame-free screen (slip.hpp,
+	// belowAnySchmidLimit); the others are elastic this step whatever their orientation
+	for (const BondRef& br : bonds) {
+		AnisoPlasticBondPhys* pp = br.slipping;
+		if (!pp) continue;
+		if (crystal_bond::belowAnySchmidLimit(0.5 * (sig[br.I->getId1()] + sig[br.I->getId2()]), pp->tauC)) {
+			pp->slipping = false;
+			continue;
 		}
+		slipping.push_back({ br.I.get(), pp });
 	}
 	// 2. return mapping of each slipping bond in its reference frame
 	long count = 0;

@@ -274,3 +274,76 @@ TEST(SlipReturn, BadHardeningInputIsRefused)
 	EXPECT_THROW(parseHardeningLaw("power"), std::invalid_argument);
 	EXPECT_EQ(parseHardeningLaw("voce"), HardeningLaw::Voce);
 }
+
+// The fast path of the projection (guessed active set, slip.hpp projectGuessed) must give the
+// full active-set solver's stress and plastic strain whenever it accepts, and accept the
+// common cases: single slip and the symmetric multiple slip of uniaxial <001> and <111>
+// loading (measured acceptance printed; the speed-up is in docs/performance.md).
+TEST(SlipReturn, GuessedActiveSetAgreesWithTheFullSolver)
+{
+	std::mt19937                     g(5);
+	std::normal_distribution<double> N;
+	int                              accepted = 0, tried = 0, uniAccepted = 0, uniTried = 0;
+	for (int t = 0; t < 600; ++t) {
+		const Mat3             Q  = randomRotation(g);
+		const Mat6             Cv = cubicVoigt(221e9, 145e9, t % 3 == 0 ? 400e9 : 102e9, Q);
+		const Eigen::LLT<Mat6> C(Cv);
+		SlipSet                set;
+		set.addFcc(Q);
+		if (t % 4 == 1) set.addFcc(randomRotation(g));
+		Vec6       tr;
+		const bool uni = t % 2 == 0;
+		if (uni) { // uniaxial along <001>, <111>, <123> of the first grain, 1-3x past yield
+			const Vec3 ax[3] = { Vec3(0, 0, 1), Vec3(1, 1, 1), Vec3(1, 2, 3) };
+			tr = uniaxial(Q * ax[(t / 2) % 3], kTau0 / maxSchmidFactor(ax[(t / 2) % 3]) * (1.01 + 2.0 * (t % 7) / 6.0));
+		} else {
+			for (int i = 0; i < 6; ++i) tr[i] = N(g);
+			tr *= kTau0 * std::pow(10.0, (t % 5) - 1.0);
+		}
+		const Mat6 L = C.matrixL();
+		std::array<Vec6, SlipSet::kMax> a;
+		for (int j = 0; j < set.n; ++j) a[j] = L.transpose() * set.p[j];
+		const Vec6 yTr = L.triangularView<Eigen::Lower>().solve(tr);
+		if (maxTau(set, tr) <= kTau0) continue;
+		++tried, uniTried += uni;
+		Vec6                              yF, yG;
+		std::array<double, SlipSet::kMax> lF{}, lG{};
+		int                               nF = 0, nG = 0, it = 0;
+		detail::projectPolytope(yTr, a, set.n, kTau0, yF, lF, nF, it);
+		if (!detail::projectGuessed(yTr, a, set.n, kTau0, yG, lG, nG)) {
+			// measured: only <123> at 2.7x and 3x past yield, which ends on 3-4 systems
+			if (uni) EXPECT_TRUE((t / 2) % 3 == 2 && t % 7 >= 5) << "rejected: axis " << (t / 2) % 3 << ", factor " << 1.01 + 2.0 * (t % 7) / 6.0;
+			continue;
+		}
+		++accepted, uniAccepted += uni;
+		EXPECT_LT((yG - yF).norm(), 1e-11 * yTr.norm()) << "trial " << t;
+		Vec6 eF = Vec6::Zero(), eG = Vec6::Zero();
+		for (int j = 0; j < set.n; ++j) eF += lF[j] * set.p[j], eG += lG[j] * set.p[j];
+		EXPECT_LT((eG - eF).norm(), 1e-10 * eF.norm()) << "plastic strain differs, trial " << t;
+	}
+	std::printf("guessed active set accepted: uniaxial %d / %d, random %d / %d\n", uniAccepted, uniTried, accepted - uniAccepted, tried - uniTried);
+	EXPECT_GE(uniAccepted, 270); // measured 272 of 300
+	EXPECT_GT(accepted - uniAccepted, 30); // random trials: measured 39 of 232
+}
+
+// The frame-free screen never calls a stress elastic that some system of some grain would
+// slip under, and it is sharp: over orientations, the largest resolved shear reaches it.
+TEST(SlipReturn, DeviatorScreenIsARigorousBound)
+{
+	std::mt19937                     g(9);
+	std::normal_distribution<double> N;
+	double                           sharpest = 0;
+	for (int t = 0; t < 2000; ++t) {
+		Mat3 s;
+		for (int i = 0; i < 3; ++i)
+			for (int j = 0; j <= i; ++j) s(i, j) = s(j, i) = N(g) * kTau0;
+		SlipSet set;
+		set.addFcc(randomRotation(g));
+		const double tmax = maxTau(set, stressToVoigt(s));
+		if (belowAnySchmidLimit(s, kTau0)) EXPECT_LE(tmax, kTau0);
+		const Mat3 d = s - s.trace() / 3 * Mat3::Identity();
+		sharpest     = std::max(sharpest, tmax / (d.norm() / std::sqrt(2.0)));
+		EXPECT_LE(tmax, d.norm() / std::sqrt(2.0) * (1 + 1e-14));
+	}
+	EXPECT_GT(sharpest, 0.9);
+}
