@@ -1,0 +1,405 @@
+"""Tensile virtual test on a periodic bonded RVE (runs inside YADE; docs/usage.md, "Tensile
+virtual test").
+
+Procedure:
+  1. specimen: either an FCC lattice of spheres (``lattice``: a single crystal whose bonds are
+     the 12 nearest neighbours, the block of tests/yade/case_slip.py, exact Schmid response)
+     or a dense random packing (``packing``: the elastic RVE of the elasticity test, with the
+     calibrated contact constants) with one orientation or one per sphere (polycrystal);
+  2. the loading axis is the global z axis; a single crystal is turned so that its axis
+     [hkl] lies along z;
+  3. uniaxial tension at a constant TRUE strain rate: the cell's velocity gradient has
+     L_zz = rate (so ln(l/l0) = rate t exactly), and every other component is set by a
+     proportional-integral servo that drives the other five stress components to zero
+     (lateral stresses and shears free, so single slip can shear the cell). We use our own
+     velocity-gradient control rather than PeriTriaxController because (i) it controls the
+     shear components too (PeriTriaxController holds only the diagonal, a [123] crystal in
+     single slip would be constrained), (ii) its integral term carries the steady lateral
+     plastic flow (a pure proportional law lags it and leaves a lateral stress proportional
+     to the rate) and (iii) it is the control tests/yade/case_slip.py measured: lateral
+     stresses below 0.2 % of the axial one on the plastic plateau;
+  4. stress from the bonds (Love-Weber sum, crystal_dem.yadescene.bond_stress) plus the
+     volumetric term; engineering stress = true stress x current area / initial area
+     (area = V / l, l the cell length along z).
+
+Results (analyse): E from the elastic part, Rp0.2 and Rp0.5 by the offset method
+(intersection of the curve with E (e - offset), engineering values as in a tensile test),
+Rm = the largest engineering stress (the Considere point: d sigma_true / d eps_true =
+sigma_true), the uniform elongation (engineering strain at Rm), bond counts against strain.
+"""
+import json
+import math
+import os
+import time
+
+import numpy as np
+from yade import O, utils, Vector3, Matrix3, Quaternion, AnisoBondSlip, AnisoBondVolumetric, PyRunner
+
+from . import packing, reference
+from . import yadescene as ys
+
+AXES = {"001": (0, 0, 1), "011": (0, 1, 1), "111": (1, 1, 1), "123": (1, 2, 3)}
+PLASTIC_KEYS = ("tau0", "hardening", "h0", "tauSat", "reformDistance", "tensileStrength", "bendingStrength",
+                "twistingStrength", "rotationLimit", "friction")
+
+
+def parse_axis(s):
+    """'001' | '011' | '111' | '123' | 'h,k,l' -> integer-ish triple; ValueError otherwise."""
+    s = str(s).strip()
+    if s in AXES:
+        return AXES[s]
+    try:
+        v = tuple(float(x) for x in s.split(","))
+    except ValueError:
+        v = ()
+    if len(v) != 3 or not all(math.isfinite(x) for x in v) or np.linalg.norm(v) == 0:
+        raise ValueError(f"axis '{s}': give 001, 011, 111, 123 or three numbers h,k,l (not all zero)")
+    return v
+
+
+def axis_label(hkl):
+    return "".join(str(int(x)) if float(x).is_integer() else f"{x:g}," for x in hkl).rstrip(",")
+
+
+def axis_to_z(hkl):
+    """Quaternion (crystal -> global) that turns the crystal direction hkl onto global z."""
+    a = np.array(hkl, float) / np.linalg.norm(hkl)
+    z = np.array([0, 0, 1.0])
+    v = np.cross(a, z)
+    s, c = np.linalg.norm(v), a @ z
+    if s < 1e-12:
+        return Quaternion(1, 0, 0, 0) if c > 0 else Quaternion(Vector3(1, 0, 0), math.pi)
+    return Quaternion(Vector3(*(v / s)), float(math.atan2(s, c)))
+
+
+def schmid_factor(hkl):
+    """Largest Schmid factor of the 12 {111}<110> systems of data/reference.toml for uniaxial
+    stress along hkl (computed from the systems, not read from the table)."""
+    a = np.array(hkl, float) / np.linalg.norm(hkl)
+    best = 0.0
+    for n, d in reference.slip_systems():
+        n = np.array(n, float) / np.linalg.norm(n)
+        d = np.array(d, float) / np.linalg.norm(d)
+        best = max(best, abs((a @ n) * (a @ d)))
+    return best
+
+
+def check_plastic(p):
+    """Validate the plastic parameters (the material raises too; this names the option)."""
+    for k in p:
+        if k not in PLASTIC_KEYS:
+            raise ValueError(f"unknown plastic parameter '{k}'; known: {', '.join(PLASTIC_KEYS)}")
+    for k in ("tau0", "h0", "tauSat", "reformDistance", "tensileStrength", "bendingStrength", "twistingStrength",
+              "rotationLimit", "friction"):
+        if k in p and (not isinstance(p[k], (int, float)) or not math.isfinite(p[k]) or p[k] < 0):
+            raise ValueError(f"plastic parameter {k} = {p[k]!r}: must be a finite number >= 0")
+    if p.get("hardening", "perfect") not in ("perfect", "linear", "voce"):
+        raise ValueError(f"hardening '{p['hardening']}': perfect, linear or voce")
+    if p.get("hardening") == "voce" and p.get("tauSat", 0) < p.get("tau0", 0):
+        raise ValueError(f"voce hardening needs tauSat >= tau0 (got {p.get('tauSat')} < {p.get('tau0')})")
+    if not p.get("tau0", 0) > 0:
+        raise ValueError("tau0 must be > 0 for a tensile test (bonds that never slip only break)")
+    return p
+
+
+def _m3(a):
+    return Matrix3(*[float(v) for v in np.asarray(a).ravel()])
+
+
+def _np3(m):
+    return np.array([[m[i, j] for j in range(3)] for i in range(3)])
+
+
+class Specimen:
+    """A bonded periodic specimen with slip (and optionally re-forming and breakage).
+
+    kind='lattice': FCC lattice of cells^3 unit cells, one crystal turned so that its axis
+    hkl is along z; contact constants = crystal constants (the 12-neighbour lattice of
+    imposed bonds reproduces them exactly, docs/theory.md).
+    kind='packing': random packing of n spheres (crystal_dem.packing, seed), contact
+    parameters `contact` (a calibration/params file: C11, C12, C44, lambdaV, ...), one
+    orientation for all spheres (quaternion) or a list per sphere.
+    """
+
+    def __init__(self, crystal, plastic, kind="lattice", axis=(0, 0, 1), cells=3, n=1000, seed=1, contact=None,
+                 orientations=None, gap=0.05, damping=0.2, radius=1e-3, dt_fraction=0.5, log=print):
+        self.log = log
+        self.kind = kind
+        self.crystal = tuple(float(c) for c in crystal)
+        self.plastic = check_plastic(dict(plastic))
+        O.reset()
+        O.periodic = True
+        extra_mat = dict(crystalConstants=Vector3(*self.crystal), **self.plastic)
+        lambdaV = 0.0
+        if kind == "lattice":
+            a0 = 2 * math.sqrt(2) * radius
+            O.cell.setBox(cells * a0, cells * a0, cells * a0)
+            mat = O.materials.append(ys.material(*self.crystal, **extra_mat))
+            q = axis_to_z(axis)
+            ys.fcc_lattice(cells, a0, radius, mat, orientation=q)
+            self.solid_fraction = (4 * 4 / 3 * math.pi * radius ** 3) / a0 ** 3
+            detection = 1.01
+            self.orientation_kind = f"single crystal, [{axis_label(axis)}] along z"
+        elif kind == "packing":
+            if contact is None:
+                raise ValueError("kind='packing' needs contact parameters (a calibration/params file)")
+            pos, radii, box = packing.random_packing(n, seed=seed, radius=radius)
+            O.cell.setBox(box, box, box)
+            mat = O.materials.append(ys.material(
+                contact["C11"], contact["C12"], contact["C44"], contact.get("formulation", "imposed"),
+                aspectN=contact.get("aspectN", 1.0), aspectS=contact.get("aspectS", 1.0),
+                bendingFactor=contact.get("bendingFactor", 1.0), twistingFactor=contact.get("twistingFactor", 1.0),
+                **extra_mat))
+            if orientations is None:
+                orientations = [axis_to_z(axis)] * len(pos)
+                self.orientation_kind = f"single crystal, [{axis_label(axis)}] along z"
+            elif isinstance(orientations, Quaternion):
+                orientations = [orientations] * len(pos)
+                self.orientation_kind = "single crystal, given orientation"
+            else:
+                if len(orientations) != len(pos):
+                    raise ValueError(f"{len(orientations)} orientations for {len(pos)} spheres")
+                self.orientation_kind = "polycrystal"
+            for p, r, q in zip(pos, radii, orientations):
+                b = utils.sphere(tuple(p), r, material=mat)
+                b.state.ori = q if isinstance(q, Quaternion) else Quaternion(*[float(c) for c in q])
+                O.bodies.append(b)
+            self.solid_fraction = float(np.sum(4 / 3 * np.pi * radii ** 3) / box ** 3)
+            detection = 1 + gap
+            lambdaV = float(contact.get("lambdaV", 0.0))
+            if lambdaV > 0 and self.plastic.get("reformDistance", 0) > 0:
+                raise ValueError("re-forming (reformDistance > 0) cannot be combined with the volumetric term "
+                                 f"(lambdaV = {lambdaV:.3g} Pa in the contact parameters) yet: the plugin refuses it "
+                                 "(docs/theory.md, 'Re-forming'); use --reform 0, or contact parameters without lambdaV")
+        else:
+            raise ValueError(f"specimen kind '{kind}': lattice or packing")
+        self.slip = AnisoBondSlip(volumeFactor=1 / self.solid_fraction, label="slip")
+        extra = [self.slip]
+        self.vol = None
+        if lambdaV > 0:
+            self.vol = AnisoBondVolumetric(lambdaV=lambdaV, volumeFactor=1 / self.solid_fraction, label="volumetric")
+            extra = [self.vol, self.slip]
+        O.engines = ys.engines(detection=detection, damping=damping, extra=extra)
+        O.dt = 1e-12
+        self.nbonds0 = ys.bond_now()
+        self.n = len(O.bodies)
+        self.dt = ys.set_critical_dt(dt_fraction)
+        self.V0 = O.cell.volume
+        self.l0 = O.cell.hSize[2, 2]
+        self.damping = damping
+        log(f"specimen: {self.orientation_kind}, {kind}, {self.n} spheres, {self.nbonds0} bonds "
+            f"(coordination {2 * self.nbonds0 / self.n:.2f}), dt {self.dt:.3e} s ({dt_fraction} x critical)")
+
+    def stress(self):
+        S = ys.bond_stress()
+        if self.vol is not None:
+            S += _np3(self.vol.stress)
+        return S
+
+    def bond_counts(self):
+        """intact bonds, bonds broken so far, bonds that slipped in the last step, mean
+        accumulated slip of the intact bonds. Broken = bonds formed at the start minus intact
+        ones (a broken bond's interaction is dropped once its pieces separate, and no new
+        bonds form during the test, re-forming keeps the count)."""
+        intact = slipping = 0
+        gsum = 0.0
+        for i in O.interactions:
+            if not i.isReal:
+                continue
+            ph = i.phys
+            if ph.bonded and not ph.broken:
+                intact += 1
+                if ph.slipping:
+                    slipping += 1
+                gsum += ph.slipGamma
+        return intact, self.nbonds0 - intact, slipping, gsum / max(intact, 1)
+
+
+def run_tension(spec, strain=0.45, dstrain=2e-6, block=10, record_every=None, progress_every=30.0, vtk_dir=None,
+                vtk_strains=(0.002, 0.01, 0.05, 0.1, 0.2, 0.3, 0.45), fail_fraction=0.05, log=print):
+    """Pull the specimen along z at the constant true strain rate dstrain / dt to the true
+    strain ln(1 + strain) (strain is engineering). Returns the recorded curve (dict of lists).
+
+    dstrain: true-strain increment per time step (the rate is dstrain / dt in 1/s).
+    The test stops early when the specimen has failed: after the maximum, the engineering
+    stress falls below fail_fraction of it (bonds broken through).
+    """
+    dt = O.dt
+    rate = dstrain / dt
+    eps_end = math.log1p(strain)
+    total_steps = int(math.ceil(eps_end / dstrain))
+    record_every = record_every or max(block, (total_steps // 400) // block * block)
+    M = 0.7 * spec.crystal[0]  # servo modulus scale (case_slip.py: 150 GPa for Ni 600 C)
+    state = dict(integral=np.zeros((3, 3)), calls=0)
+    rec = {k: [] for k in ("step", "eps_true", "sigma_true", "e_eng", "s_eng", "lateral", "intact", "broken",
+                           "slipping", "reformed", "gamma_mean", "coordination")}
+    t0 = time.time()
+    last = [t0]
+    vtk = None
+    vtk_left = sorted(v for v in vtk_strains if v <= strain)
+    if vtk_dir:
+        from yade import export
+        os.makedirs(vtk_dir, exist_ok=True)
+        vtk = export.VTKExporter(os.path.join(vtk_dir, "tensile"))
+    smax = [0.0]
+    failed = [None]
+
+    def record(s):
+        e_true = math.log(O.cell.hSize[2, 2] / spec.l0)
+        lam = math.exp(e_true)
+        J = O.cell.volume / spec.V0
+        sig = s[2, 2]
+        s_eng = sig * J / lam
+        intact, broken, slipping, gmean = spec.bond_counts()
+        for k, v in zip(rec, (O.iter, e_true, sig, lam - 1, s_eng,
+                              float(np.abs(s - np.diag([0, 0, sig])).max() / max(abs(sig), 1e-30)),
+                              intact, broken, slipping, int(spec.slip.reformedCount), gmean, 2 * intact / spec.n)):
+            rec[k].append(v)
+        smax[0] = max(smax[0], s_eng)
+        if smax[0] > 0 and s_eng < fail_fraction * smax[0] and O.iter > 0:
+            failed[0] = (lam - 1, s_eng, broken)
+        now = time.time()
+        if now - last[0] > progress_every:
+            last[0] = now
+            done = (e_true) / eps_end
+            left = (now - t0) * (1 - done) / max(done, 1e-9)
+            log(f"  strain {lam - 1:7.4f}  stress {s_eng / 1e6:8.1f} MPa (true {sig / 1e6:8.1f})  bonds {intact} intact, "
+                f"{broken} broken, {slipping} slipping, {int(spec.slip.reformedCount)} re-formed  "
+                f"coordination {2 * intact / spec.n:.2f}  [{100 * done:.0f} %, {now - t0:.0f} s, ~{left:.0f} s left]",
+                flush=True)
+        while vtk is not None and vtk_left and lam - 1 >= vtk_left[0] - 1e-12:
+            e = vtk_left.pop(0)
+            vtk.exportSpheres(what=dict(slipGamma="_particle_gamma(b.id)", ori="b.state.ori.toRotationMatrix()"),
+                              comment=f"engineering strain {lam - 1:.4f}")
+            vtk.exportInteractions(what=dict(
+                state="(2 if i.phys.broken else (1 if i.phys.slipping else 0)) if hasattr(i.phys,'slipping') else 0",
+                slipGamma="getattr(i.phys,'slipGamma',0.0)", force="i.phys.normalForce+i.phys.shearForce"),
+                comment=f"bonds at engineering strain {lam - 1:.4f}: state 0 intact, 1 slipping, 2 broken")
+            log(f"  VTK snapshot at strain {lam - 1:.4f} in {vtk_dir}")
+
+    gamma_cache = {}
+
+    def _particle_gamma(bid):
+        if not gamma_cache:
+            acc = np.zeros(spec.n)
+            cnt = np.zeros(spec.n)
+            for i in O.interactions:
+                if i.isReal and hasattr(i.phys, "slipGamma"):
+                    for j in (i.id1, i.id2):
+                        acc[j] += i.phys.slipGamma
+                        cnt[j] += 1
+            gamma_cache["g"] = acc / np.maximum(cnt, 1)
+        return float(gamma_cache["g"][bid])
+
+    import builtins
+    builtins._particle_gamma = _particle_gamma  # VTKExporter evaluates its expressions in its own namespace
+
+    def servo():
+        s = spec.stress()
+        state["integral"] -= 0.05 * s
+        L = (-0.5 * s + state["integral"]) / (M * block * dt)
+        L[2, 2] = rate
+        L = 0.5 * (L + L.T)
+        O.cell.velGrad = _m3(L)
+        state["calls"] += 1
+        if (state["calls"] * block) % record_every == 0:
+            gamma_cache.clear()
+            record(s)
+
+    import __main__
+    __main__._tensile_servo = servo
+    O.engines = O.engines + [PyRunner(command="import __main__; __main__._tensile_servo()", iterPeriod=block,
+                                      label="tensile_servo")]
+    log(f"tension to engineering strain {strain} (true {eps_end:.4f}) at true strain rate {rate:.3e} 1/s "
+        f"({dstrain:.1e} per step, {total_steps} steps), damping {spec.damping}")
+    record(spec.stress())
+    steps = 0
+    chunk = record_every * 10
+    while steps < total_steps and failed[0] is None:
+        n = min(chunk, total_steps - steps)
+        O.run(n, True)
+        steps += n
+    if failed[0] is not None:
+        e, s, nb = failed[0]
+        log(f"SPECIMEN FAILED at engineering strain {e:.4f}: stress fell to {s / 1e6:.1f} MPa "
+            f"(< {100 * fail_fraction:.0f} % of the maximum {smax[0] / 1e6:.1f} MPa), {nb} bonds broken; stopped.")
+    rec["failed"] = failed[0] is not None
+    rec["wall_s"] = time.time() - t0
+    rec["steps"] = steps
+    rec["rate"] = rate
+    rec["dstrain"] = dstrain
+    return rec
+
+
+def offset_stress(e, s, E, offset):
+    """Stress where the curve s(e) crosses the line E (e - offset) (first crossing), linear
+    interpolation between records; None if it never does."""
+    e = np.asarray(e)
+    s = np.asarray(s)
+    g = s - E * (e - offset)
+    idx = np.nonzero((g[:-1] > 0) & (g[1:] <= 0))[0]
+    if len(idx) == 0:
+        return None
+    k = idx[0]
+    t = g[k] / (g[k] - g[k + 1])
+    return float(s[k] + t * (s[k + 1] - s[k]))
+
+
+def analyse(rec, e_fit=None):
+    """E, Rp0.2, Rp0.5, Rm, uniform elongation from a recorded curve (engineering values).
+
+    E: least-squares slope through the origin of the points recorded before the first bond
+    slipped (at least two points; else the first two points)."""
+    e = np.array(rec["e_eng"])
+    s = np.array(rec["s_eng"])
+    slipping = np.array(rec["slipping"])
+    el = np.nonzero(slipping > 0)[0]
+    k_el = el[0] if len(el) else len(e)
+    k_el = max(k_el, 3)
+    ee, ss = e[1:k_el], s[1:k_el]
+    if e_fit is not None:
+        mask = e <= e_fit
+        ee, ss = e[mask][1:], s[mask][1:]
+    E = float(np.sum(ee * ss) / np.sum(ee * ee))
+    k_m = int(np.argmax(s))
+    out = dict(E=E, Rp02=offset_stress(e, s, E, 0.002), Rp05=offset_stress(e, s, E, 0.005), Rm=float(s[k_m]),
+               uniform_elongation=float(e[k_m]), Rm_at_end=bool(k_m == len(s) - 1),
+               max_strain=float(e[-1]), elastic_points=int(len(ee)))
+    return out
+
+
+def plot(rec, res, png, title="", ref=None):
+    """Engineering and true curve, Rp0.2/Rp0.5/Rm marked, reference values (dict) marked."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 4))
+    e = np.array(rec["e_eng"])
+    ax.plot(100 * e, np.array(rec["s_eng"]) / 1e6, label="engineering")
+    ax.plot(100 * np.array(rec["eps_true"]), np.array(rec["sigma_true"]) / 1e6, "--", label="true")
+    for k, mk in (("Rp02", "o"), ("Rp05", "s")):
+        if res.get(k):
+            ax.axhline(res[k] / 1e6, color="gray", lw=0.5)
+            ax.plot([], [], mk, label=f"{k.replace('Rp0', 'Rp0.')} = {res[k] / 1e6:.0f} MPa")
+    ax.plot(100 * res["uniform_elongation"], res["Rm"] / 1e6, "r^",
+            label=f"Rm = {res['Rm'] / 1e6:.0f} MPa" + (" (at end: not reached)" if res["Rm_at_end"] else ""))
+    if ref:
+        for name, (lo, hi) in ref.items():
+            ax.axhspan(lo, hi, alpha=0.15, color="C3" if "Rm" in name else "C2", label=f"reference {name}")
+    ax.set_xlabel("strain (%)")
+    ax.set_ylabel("stress (MPa)")
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=7)
+    ax2.plot(100 * e, rec["intact"], label="intact bonds")
+    ax2.plot(100 * e, rec["broken"], label="broken")
+    ax2.plot(100 * e, rec["slipping"], label="slipping (last step)")
+    ax2.plot(100 * e, rec["reformed"], label="re-formings (cumulative)")
+    ax2.set_xlabel("engineering strain (%)")
+    ax2.set_ylabel("bonds")
+    ax3 = ax2.twinx()
+    ax3.plot(100 * e, rec["coordination"], "k:", label="coordination")
+    ax3.set_ylabel("coordination number")
+    ax2.legend(fontsize=7, loc="center right")
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,207 @@
+# Tensile virtual test: uniaxial tension of a periodic bonded RVE with slipping bonds.
+#   scripts/yade scripts/tensile.py [--material ni_600C|ni_rt] [--axis 001|011|111|123|h,k,l]
+#        [--orientation w,x,y,z] [--grains N|spheres] [--specimen lattice|packing] [--cells 3] [--n 1000]
+#        [--seed S] [--plastic FILE] [--tau0 MPa] [--hardening perfect|linear|voce] [--h0 MPa] [--tauSat MPa]
+#        [--reform F] [--tensile-strength MPa] [--strain 0.45] [--dstrain 2e-6] [--damping 0.2]
+#        [--vtk DIR] [--out results/tensile.json] [--no-plot]
+# Library and procedure: python/crystal_dem/tensile.py; usage: docs/usage.md ("Tensile virtual test").
+import argparse
+import json
+import math
+import os
+import sys
+
+import numpy as np
+
+from crystal_dem import reference, tensile
+
+ROOT = reference.REPO_ROOT
+argv = sys.argv[1:] if sys.argv and sys.argv[0].endswith(".py") else sys.argv
+ap = argparse.ArgumentParser(prog="tensile.py")
+ap.add_argument("--material", default="ni_600C", help="elastic target, an [elastic.*] entry of data/reference.toml")
+ap.add_argument("--axis", default=None, help="single crystal: crystal axis along the load, 001|011|111|123|h,k,l (default 001)")
+ap.add_argument("--orientation", default=None, help="single crystal: orientation quaternion w,x,y,z (crystal -> global; load along global z)")
+ap.add_argument("--grains", default=None,
+                help="polycrystal: N Voronoi grains (crystal_dem.polycrystal), or 'spheres' (every sphere its own "
+                     "randomly oriented grain)")
+ap.add_argument("--specimen", choices=["lattice", "packing"], default=None,
+                help="lattice: FCC single-crystal block (default for a single crystal); packing: random packing with "
+                     "the calibrated contact constants (default, and required, for a polycrystal)")
+ap.add_argument("--cells", type=int, default=3, help="lattice: unit cells per side (4 spheres each)")
+ap.add_argument("--n", type=int, default=1000, help="packing: number of spheres")
+ap.add_argument("--seed", type=int, default=1, help="packing and orientation seed")
+ap.add_argument("--params", help="packing: contact parameters (default calibration/params/<material>_imposed.json)")
+ap.add_argument("--plastic", help="JSON with tau0, hardening, h0, tauSat (Pa), reformDistance, strengths "
+                                  "(default calibration/params/<material>_plastic.json)")
+ap.add_argument("--tau0", type=float, help="critical resolved shear stress [MPa] (overrides --plastic)")
+ap.add_argument("--hardening", choices=["perfect", "linear", "voce"])
+ap.add_argument("--h0", type=float, help="initial hardening modulus [MPa]")
+ap.add_argument("--tauSat", type=float, help="Voce saturation stress [MPa]")
+ap.add_argument("--reform", type=float, help="re-forming distance, fraction of the bond radius (0 = never)")
+ap.add_argument("--tensile-strength", type=float, help="bond tensile strength [MPa] (0 = never breaks)")
+ap.add_argument("--strain", type=float, default=0.45, help="final engineering strain")
+ap.add_argument("--dstrain", type=float, default=2e-6,
+                help="true-strain increment per time step (rate = dstrain/dt); quasi-static check: docs/validation.md")
+ap.add_argument("--damping", type=float, default=0.2, help="NewtonIntegrator local damping")
+ap.add_argument("--vtk", help="directory for VTK snapshots (spheres and bonds) at a few strains, for ParaView")
+ap.add_argument("--out", default=os.path.join(ROOT, "results", "tensile.json"))
+ap.add_argument("--no-plot", action="store_true")
+args = ap.parse_args(argv)
+
+
+def fail(msg):
+    print(f"tensile.py: error: {msg}", file=sys.stderr)
+    sys.exit(2)
+
+
+try:
+    crystal = np.array(reference.elastic_target(args.material)) * 1e9
+except KeyError as e:
+    fail(e.args[0])
+if args.strain <= 0 or not math.isfinite(args.strain):
+    fail(f"--strain {args.strain}: must be > 0")
+if not 0 < args.dstrain < 1e-3:
+    fail(f"--dstrain {args.dstrain}: must be in (0, 1e-3)")
+
+# plastic parameters: file, then options
+pfile = args.plastic or os.path.join(ROOT, "calibration", "params", f"{args.material}_plastic.json")
+plastic, psource = {}, "options"
+if os.path.exists(pfile):
+    pj = json.load(open(pfile))
+    plastic = {k: pj[k] for k in tensile.PLASTIC_KEYS if k in pj}
+    psource = os.path.relpath(pfile, ROOT)
+elif args.plastic:
+    fail(f"--plastic {args.plastic}: no such file")
+for opt, key, scale in (("tau0", "tau0", 1e6), ("hardening", "hardening", None), ("h0", "h0", 1e6),
+                        ("tauSat", "tauSat", 1e6), ("reform", "reformDistance", 1), ("tensile_strength", "tensileStrength", 1e6)):
+    v = getattr(args, opt)
+    if v is not None:
+        plastic[key] = v * scale if scale else v
+        psource = psource + " + options" if "options" not in psource else psource
+if "tau0" not in plastic:
+    fail(f"no plastic parameters: no {os.path.relpath(pfile, ROOT)} and no --tau0")
+try:
+    tensile.check_plastic(plastic)
+except ValueError as e:
+    fail(e.args[0])
+
+poly = None
+if args.grains is not None:
+    if args.axis or args.orientation:
+        fail("--grains makes a polycrystal: do not give --axis or --orientation")
+    kind = args.specimen or "packing"
+    if kind != "packing":
+        fail("a polycrystal needs --specimen packing")
+    axis = (0, 0, 1)
+else:
+    kind = args.specimen or "lattice"
+    try:
+        axis = tensile.parse_axis(args.axis or "001")
+    except ValueError as e:
+        fail(e.args[0])
+
+contact = None
+if kind == "packing":
+    cfile = args.params or os.path.join(ROOT, "calibration", "params", f"{args.material}_imposed.json")
+    if not os.path.exists(cfile):
+        fail(f"no contact parameters {cfile}: run calibration/calibrate.py --material {args.material}")
+    contact = json.load(open(cfile))
+    if plastic.get("reformDistance", 0) > 0 and contact.get("lambdaV", 0) > 0:
+        print(f"note: re-forming is not combinable with the volumetric term yet; running without lambdaV "
+              f"({contact['lambdaV'] / 1e9:.1f} GPa): C12 and the bulk modulus come out low (docs/validation.md)")
+        contact = dict(contact, lambdaV=0.0)
+
+from yade import Quaternion  # noqa: E402
+
+orientations = None
+if args.grains is not None:
+    from crystal_dem import packing
+    pos, radii, box = packing.random_packing(args.n, seed=args.seed, radius=1e-3)
+    if args.grains == "spheres":
+        q = np.random.default_rng(args.seed).normal(size=(args.n, 4))
+        q /= np.linalg.norm(q, axis=1)[:, None]
+        orientations = [Quaternion(*map(float, x)) for x in q]
+        poly = dict(grains=args.n, rule="every sphere its own grain, orientations uniform on SO(3)")
+    else:
+        try:
+            ng = int(args.grains)
+        except ValueError:
+            fail(f"--grains {args.grains}: a number of grains or 'spheres'")
+        try:
+            from crystal_dem import polycrystal
+        except ImportError:
+            fail("--grains N needs crystal_dem.polycrystal (branch 'poly', not merged yet); use --grains spheres")
+        try:
+            pc = polycrystal.voronoi_grains(pos, np.eye(3) * box, n_grains=ng, seed=args.seed)
+        except ValueError as e:
+            fail(e.args[0])
+        orientations = [Quaternion(*map(float, x)) for x in pc.quats]
+        poly = dict(grains=ng, rule="periodic Voronoi grains (crystal_dem.polycrystal)")
+elif args.orientation:
+    q = [float(v) for v in args.orientation.split(",")]
+    if len(q) != 4 or np.linalg.norm(q) == 0:
+        fail(f"--orientation {args.orientation}: four numbers w,x,y,z")
+    orientations = Quaternion(*q)
+    orientations.normalize()
+    if kind == "lattice":
+        fail("--orientation needs --specimen packing (the lattice block is turned by --axis)")
+
+print(f"material {args.material}: crystal C11={crystal[0]/1e9:.1f} C12={crystal[1]/1e9:.1f} C44={crystal[2]/1e9:.1f} GPa")
+print(f"plastic parameters ({psource}): " + ", ".join(
+    f"{k}={v / 1e6:.1f} MPa" if k in ("tau0", "h0", "tauSat", "tensileStrength", "bendingStrength", "twistingStrength")
+    else f"{k}={v}" for k, v in plastic.items()))
+try:
+    spec = tensile.Specimen(crystal, plastic, kind=kind, axis=axis, cells=args.cells, n=args.n, seed=args.seed,
+                            contact=contact, orientations=orientations, damping=args.damping)
+except ValueError as e:
+    fail(e.args[0])
+rec = tensile.run_tension(spec, strain=args.strain, dstrain=args.dstrain, vtk_dir=args.vtk)
+res = tensile.analyse(rec)
+
+# reference values
+ref_plot = {}
+ref = reference.load()["tensile"]
+lines = []
+if args.material == "ni_rt" and args.grains is not None:
+    c = ref["nimonic75_rt_bcr661"]
+    for k, key, unc in (("Rp02", "Rp02", c["Rp02_unc"]), ("Rp05", "Rp05", c["Rp05_unc"]), ("Rm", "Rm", 0.05 * c["Rm"])):
+        t = c[key]
+        v = res[k]
+        lines.append(f"  {k:5s} {('%.1f' % (v / 1e6)) if v else '  n/a':>8s} MPa   BCR-661 {t:.0f} +/- {unc:.0f} MPa"
+                     + (f"   error {100 * (v / 1e6 / t - 1):+.1f} %" if v else ""))
+        ref_plot[k] = (t - unc, t + unc)
+elif args.material == "ni_600C" and args.grains is not None:
+    c = ref["nimonic75_600C"]
+    for k, rng in (("Rp02", c["Rp02_range"]), ("Rm", c["Rm_range"])):
+        v = res[k]
+        inside = v is not None and rng[0] <= v / 1e6 <= rng[1]
+        lines.append(f"  {k:5s} {('%.1f' % (v / 1e6)) if v else '  n/a':>8s} MPa   600 C band {rng[0]:.0f}-{rng[1]:.0f} MPa "
+                     f"(estimate): {'inside' if inside else 'OUTSIDE'}")
+        ref_plot[k] = tuple(rng)
+print(f"\nresult ({spec.orientation_kind}, {spec.n} spheres, {rec['steps']} steps, {rec['wall_s']:.0f} s):")
+print(f"  E     {res['E'] / 1e9:8.1f} GPa")
+for k in ("Rp02", "Rp05"):
+    print(f"  {k:5s} {('%.1f' % (res[k] / 1e6)) if res[k] else '  n/a':>8s} MPa")
+print(f"  Rm    {res['Rm'] / 1e6:8.1f} MPa at engineering strain {res['uniform_elongation']:.4f}"
+      + ("  (the maximum is the last point: Rm not reached)" if res["Rm_at_end"] else "  (Considere point)"))
+if kind == "lattice":
+    m = tensile.schmid_factor(axis)
+    if res["Rp02"]:
+        print(f"  Schmid factor {m:.4f}: Rp0.2 x m / tau0 = {res['Rp02'] * m / plastic['tau0']:.3f}")
+if lines:
+    print("against the reference:")
+    print("\n".join(lines))
+out = dict(material=args.material, crystal=crystal.tolist(), specimen=kind, orientation=spec.orientation_kind,
+           axis=list(axis) if args.grains is None else None, polycrystal=poly, n=spec.n, bonds=spec.nbonds0,
+           cells=args.cells if kind == "lattice" else None, seed=args.seed, plastic=plastic, plastic_source=psource,
+           contact=contact, damping=args.damping, dt=spec.dt, **res, curve={k: v for k, v in rec.items()
+                                                                            if isinstance(v, list)},
+           failed=rec["failed"], steps=rec["steps"], wall_s=rec["wall_s"], rate=rec["rate"], dstrain=rec["dstrain"],
+           schmid_factor=tensile.schmid_factor(axis) if args.grains is None else None)
+os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+json.dump(out, open(args.out, "w"), indent=1)
+print(f"wrote {args.out}")
+if not args.no_plot:
+    png = os.path.splitext(args.out)[0] + ".png"
+    tensile.plot(rec, res, png, title=f"{args.material}, {spec.orientation_kind}, {spec.n} spheres", ref=ref_plot)
+    print(f"wrote {png}")
