@@ -195,7 +195,7 @@ out = dict(material=args.material, crystal=crystal.tolist(), specimen=kind, orie
            axis=list(axis) if args.grains is None else None, polycrystal=poly, n=spec.n, bonds=spec.nbonds0,
            cells=args.cells if kind == "lattice" else None, seed=args.seed, plastic=plastic, plastic_source=psource,
            contact=contact, damping=args.damping, dt=spec.dt, **res, curve={k: v for k, v in rec.items()
-                                                                            if isinstance(v, list)},
+                                                                            if isinstance(v, (list, dict))},
            failed=rec["failed"], steps=rec["steps"], wall_s=rec["wall_s"], rate=rec["rate"], dstrain=rec["dstrain"],
            schmid_factor=tensile.schmid_factor(axis) if args.grains is None else None)
 os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)

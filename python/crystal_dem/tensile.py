@@ -191,7 +191,12 @@ class Specimen:
             f"(coordination {2 * self.nbonds0 / self.n:.2f}), dt {self.dt:.3e} s ({dt_fraction} x critical)")
 
     def stress(self):
-        S = ys.bond_stress()
+        """Cauchy stress (tension positive): YADE's utils.getStress (the Love-Weber sum over
+        every interaction, in C++; symmetrised here, equal to yadescene.bond_stress for bonds
+        to round-off, and it also counts the contact forces of broken pairs), plus the
+        volumetric term. The Python sum of bond_stress cost 70 ms per call for 648 bonds."""
+        S = _np3(utils.getStress())
+        S = 0.5 * (S + S.T)
         if self.vol is not None:
             S += _np3(self.vol.stress)
         return S
@@ -216,7 +221,7 @@ class Specimen:
 
 
 def run_tension(spec, strain=0.45, dstrain=2e-6, block=10, record_every=None, progress_every=30.0, vtk_dir=None,
-                vtk_strains=(0.002, 0.01, 0.05, 0.1, 0.2, 0.3, 0.45), fail_fraction=0.05, log=print):
+                vtk_strains=(0.002, 0.01, 0.05, 0.1, 0.2, 0.3, 0.45), fail_fraction=0.05, count_every=20, log=print):
     """Pull the specimen along z at the constant true strain rate dstrain / dt to the true
     strain ln(1 + strain) (strain is engineering). Returns the recorded curve (dict of lists).
 
@@ -231,8 +236,11 @@ def run_tension(spec, strain=0.45, dstrain=2e-6, block=10, record_every=None, pr
     record_every = record_every or max(block, (total_steps // 400) // block * block)
     M = 0.7 * spec.crystal[0]  # servo modulus scale (case_slip.py: 150 GPa for Ni 600 C)
     state = dict(integral=np.zeros((3, 3)), calls=0)
-    rec = {k: [] for k in ("step", "eps_true", "sigma_true", "e_eng", "s_eng", "lateral", "intact", "broken",
-                           "slipping", "reformed", "gamma_mean", "coordination")}
+    rec = {k: [] for k in ("step", "eps_true", "sigma_true", "e_eng", "s_eng", "lateral", "slipping", "reformed")}
+    # bond counts need a Python loop over the interactions (slow): every count_every records
+    counts = {k: [] for k in ("e_eng", "intact", "broken", "slipping", "reformed", "gamma_mean", "coordination")}
+    rec["counts"] = counts
+    count_every = max(1, int(count_every))
     t0 = time.time()
     last = [t0]
     vtk = None
@@ -244,17 +252,24 @@ def run_tension(spec, strain=0.45, dstrain=2e-6, block=10, record_every=None, pr
     smax = [0.0]
     failed = [None]
 
-    def record(s):
+    def record(s, final=False):
         e_true = math.log(O.cell.hSize[2, 2] / spec.l0)
         lam = math.exp(e_true)
         J = O.cell.volume / spec.V0
         sig = s[2, 2]
         s_eng = sig * J / lam
-        intact, broken, slipping, gmean = spec.bond_counts()
+        nrec = len(rec["step"])
         for k, v in zip(rec, (O.iter, e_true, sig, lam - 1, s_eng,
                               float(np.abs(s - np.diag([0, 0, sig])).max() / max(abs(sig), 1e-30)),
-                              intact, broken, slipping, int(spec.slip.reformedCount), gmean, 2 * intact / spec.n)):
+                              int(spec.slip.slippingCount), int(spec.slip.reformedCount))):
             rec[k].append(v)
+        if nrec % count_every == 0 or final:
+            intact, broken, slipping, gmean = spec.bond_counts()
+            for k, v in zip(counts, (lam - 1, intact, broken, slipping, int(spec.slip.reformedCount), gmean,
+                                     2 * intact / spec.n)):
+                counts[k].append(v)
+        intact, broken = counts["intact"][-1], counts["broken"][-1]
+        slipping = int(spec.slip.slippingCount)
         smax[0] = max(smax[0], s_eng)
         if smax[0] > 0 and s_eng < fail_fraction * smax[0] and O.iter > 0:
             failed[0] = (lam - 1, s_eng, broken)
@@ -312,13 +327,14 @@ def run_tension(spec, strain=0.45, dstrain=2e-6, block=10, record_every=None, pr
                                       label="tensile_servo")]
     log(f"tension to engineering strain {strain} (true {eps_end:.4f}) at true strain rate {rate:.3e} 1/s "
         f"({dstrain:.1e} per step, {total_steps} steps), damping {spec.damping}")
-    record(spec.stress())
+    record(spec.stress(), final=True)
     steps = 0
     chunk = record_every * 10
     while steps < total_steps and failed[0] is None:
         n = min(chunk, total_steps - steps)
         O.run(n, True)
         steps += n
+    record(spec.stress(), final=True)
     if failed[0] is not None:
         e, s, nb = failed[0]
         log(f"SPECIMEN FAILED at engineering strain {e:.4f}: stress fell to {s / 1e6:.1f} MPa "
@@ -363,7 +379,7 @@ def analyse(rec, e_fit=None):
     E = float(np.sum(ee * ss) / np.sum(ee * ee))
     k_m = int(np.argmax(s))
     out = dict(E=E, Rp02=offset_stress(e, s, E, 0.002), Rp05=offset_stress(e, s, E, 0.005), Rm=float(s[k_m]),
-               uniform_elongation=float(e[k_m]), Rm_at_end=bool(k_m == len(s) - 1),
+               uniform_elongation=float(e[k_m]), Rm_at_end=bool(k_m >= len(s) - 2 or s[-1] > 0.999 * s[k_m]),
                max_strain=float(e[-1]), elastic_points=int(len(ee)))
     return out
 
@@ -390,14 +406,16 @@ def plot(rec, res, png, title="", ref=None):
     ax.set_ylabel("stress (MPa)")
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=7)
-    ax2.plot(100 * e, rec["intact"], label="intact bonds")
-    ax2.plot(100 * e, rec["broken"], label="broken")
+    c = rec["counts"]
+    ec = 100 * np.array(c["e_eng"])
+    ax2.plot(ec, c["intact"], label="intact bonds")
+    ax2.plot(ec, c["broken"], label="broken")
     ax2.plot(100 * e, rec["slipping"], label="slipping (last step)")
     ax2.plot(100 * e, rec["reformed"], label="re-formings (cumulative)")
     ax2.set_xlabel("engineering strain (%)")
     ax2.set_ylabel("bonds")
     ax3 = ax2.twinx()
-    ax3.plot(100 * e, rec["coordination"], "k:", label="coordination")
+    ax3.plot(ec, c["coordination"], "k:", label="coordination")
     ax3.set_ylabel("coordination number")
     ax2.legend(fontsize=7, loc="center right")
     fig.tight_layout()

@@ -1,0 +1,132 @@
+"""Tensile virtual test (issue 9 item 3) and the single-crystal Schmid test in tension
+(issue 8 hard case) through crystal_dem.tensile, the library of scripts/tensile.py."""
+import json
+import os
+
+import pytest
+from conftest import ROOT, run_yade
+
+
+@pytest.fixture(scope="module")
+def schmid(tmp_path_factory):
+    return run_yade("tests/yade/case_tensile_schmid.py", tmp_path_factory.mktemp("tensile_schmid"))
+
+
+def predicted(r, ax, offset):
+    """Offset yield of the closed form: all active systems at the Schmid factor m, plastic
+    strain m Gamma along the axis, so sigma = (tau0 + h0 offset / m) / m."""
+    m = r[ax]["schmid"]
+    return (r["tau0"] + r["h0"] * offset / m) / m
+
+
+def test_offset_yield_on_the_four_axes_follows_schmid(schmid):
+    r = schmid
+    for ax in ("001", "011", "111", "123"):
+        d = r[ax]
+        assert d["bonds"] == 648 and d["broken_end"] == 0, d
+        # every bond slips once yielded, and the lateral and shear stresses are held at zero
+        # (measured below 0.2 % of the axial stress on the plastic part)
+        assert d["slipping_late_max"] == 648, d
+        assert d["lateral_max"] < 5e-3, d
+        # Rp0.2 and Rp0.5 against the closed form (measured -0.4 .. +0.3 % for Rp0.2 and
+        # -0.7 .. +0.3 % for Rp0.5: the one-step lag of slip behind the force, which the
+        # half-rate run shows is 0.2 %, and the servo's transient)
+        for k, off in (("Rp02", 0.002), ("Rp05", 0.005)):
+            assert d[k] is not None, d
+            assert abs(d[k] / predicted(r, ax, off) - 1) < 1.2e-2, (ax, k, d[k], predicted(r, ax, off))
+    y = {ax: r[ax]["Rp02"] for ax in ("001", "011", "111", "123")}
+    # Schmid ratios (issue bar: 10 %), hardening included in the expectation
+    for ax, schmid_ratio in (("111", 1.5), ("011", 1.0), ("123", 0.875)):
+        expect = predicted(r, ax, 0.002) / predicted(r, "001", 0.002)
+        assert abs(expect / schmid_ratio - 1) < 0.02  # the hardening term changes the ratio by < 2 %
+        assert abs(y[ax] / y["001"] / expect - 1) < 1e-2, (ax, y)  # measured within 0.7 %
+        assert abs(y[ax] / y["001"] / schmid_ratio - 1) < 0.1, (ax, y)
+    assert min(y, key=y.get) == "123", y  # single slip yields first
+
+
+def test_yield_is_rate_independent_at_the_default_rate(schmid):
+    # quasi-static: halving the strain rate raises Rp0.2 by 0.18 % (measured; the slip lags
+    # the force by one step, so the error is proportional to the strain per step)
+    r = schmid
+    assert abs(r["001_halfrate"]["Rp02"] / r["001"]["Rp02"] - 1) < 3e-3, (r["001"]["Rp02"], r["001_halfrate"]["Rp02"])
+
+
+def _tensile_cli(tmp_path, *args):
+    """Run scripts/tensile.py as a user would; return (stdout, JSON)."""
+    import subprocess
+    out = tmp_path / "tensile.json"
+    env = dict(os.environ, CRYSTAL_DEM_NO_BUILD="1")
+    cmd = [os.path.join(ROOT, "scripts", "yade"), "-j1", os.path.join(ROOT, "scripts", "tensile.py"), *args,
+           "--out", str(out)]
+    p = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=1200, stdin=subprocess.DEVNULL)
+    assert p.returncode == 0 and out.exists(), p.stdout[-3000:] + p.stderr[-3000:]
+    return p.stdout, json.loads(out.read_text())
+
+
+def _read_legacy_vtk(path):
+    """Minimal independent reader of a legacy ASCII VTK polydata file: point count, the
+    points, line count, and the named data arrays (first value of each)."""
+    lines = open(path).read().split("\n")
+    d = {"arrays": {}}
+    k = 0
+    while k < len(lines):
+        w = lines[k].split()
+        if w and w[0] == "POINTS":
+            d["points"] = [tuple(map(float, lines[k + 1 + j].split())) for j in range(int(w[1]))]
+        elif w and w[0] == "LINES":
+            d["lines"] = int(w[1])
+        elif w and w[0] in ("SCALARS", "VECTORS", "TENSORS"):
+            first = lines[k + (2 if w[0] == "SCALARS" else 1)].split()
+            d["arrays"][w[1]] = float(first[0])
+        k += 1
+    return d
+
+
+def test_cli_json_plot_and_vtk(tmp_path):
+    # the user's command on a [123] single crystal (single slip) to 0.4 %: Rp0.2 against
+    # the closed form, the JSON fields, the plot and the ParaView snapshots
+    vtk = tmp_path / "vtk"
+    stdout, r = _tensile_cli(tmp_path, "--axis", "123", "--tau0", "100", "--hardening", "linear", "--h0", "500",
+                             "--strain", "0.004", "--vtk", str(vtk))
+    m = r["schmid_factor"]
+    assert abs(m - 0.4666) < 1e-4
+    assert abs(r["Rp02"] / ((100e6 + 500e6 * 0.002 / m) / m) - 1) < 1.2e-2, r["Rp02"]  # measured +0.25 %
+    assert r["Rp05"] is None  # not reached at 0.4 %: reported as missing, not extrapolated
+    c = r["curve"]
+    assert len(c["e_eng"]) == len(c["s_eng"]) == len(c["eps_true"]) > 100
+    assert abs(c["e_eng"][-1] - 0.004) < 1e-4
+    assert c["counts"]["intact"][-1] == 648 and c["counts"]["broken"][-1] == 0
+    assert c["counts"]["gamma_mean"][-1] > 0 and not r["failed"]
+    assert "Rp02" in stdout and "Schmid factor 0.4666" in stdout
+    assert (tmp_path / "tensile.png").stat().st_size > 10000
+    sph = _read_legacy_vtk(vtk / "tensile-spheres-00000000.vtk")
+    bnd = _read_legacy_vtk(vtk / "tensile-intrs-00000000.vtk")
+    assert len(sph["points"]) == 108 and sph["arrays"]["radius"] == 1e-3
+    assert {"slipGamma", "ori"} <= set(sph["arrays"])
+    assert bnd["lines"] == 648 and {"state", "slipGamma", "force"} <= set(bnd["arrays"])
+
+
+def test_specimen_failure_stops_with_a_message(tmp_path):
+    # bonds far weaker in tension (30 MPa) than the slip strength: they break in the elastic
+    # range, the cracks run through the block and the test stops (measured: at 0.04 %
+    # strain, 432 of 648 bonds broken, stress 0)
+    stdout, r = _tensile_cli(tmp_path, "--axis", "001", "--tau0", "100", "--tensile-strength", "30", "--strain", "0.01",
+                             "--no-plot")
+    assert "SPECIMEN FAILED" in stdout and r["failed"]
+    c = r["curve"]
+    assert c["s_eng"][-1] < 0.05 * r["Rm"]
+    assert c["counts"]["broken"][-1] > 0.5 * r["bonds"]
+    assert c["e_eng"][-1] < 0.005  # stopped long before the requested 1 %
+
+
+def test_bad_input_gets_clear_errors(tmp_path):
+    import subprocess
+    env = dict(os.environ, CRYSTAL_DEM_NO_BUILD="1")
+    for args, msg in ((["--axis", "1,2"], "axis '1,2'"), (["--tau0", "-5"], "tau0"),
+                      (["--hardening", "voce", "--tau0", "100", "--tauSat", "50"], "tauSat >= tau0"),
+                      (["--material", "unobtainium"], "unknown material")):
+        p = subprocess.run([os.path.join(ROOT, "scripts", "yade"), os.path.join(ROOT, "scripts", "tensile.py"),
+                            "--tau0", "100", *args, "--out", str(tmp_path / "x.json")], env=env, capture_output=True,
+                           text=True, timeout=600, stdin=subprocess.DEVNULL)
+        assert msg in p.stdout + p.stderr, (args, p.stdout[-1500:], p.stderr[-1500:])
+        assert not (tmp_path / "x.json").exists()
