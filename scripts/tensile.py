@@ -132,11 +132,12 @@ if args.grains is not None:
         except ImportError:
             fail("--grains N needs crystal_dem.polycrystal (branch 'poly', not merged yet); use --grains spheres")
         try:
-            pc = polycrystal.voronoi_grains(pos, np.eye(3) * box, n_grains=ng, seed=args.seed)
+            pc = polycrystal.voronoi_grains(pos, box, n_grains=ng, seed=args.seed, radii=radii)
         except ValueError as e:
             fail(e.args[0])
         orientations = [Quaternion(*map(float, x)) for x in pc.quats]
-        poly = dict(grains=ng, rule="periodic Voronoi grains (crystal_dem.polycrystal)")
+        poly = dict(grains=ng, rule="periodic Voronoi grains (crystal_dem.polycrystal)", stats=pc.stats())
+        print(f"polycrystal: {ng} Voronoi grains, {args.n / ng:.1f} spheres per grain")
 elif args.orientation:
     q = [float(v) for v in args.orientation.split(",")]
     if len(q) != 4 or np.linalg.norm(q) == 0:
