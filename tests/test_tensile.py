@@ -45,7 +45,7 @@ def test_offset_yield_on_the_four_axes_follows_schmid(schmid):
 
 
 def test_yield_is_rate_independent_at_the_default_rate(schmid):
-    # quasi-static: halving the strain rate raises Rp0.2 by 0.18 % (measured; the slip lags
+    # quasi-static: halving the strain rate raises Rp0.2 by 0.17 % (measured; the slip lags
     # the force by one step, so the error is proportional to the strain per step)
     r = schmid
     assert abs(r["001_halfrate"]["Rp02"] / r["001"]["Rp02"] - 1) < 3e-3, (r["001"]["Rp02"], r["001_halfrate"]["Rp02"])
