@@ -27,7 +27,6 @@ Results (analyse): E from the elastic part, Rp0.2 and Rp0.5 by the offset method
 Rm = the largest engineering stress (the Considere point: d sigma_true / d eps_true =
 sigma_true), the uniform elongation (engineering strain at Rm), bond counts against strain.
 """
-import json
 import math
 import os
 import time
@@ -282,7 +281,9 @@ def run_tension(spec, strain=0.45, dstrain=2e-6, block=10, record_every=None, pr
                 f"{broken} broken, {slipping} slipping, {int(spec.slip.reformedCount)} re-formed  "
                 f"coordination {2 * intact / spec.n:.2f}  [{100 * done:.0f} %, {now - t0:.0f} s, ~{left:.0f} s left]",
                 flush=True)
-        while vtk is not None and vtk_left and lam - 1 >= vtk_left[0] - 1e-12:
+        # a snapshot at the first record past each strain (0.2 % of it early, so the last
+        # record of a run to exactly that strain counts)
+        while vtk is not None and vtk_left and lam - 1 >= vtk_left[0] * (1 - 2e-3):
             e = vtk_left.pop(0)
             vtk.exportSpheres(what=dict(slipGamma="_particle_gamma(b.id)", ori="b.state.ori.toRotationMatrix()"),
                               comment=f"engineering strain {lam - 1:.4f}")
