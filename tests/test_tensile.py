@@ -25,12 +25,12 @@ def test_offset_yield_on_the_four_axes_follows_schmid(schmid):
         d = r[ax]
         assert d["bonds"] == 648 and d["broken_end"] == 0, d
         # every bond slips once yielded, and the lateral and shear stresses are held at zero
-        # (measured below 0.2 % of the axial stress on the plastic part)
+        # (measured below 0.27 % of the axial stress on the plastic part)
         assert d["slipping_late_max"] == 648, d
         assert d["lateral_max"] < 5e-3, d
-        # Rp0.2 and Rp0.5 against the closed form (measured -0.4 .. +0.3 % for Rp0.2 and
-        # -0.7 .. +0.3 % for Rp0.5: the one-step lag of slip behind the force, which the
-        # half-rate run shows is 0.2 %, and the servo's transient)
+        # Rp0.2 and Rp0.5 against the closed form (measured -0.32 .. +0.06 % for Rp0.2 and
+        # -0.76 .. -0.29 % for Rp0.5 at 4e-6 per step: the one-step lag of slip behind the
+        # force, which the half-rate run bounds at 0.1 %, and the servo's transient)
         for k, off in (("Rp02", 0.002), ("Rp05", 0.005)):
             assert d[k] is not None, d
             assert abs(d[k] / predicted(r, ax, off) - 1) < 1.2e-2, (ax, k, d[k], predicted(r, ax, off))
@@ -39,14 +39,15 @@ def test_offset_yield_on_the_four_axes_follows_schmid(schmid):
     for ax, schmid_ratio in (("111", 1.5), ("011", 1.0), ("123", 0.875)):
         expect = predicted(r, ax, 0.002) / predicted(r, "001", 0.002)
         assert abs(expect / schmid_ratio - 1) < 0.02  # the hardening term changes the ratio by < 2 %
-        assert abs(y[ax] / y["001"] / expect - 1) < 1e-2, (ax, y)  # measured within 0.7 %
+        assert abs(y[ax] / y["001"] / expect - 1) < 1e-2, (ax, y)  # measured within 0.35 %
         assert abs(y[ax] / y["001"] / schmid_ratio - 1) < 0.1, (ax, y)
     assert min(y, key=y.get) == "123", y  # single slip yields first
 
 
 def test_yield_is_rate_independent_at_the_default_rate(schmid):
-    # quasi-static: halving the strain rate raises Rp0.2 by 0.17 % (measured; the slip lags
-    # the force by one step, so the error is proportional to the strain per step)
+    # quasi-static: halving the strain per step from 4e-6 (this test) to 2e-6 (the default
+    # of scripts/tensile.py) changes Rp0.2 by -0.10 %, and from 2e-6 to 1e-6 by +0.17 %
+    # (measured, docs/validation.md): within 0.2 %, no trend, below the servo's noise
     r = schmid
     assert abs(r["001_halfrate"]["Rp02"] / r["001"]["Rp02"] - 1) < 3e-3, (r["001"]["Rp02"], r["001_halfrate"]["Rp02"])
 

@@ -14,17 +14,18 @@ from common import *
 from crystal_dem import tensile
 
 TAU0, H0 = 100e6, 500e6
-# engineering strain: past Rp0.5 on every axis (at most 0.0061 along [111]); the half-rate
-# run only to past Rp0.2 (0.0029)
+# engineering strain: past Rp0.5 on every axis (at most 0.0061 along [111]), at twice the
+# default strain per step (4e-6) to keep the test short; the half-rate run (the default
+# 2e-6) only to past Rp0.2 (0.0029)
 out = dict(tau0=TAU0, h0=H0)
-for ax, dstrain, strain in (("001", 2e-6, 0.007), ("011", 2e-6, 0.007), ("111", 2e-6, 0.007), ("123", 2e-6, 0.007),
-                            ("001", 1e-6, 0.0035)):
+for ax, dstrain, strain in (("001", 4e-6, 0.007), ("011", 4e-6, 0.007), ("111", 4e-6, 0.007), ("123", 4e-6, 0.007),
+                            ("001", 2e-6, 0.0035)):
     spec = tensile.Specimen(NI600, dict(tau0=TAU0, hardening="linear", h0=H0), kind="lattice",
                             axis=tensile.parse_axis(ax), cells=3, damping=0.2, log=lambda *a, **k: None)
     rec = tensile.run_tension(spec, strain=strain, dstrain=dstrain, block=10, record_every=10,
                               log=lambda *a, **k: None)
     res = tensile.analyse(rec)
-    key = ax if dstrain == 2e-6 else ax + "_halfrate"
+    key = ax if dstrain == 4e-6 else ax + "_halfrate"
     m = tensile.schmid_factor(tensile.parse_axis(ax))
     out[key] = dict(res, schmid=m, bonds=spec.nbonds0, steps=rec["steps"], wall_s=rec["wall_s"],
                     lateral_max=float(np.max(rec["lateral"][len(rec["lateral"]) // 2:])),
