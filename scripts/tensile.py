@@ -169,15 +169,19 @@ if args.material == "ni_rt" and args.grains is not None:
         t = c[key]
         v = res[k]
         lines.append(f"  {k:5s} {('%.1f' % (v / 1e6)) if v else '  n/a':>8s} MPa   BCR-661 {t:.0f} +/- {unc:.0f} MPa"
-                     + (f"   error {100 * (v / 1e6 / t - 1):+.1f} %" if v else ""))
+                     + (f"   error {100 * (v / 1e6 / t - 1):+.1f} %" if v else "")
+                     + ("   (Rm not reached: the maximum is the last point)" if k == "Rm" and res["Rm_at_end"] else ""))
         ref_plot[k] = (t - unc, t + unc)
 elif args.material == "ni_600C" and args.grains is not None:
     c = ref["nimonic75_600C"]
     for k, rng in (("Rp02", c["Rp02_range"]), ("Rm", c["Rm_range"])):
         v = res[k]
         inside = v is not None and rng[0] <= v / 1e6 <= rng[1]
+        verdict = "inside" if inside else "OUTSIDE"
+        if k == "Rm" and res["Rm_at_end"]:
+            verdict += " (Rm not reached: the maximum is the last point; run to larger strain)"
         lines.append(f"  {k:5s} {('%.1f' % (v / 1e6)) if v else '  n/a':>8s} MPa   600 C band {rng[0]:.0f}-{rng[1]:.0f} MPa "
-                     f"(estimate): {'inside' if inside else 'OUTSIDE'}")
+                     f"(estimate): {verdict}")
         ref_plot[k] = tuple(rng)
 print(f"\nresult ({spec.orientation_kind}, {spec.n} spheres, {rec['steps']} steps, {rec['wall_s']:.0f} s):")
 print(f"  E     {res['E'] / 1e9:8.1f} GPa")
