@@ -114,6 +114,7 @@ if kind == "packing":
 from yade import Quaternion  # noqa: E402
 
 orientations = None
+grain_ids = None
 if args.grains is not None:
     from crystal_dem import packing
     pos, radii, box = packing.random_packing(args.n, seed=args.seed, radius=1e-3)
@@ -121,6 +122,7 @@ if args.grains is not None:
         q = np.random.default_rng(args.seed).normal(size=(args.n, 4))
         q /= np.linalg.norm(q, axis=1)[:, None]
         orientations = [Quaternion(*map(float, x)) for x in q]
+        grain_ids = np.arange(args.n)
         poly = dict(grains=args.n, rule="every sphere its own grain, orientations uniform on SO(3)")
     else:
         try:
@@ -136,6 +138,7 @@ if args.grains is not None:
         except ValueError as e:
             fail(e.args[0])
         orientations = [Quaternion(*map(float, x)) for x in pc.quats]
+        grain_ids = np.asarray(pc.grain)
         poly = dict(grains=ng, rule="periodic Voronoi grains (crystal_dem.polycrystal)", stats=pc.stats())
         print(f"polycrystal: {ng} Voronoi grains, {args.n / ng:.1f} spheres per grain")
 elif args.orientation:
@@ -156,7 +159,8 @@ try:
                             contact=contact, orientations=orientations, damping=args.damping)
 except ValueError as e:
     fail(e.args[0])
-rec = tensile.run_tension(spec, strain=args.strain, dstrain=args.dstrain, vtk_dir=args.vtk)
+rec = tensile.run_tension(spec, strain=args.strain, dstrain=args.dstrain, vtk_dir=args.vtk,
+                          sphere_data=dict(grain=grain_ids) if grain_ids is not None else None)
 res = tensile.analyse(rec)
 
 # reference values

@@ -220,13 +220,15 @@ class Specimen:
 
 
 def run_tension(spec, strain=0.45, dstrain=2e-6, block=10, record_every=None, progress_every=30.0, vtk_dir=None,
-                vtk_strains=(0.002, 0.01, 0.05, 0.1, 0.2, 0.3, 0.45), fail_fraction=0.05, count_every=20, log=print):
+                vtk_strains=(0.002, 0.01, 0.05, 0.1, 0.2, 0.3, 0.45), fail_fraction=0.05, count_every=20, sphere_data=None,
+                log=print):
     """Pull the specimen along z at the constant true strain rate dstrain / dt to the true
     strain ln(1 + strain) (strain is engineering). Returns the recorded curve (dict of lists).
 
     dstrain: true-strain increment per time step (the rate is dstrain / dt in 1/s).
     The test stops early when the specimen has failed: after the maximum, the engineering
     stress falls below fail_fraction of it (bonds broken through).
+    sphere_data: {name: per-sphere array} written to the VTK snapshots (e.g. grain ids).
     """
     dt = O.dt
     rate = dstrain / dt
@@ -285,7 +287,10 @@ def run_tension(spec, strain=0.45, dstrain=2e-6, block=10, record_every=None, pr
         # record of a run to exactly that strain counts)
         while vtk is not None and vtk_left and lam - 1 >= vtk_left[0] * (1 - 2e-3):
             e = vtk_left.pop(0)
-            vtk.exportSpheres(what=dict(slipGamma="_particle_gamma(b.id)", ori="b.state.ori.toRotationMatrix()"),
+            what = dict(slipGamma="_particle_gamma(b.id)", ori="b.state.ori.toRotationMatrix()")
+            for name in (sphere_data or {}):
+                what[name] = f"_tensile_sphere_data[{name!r}][b.id]"
+            vtk.exportSpheres(what=what,
                               comment=f"engineering strain {lam - 1:.4f}")
             vtk.exportInteractions(what=dict(
                 state="(2 if i.phys.broken else (1 if i.phys.slipping else 0)) if hasattr(i.phys,'slipping') else 0",
@@ -309,6 +314,7 @@ def run_tension(spec, strain=0.45, dstrain=2e-6, block=10, record_every=None, pr
 
     import builtins
     builtins._particle_gamma = _particle_gamma  # VTKExporter evaluates its expressions in its own namespace
+    builtins._tensile_sphere_data = {k: [float(x) for x in v] for k, v in (sphere_data or {}).items()}
 
     def servo():
         s = spec.stress()
