@@ -355,6 +355,8 @@ inline void reform(BondRecord& r, const BondState& nb, const Quat& Qa, const Qua
 // l0 = armA - armB. Updates plasticDisp and slipGamma.
 inline SlipProjection slipStep(BondRecord& r, const Mat3& sigmaMean, const Mat3& R)
 {
+	// far below the strength on every system (frame-free bound, slip.hpp): nothing to do
+	if (belowAnySchmidLimit(sigmaMean, r.hardening().tauC(r.slipGamma))) return SlipProjection{};
 	const Mat3           sr = R.transpose() * sigmaMean * R;
 	const CubicConstants cc{ r.crystalConstants[0], r.crystalConstants[1], r.crystalConstants[2] };
 	SlipBondState        st{ r.plasticDisp, r.slipGamma };
