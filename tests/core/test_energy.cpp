@@ -61,7 +61,14 @@ TEST(Energy, SlipDissipationOfALinearlyHardeningBondIsTheClosedForm)
 		BondResponse r;
 		evaluate(b, Vec3::Zero(), Vec3(kL, g, 0), Quat::Identity(), Quat::Identity(), r);
 		const Vec3 before = st.plasticDisp;
-		const auto proj = bondSlipStep(st, bondDipole(r.force, l0) / V, Mat3::Identity(), Mat3::Identity(), kNi, h, l0);
+		// only the shear part of the bond's stress drives it: this one-bond "crystal" is 4x
+		// stiffer than C11 along its axis (V matches the shear), so the return mapping's
+		// correction would overshoot there and amplify round-off of a degenerate 8-system
+		// slip choice (1e-16 of xx plastic strain grows 6.7x a step; a real crystal's bonds
+		// are softer than C, slip.hpp). Pure xy shear is the loading this test is about.
+		Mat3 sig = Mat3::Zero();
+		sig(0, 1) = sig(1, 0) = (bondDipole(r.force, l0) / V)(0, 1);
+		const auto proj = bondSlipStep(st, sig, Mat3::Identity(), Mat3::Identity(), kNi, h, l0);
 		if (!proj.elastic && firstSlip < 0) firstSlip = k;
 		b.plasticDisp = st.plasticDisp;
 		evaluate(b, Vec3::Zero(), Vec3(kL, g, 0), Quat::Identity(), Quat::Identity(), r); // the returned force
