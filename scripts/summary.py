@@ -39,7 +39,7 @@ if te:
     hill = polycrystal.hill_average(C11, C12, C44)
     E = te["E"]
     row("tensile", "E [GPa]", f"{E / 1e9:.1f}", f"Hill {hill['hill']['E'] / 1e9:.1f} (Reuss {hill['reuss']['E'] / 1e9:.1f})",
-        f"{100 * (E / hill['hill']['E'] - 1):+.1f} % from Hill")
+        f"{100 * (E / hill['hill']['E'] - 1):+.1f} % from Hill (series grain-boundary rule: near Reuss, docs/validation.md)")
     band = ref["tensile"]["nimonic75_600C"] if te["material"] == "ni_600C" else None
     cert = ref["tensile"]["nimonic75_rt_bcr661"] if te["material"] == "ni_rt" else None
     for k, lab in (("Rp02", "Rp0.2"), ("Rp05", "Rp0.5")):
@@ -48,11 +48,13 @@ if te:
         if band and k == "Rp02":
             lo, hi = band["Rp02_range"]
             row("tensile", f"{lab} [MPa]", vs, f"{lo:.0f}-{hi:.0f} (estimate)",
-                ("inside" if v and lo <= v / 1e6 <= hi else "OUTSIDE") + "; tau0 calibrated to it (in-sample)")
+                ("inside" if v and lo <= v / 1e6 <= hi else "OUTSIDE")
+                + "; tau0 fitted to it on another specimen, this one held out")
         elif cert:
             c, u = cert[k], cert[k + "_unc"]
             row("tensile", f"{lab} [MPa]", vs, f"{c:.0f} +/- {u:.0f} (BCR-661)",
-                (f"{100 * (v / 1e6 / c - 1):+.1f} %" if v else "") + ", tau0/h0 calibrated to it (in-sample)")
+                (f"{100 * (v / 1e6 / c - 1):+.1f} %" if v else "")
+                + ", tau0/h0 fitted to it on another specimen, this one held out")
         else:
             row("tensile", f"{lab} [MPa]", vs, "-", "no reference at this temperature")
     row("tensile", "Rm [MPa]", f"{te['Rm'] / 1e6:.1f}" + (" (not reached)" if te["Rm_at_end"] else ""),
