@@ -78,6 +78,7 @@ COHESION_MODEL(COHESION_ANISO_BOND,aniso_bond,20)
 #include "contact_models.h"
 #include "domain.h"
 #include "error.h"
+#include "fix_aniso_bond_volumetric.h"
 #include "fix_crystal_material.h"
 #include "fix_property_atom.h"
 #include "modify.h"
@@ -233,6 +234,21 @@ public:
 			fixStress_ = static_cast<FixPropertyAtom*>(modify->find_fix_property("anisoBondStress", "property/atom", "vector", 6, 0, caller));
 			slipActive_ = true;
 		}
+		attachVolumetric();
+	}
+
+	// many-body volumetric term (fix aniso_bond/volumetric, issue 11): the fix reads the bonds
+	// from this model's history at histOffset_, and adds its rows to the time-step bound
+	void attachVolumetric()
+	{
+		fixVol_ = static_cast<FixAnisoBondVolumetric*>(modify->find_fix_style("aniso_bond/volumetric", 0));
+		if (!fixVol_) return;
+		if (modify->find_fix_style("aniso_bond/volumetric", 1)) error->all(FLERR, "define only one fix aniso_bond/volumetric");
+		for (int t = 1; t <= atom->ntypes; ++t)
+			if (fixMat_->has(t) && fixMat_->reformDistance(t) > 0)
+				error->all(FLERR, "fix aniso_bond/volumetric: re-forming bonds (reformDistance > 0) is not supported together with the "
+				                  "volumetric term (a re-formed bond would change the site's reference), as in YADE's AnisoBondVolumetric");
+		fixVol_->attach(histOffset_);
 	}
 
 	void beginPass(SurfacesIntersectData& sidata, ForceData&, ForceData&)
@@ -349,6 +365,7 @@ public:
 		nBondsKnown_ -= all[2]; // broken bonds are no longer bonds
 		// critical time step: per-atom rows were summed over the bonds of each local atom
 		// (with newton off every processor sees all bonds of its own atoms)
+		if (fixVol_) fixVol_->addFrequencyBound(rows_); // the volumetric term's rows (collective)
 		double w2 = 0, w2all = 0;
 		for (double r : rows_) w2 = std::max(w2, r);
 		MPI_Allreduce(&w2, &w2all, 1, MPI_DOUBLE, MPI_MAX, world);
@@ -412,6 +429,7 @@ private:
 	std::vector<double> invV_;                   // 1 / V_i of owned + ghost atoms
 	FixPropertyAtom*    fixOri_ = nullptr;
 	FixCrystalMaterial* fixMat_ = nullptr;
+	FixAnisoBondVolumetric* fixVol_ = nullptr; // many-body volumetric term, if defined
 	bool                formingNow_   = false;
 	bool                boundPass_    = false; // recompute the frequency bound in this pass
 	bigint              nFormedLocal_ = 0;

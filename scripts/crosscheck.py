@@ -743,8 +743,117 @@ def main(argv=None):
     return 0 if ok else 1
 
 
+# ----------------------------------------------------------------------------- volumetric RVE
+# Issue 11, item 1: the calibrated Ni 600 C RVE (calibration/params/ni_600C_imposed.json:
+# contact constants C*, lambdaV; volume factor 1 / solid fraction as in crystal_dem.rve) on
+# the same random periodic packing in both engines. Affine response (bonded state as the
+# stress-free reference, each displacement gradient imposed on box and positions, one force
+# evaluation, particle rotations zero): the same numbers YADE's RVE.stiffness(tol=None) gives
+# for its affine matrix, here with simple shears (x += gamma y, ...) because a LIGGGHTS box
+# can only tilt (upper-triangular h); YADE is given the same gradients.
+
+RVE_DECK = os.path.join(ROOT, "scripts", "liggghts_decks", "rve_elastic.in")
+RVE_PARAMS = os.path.join(ROOT, "calibration", "params", "ni_600C_imposed.json")
+RVE_MODES = ("xx", "yy", "zz", "yz", "xz", "xy")  # Voigt order; shears are simple shears
+RVE_GRAD = {"xx": (0, 0), "yy": (1, 1), "zz": (2, 2), "yz": (1, 2), "xz": (0, 2), "xy": (0, 1)}  # H[i, j] = amp
+
+
+def rve_params(lambdaV=None):
+    prm = json.load(open(RVE_PARAMS))
+    out = {k: prm[k] for k in ("C11", "C12", "C44", "lambdaV", "formulation")}
+    if lambdaV is not None:
+        out["lambdaV"] = lambdaV
+    return out
+
+
+def rve_packing(n=1000, seed=1, radius=1e-3):
+    sys.path.insert(0, os.path.join(ROOT, "python"))
+    from crystal_dem import packing
+    pos, radii, box = packing.random_packing(n, seed=seed, radius=radius)
+    return np.asarray(pos, float) % box, np.asarray(radii, float), float(box)
+
+
+def rve_matrix(stress):
+    """6x6 from {mode: [s_xx s_yy s_zz s_xy s_xz s_yz]} (LAMMPS order) / amp: rows and columns
+    in Voigt order xx yy zz yz xz xy."""
+    idx = [0, 1, 2, 5, 4, 3]  # LAMMPS xy xz yz -> Voigt yz xz xy
+    return np.array([[stress[m][idx[I]] for m in RVE_MODES] for I in range(6)])
+
+
+def cubic_of(C):
+    """C11, C12, C44 of a 6x6 (mean over the cubic-equivalent entries)."""
+    return dict(C11=float(np.mean(np.diag(C)[:3])), C12=float(np.mean([C[0, 1], C[0, 2], C[1, 2], C[1, 0], C[2, 0], C[2, 1]])),
+                C44=float(np.mean(np.diag(C)[3:])))
+
+
+def run_rve_liggghts(work, nproc=1, n=1000, seed=1, amp=1e-5, gap=0.05, lambdaV=None, timeout=900):
+    prm = rve_params(lambdaV)
+    pos, radii, box = rve_packing(n, seed)
+    os.makedirs(work, exist_ok=True)
+    lines = [f"region box prism 0 {g(box)} 0 {g(box)} 0 {g(box)} 0 0 0 units box", "create_box 1 box"]
+    lines += [f"create_atoms 1 single {g(x[0])} {g(x[1])} {g(x[2])} units box" for x in pos]
+    lines += [f"set atom {i + 1} diameter {g(2 * r)} density 8400" for i, r in enumerate(radii)]
+    open(os.path.join(work, "scene.in"), "w").write("\n".join(lines) + "\n")
+    fraction = float(np.sum(4 / 3 * np.pi * radii ** 3) / box ** 3)
+    vf = 1 / fraction
+    out = os.path.join(work, "rve.json")
+    if os.path.exists(out):
+        os.remove(out)
+    cmd = [os.path.join(ROOT, "scripts", "liggghts"), "-np", str(nproc), "-in", RVE_DECK, "-var", "scene", "scene.in",
+           "-var", "out", "rve.json", "-var", "C11", g(prm["C11"]), "-var", "C12", g(prm["C12"]), "-var", "C44", g(prm["C44"]),
+           "-var", "lv", g(prm["lambdaV"]), "-var", "vf", g(vf), "-var", "bf", g(1 + gap), "-var", "amp", g(amp),
+           "-var", "lx", g(box), "-var", "ly", g(box), "-var", "lz", g(box), "-log", "log.liggghts"]
+    pr = subprocess.run(cmd, cwd=work, capture_output=True, text=True, errors="replace", timeout=timeout, stdin=subprocess.DEVNULL)
+    if pr.returncode != 0 or not os.path.exists(out):
+        raise RuntimeError(f"LIGGGHTS failed (rc={pr.returncode}) in {work}:\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
+    rows = {r["mode"]: r for r in map(json.loads, open(out).read().splitlines())}
+    import re
+    m = re.search(r"aniso_bond: (\d+) bonds formed at step 0; critical time step ([0-9.eE+-]+)", pr.stdout)
+    stress = {k: np.array(v["stress"]) / amp for k, v in rows.items() if k != "ref"}
+    return dict(C=rve_matrix(stress), ref=np.array(rows["ref"]["stress"]), energy={k: v["energy"] for k, v in rows.items()},
+                bonds=int(m.group(1)), dt_crit=float(m.group(2)), fraction=fraction, volume_factor=vf, radii=radii, box=box,
+                pos=pos, stdout=pr.stdout, lambdaV=prm["lambdaV"], amp=amp)
+
+
+def run_rve_yade(work, n=1000, seed=1, amp=1e-5, lambdaV=None, timeout=1800):
+    os.makedirs(work, exist_ok=True)
+    inp, out = os.path.join(work, "rve_in.json"), os.path.join(work, "rve_out.json")
+    json.dump(dict(params=rve_params(lambdaV), n=n, seed=seed, amp=amp), open(inp, "w"))
+    env = dict(os.environ, CROSSCHECK_RVE_IN=inp, CROSSCHECK_OUT=out, CRYSTAL_DEM_NO_BUILD="1")
+    pr = subprocess.run([os.path.join(ROOT, "scripts", "yade"), "-j1", os.path.abspath(__file__)], cwd=work,
+                        capture_output=True, text=True, errors="replace", timeout=timeout, env=env, stdin=subprocess.DEVNULL)
+    if pr.returncode != 0 or not os.path.exists(out):
+        raise RuntimeError(f"YADE failed (rc={pr.returncode}):\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
+    r = json.load(open(out))
+    r["C"] = np.array(r["C"])
+    return r
+
+
+def rve_yade_side():
+    """Runs inside YADE: crystal_dem.rve.RVE with the calibrated parameters, affine responses."""
+    sys.path.insert(0, os.path.join(ROOT, "python"))
+    from crystal_dem.rve import RVE
+    d = json.load(open(os.environ["CROSSCHECK_RVE_IN"]))
+    rve = RVE(d["params"], n=d["n"], seed=d["seed"])
+    amp = d["amp"]
+    C = np.zeros((6, 6))
+    energy = {}
+    for k, mode in enumerate(RVE_MODES):
+        H = np.zeros((3, 3))
+        H[RVE_GRAD[mode]] = amp
+        s, _, _ = rve.apply(H, tol=None)
+        for I, mI in enumerate(RVE_MODES):
+            C[I, k] = s[RVE_GRAD[mI]] / amp
+        energy[mode] = float(rve.vol.energy) if rve.vol is not None else 0.0
+    rve.reset()
+    json.dump(dict(C=C.tolist(), energy=energy, bonds=int(rve.nbonds), dt_crit=float(rve.dt / 0.9),
+                   sites=int(rve.vol.siteCount) if rve.vol is not None else 0), open(os.environ["CROSSCHECK_OUT"], "w"))
+
+
 if __name__ == "__main__":
-    if os.environ.get("CROSSCHECK_IN") and os.environ.get("CROSSCHECK_OUT"):
+    if os.environ.get("CROSSCHECK_RVE_IN") and os.environ.get("CROSSCHECK_OUT"):
+        rve_yade_side()
+    elif os.environ.get("CROSSCHECK_IN") and os.environ.get("CROSSCHECK_OUT"):
         yade_side()
     else:
         sys.exit(main())
