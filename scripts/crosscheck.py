@@ -746,16 +746,23 @@ def main(argv=None):
 # ----------------------------------------------------------------------------- volumetric RVE
 # Issue 11, item 1: the calibrated Ni 600 C RVE (calibration/params/ni_600C_imposed.json:
 # contact constants C*, lambdaV; volume factor 1 / solid fraction as in crystal_dem.rve) on
-# the same random periodic packing in both engines. Affine response (bonded state as the
-# stress-free reference, each displacement gradient imposed on box and positions, one force
-# evaluation, particle rotations zero): the same numbers YADE's RVE.stiffness(tol=None) gives
-# for its affine matrix, here with simple shears (x += gamma y, ...) because a LIGGGHTS box
-# can only tilt (upper-triangular h); YADE is given the same gradients.
+# the same random periodic packing (1000 spheres, seed 1) in both engines. Affine response:
+# the bonded state is the stress-free reference, each normal strain is imposed on the box and
+# the positions, one force evaluation, particle rotations zero (what RVE.stiffness(tol=None)
+# gives as its affine matrix). Shear: LIGGGHTS 3.8 cannot shear a periodic granular box
+# (a triclinic box misses bonds across the boundary and hangs under MPI, see
+# rve_elastic.in), so C44 comes from the crystal turned 45 degrees about x, y and z: for a
+# cubic response C'11 + C'22 - 2 C'12 = 4 C44 in the turned frame. Both engines get the same
+# strains and orientations, so every entry compared is the same quantity.
 
 RVE_DECK = os.path.join(ROOT, "scripts", "liggghts_decks", "rve_elastic.in")
 RVE_PARAMS = os.path.join(ROOT, "calibration", "params", "ni_600C_imposed.json")
-RVE_MODES = ("xx", "yy", "zz", "yz", "xz", "xy")  # Voigt order; shears are simple shears
-RVE_GRAD = {"xx": (0, 0), "yy": (1, 1), "zz": (2, 2), "yz": (1, 2), "xz": (0, 2), "xy": (0, 1)}  # H[i, j] = amp
+RVE_MODES = ("xx", "yy", "zz")
+_c, _s = np.cos(np.pi / 8), np.sin(np.pi / 8)
+# crystal -> lab quaternions (w x y z); for each turned crystal the two lab axes whose normal
+# strains give C44
+RVE_ORIS = {"cube": ((1.0, 0.0, 0.0, 0.0), None), "x45": ((_c, _s, 0.0, 0.0), (1, 2)),
+            "y45": ((_c, 0.0, _s, 0.0), (0, 2)), "z45": ((_c, 0.0, 0.0, _s), (0, 1))}
 
 
 def rve_params(lambdaV=None):
@@ -773,24 +780,29 @@ def rve_packing(n=1000, seed=1, radius=1e-3):
     return np.asarray(pos, float) % box, np.asarray(radii, float), float(box)
 
 
-def rve_matrix(stress):
-    """6x6 from {mode: [s_xx s_yy s_zz s_xy s_xz s_yz]} (LAMMPS order) / amp: rows and columns
-    in Voigt order xx yy zz yz xz xy."""
-    idx = [0, 1, 2, 5, 4, 3]  # LAMMPS xy xz yz -> Voigt yz xz xy
-    return np.array([[stress[m][idx[I]] for m in RVE_MODES] for I in range(6)])
+def rve_cubic(blocks):
+    """C11, C12 (cube orientation, means over the three axes) and C44 (mean of the three
+    turned crystals) from {ori: 6x3 normal-strain block (rows xx yy zz yz xz xy)}."""
+    K = blocks["cube"]
+    out = dict(C11=float(np.mean([K[0, 0], K[1, 1], K[2, 2]])),
+               C12=float(np.mean([K[0, 1], K[0, 2], K[1, 2], K[1, 0], K[2, 0], K[2, 1]])))
+    c44 = []
+    for name, (q, ax) in RVE_ORIS.items():
+        if ax is None or name not in blocks:
+            continue
+        B, (i, j) = blocks[name], ax
+        c44.append((B[i, i] + B[j, j] - B[i, j] - B[j, i]) / 4)
+    out["C44"] = float(np.mean(c44)) if c44 else float("nan")
+    return out
 
 
-def cubic_of(C):
-    """C11, C12, C44 of a 6x6 (mean over the cubic-equivalent entries)."""
-    return dict(C11=float(np.mean(np.diag(C)[:3])), C12=float(np.mean([C[0, 1], C[0, 2], C[1, 2], C[1, 0], C[2, 0], C[2, 1]])),
-                C44=float(np.mean(np.diag(C)[3:])))
-
-
-def run_rve_liggghts(work, nproc=1, n=1000, seed=1, amp=1e-5, gap=0.05, lambdaV=None, timeout=900):
+def run_rve_liggghts(work, nproc=1, n=1000, seed=1, amp=1e-5, gap=0.05, lambdaV=None, ori="cube", timeout=900):
+    """One LIGGGHTS run of rve_elastic.in: 6x3 block of the normal strains (Pa), energies, bonds,
+    critical time step."""
     prm = rve_params(lambdaV)
     pos, radii, box = rve_packing(n, seed)
     os.makedirs(work, exist_ok=True)
-    lines = [f"region box prism 0 {g(box)} 0 {g(box)} 0 {g(box)} 0 0 0 units box", "create_box 1 box"]
+    lines = [f"region box block 0 {g(box)} 0 {g(box)} 0 {g(box)} units box", "create_box 1 box"]
     lines += [f"create_atoms 1 single {g(x[0])} {g(x[1])} {g(x[2])} units box" for x in pos]
     lines += [f"set atom {i + 1} diameter {g(2 * r)} density 8400" for i, r in enumerate(radii)]
     open(os.path.join(work, "scene.in"), "w").write("\n".join(lines) + "\n")
@@ -799,33 +811,38 @@ def run_rve_liggghts(work, nproc=1, n=1000, seed=1, amp=1e-5, gap=0.05, lambdaV=
     out = os.path.join(work, "rve.json")
     if os.path.exists(out):
         os.remove(out)
+    q = RVE_ORIS[ori][0]
     cmd = [os.path.join(ROOT, "scripts", "liggghts"), "-np", str(nproc), "-in", RVE_DECK, "-var", "scene", "scene.in",
            "-var", "out", "rve.json", "-var", "C11", g(prm["C11"]), "-var", "C12", g(prm["C12"]), "-var", "C44", g(prm["C44"]),
            "-var", "lv", g(prm["lambdaV"]), "-var", "vf", g(vf), "-var", "bf", g(1 + gap), "-var", "amp", g(amp),
            "-var", "lx", g(box), "-var", "ly", g(box), "-var", "lz", g(box), "-log", "log.liggghts"]
+    for k, v in zip(("qw", "qx", "qy", "qz"), q):
+        cmd += ["-var", k, g(v)]
     pr = subprocess.run(cmd, cwd=work, capture_output=True, text=True, errors="replace", timeout=timeout, stdin=subprocess.DEVNULL)
     if pr.returncode != 0 or not os.path.exists(out):
         raise RuntimeError(f"LIGGGHTS failed (rc={pr.returncode}) in {work}:\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
     rows = {r["mode"]: r for r in map(json.loads, open(out).read().splitlines())}
     import re
     m = re.search(r"aniso_bond: (\d+) bonds formed at step 0; critical time step ([0-9.eE+-]+)", pr.stdout)
-    stress = {k: np.array(v["stress"]) / amp for k, v in rows.items() if k != "ref"}
-    return dict(C=rve_matrix(stress), ref=np.array(rows["ref"]["stress"]), energy={k: v["energy"] for k, v in rows.items()},
+    idx = [0, 1, 2, 5, 4, 3]  # LAMMPS xx yy zz xy xz yz -> Voigt xx yy zz yz xz xy
+    C = np.array([[rows[mode]["stress"][idx[I]] / amp for mode in RVE_MODES] for I in range(6)])
+    return dict(C=C, ref=np.array(rows["ref"]["stress"]), energy={k: v["energy"] for k, v in rows.items()},
                 bonds=int(m.group(1)), dt_crit=float(m.group(2)), fraction=fraction, volume_factor=vf, radii=radii, box=box,
-                pos=pos, stdout=pr.stdout, lambdaV=prm["lambdaV"], amp=amp)
+                stdout=pr.stdout, lambdaV=prm["lambdaV"], amp=amp)
 
 
-def run_rve_yade(work, n=1000, seed=1, amp=1e-5, lambdaV=None, timeout=1800):
+def run_rve_yade(work, n=1000, seed=1, amp=1e-5, lambdaV=None, oris=tuple(RVE_ORIS), timeout=1800):
+    """crystal_dem.rve.RVE in YADE, the same strains: {ori: 6x3 block}, energies, bonds, dt."""
     os.makedirs(work, exist_ok=True)
     inp, out = os.path.join(work, "rve_in.json"), os.path.join(work, "rve_out.json")
-    json.dump(dict(params=rve_params(lambdaV), n=n, seed=seed, amp=amp), open(inp, "w"))
+    json.dump(dict(params=rve_params(lambdaV), n=n, seed=seed, amp=amp, oris=list(oris)), open(inp, "w"))
     env = dict(os.environ, CROSSCHECK_RVE_IN=inp, CROSSCHECK_OUT=out, CRYSTAL_DEM_NO_BUILD="1")
     pr = subprocess.run([os.path.join(ROOT, "scripts", "yade"), "-j1", os.path.abspath(__file__)], cwd=work,
                         capture_output=True, text=True, errors="replace", timeout=timeout, env=env, stdin=subprocess.DEVNULL)
     if pr.returncode != 0 or not os.path.exists(out):
         raise RuntimeError(f"YADE failed (rc={pr.returncode}):\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
     r = json.load(open(out))
-    r["C"] = np.array(r["C"])
+    r["C"] = {k: np.array(v) for k, v in r["C"].items()}
     return r
 
 
@@ -834,20 +851,38 @@ def rve_yade_side():
     sys.path.insert(0, os.path.join(ROOT, "python"))
     from crystal_dem.rve import RVE
     d = json.load(open(os.environ["CROSSCHECK_RVE_IN"]))
-    rve = RVE(d["params"], n=d["n"], seed=d["seed"])
     amp = d["amp"]
-    C = np.zeros((6, 6))
-    energy = {}
-    for k, mode in enumerate(RVE_MODES):
-        H = np.zeros((3, 3))
-        H[RVE_GRAD[mode]] = amp
-        s, _, _ = rve.apply(H, tol=None)
-        for I, mI in enumerate(RVE_MODES):
-            C[I, k] = s[RVE_GRAD[mI]] / amp
-        energy[mode] = float(rve.vol.energy) if rve.vol is not None else 0.0
-    rve.reset()
-    json.dump(dict(C=C.tolist(), energy=energy, bonds=int(rve.nbonds), dt_crit=float(rve.dt / 0.9),
-                   sites=int(rve.vol.siteCount) if rve.vol is not None else 0), open(os.environ["CROSSCHECK_OUT"], "w"))
+    voigt = ((0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1))
+    res = dict(C={}, energy={}, bonds={}, dt_crit={}, sites={})
+    for ori in d["oris"]:
+        rve = RVE(d["params"], n=d["n"], seed=d["seed"], orientation=RVE_ORIS[ori][0])
+        C = np.zeros((6, 3))
+        for k in range(3):
+            H = np.zeros((3, 3))
+            H[k, k] = amp
+            s, _, _ = rve.apply(H, tol=None)
+            for I, ij in enumerate(voigt):
+                C[I, k] = s[ij] / amp
+            res["energy"][f"{ori}-{RVE_MODES[k]}"] = float(rve.vol.energy) if rve.vol is not None else 0.0
+        res["C"][ori] = C.tolist()
+        res["bonds"][ori] = int(rve.nbonds)
+        res["dt_crit"][ori] = float(rve.dt / 0.9)
+        res["sites"][ori] = int(rve.vol.siteCount) if rve.vol is not None else 0
+    json.dump(res, open(os.environ["CROSSCHECK_OUT"], "w"))
+
+
+def rve_volumetric(work, n=1000, seed=1, amp=1e-5, yade=True):
+    """The cross-check of issue 11.1: LIGGGHTS (np 1, np 2) vs YADE blocks and C11 C12 C44."""
+    L1 = {o: run_rve_liggghts(os.path.join(work, f"lig-{o}-np1"), 1, n, seed, amp, ori=o) for o in RVE_ORIS}
+    L2 = run_rve_liggghts(os.path.join(work, "lig-cube-np2"), 2, n, seed, amp, ori="cube")
+    L0 = run_rve_liggghts(os.path.join(work, "lig-cube-lv0"), 1, n, seed, amp, lambdaV=0.0, ori="cube")
+    out = dict(lig={o: rve_cubic({"cube": L1["cube"]["C"], o: r["C"]}) for o, r in L1.items()},
+               lig_cubic=rve_cubic({o: r["C"] for o, r in L1.items()}), L1=L1, L2=L2, L0=L0)
+    if yade:
+        Y = run_rve_yade(os.path.join(work, "yade"), n, seed, amp)
+        out["Y"] = Y
+        out["yade_cubic"] = rve_cubic(Y["C"])
+    return out
 
 
 if __name__ == "__main__":
