@@ -850,12 +850,18 @@ def rve_yade_side():
     """Runs inside YADE: crystal_dem.rve.RVE with the calibrated parameters, affine responses."""
     sys.path.insert(0, os.path.join(ROOT, "python"))
     from crystal_dem.rve import RVE
+    from yade import O
     d = json.load(open(os.environ["CROSSCHECK_RVE_IN"]))
     amp = d["amp"]
     voigt = ((0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1))
     res = dict(C={}, energy={}, bonds={}, dt_crit={}, sites={})
     for ori in d["oris"]:
         rve = RVE(d["params"], n=d["n"], seed=d["seed"], orientation=RVE_ORIS[ori][0])
+        # no motion in the evaluation step: RVE.apply's step would move the (unbalanced) affine
+        # state by a dt^2 / m before the stress is read (2e-3 of the stress); LIGGGHTS' run 0
+        # moves nothing
+        for b in O.bodies:
+            b.dynamic = False
         C = np.zeros((6, 3))
         for k in range(3):
             H = np.zeros((3, 3))
