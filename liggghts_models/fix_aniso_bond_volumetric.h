@@ -17,13 +17,14 @@
      fix_modify ID energy yes   (adds the term's energy to thermo pe; f_ID is the energy [J])
 
    How (LIGGGHTS side):
-   * Sites: at every force evaluation the bonds of each owned atom are read from the pair's
-     neighbour list and contact history (flag 1 = intact bond; reference vector
+   * Sites: the bonds of each owned atom are read from the pair's neighbour list and contact
+     history (again after every neighbour-list rebuild, at the setup of a run, and whenever
+     the intact bonds in the list change; otherwise the sites and their A^-1 l0_j are kept) (flag 1 = intact bond; reference vector
      l0 = x_b - x_a at formation = armA - armB of the bond state, a = lower tag). With newton
      off every processor lists every bond of its own atoms, including those to ghosts (the
      periodic image a bond uses is the neighbour-list entry itself). Entries are sorted by
      partner tag, so a site is the same numbers under any processor layout. Bonds that broke
-     drop out at the next evaluation (YADE rebuilds its sites on a bond-generation change);
+     drop out at the next force evaluation (YADE rebuilds its sites on a bond-generation change);
      nothing is stored, so restart needs nothing beyond the pair's history.
    * Forces on ghost neighbours go to a per-atom buffer that is reverse-communicated to the
      owners (also for periodic images under -np 1), then added to f.
@@ -56,6 +57,8 @@ FixStyle(aniso_bond/volumetric,FixAnisoBondVolumetric)
 #include "force.h"
 #include "lmptype.h"
 #include "neigh_list.h"
+#include "neighbor.h"
+#include "update.h"
 #include "pair_gran.h"
 
 #include <mpi.h>
@@ -113,19 +116,19 @@ public:
 	{
 		if (vflag) v_setup(vflag);
 		else evflag = 0;
-		gather();
+		refresh();
 		const int nlocal = atom->nlocal, nall = nlocal + atom->nghost;
 		buf_.assign(3 * static_cast<size_t>(nall), 0.0);
 		double** x = atom->x;
 		double   e = 0, w[6] = { 0, 0, 0, 0, 0, 0 };
-		for (int i = 0; i < nlocal; ++i) {
-			if (!prepare(i)) continue;
+		for (const Site& st : cache_) {
+			const int                 i = st.i;
 			const std::vector<Entry>& s = sites_[i];
 			l_.resize(s.size());
 			for (size_t k = 0; k < s.size(); ++k) l_[k] = vec(x[s[k].j]) - vec(x[i]);
 			crystal_bond::VolumetricResult r;
 			try {
-				r = crystal_bond::evaluateVolumetricSite(l_, g_, coeff(i), f_);
+				r = crystal_bond::evaluateVolumetricSite(l_, st.g, st.coeff, f_);
 			} catch (const std::exception& ex) {
 				char msg[400];
 				snprintf(msg, sizeof(msg), "fix aniso_bond/volumetric, atom %d: %s", atom->tag[i], ex.what());
@@ -246,6 +249,55 @@ private:
 		l0_.resize(s.size());
 		for (size_t k = 0; k < s.size(); ++k) l0_[k] = s[k].l0;
 		return crystal_bond::prepareVolumetricSite(l0_, g_);
+	}
+
+	// sites with their g_j = A^-1 l0_j, rebuilt only when the bonds seen may have changed: a
+	// neighbour-list rebuild (indices change), the setup of a run, or a change of the intact
+	// bonds in the list (formation, breakage: a count and an index checksum over the flags,
+	// read every step). Otherwise the cached sites are exact: l0 is fixed at formation.
+	struct Site {
+		int                             i;
+		double                          coeff;
+		std::vector<crystal_bond::Vec3> g;
+	};
+	std::vector<Site> cache_;
+	bigint            cacheBuilds_ = -1;
+	double            cacheSig_[2] = { -1, -1 };
+
+	void refresh()
+	{
+		double sig[2] = { 0, 0 };
+		signature(sig);
+		if (!update->setupflag && cacheBuilds_ == neighbor->ncalls && sig[0] == cacheSig_[0] && sig[1] == cacheSig_[1]) return;
+		cacheBuilds_ = neighbor->ncalls;
+		cacheSig_[0] = sig[0];
+		cacheSig_[1] = sig[1];
+		gather();
+		cache_.clear();
+		for (int i = 0; i < atom->nlocal; ++i) {
+			if (!prepare(i)) continue;
+			cache_.push_back({ i, coeff(i), g_ });
+		}
+	}
+
+	// count and index checksum of the intact bonds in the neighbour list (local to this rank)
+	void signature(double* sig)
+	{
+		PairGran*  pg   = static_cast<PairGran*>(force->pair);
+		NeighList* list = pg->list;
+		NeighList* hl   = pg->listgranhistory;
+		if (!list || !hl) return;
+		const int dnum = pg->dnum();
+		for (int ii = 0; ii < list->inum; ++ii) {
+			const int     i    = list->ilist[ii];
+			const double* hall = hl->firstdouble[i];
+			if (!hall) continue;
+			for (int jj = 0; jj < list->numneigh[i]; ++jj)
+				if (hall[static_cast<size_t>(jj) * dnum + histOffset_] == 1.0) {
+					sig[0] += 1;
+					sig[1] += static_cast<double>(i + 1) * static_cast<double>((list->firstneigh[i][jj] & NEIGHMASK) + 1);
+				}
+		}
 	}
 
 	// the intact bonds of every owned atom from the pair's neighbour list and history

@@ -877,6 +877,33 @@ def rve_yade_side():
     json.dump(res, open(os.environ["CROSSCHECK_OUT"], "w"))
 
 
+RVE_DYN_DECK = os.path.join(ROOT, "scripts", "liggghts_decks", "rve_dynamic.in")
+
+
+def rve_dynamic(work, nproc=1, n=1000, seed=1, steps=300, vol=True, gap=0.05, drift=20.0, timeout=900):
+    """Free dynamics of the calibrated RVE (rve_dynamic.in): final atoms (id x v f) and the
+    loop time per step (s)."""
+    prm = rve_params()
+    pos, radii, box = rve_packing(n, seed)
+    os.makedirs(work, exist_ok=True)
+    lines = [f"region box block 0 {g(box)} 0 {g(box)} 0 {g(box)} units box", "create_box 1 box"]
+    lines += [f"create_atoms 1 single {g(x[0])} {g(x[1])} {g(x[2])} units box" for x in pos]
+    lines += [f"set atom {i + 1} diameter {g(2 * r)} density 8400" for i, r in enumerate(radii)]
+    open(os.path.join(work, "scene.in"), "w").write("\n".join(lines) + "\n")
+    vf = box ** 3 / float(np.sum(4 / 3 * np.pi * radii ** 3))
+    cmd = [os.path.join(ROOT, "scripts", "liggghts"), "-np", str(nproc), "-in", RVE_DYN_DECK, "-var", "scene", "scene.in",
+           "-var", "out", "dyn", "-var", "C11", g(prm["C11"]), "-var", "C12", g(prm["C12"]), "-var", "C44", g(prm["C44"]),
+           "-var", "lv", g(prm["lambdaV"]), "-var", "vf", g(vf), "-var", "bf", g(1 + gap), "-var", "lx", g(box),
+           "-var", "steps", str(steps), "-var", "vol", "1" if vol else "0", "-var", "drift", g(drift), "-log", "log.liggghts"]
+    pr = subprocess.run(cmd, cwd=work, capture_output=True, text=True, errors="replace", timeout=timeout, stdin=subprocess.DEVNULL)
+    if pr.returncode != 0 or not os.path.exists(os.path.join(work, "dyn.atoms")):
+        raise RuntimeError(f"LIGGGHTS failed (rc={pr.returncode}) in {work}:\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
+    import re
+    loops = [float(x) for x in re.findall(r"Loop time of ([0-9.eE+-]+) on", pr.stdout)]
+    atoms = read_dump(os.path.join(work, "dyn.atoms"))
+    return dict(atoms=atoms[np.argsort(atoms[:, 0])], loop=loops[1] / steps, box=box, stdout=pr.stdout)
+
+
 def rve_volumetric(work, n=1000, seed=1, amp=1e-5, yade=True):
     """The cross-check of issue 11.1: LIGGGHTS (np 1, np 2) vs YADE blocks and C11 C12 C44."""
     L1 = {o: run_rve_liggghts(os.path.join(work, f"lig-{o}-np1"), 1, n, seed, amp, ori=o) for o in RVE_ORIS}

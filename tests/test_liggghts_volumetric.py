@@ -127,7 +127,7 @@ def test_bad_lambdaV_is_refused(tmp_path):
 def test_time_step_bound_includes_the_term(tmp_path):
     # at the calibrated lambdaV the largest Gershgorin row is a light sphere the term barely
     # touches (dt_crit equal with and without it, in both engines); with lambdaV = 1e14 Pa the
-    # term dominates: measured dt_crit 6.87e-9 s vs 6.36e-8 without it, YADE's bound equal to 3e-16
+    # term dominates: measured dt_crit 6.87e-9 s vs 6.36e-8 without it, YADE's bound identical (0.0)
     L = cc.run_rve_liggghts(str(tmp_path / "lig"), lambdaV=1e14)
     L0 = cc.run_rve_liggghts(str(tmp_path / "lig0"), lambdaV=0.0)
     assert L["dt_crit"] < 0.2 * L0["dt_crit"]
@@ -135,3 +135,22 @@ def test_time_step_bound_includes_the_term(tmp_path):
         pytest.skip("YADE not built (no build/yade-launcher.txt)")
     Y = cc.run_rve_yade(str(tmp_path / "yade"), lambdaV=1e14, oris=("cube",))
     assert Y["dt_crit"]["cube"] == pytest.approx(L["dt_crit"], rel=1e-12)
+
+
+def test_np2_equals_np1_in_free_dynamics(tmp_path):
+    # 100 free steps, smooth velocity field 0.5 m/s and a drift of 200 m/s along x: 40 spheres
+    # change processor, 7 neighbour-list rebuilds (the sites are rebuilt after each), no bond
+    # lost. Measured: positions 5.2e-15 of a diameter; per-atom forces 3.6e-10 of the largest,
+    # the same as without the term (3.4e-10: the bonds' own round-off growth along the
+    # trajectory, see docs/liggghts.md "Verification")
+    a = cc.rve_dynamic(str(tmp_path / "np1"), 1, steps=100, drift=200.0)
+    b = cc.rve_dynamic(str(tmp_path / "np2"), 2, steps=100, drift=200.0)
+    A, B = a["atoms"], b["atoms"]
+    dx = B[:, 1:4] - A[:, 1:4]
+    dx -= a["box"] * np.round(dx / a["box"])
+    assert np.abs(dx).max() / 2e-3 < 1e-13
+    assert np.abs(B[:, 7:10] - A[:, 7:10]).max() / np.abs(A[:, 7:10]).max() < 3e-9
+    x0 = cc.rve_packing()[0]
+    migrated = ((x0[:, 0] % a["box"]) < a["box"] / 2) != ((A[:, 1] % a["box"]) < a["box"] / 2)
+    assert migrated.sum() >= 20
+    assert "4137 bonds at the setup of the run at step 100" in b["stdout"]
