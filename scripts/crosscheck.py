@@ -880,7 +880,7 @@ def rve_yade_side():
 RVE_DYN_DECK = os.path.join(ROOT, "scripts", "liggghts_decks", "rve_dynamic.in")
 
 
-def rve_dynamic(work, nproc=1, n=1000, seed=1, steps=300, vol=True, gap=0.05, drift=20.0, timeout=900):
+def rve_dynamic(work, nproc=1, n=1000, seed=1, steps=300, vol=True, gap=0.05, drift=20.0, timeout=900, write_at=0):
     """Free dynamics of the calibrated RVE (rve_dynamic.in): final atoms (id x v f) and the
     loop time per step (s)."""
     prm = rve_params()
@@ -894,7 +894,7 @@ def rve_dynamic(work, nproc=1, n=1000, seed=1, steps=300, vol=True, gap=0.05, dr
     cmd = [os.path.join(ROOT, "scripts", "liggghts"), "-np", str(nproc), "-in", RVE_DYN_DECK, "-var", "scene", "scene.in",
            "-var", "out", "dyn", "-var", "C11", g(prm["C11"]), "-var", "C12", g(prm["C12"]), "-var", "C44", g(prm["C44"]),
            "-var", "lv", g(prm["lambdaV"]), "-var", "vf", g(vf), "-var", "bf", g(1 + gap), "-var", "lx", g(box),
-           "-var", "steps", str(steps), "-var", "vol", "1" if vol else "0", "-var", "drift", g(drift), "-log", "log.liggghts"]
+           "-var", "steps", str(steps), "-var", "vol", "1" if vol else "0", "-var", "drift", g(drift), "-var", "wr", str(write_at), "-log", "log.liggghts"]
     pr = subprocess.run(cmd, cwd=work, capture_output=True, text=True, errors="replace", timeout=timeout, stdin=subprocess.DEVNULL)
     if pr.returncode != 0 or not os.path.exists(os.path.join(work, "dyn.atoms")):
         raise RuntimeError(f"LIGGGHTS failed (rc={pr.returncode}) in {work}:\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
@@ -902,6 +902,45 @@ def rve_dynamic(work, nproc=1, n=1000, seed=1, steps=300, vol=True, gap=0.05, dr
     loops = [float(x) for x in re.findall(r"Loop time of ([0-9.eE+-]+) on", pr.stdout)]
     atoms = read_dump(os.path.join(work, "dyn.atoms"))
     return dict(atoms=atoms[np.argsort(atoms[:, 0])], loop=loops[1] / steps, box=box, stdout=pr.stdout)
+
+
+RVE_RESTARTED = """read_restart rve.restart
+newton       off
+communicate  single vel yes
+neighbor     1e-4 bin
+neigh_modify delay 0
+fix ori all property/atom crystalOrientation vector yes yes no 1 0 0 0
+fix mat all crystal/material type 1 C11 {C11} C12 {C12} C44 {C44} formulation imposed
+pair_style   gran model off tangential off cohesion aniso_bond bond_step 0 bond_distance_factor {bf} contact_distance_factor 1.2
+pair_coeff   * *
+fix          vol all aniso_bond/volumetric lambdaV {lv} volume_factor {vf}
+fix          integr all nve/sphere
+timestep     2e-8
+run          {steps}
+dump         d all custom 1 dyn.atoms id x y z vx vy vz fx fy fz
+dump_modify  d sort id format "%d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g"
+run          0
+"""
+
+
+def rve_restart(work, nproc=1, steps=100, write_at=50, drift=200.0, gap=0.05):
+    """rve_dynamic with write_restart at write_at, and its continuation from the file (a fresh
+    process: the sites come back from the bond history alone). Returns (uninterrupted, restarted)."""
+    a = rve_dynamic(work, nproc, steps=steps, drift=drift, write_at=write_at)
+    prm = rve_params()
+    pos, radii, box = rve_packing()
+    vf = box ** 3 / float(np.sum(4 / 3 * np.pi * radii ** 3))
+    d = os.path.join(work, "restarted")
+    os.makedirs(d, exist_ok=True)
+    os.replace(os.path.join(work, "rve.restart"), os.path.join(d, "rve.restart"))
+    open(os.path.join(d, "in"), "w").write(RVE_RESTARTED.format(C11=g(prm["C11"]), C12=g(prm["C12"]), C44=g(prm["C44"]), bf=g(1 + gap),
+                                                                 lv=g(prm["lambdaV"]), vf=g(vf), steps=steps - write_at))
+    pr = subprocess.run([os.path.join(ROOT, "scripts", "liggghts"), "-np", str(nproc), "-in", "in", "-log", "log.liggghts"], cwd=d,
+                        capture_output=True, text=True, errors="replace", timeout=900, stdin=subprocess.DEVNULL)
+    if pr.returncode != 0 or not os.path.exists(os.path.join(d, "dyn.atoms")):
+        raise RuntimeError(f"LIGGGHTS failed (rc={pr.returncode}) in {d}:\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
+    atoms = read_dump(os.path.join(d, "dyn.atoms"))
+    return a, dict(atoms=atoms[np.argsort(atoms[:, 0])], box=box, stdout=pr.stdout)
 
 
 def rve_volumetric(work, n=1000, seed=1, amp=1e-5, yade=True):

@@ -154,3 +154,22 @@ def test_np2_equals_np1_in_free_dynamics(tmp_path):
     migrated = ((x0[:, 0] % a["box"]) < a["box"] / 2) != ((A[:, 1] % a["box"]) < a["box"] / 2)
     assert migrated.sum() >= 20
     assert "4137 bonds at the setup of the run at step 100" in b["stdout"]
+
+
+@pytest.mark.parametrize("nproc", [1, 2])
+def test_restart_continues(tmp_path, nproc):
+    # 50 steps, write_restart, 50 more, against a fresh process that reads the file and runs
+    # the last 50 (nothing of the fix is saved: the sites come back from the bond history).
+    # Measured np 1: bit-identical (0.0); np 2: positions 2.6e-15 of a diameter, forces 1.9e-10
+    # of the largest (read_restart redistributes the atoms, so sums run in another order, which
+    # the trajectory amplifies as in test_np2_equals_np1_in_free_dynamics)
+    a, b = cc.rve_restart(str(tmp_path), nproc=nproc, steps=100, write_at=50)
+    A, B = a["atoms"], b["atoms"]
+    dx = B[:, 1:4] - A[:, 1:4]
+    dx -= a["box"] * np.round(dx / a["box"])
+    df = np.abs(B[:, 7:10] - A[:, 7:10]).max() / np.abs(A[:, 7:10]).max()
+    if nproc == 1:
+        assert np.abs(dx).max() == 0 and df == 0
+    else:
+        assert np.abs(dx).max() / 2e-3 < 1e-13 and df < 3e-9
+    assert "4137 bonds at the setup of the run at step 50" in b["stdout"]
