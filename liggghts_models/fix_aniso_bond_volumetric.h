@@ -14,7 +14,7 @@
        lambdaV        >= 0, the bulk-like modulus of the term [Pa]
        volume_factor  V_i = f 4/3 pi r_i^3 (default 1; the RVE uses 1 / solid fraction so
                       that sum V_i = box volume)
-     fix_modify ID energy yes   (adds the term's energy to thermo pe; f_ID is the energy [J])
+     f_ID is the term's energy [J] (LIGGGHTS' compute pe does not add it)
 
    How (LIGGGHTS side):
    * Sites: the bonds of each owned atom are read from the pair's neighbour list and contact
@@ -95,7 +95,6 @@ public:
 		extscalar      = 1;
 		virial_flag    = 1;
 		comm_reverse   = 3;
-		thermo_energy  = 0; // fix_modify ID energy yes adds it to pe
 	}
 
 	int setmask() { return FixConst::POST_FORCE; }
