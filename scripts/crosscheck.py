@@ -743,8 +743,224 @@ def main(argv=None):
     return 0 if ok else 1
 
 
+# ----------------------------------------------------------------------------- volumetric RVE
+# Issue 11, item 1: the calibrated Ni 600 C RVE (calibration/params/ni_600C_imposed.json:
+# contact constants C*, lambdaV; volume factor 1 / solid fraction as in crystal_dem.rve) on
+# the same random periodic packing (1000 spheres, seed 1) in both engines. Affine response:
+# the bonded state is the stress-free reference, each normal strain is imposed on the box and
+# the positions, one force evaluation, particle rotations zero (what RVE.stiffness(tol=None)
+# gives as its affine matrix). Shear: LIGGGHTS 3.8 cannot shear a periodic granular box
+# (a triclinic box misses bonds across the boundary and hangs under MPI, see
+# rve_elastic.in), so C44 comes from the crystal turned 45 degrees about x, y and z: for a
+# cubic response C'11 + C'22 - 2 C'12 = 4 C44 in the turned frame. Both engines get the same
+# strains and orientations, so every entry compared is the same quantity.
+
+RVE_DECK = os.path.join(ROOT, "scripts", "liggghts_decks", "rve_elastic.in")
+RVE_PARAMS = os.path.join(ROOT, "calibration", "params", "ni_600C_imposed.json")
+RVE_MODES = ("xx", "yy", "zz")
+_c, _s = np.cos(np.pi / 8), np.sin(np.pi / 8)
+# crystal -> lab quaternions (w x y z); for each turned crystal the two lab axes whose normal
+# strains give C44
+RVE_ORIS = {"cube": ((1.0, 0.0, 0.0, 0.0), None), "x45": ((_c, _s, 0.0, 0.0), (1, 2)),
+            "y45": ((_c, 0.0, _s, 0.0), (0, 2)), "z45": ((_c, 0.0, 0.0, _s), (0, 1))}
+
+
+def rve_params(lambdaV=None):
+    prm = json.load(open(RVE_PARAMS))
+    out = {k: prm[k] for k in ("C11", "C12", "C44", "lambdaV", "formulation")}
+    if lambdaV is not None:
+        out["lambdaV"] = lambdaV
+    return out
+
+
+def rve_packing(n=1000, seed=1, radius=1e-3):
+    sys.path.insert(0, os.path.join(ROOT, "python"))
+    from crystal_dem import packing
+    pos, radii, box = packing.random_packing(n, seed=seed, radius=radius)
+    return np.asarray(pos, float) % box, np.asarray(radii, float), float(box)
+
+
+def rve_cubic(blocks):
+    """C11, C12 (cube orientation, means over the three axes) and C44 (mean of the three
+    turned crystals) from {ori: 6x3 normal-strain block (rows xx yy zz yz xz xy)}."""
+    K = blocks["cube"]
+    out = dict(C11=float(np.mean([K[0, 0], K[1, 1], K[2, 2]])),
+               C12=float(np.mean([K[0, 1], K[0, 2], K[1, 2], K[1, 0], K[2, 0], K[2, 1]])))
+    c44 = []
+    for name, (q, ax) in RVE_ORIS.items():
+        if ax is None or name not in blocks:
+            continue
+        B, (i, j) = blocks[name], ax
+        c44.append((B[i, i] + B[j, j] - B[i, j] - B[j, i]) / 4)
+    out["C44"] = float(np.mean(c44)) if c44 else float("nan")
+    return out
+
+
+def run_rve_liggghts(work, nproc=1, n=1000, seed=1, amp=1e-5, gap=0.05, lambdaV=None, ori="cube", timeout=900):
+    """One LIGGGHTS run of rve_elastic.in: 6x3 block of the normal strains (Pa), energies, bonds,
+    critical time step."""
+    prm = rve_params(lambdaV)
+    pos, radii, box = rve_packing(n, seed)
+    os.makedirs(work, exist_ok=True)
+    lines = [f"region box block 0 {g(box)} 0 {g(box)} 0 {g(box)} units box", "create_box 1 box"]
+    lines += [f"create_atoms 1 single {g(x[0])} {g(x[1])} {g(x[2])} units box" for x in pos]
+    lines += [f"set atom {i + 1} diameter {g(2 * r)} density 8400" for i, r in enumerate(radii)]
+    open(os.path.join(work, "scene.in"), "w").write("\n".join(lines) + "\n")
+    fraction = float(np.sum(4 / 3 * np.pi * radii ** 3) / box ** 3)
+    vf = 1 / fraction
+    out = os.path.join(work, "rve.json")
+    if os.path.exists(out):
+        os.remove(out)
+    q = RVE_ORIS[ori][0]
+    cmd = [os.path.join(ROOT, "scripts", "liggghts"), "-np", str(nproc), "-in", RVE_DECK, "-var", "scene", "scene.in",
+           "-var", "out", "rve.json", "-var", "C11", g(prm["C11"]), "-var", "C12", g(prm["C12"]), "-var", "C44", g(prm["C44"]),
+           "-var", "lv", g(prm["lambdaV"]), "-var", "vf", g(vf), "-var", "bf", g(1 + gap), "-var", "amp", g(amp),
+           "-var", "lx", g(box), "-var", "ly", g(box), "-var", "lz", g(box), "-log", "log.liggghts"]
+    for k, v in zip(("qw", "qx", "qy", "qz"), q):
+        cmd += ["-var", k, g(v)]
+    pr = subprocess.run(cmd, cwd=work, capture_output=True, text=True, errors="replace", timeout=timeout, stdin=subprocess.DEVNULL)
+    if pr.returncode != 0 or not os.path.exists(out):
+        raise RuntimeError(f"LIGGGHTS failed (rc={pr.returncode}) in {work}:\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
+    rows = {r["mode"]: r for r in map(json.loads, open(out).read().splitlines())}
+    import re
+    m = re.search(r"aniso_bond: (\d+) bonds formed at step 0; critical time step ([0-9.eE+-]+)", pr.stdout)
+    idx = [0, 1, 2, 5, 4, 3]  # LAMMPS xx yy zz xy xz yz -> Voigt xx yy zz yz xz xy
+    C = np.array([[rows[mode]["stress"][idx[I]] / amp for mode in RVE_MODES] for I in range(6)])
+    return dict(C=C, ref=np.array(rows["ref"]["stress"]), energy={k: v["energy"] for k, v in rows.items()},
+                bonds=int(m.group(1)), dt_crit=float(m.group(2)), fraction=fraction, volume_factor=vf, radii=radii, box=box,
+                stdout=pr.stdout, lambdaV=prm["lambdaV"], amp=amp)
+
+
+def run_rve_yade(work, n=1000, seed=1, amp=1e-5, lambdaV=None, oris=tuple(RVE_ORIS), timeout=1800):
+    """crystal_dem.rve.RVE in YADE, the same strains: {ori: 6x3 block}, energies, bonds, dt."""
+    os.makedirs(work, exist_ok=True)
+    inp, out = os.path.join(work, "rve_in.json"), os.path.join(work, "rve_out.json")
+    json.dump(dict(params=rve_params(lambdaV), n=n, seed=seed, amp=amp, oris=list(oris)), open(inp, "w"))
+    env = dict(os.environ, CROSSCHECK_RVE_IN=inp, CROSSCHECK_OUT=out, CRYSTAL_DEM_NO_BUILD="1")
+    pr = subprocess.run([os.path.join(ROOT, "scripts", "yade"), "-j1", os.path.abspath(__file__)], cwd=work,
+                        capture_output=True, text=True, errors="replace", timeout=timeout, env=env, stdin=subprocess.DEVNULL)
+    if pr.returncode != 0 or not os.path.exists(out):
+        raise RuntimeError(f"YADE failed (rc={pr.returncode}):\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
+    r = json.load(open(out))
+    r["C"] = {k: np.array(v) for k, v in r["C"].items()}
+    return r
+
+
+def rve_yade_side():
+    """Runs inside YADE: crystal_dem.rve.RVE with the calibrated parameters, affine responses."""
+    sys.path.insert(0, os.path.join(ROOT, "python"))
+    from crystal_dem.rve import RVE
+    from yade import O
+    d = json.load(open(os.environ["CROSSCHECK_RVE_IN"]))
+    amp = d["amp"]
+    voigt = ((0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1))
+    res = dict(C={}, energy={}, bonds={}, dt_crit={}, sites={})
+    for ori in d["oris"]:
+        rve = RVE(d["params"], n=d["n"], seed=d["seed"], orientation=RVE_ORIS[ori][0])
+        # no motion in the evaluation step: RVE.apply's step would move the (unbalanced) affine
+        # state by a dt^2 / m before the stress is read (2e-3 of the stress); LIGGGHTS' run 0
+        # moves nothing
+        for b in O.bodies:
+            b.dynamic = False
+        C = np.zeros((6, 3))
+        for k in range(3):
+            H = np.zeros((3, 3))
+            H[k, k] = amp
+            s, _, _ = rve.apply(H, tol=None)
+            for I, ij in enumerate(voigt):
+                C[I, k] = s[ij] / amp
+            res["energy"][f"{ori}-{RVE_MODES[k]}"] = float(rve.vol.energy) if rve.vol is not None else 0.0
+        res["C"][ori] = C.tolist()
+        res["bonds"][ori] = int(rve.nbonds)
+        res["dt_crit"][ori] = float(rve.dt / 0.9)
+        res["sites"][ori] = int(rve.vol.siteCount) if rve.vol is not None else 0
+    json.dump(res, open(os.environ["CROSSCHECK_OUT"], "w"))
+
+
+RVE_DYN_DECK = os.path.join(ROOT, "scripts", "liggghts_decks", "rve_dynamic.in")
+
+
+def rve_dynamic(work, nproc=1, n=1000, seed=1, steps=300, vol=True, gap=0.05, drift=20.0, timeout=900, write_at=0):
+    """Free dynamics of the calibrated RVE (rve_dynamic.in): final atoms (id x v f) and the
+    loop time per step (s)."""
+    prm = rve_params()
+    pos, radii, box = rve_packing(n, seed)
+    os.makedirs(work, exist_ok=True)
+    lines = [f"region box block 0 {g(box)} 0 {g(box)} 0 {g(box)} units box", "create_box 1 box"]
+    lines += [f"create_atoms 1 single {g(x[0])} {g(x[1])} {g(x[2])} units box" for x in pos]
+    lines += [f"set atom {i + 1} diameter {g(2 * r)} density 8400" for i, r in enumerate(radii)]
+    open(os.path.join(work, "scene.in"), "w").write("\n".join(lines) + "\n")
+    vf = box ** 3 / float(np.sum(4 / 3 * np.pi * radii ** 3))
+    cmd = [os.path.join(ROOT, "scripts", "liggghts"), "-np", str(nproc), "-in", RVE_DYN_DECK, "-var", "scene", "scene.in",
+           "-var", "out", "dyn", "-var", "C11", g(prm["C11"]), "-var", "C12", g(prm["C12"]), "-var", "C44", g(prm["C44"]),
+           "-var", "lv", g(prm["lambdaV"]), "-var", "vf", g(vf), "-var", "bf", g(1 + gap), "-var", "lx", g(box),
+           "-var", "steps", str(steps), "-var", "vol", "1" if vol else "0", "-var", "drift", g(drift), "-var", "wr", str(write_at), "-log", "log.liggghts"]
+    pr = subprocess.run(cmd, cwd=work, capture_output=True, text=True, errors="replace", timeout=timeout, stdin=subprocess.DEVNULL)
+    if pr.returncode != 0 or not os.path.exists(os.path.join(work, "dyn.atoms")):
+        raise RuntimeError(f"LIGGGHTS failed (rc={pr.returncode}) in {work}:\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
+    import re
+    loops = [float(x) for x in re.findall(r"Loop time of ([0-9.eE+-]+) on", pr.stdout)]
+    atoms = read_dump(os.path.join(work, "dyn.atoms"))
+    return dict(atoms=atoms[np.argsort(atoms[:, 0])], loop=loops[1] / steps, box=box, stdout=pr.stdout)
+
+
+RVE_RESTARTED = """read_restart rve.restart
+newton       off
+communicate  single vel yes
+neighbor     1e-4 bin
+neigh_modify delay 0
+fix ori all property/atom crystalOrientation vector yes yes no 1 0 0 0
+fix mat all crystal/material type 1 C11 {C11} C12 {C12} C44 {C44} formulation imposed
+pair_style   gran model off tangential off cohesion aniso_bond bond_step 0 bond_distance_factor {bf} contact_distance_factor 1.2
+pair_coeff   * *
+fix          vol all aniso_bond/volumetric lambdaV {lv} volume_factor {vf}
+fix          integr all nve/sphere
+timestep     2e-8
+run          {steps}
+dump         d all custom 1 dyn.atoms id x y z vx vy vz fx fy fz
+dump_modify  d sort id format "%d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g"
+run          0
+"""
+
+
+def rve_restart(work, nproc=1, steps=100, write_at=50, drift=200.0, gap=0.05):
+    """rve_dynamic with write_restart at write_at, and its continuation from the file (a fresh
+    process: the sites come back from the bond history alone). Returns (uninterrupted, restarted)."""
+    a = rve_dynamic(work, nproc, steps=steps, drift=drift, write_at=write_at)
+    prm = rve_params()
+    pos, radii, box = rve_packing()
+    vf = box ** 3 / float(np.sum(4 / 3 * np.pi * radii ** 3))
+    d = os.path.join(work, "restarted")
+    os.makedirs(d, exist_ok=True)
+    os.replace(os.path.join(work, "rve.restart"), os.path.join(d, "rve.restart"))
+    open(os.path.join(d, "in"), "w").write(RVE_RESTARTED.format(C11=g(prm["C11"]), C12=g(prm["C12"]), C44=g(prm["C44"]), bf=g(1 + gap),
+                                                                 lv=g(prm["lambdaV"]), vf=g(vf), steps=steps - write_at))
+    pr = subprocess.run([os.path.join(ROOT, "scripts", "liggghts"), "-np", str(nproc), "-in", "in", "-log", "log.liggghts"], cwd=d,
+                        capture_output=True, text=True, errors="replace", timeout=900, stdin=subprocess.DEVNULL)
+    if pr.returncode != 0 or not os.path.exists(os.path.join(d, "dyn.atoms")):
+        raise RuntimeError(f"LIGGGHTS failed (rc={pr.returncode}) in {d}:\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
+    atoms = read_dump(os.path.join(d, "dyn.atoms"))
+    return a, dict(atoms=atoms[np.argsort(atoms[:, 0])], box=box, stdout=pr.stdout)
+
+
+def rve_volumetric(work, n=1000, seed=1, amp=1e-5, yade=True):
+    """The cross-check of issue 11.1: LIGGGHTS (np 1, np 2) vs YADE blocks and C11 C12 C44."""
+    L1 = {o: run_rve_liggghts(os.path.join(work, f"lig-{o}-np1"), 1, n, seed, amp, ori=o) for o in RVE_ORIS}
+    L2 = run_rve_liggghts(os.path.join(work, "lig-cube-np2"), 2, n, seed, amp, ori="cube")
+    L0 = run_rve_liggghts(os.path.join(work, "lig-cube-lv0"), 1, n, seed, amp, lambdaV=0.0, ori="cube")
+    out = dict(lig={o: rve_cubic({"cube": L1["cube"]["C"], o: r["C"]}) for o, r in L1.items()},
+               lig_cubic=rve_cubic({o: r["C"] for o, r in L1.items()}), L1=L1, L2=L2, L0=L0)
+    if yade:
+        Y = run_rve_yade(os.path.join(work, "yade"), n, seed, amp)
+        out["Y"] = Y
+        out["yade_cubic"] = rve_cubic(Y["C"])
+    return out
+
+
 if __name__ == "__main__":
-    if os.environ.get("CROSSCHECK_IN") and os.environ.get("CROSSCHECK_OUT"):
+    if os.environ.get("CROSSCHECK_RVE_IN") and os.environ.get("CROSSCHECK_OUT"):
+        rve_yade_side()
+    elif os.environ.get("CROSSCHECK_IN") and os.environ.get("CROSSCHECK_OUT"):
         yade_side()
     else:
         sys.exit(main())
