@@ -133,14 +133,8 @@ def analyse(t, eps, levels=(0.02, 0.04), primary_factor=1.1, points=400):
 # inside YADE
 def axis_to_z(hkl):
     """Quaternion (YADE) that turns the crystal axis hkl onto the global z axis."""
-    from yade import Quaternion, Vector3
-    a = np.asarray(hkl, float) / np.linalg.norm(hkl)
-    z = np.array([0, 0, 1.0])
-    v = np.cross(a, z)
-    s, c = np.linalg.norm(v), a @ z
-    if s < 1e-12:
-        return Quaternion(1, 0, 0, 0) if c > 0 else Quaternion(Vector3(1, 0, 0), math.pi)
-    return Quaternion(Vector3(*(v / s)), float(math.atan2(s, c)))
+    from . import yadescene
+    return yadescene.axis_to_z(hkl)
 
 
 def build_single_crystal(cells=3, axis=(0, 0, 1), constants=(221e9, 145e9, 102e9), radius=1e-3, tensile_strength=270e6,

@@ -60,15 +60,7 @@ def axis_label(hkl):
     return "".join(str(int(x)) if float(x).is_integer() else f"{x:g}," for x in hkl).rstrip(",")
 
 
-def axis_to_z(hkl):
-    """Quaternion (crystal -> global) that turns the crystal direction hkl onto global z."""
-    a = np.array(hkl, float) / np.linalg.norm(hkl)
-    z = np.array([0, 0, 1.0])
-    v = np.cross(a, z)
-    s, c = np.linalg.norm(v), a @ z
-    if s < 1e-12:
-        return Quaternion(1, 0, 0, 0) if c > 0 else Quaternion(Vector3(1, 0, 0), math.pi)
-    return Quaternion(Vector3(*(v / s)), float(math.atan2(s, c)))
+axis_to_z = ys.axis_to_z  # one definition (yadescene.py)
 
 
 def schmid_factor(hkl):

@@ -3,11 +3,25 @@
 The standard engine list is the one a user would write by hand; it always carries the
 AnisoBondGuard, so bond errors and unstable time steps raise instead of running silently.
 """
+import math
+
 import numpy as np
-from yade import (O, Vector3, utils, ForceResetter, InsertionSortCollider, Bo1_Sphere_Aabb, InteractionLoop,
+from yade import (O, Vector3, Quaternion, utils, ForceResetter, InsertionSortCollider, Bo1_Sphere_Aabb, InteractionLoop,
                   Ig2_Sphere_Sphere_ScGeom6D, NewtonIntegrator, CubicCrystalMat,
                   Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys,
                   Law2_ScGeom6D_AnisoBondPhys_AnisoBond, AnisoBondGuard)
+
+def axis_to_z(hkl):
+    """Quaternion (crystal -> global) that turns the crystal direction hkl onto global z: the
+    orientation of a single crystal loaded along hkl by a test that pulls along z."""
+    a = np.array(hkl, float) / np.linalg.norm(hkl)
+    z = np.array([0, 0, 1.0])
+    v = np.cross(a, z)
+    s, c = np.linalg.norm(v), a @ z
+    if s < 1e-12:
+        return Quaternion(1, 0, 0, 0) if c > 0 else Quaternion(Vector3(1, 0, 0), math.pi)
+    return Quaternion(Vector3(*(v / s)), float(math.atan2(s, c)))
+
 
 def material(C11, C12, C44, formulation="imposed", density=8400.0, **kw):
     """CubicCrystalMat from constants in Pa (contact-level)."""

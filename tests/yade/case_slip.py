@@ -15,14 +15,7 @@ STEPS, BLOCK, STRAIN = 4000, 10, 0.008
 out = {}
 
 
-def axis_to_z(hkl):
-    a = np.array(hkl, float) / np.linalg.norm(hkl)
-    z = np.array([0, 0, 1.0])
-    v = np.cross(a, z)
-    s, c = np.linalg.norm(v), a @ z
-    if s < 1e-12:
-        return Quaternion(1, 0, 0, 0)
-    return Quaternion(Vector3(*(v / s)), float(np.arctan2(s, c)))
+axis_to_z = ys.axis_to_z
 
 
 ZENER8 = (221e9, 200e9, 84e9)  # 2 C44 / (C11 - C12) = 8
