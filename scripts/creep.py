@@ -4,7 +4,7 @@
 #        [--axis 0,0,1] [--cells 3] [--hours 20000] [--max-strain 0.042] [--max-strain-increment 1e-5]
 #        [--target-rate 1e-9] [--out results/creep.json] [--plot results/creep.png]
 # Default: the BCR-425 condition, 600 C and 160 MPa ([creep.nimonic75_bcr425]) on a [001]
-# single crystal (the polycrystal builder is on branch `poly`). The bond creep law is
+# single crystal (--grains is not wired in yet: crystal_dem.polycrystal). The bond creep law is
 # crystal_dem.creep.default_law(): n = 5 and Q = 276 kJ/mol ([creep.norton]) with the rate
 # constant calibrated to --target-rate (default: [creep.target_600C_160MPa], NOT certified).
 # Prints the minimum creep rate, the end of primary creep and the times to 2 % and 4 % strain;
