@@ -880,10 +880,11 @@ def rve_yade_side():
 RVE_DYN_DECK = os.path.join(ROOT, "scripts", "liggghts_decks", "rve_dynamic.in")
 
 
-def rve_dynamic(work, nproc=1, n=1000, seed=1, steps=300, vol=True, gap=0.05, drift=20.0, timeout=900, write_at=0):
+def rve_dynamic(work, nproc=1, n=1000, seed=1, steps=300, vol=True, gap=0.05, drift=20.0, timeout=900, write_at=0, lambdaV=None,
+                dt=2e-8, check=True, allow_error=False):
     """Free dynamics of the calibrated RVE (rve_dynamic.in): final atoms (id x v f) and the
     loop time per step (s)."""
-    prm = rve_params()
+    prm = rve_params(lambdaV)
     pos, radii, box = rve_packing(n, seed)
     os.makedirs(work, exist_ok=True)
     lines = [f"region box block 0 {g(box)} 0 {g(box)} 0 {g(box)} units box", "create_box 1 box"]
@@ -894,14 +895,19 @@ def rve_dynamic(work, nproc=1, n=1000, seed=1, steps=300, vol=True, gap=0.05, dr
     cmd = [os.path.join(ROOT, "scripts", "liggghts"), "-np", str(nproc), "-in", RVE_DYN_DECK, "-var", "scene", "scene.in",
            "-var", "out", "dyn", "-var", "C11", g(prm["C11"]), "-var", "C12", g(prm["C12"]), "-var", "C44", g(prm["C44"]),
            "-var", "lv", g(prm["lambdaV"]), "-var", "vf", g(vf), "-var", "bf", g(1 + gap), "-var", "lx", g(box),
-           "-var", "steps", str(steps), "-var", "vol", "1" if vol else "0", "-var", "drift", g(drift), "-var", "wr", str(write_at), "-log", "log.liggghts"]
+           "-var", "steps", str(steps), "-var", "vol", "1" if vol else "0", "-var", "drift", g(drift), "-var", "wr", str(write_at), "-var", "dt", g(dt), "-var", "check", "yes" if check else "no",
+           "-log", "log.liggghts"]
     pr = subprocess.run(cmd, cwd=work, capture_output=True, text=True, errors="replace", timeout=timeout, stdin=subprocess.DEVNULL)
+    if allow_error and pr.returncode != 0:  # the ranks' message may be only in the log
+        log = os.path.join(work, "log.liggghts")
+        return dict(error=pr.stdout + pr.stderr + (open(log, errors="replace").read() if os.path.exists(log) else ""))
     if pr.returncode != 0 or not os.path.exists(os.path.join(work, "dyn.atoms")):
         raise RuntimeError(f"LIGGGHTS failed (rc={pr.returncode}) in {work}:\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
     import re
     loops = [float(x) for x in re.findall(r"Loop time of ([0-9.eE+-]+) on", pr.stdout)]
     atoms = read_dump(os.path.join(work, "dyn.atoms"))
-    return dict(atoms=atoms[np.argsort(atoms[:, 0])], loop=loops[1] / steps, box=box, stdout=pr.stdout)
+    ke = [float(m.group(1)) for m in re.finditer(r"^\s*\d+\s+1000\s+(\S+)\s", pr.stdout, re.M)]
+    return dict(atoms=atoms[np.argsort(atoms[:, 0])], loop=loops[1] / steps, box=box, stdout=pr.stdout, ke=ke)
 
 
 RVE_RESTARTED = """read_restart rve.restart

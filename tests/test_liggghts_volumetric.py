@@ -173,3 +173,20 @@ def test_restart_continues(tmp_path, nproc):
     else:
         assert np.abs(dx).max() / 2e-3 < 1e-13 and df < 3e-9
     assert "4137 bonds at the setup of the run at step 50" in b["stdout"]
+
+
+def test_the_bound_with_the_term_is_safe_and_needed(tmp_path):
+    # lambdaV = 1e14 Pa: dt_crit 6.87e-9 s with the term's rows, 6.36e-8 s from the bonds alone.
+    # Undamped, 2000 steps from a 0.5 m/s velocity field: at 0.99 dt_crit the kinetic energy never
+    # exceeds its start (measured: the start is the maximum, 6.67e-3 J, 6.5e-4 J at the end); at
+    # 2 dt_crit (a step the bonds alone would allow; check_timestep no) the run blows up
+    # (a site inverts: "fix aniso_bond/volumetric, atom 790: ... det F <= 0"; at 5 dt_crit a
+    # bond is stretched past the contact distance first)
+    dtc = 6.8701231334002015e-09
+    r = cc.run_rve_liggghts(str(tmp_path / "b"), lambdaV=1e14)
+    assert r["dt_crit"] == pytest.approx(dtc, rel=1e-12)
+    ok = cc.rve_dynamic(str(tmp_path / "ok"), steps=2000, lambdaV=1e14, dt=0.99 * dtc, drift=0.0)
+    assert len(ok["ke"]) >= 20 and max(ok["ke"][1:]) <= ok["ke"][1] * (1 + 1e-9)
+    bad = cc.rve_dynamic(str(tmp_path / "bad"), steps=2000, lambdaV=1e14, dt=2 * dtc, drift=0.0, check=False, allow_error=True)
+    err = bad.get("error", "")
+    assert "det F <= 0" in err or "stretched to r" in err, err[-2000:]  # measured: atom 790's site inverted
