@@ -16,7 +16,8 @@ One packing (positions, radii, crystal orientations, bond list) is run
 Each comparison has its own tolerance (TOL below), set 10-50x above the value measured on
 this machine (written next to it), so a real regression fails; --tol-np / --tol-yade replace
 all np1/np2 resp. YADE tolerances. Prints a table; exits non-zero when a tolerance fails.
---json FILE writes the figures.
+--json FILE writes the figures. --rve: only the volumetric-term check of issue 11 (the
+calibrated Ni 600 C RVE, affine C11 C12 C44 LIGGGHTS vs YADE, np 2 vs np 1).
 
     scripts/crosscheck.py [--cells 3] [--no-yade] [--no-dynamic] [--json out.json]
 Run inside YADE (internal): CROSSCHECK_IN=in.json CROSSCHECK_OUT=out.json scripts/yade crosscheck.py
@@ -552,6 +553,30 @@ def compare_bonds(A, B):
     return err, len(set(A) - set(B)), len(set(B) - set(A)), float(scale)
 
 
+def rve_main(work, yade=True, json_out=None):
+    """Prints the RVE cross-check; non-zero exit when YADE and LIGGGHTS differ by more than 1e-4
+    in C11, C12, C44 or np 2 and np 1 by more than 1e-10 (the issue's figures)."""
+    r = rve_volumetric(work, yade=yade)
+    L1, L2 = r["L1"], r["L2"]
+    npd = float(np.abs(L2["C"] - L1["cube"]["C"]).max() / np.abs(L1["cube"]["C"]).max())
+    print(f"RVE: {L1['cube']['bonds']} bonds, lambdaV {L1['cube']['lambdaV']:.6g} Pa, volume factor {L1['cube']['volume_factor']:.6g}; "
+          f"work dir {work}")
+    ok = npd <= 1e-10
+    rows = dict(np2_vs_np1=npd, dt_crit=L1["cube"]["dt_crit"])
+    print(f"{'':6s} {'LIGGGHTS':>14s} {'YADE':>14s} {'rel. diff':>10s}")
+    for k in ("C11", "C12", "C44"):
+        lv = r["lig_cubic"][k]
+        yv = r["yade_cubic"][k] if yade else float("nan")
+        rel = abs(lv / yv - 1) if yade else float("nan")
+        ok &= (not yade) or rel <= 1e-4
+        rows[k] = dict(liggghts=lv, yade=yv, rel=rel)
+        print(f"{k:6s} {lv / 1e9:14.6f} {yv / 1e9:14.6f} {rel:10.2e}   GPa (affine)")
+    print(f"np 2 vs np 1 (largest entry of the normal-strain block): {npd:.2e}; critical time step {L1['cube']['dt_crit']:.6g} s")
+    if json_out:
+        json.dump(dict(ok=bool(ok), **rows), open(json_out, "w"), indent=1)
+    return 0 if ok else 1
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--cells", type=int, default=3, help="FCC unit cells per side (4 atoms each)")
@@ -565,8 +590,12 @@ def main(argv=None):
     ap.add_argument("--no-fail", action="store_true", help="skip the slip + breakage cross-check (issue 8)")
     ap.add_argument("--workdir", default=None)
     ap.add_argument("--json", default=None)
+    ap.add_argument("--rve", action="store_true", help="only the volumetric-term RVE check (issue 11): calibrated Ni 600 C "
+                    "RVE, C11 C12 C44 LIGGGHTS vs YADE, np 2 vs np 1")
     a = ap.parse_args(argv)
     work = a.workdir or tempfile.mkdtemp(prefix="crosscheck-")
+    if a.rve:
+        return rve_main(work, yade=not a.no_yade and yade_available(), json_out=a.json)
     mat = dict(NI600, formulation=a.formulation)
     if a.formulation == "emergent":
         mat.update(aspectN=2.0, aspectS=0.5)
