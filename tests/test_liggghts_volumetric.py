@@ -190,3 +190,16 @@ def test_the_bound_with_the_term_is_safe_and_needed(tmp_path):
     bad = cc.rve_dynamic(str(tmp_path / "bad"), steps=2000, lambdaV=1e14, dt=2 * dtc, drift=0.0, check=False, allow_error=True)
     err = bad.get("error", "")
     assert "det F <= 0" in err or "stretched to r" in err, err[-2000:]  # measured: atom 790's site inverted
+
+
+def test_without_aniso_bond_is_refused(tmp_path):
+    deck = tmp_path / "nopair.in"
+    deck.write_text("\n".join([
+        "atom_style sphere", "atom_modify map array", "newton off", "communicate single vel yes", "units si",
+        "region box block 0 1 0 1 0 1 units box", "create_box 1 box", "create_atoms 1 single 0.5 0.5 0.5 units box",
+        "set atom 1 diameter 0.1 density 8400",
+        "fix vol all aniso_bond/volumetric lambdaV 1e11", "run 0"]) + "\n")
+    pr = subprocess.run([os.path.join(ROOT, "scripts", "liggghts"), "-in", str(deck)], cwd=tmp_path, capture_output=True,
+                        text=True, errors="replace", timeout=120, stdin=subprocess.DEVNULL)
+    assert pr.returncode != 0
+    assert "fix aniso_bond/volumetric needs pair_style gran ... cohesion aniso_bond" in pr.stdout + pr.stderr
