@@ -16,7 +16,8 @@ One packing (positions, radii, crystal orientations, bond list) is run
 Each comparison has its own tolerance (TOL below), set 10-50x above the value measured on
 this machine (written next to it), so a real regression fails; --tol-np / --tol-yade replace
 all np1/np2 resp. YADE tolerances. Prints a table; exits non-zero when a tolerance fails.
---json FILE writes the figures.
+--json FILE writes the figures. --rve: only the volumetric-term check of issue 11 (the
+calibrated Ni 600 C RVE, affine C11 C12 C44 LIGGGHTS vs YADE, np 2 vs np 1).
 
     scripts/crosscheck.py [--cells 3] [--no-yade] [--no-dynamic] [--json out.json]
 Run inside YADE (internal): CROSSCHECK_IN=in.json CROSSCHECK_OUT=out.json scripts/yade crosscheck.py
@@ -552,6 +553,30 @@ def compare_bonds(A, B):
     return err, len(set(A) - set(B)), len(set(B) - set(A)), float(scale)
 
 
+def rve_main(work, yade=True, json_out=None):
+    """Prints the RVE cross-check; non-zero exit when YADE and LIGGGHTS differ by more than 1e-4
+    in C11, C12, C44 or np 2 and np 1 by more than 1e-10 (the issue's figures)."""
+    r = rve_volumetric(work, yade=yade)
+    L1, L2 = r["L1"], r["L2"]
+    npd = float(np.abs(L2["C"] - L1["cube"]["C"]).max() / np.abs(L1["cube"]["C"]).max())
+    print(f"RVE: {L1['cube']['bonds']} bonds, lambdaV {L1['cube']['lambdaV']:.6g} Pa, volume factor {L1['cube']['volume_factor']:.6g}; "
+          f"work dir {work}")
+    ok = npd <= 1e-10
+    rows = dict(np2_vs_np1=npd, dt_crit=L1["cube"]["dt_crit"])
+    print(f"{'':6s} {'LIGGGHTS':>14s} {'YADE':>14s} {'rel. diff':>10s}")
+    for k in ("C11", "C12", "C44"):
+        lv = r["lig_cubic"][k]
+        yv = r["yade_cubic"][k] if yade else float("nan")
+        rel = abs(lv / yv - 1) if yade else float("nan")
+        ok &= (not yade) or rel <= 1e-4
+        rows[k] = dict(liggghts=lv, yade=yv, rel=rel)
+        print(f"{k:6s} {lv / 1e9:14.6f} {yv / 1e9:14.6f} {rel:10.2e}   GPa (affine)")
+    print(f"np 2 vs np 1 (largest entry of the normal-strain block): {npd:.2e}; critical time step {L1['cube']['dt_crit']:.6g} s")
+    if json_out:
+        json.dump(dict(ok=bool(ok), **rows), open(json_out, "w"), indent=1)
+    return 0 if ok else 1
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--cells", type=int, default=3, help="FCC unit cells per side (4 atoms each)")
@@ -565,8 +590,12 @@ def main(argv=None):
     ap.add_argument("--no-fail", action="store_true", help="skip the slip + breakage cross-check (issue 8)")
     ap.add_argument("--workdir", default=None)
     ap.add_argument("--json", default=None)
+    ap.add_argument("--rve", action="store_true", help="only the volumetric-term RVE check (issue 11): calibrated Ni 600 C "
+                    "RVE, C11 C12 C44 LIGGGHTS vs YADE, np 2 vs np 1")
     a = ap.parse_args(argv)
     work = a.workdir or tempfile.mkdtemp(prefix="crosscheck-")
+    if a.rve:
+        return rve_main(work, yade=not a.no_yade and yade_available(), json_out=a.json)
     mat = dict(NI600, formulation=a.formulation)
     if a.formulation == "emergent":
         mat.update(aspectN=2.0, aspectS=0.5)
@@ -880,10 +909,11 @@ def rve_yade_side():
 RVE_DYN_DECK = os.path.join(ROOT, "scripts", "liggghts_decks", "rve_dynamic.in")
 
 
-def rve_dynamic(work, nproc=1, n=1000, seed=1, steps=300, vol=True, gap=0.05, drift=20.0, timeout=900, write_at=0):
+def rve_dynamic(work, nproc=1, n=1000, seed=1, steps=300, vol=True, gap=0.05, drift=20.0, timeout=900, write_at=0, lambdaV=None,
+                dt=2e-8, check=True, allow_error=False):
     """Free dynamics of the calibrated RVE (rve_dynamic.in): final atoms (id x v f) and the
     loop time per step (s)."""
-    prm = rve_params()
+    prm = rve_params(lambdaV)
     pos, radii, box = rve_packing(n, seed)
     os.makedirs(work, exist_ok=True)
     lines = [f"region box block 0 {g(box)} 0 {g(box)} 0 {g(box)} units box", "create_box 1 box"]
@@ -894,14 +924,19 @@ def rve_dynamic(work, nproc=1, n=1000, seed=1, steps=300, vol=True, gap=0.05, dr
     cmd = [os.path.join(ROOT, "scripts", "liggghts"), "-np", str(nproc), "-in", RVE_DYN_DECK, "-var", "scene", "scene.in",
            "-var", "out", "dyn", "-var", "C11", g(prm["C11"]), "-var", "C12", g(prm["C12"]), "-var", "C44", g(prm["C44"]),
            "-var", "lv", g(prm["lambdaV"]), "-var", "vf", g(vf), "-var", "bf", g(1 + gap), "-var", "lx", g(box),
-           "-var", "steps", str(steps), "-var", "vol", "1" if vol else "0", "-var", "drift", g(drift), "-var", "wr", str(write_at), "-log", "log.liggghts"]
+           "-var", "steps", str(steps), "-var", "vol", "1" if vol else "0", "-var", "drift", g(drift), "-var", "wr", str(write_at), "-var", "dt", g(dt), "-var", "check", "yes" if check else "no",
+           "-log", "log.liggghts"]
     pr = subprocess.run(cmd, cwd=work, capture_output=True, text=True, errors="replace", timeout=timeout, stdin=subprocess.DEVNULL)
+    if allow_error and pr.returncode != 0:  # the ranks' message may be only in the log
+        log = os.path.join(work, "log.liggghts")
+        return dict(error=pr.stdout + pr.stderr + (open(log, errors="replace").read() if os.path.exists(log) else ""))
     if pr.returncode != 0 or not os.path.exists(os.path.join(work, "dyn.atoms")):
         raise RuntimeError(f"LIGGGHTS failed (rc={pr.returncode}) in {work}:\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
     import re
     loops = [float(x) for x in re.findall(r"Loop time of ([0-9.eE+-]+) on", pr.stdout)]
     atoms = read_dump(os.path.join(work, "dyn.atoms"))
-    return dict(atoms=atoms[np.argsort(atoms[:, 0])], loop=loops[1] / steps, box=box, stdout=pr.stdout)
+    ke = [float(m.group(1)) for m in re.finditer(r"^\s*\d+\s+1000\s+(\S+)\s", pr.stdout, re.M)]
+    return dict(atoms=atoms[np.argsort(atoms[:, 0])], loop=loops[1] / steps, box=box, stdout=pr.stdout, ke=ke)
 
 
 RVE_RESTARTED = """read_restart rve.restart
