@@ -6,6 +6,7 @@
 #include <core/Scene.hpp>
 #include <pkg/common/Sphere.hpp>
 
+#include <algorithm>
 #include <cstdint>
 #include <sstream>
 
@@ -37,6 +38,21 @@ void AnisoBondVolumetric::build()
 		l0[a].push_back(l);
 		nb[b].push_back({ a, -I->cellDist });
 		l0[b].push_back(-l);
+	}
+	// each site's neighbours in a canonical order (id, then periodic shift), not in the
+	// interaction container's, which changes as the collider erases pairs (erase moves the
+	// last interaction into the hole) and differs after O.load: the sums then do not depend
+	// on the container's history, so a saved and reloaded run continues bit for bit
+	for (size_t i = 0; i < n; ++i) {
+		std::vector<size_t> order(nb[i].size());
+		for (size_t k = 0; k < order.size(); ++k) order[k] = k;
+		auto key = [&](size_t k) { return std::make_tuple(nb[i][k].id, nb[i][k].cellDist[0], nb[i][k].cellDist[1], nb[i][k].cellDist[2]); };
+		std::sort(order.begin(), order.end(), [&](size_t x, size_t y) { return key(x) < key(y); });
+		std::vector<Neighbour>          nbs;
+		std::vector<crystal_bond::Vec3> l0s;
+		for (size_t k : order) nbs.push_back(nb[i][k]), l0s.push_back(l0[i][k]);
+		nb[i].swap(nbs);
+		l0[i].swap(l0s);
 	}
 	sites.clear();
 	for (const auto& body : *scene->bodies) {
@@ -128,6 +144,11 @@ void AnisoBondSlip::gatherBonds()
 		AnisoPlasticBondPhys* pp = phys->plastic ? static_cast<AnisoPlasticBondPhys*>(p) : nullptr;
 		bonds.push_back({ I, p, (pp && pp->tauC > 0) ? pp : nullptr });
 	}
+	// canonical order (see AnisoBondVolumetric::build): the particles' stress sums do not
+	// depend on the interaction container's history, so O.save / O.load continues bit for bit
+	std::sort(bonds.begin(), bonds.end(), [](const BondRef& x, const BondRef& y) {
+		return std::make_pair(x.I->getId1(), x.I->getId2()) < std::make_pair(y.I->getId1(), y.I->getId2());
+	});
 	builtGeneration = aniso_bond::bondGeneration();
 }
 
