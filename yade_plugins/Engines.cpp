@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <sstream>
+#include <tuple>
 
 namespace yade {
 

@@ -2,11 +2,10 @@
 # the cell, (a) elastic bonds only, (b) with the volumetric term and slipping bonds (linear
 # hardening). Run A: N1 + N2 steps. Run B: N1 steps, O.save to a file, O.load it, N2 more
 # steps. Compared: positions, orientations, velocities, bond forces, plastic displacements
-# and accumulated slip of every bond. Measured 2026-12-15: (a) bit for bit; (b) not: 9e-18 m
-# in positions (1e-14 of the radius), 5e-9 N in bond forces, with either engine alone, and
-# bit for bit when the same run saves without loading, so something AnisoBondVolumetric and
-# AnisoBondSlip rebuild after a load differs in round-off (cause not found yet; both rebuild
-# their bond lists from the interactions, which keep their order).
+# and accumulated slip of every bond: bit for bit in both (measured 2026-12-15). Before the
+# two engines kept their bond lists in a canonical order, (b) differed by 5e-9 N in the bond
+# forces: their lists followed the interaction container's order at the time they were
+# built, which the collider's erasures change and a load resets.
 import os
 import tempfile
 
