@@ -7,11 +7,7 @@ out = {}
 
 
 def expect(fn, name):
-    try:
-        fn()
-        out[name] = "no error"
-    except Exception as e:
-        out[name] = f"{type(e).__name__}: {e}"
+    out[name] = errtext(fn)
 
 
 expect(lambda: ys.material(100e9, 120e9, 50e9), "C12_above_C11")

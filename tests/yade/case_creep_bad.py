@@ -9,11 +9,7 @@ out = {}
 
 
 def expect(fn, name):
-    try:
-        fn()
-        out[name] = "no error"
-    except Exception as e:
-        out[name] = f"{type(e).__name__}: {e}"
+    out[name] = errtext(fn)
 
 
 expect(lambda: AnisoBondCreep(T=0.0), "engine_T_zero")

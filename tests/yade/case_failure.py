@@ -100,15 +100,7 @@ out["friction_ratio_max"] = float(max(ratio))
 out["friction_bonds"] = len(ys.bonds())
 
 # (e) bad input
-def err(fn):
-    try:
-        fn()
-        return "no error"
-    except Exception as e:
-        return f"{type(e).__name__}: {e}"
-
-
-out["bad_tensile"] = err(lambda: ys.material(*NI600, tensileStrength=-1.0))
-out["bad_friction"] = err(lambda: ys.material(*NI600, friction=-0.1))
-out["bad_rotlim"] = err(lambda: ys.material(*NI600, rotationLimit=float("nan")))
+out["bad_tensile"] = errtext(lambda: ys.material(*NI600, tensileStrength=-1.0))
+out["bad_friction"] = errtext(lambda: ys.material(*NI600, friction=-0.1))
+out["bad_rotlim"] = errtext(lambda: ys.material(*NI600, rotationLimit=float("nan")))
 write(out)

@@ -9,14 +9,6 @@ from yade import AnisoBondVolumetric, InteractionLoop, NewtonIntegrator
 out = {}
 
 
-def errtext(fn):
-    try:
-        fn()
-        return "no error"
-    except Exception as e:
-        return f"{type(e).__name__}: {e}"
-
-
 def cluster(seed=1, fixed=False):
     rng = np.random.default_rng(seed)
     O.reset()

@@ -18,6 +18,15 @@ def write(result):
         json.dump(result, f, indent=1)
 
 
+def errtext(fn):
+    """Call fn; "no error", or "<ExceptionType>: <message>" of what it raised, for the JSON."""
+    try:
+        fn()
+        return "no error"
+    except Exception as e:
+        return f"{type(e).__name__}: {e}"
+
+
 def random_unit(rng):
     v = rng.normal(size=3)
     return v / np.linalg.norm(v)
