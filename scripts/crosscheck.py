@@ -825,16 +825,23 @@ def rve_cubic(blocks):
     return out
 
 
-def run_rve_liggghts(work, nproc=1, n=1000, seed=1, amp=1e-5, gap=0.05, lambdaV=None, ori="cube", timeout=900):
-    """One LIGGGHTS run of rve_elastic.in: 6x3 block of the normal strains (Pa), energies, bonds,
-    critical time step."""
-    prm = rve_params(lambdaV)
+def write_rve_scene(work, n, seed):
+    """The RVE packing as a LIGGGHTS scene file work/scene.in (box, atoms, diameters); returns
+    the packing (positions, radii, box length)."""
     pos, radii, box = rve_packing(n, seed)
     os.makedirs(work, exist_ok=True)
     lines = [f"region box block 0 {g(box)} 0 {g(box)} 0 {g(box)} units box", "create_box 1 box"]
     lines += [f"create_atoms 1 single {g(x[0])} {g(x[1])} {g(x[2])} units box" for x in pos]
     lines += [f"set atom {i + 1} diameter {g(2 * r)} density 8400" for i, r in enumerate(radii)]
     open(os.path.join(work, "scene.in"), "w").write("\n".join(lines) + "\n")
+    return pos, radii, box
+
+
+def run_rve_liggghts(work, nproc=1, n=1000, seed=1, amp=1e-5, gap=0.05, lambdaV=None, ori="cube", timeout=900):
+    """One LIGGGHTS run of rve_elastic.in: 6x3 block of the normal strains (Pa), energies, bonds,
+    critical time step."""
+    prm = rve_params(lambdaV)
+    pos, radii, box = write_rve_scene(work, n, seed)
     fraction = float(np.sum(4 / 3 * np.pi * radii ** 3) / box ** 3)
     vf = 1 / fraction
     out = os.path.join(work, "rve.json")
@@ -914,12 +921,7 @@ def rve_dynamic(work, nproc=1, n=1000, seed=1, steps=300, vol=True, gap=0.05, dr
     """Free dynamics of the calibrated RVE (rve_dynamic.in): final atoms (id x v f) and the
     loop time per step (s)."""
     prm = rve_params(lambdaV)
-    pos, radii, box = rve_packing(n, seed)
-    os.makedirs(work, exist_ok=True)
-    lines = [f"region box block 0 {g(box)} 0 {g(box)} 0 {g(box)} units box", "create_box 1 box"]
-    lines += [f"create_atoms 1 single {g(x[0])} {g(x[1])} {g(x[2])} units box" for x in pos]
-    lines += [f"set atom {i + 1} diameter {g(2 * r)} density 8400" for i, r in enumerate(radii)]
-    open(os.path.join(work, "scene.in"), "w").write("\n".join(lines) + "\n")
+    pos, radii, box = write_rve_scene(work, n, seed)
     vf = box ** 3 / float(np.sum(4 / 3 * np.pi * radii ** 3))
     cmd = [os.path.join(ROOT, "scripts", "liggghts"), "-np", str(nproc), "-in", RVE_DYN_DECK, "-var", "scene", "scene.in",
            "-var", "out", "dyn", "-var", "C11", g(prm["C11"]), "-var", "C12", g(prm["C12"]), "-var", "C44", g(prm["C44"]),

@@ -5,7 +5,6 @@
 #include "BondRegistry.hpp"
 
 #include <core/Scene.hpp>
-#include <pkg/common/Sphere.hpp>
 
 #include <sstream>
 
@@ -77,13 +76,7 @@ void AnisoBondCreep::cycle()
 	std::vector<Item>     items;
 	const size_t          n = scene->bodies->size();
 	std::vector<Matrix3r> sig(c.slips() ? n : 0, Matrix3r::Zero());
-	std::vector<Real>     invV(c.slips() ? n : 0, 0.0);
-	if (c.slips())
-		for (const auto& b : *scene->bodies) {
-			if (!b) continue;
-			if (const auto* sph = dynamic_cast<const Sphere*>(b->shape.get()))
-				invV[b->id] = 1.0 / (volumeFactor * 4.0 / 3.0 * M_PI * std::pow(sph->radius, 3));
-		}
+	const std::vector<Real> invV = c.slips() ? inverseParticleVolumes(scene, volumeFactor) : std::vector<Real>();
 	for (const auto& I : *scene->interactions) {
 		const AnisoBondPhys* ph = formedBond(I);
 		if (!ph) continue;
@@ -92,13 +85,8 @@ void AnisoBondCreep::cycle()
 			throw std::runtime_error("AnisoBondCreep: bond #" + std::to_string(a) + "+#" + std::to_string(b)
 			                         + " is an elastic-only AnisoBondPhys; creep moves the bonds' plasticDisp, which only AnisoPlasticBondPhys "
 			                           "has: give the CubicCrystalMat tau0 > 0 or a tensileStrength > 0");
-		Vector3r l = Body::byId(b, scene)->state->pos - Body::byId(a, scene)->state->pos;
-		if (scene->isPeriodic) l += scene->cell->intrShiftPos(I->cellDist);
-		if (c.slips()) {
-			const Matrix3r D = crystal_bond::bondDipole(ph->normalForce + ph->shearForce, l);
-			sig[a] += 0.5 * invV[a] * D;
-			sig[b] += 0.5 * invV[b] * D;
-		}
+		const Vector3r l = bondBranch(scene, *I);
+		if (c.slips()) addBondDipole(sig, invV, *I, *ph, l);
 		const uint64_t key = (uint64_t(uint32_t(a)) << 32) | uint32_t(b);
 		auto           it  = states.find(key);
 		if (it == states.end()) {

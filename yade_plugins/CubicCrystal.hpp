@@ -138,6 +138,25 @@ inline const AnisoBondPhys* formedBond(const shared_ptr<Interaction>& I)
 	return (phys && phys->bonded) ? phys : nullptr;
 }
 
+// The Love-Weber stress of the particles, sigma_i = (1/V_i) sum over i's bonds of 1/2 D_b
+// (crystal_bond/bond_slip.hpp), which AnisoBondSlip and AnisoBondCreep resolve on the slip
+// systems. 1/V_i of every body, V_i = volumeFactor 4/3 pi r_i^3 (0 for non-spheres):
+std::vector<Real> inverseParticleVolumes(const Scene* scene, Real volumeFactor); // Engines.cpp
+// the branch x_b - x_a of a bond now, body b shifted by the periodic cell
+inline Vector3r bondBranch(const Scene* scene, const Interaction& I)
+{
+	Vector3r l = Body::byId(I.getId2(), const_cast<Scene*>(scene))->state->pos - Body::byId(I.getId1(), const_cast<Scene*>(scene))->state->pos;
+	if (scene->isPeriodic) l += scene->cell->intrShiftPos(I.cellDist);
+	return l;
+}
+// adds the bond's dipole D_b = -sym(f (x) l) to its two particles' stresses
+inline void addBondDipole(std::vector<Matrix3r>& sig, const std::vector<Real>& invV, const Interaction& I, const AnisoBondPhys& phys, const Vector3r& l)
+{
+	const Matrix3r D = crystal_bond::bondDipole(phys.normalForce + phys.shearForce, l);
+	sig[I.getId1()] += 0.5 * invV[I.getId1()] * D;
+	sig[I.getId2()] += 0.5 * invV[I.getId2()] * D;
+}
+
 // The core's response of one formed bond from the current state of its two bodies (body 2
 // shifted by the periodic cell when the bond crosses it). Phys is AnisoBondPhys (elastic: no
 // plastic members, the core's zero path) or AnisoPlasticBondPhys (the core subtracts its

@@ -135,6 +135,16 @@ void AnisoBondVolumetric::addFrequencyBound(std::vector<double>& rows, const std
 	}
 }
 
+std::vector<Real> inverseParticleVolumes(const Scene* scene, Real volumeFactor)
+{
+	std::vector<Real> invV(scene->bodies->size(), 0.0);
+	for (const auto& b : *scene->bodies) {
+		if (!b) continue;
+		if (const auto* sph = dynamic_cast<const Sphere*>(b->shape.get())) invV[b->id] = 1.0 / (volumeFactor * 4.0 / 3.0 * M_PI * std::pow(sph->radius, 3));
+	}
+	return invV;
+}
+
 void AnisoBondSlip::gatherBonds()
 {
 	bonds.clear();
@@ -157,24 +167,11 @@ void AnisoBondSlip::action()
 {
 	if (builtGeneration != aniso_bond::bondGeneration()) gatherBonds();
 	// 1. Love-Weber stress of every particle from the forces the law computed this step
-	const size_t          n = scene->bodies->size();
-	std::vector<Matrix3r> sig(n, Matrix3r::Zero());
-	std::vector<Real>     invV(n, 0.0);
-	for (const auto& b : *scene->bodies) {
-		if (!b) continue;
-		if (const auto* sph = dynamic_cast<const Sphere*>(b->shape.get())) invV[b->id] = 1.0 / (volumeFactor * 4.0 / 3.0 * M_PI * std::pow(sph->radius, 3));
-	}
+	std::vector<Matrix3r>    sig(scene->bodies->size(), Matrix3r::Zero());
+	const std::vector<Real>  invV = inverseParticleVolumes(scene, volumeFactor);
 	std::vector<std::pair<Interaction*, AnisoPlasticBondPhys*>> slipping;
-	for (const BondRef& br : bonds) {
-		const Interaction&   I    = *br.I;
-		const AnisoBondPhys* phys = br.phys;
-		const auto           a = I.getId1(), b = I.getId2();
-		Vector3r             l = Body::byId(b, scene)->state->pos - Body::byId(a, scene)->state->pos;
-		if (scene->isPeriodic) l += scene->cell->intrShiftPos(I.cellDist);
-		const Matrix3r D = crystal_bond::bondDipole(phys->normalForce + phys->shearForce, l);
-		sig[a] += 0.5 * invV[a] * D;
-		sig[b] += 0.5 * invV[b] * D;
-	}
+	for (const BondRef& br : bonds)
+		addBondDipole(sig, invV, *br.I, *br.phys, bondBranch(scene, *br.I));
 	// bonds that may slip: those whose local stress passes the frame-free screen (slip.hpp,
 	// belowAnySchmidLimit); the others are elastic this step whatever their orientation
 	for (const BondRef& br : bonds) {
