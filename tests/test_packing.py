@@ -115,3 +115,79 @@ def test_packing_is_jammed_force_balanced_and_isotropic(tmp_path, monkeypatch):
 def test_rejects_fewer_than_two_spheres():
     with pytest.raises(ValueError, match="at least 2"):
         packing.random_packing(1, seed=1)
+
+
+# ---- fast_packing: FIRE over a Verlet list, cost growing as N (issue 11, item 5) ----
+
+NF = 2000
+
+
+@pytest.fixture(scope="module")
+def fast():
+    info = {}
+    pos, radii, box = packing.fast_packing(NF, seed=1, info=info, cache=False)
+    return pos, radii, box, info
+
+
+def test_fast_packing_density_overlaps_and_force_balance(fast):
+    pos, radii, box, info = fast
+    radius = 1e-3
+    assert radii.min() >= 0.9 * radius and radii.max() <= 1.1 * radius
+    phi = np.sum(4 / 3 * np.pi * radii ** 3) / box ** 3
+    assert abs(phi - 0.655) < 1e-9, phi
+    assert np.all((pos >= 0) & (pos < box))
+    # residual force from random_packing's own energy gradient (an independent implementation
+    # of the same energy, k-d tree instead of the Verlet list): its rms is the stopping rule
+    _, gr = packing._energy_grad((pos / radius).ravel(), radii / radius, box / radius, radii.max() / radius)
+    frms = np.sqrt(np.mean(np.sum(gr.reshape(-1, 3) ** 2, axis=1)))
+    assert frms < 5e-4 * (1 + 1e-6), frms  # ftol; measured 4.9e-4 (the last iteration stops just below)
+    # no overlap beyond a tolerance: measured mean 1.2e-2, max 5.3e-2..5.9e-2 radius (N 800..1e5)
+    pairs, d = packing.neighbour_pairs(pos, radii, box, gap=0.0)
+    ov = (radii[pairs[:, 0]] + radii[pairs[:, 1]] - np.linalg.norm(d, axis=1)) / radius
+    assert 0.008 < ov.mean() < 0.017 and ov.max() < 0.08, (ov.mean(), ov.max())
+    assert 6.0 < 2 * len(pairs) / NF < 8.0  # jammed: contact coordination above isostatic 6; measured 6.9
+
+
+def test_fast_packing_bond_network_like_random_packing(fast):
+    # the bonded coordination (gap 0.05) and fabric random_packing gives the RVE: 8.2-8.3
+    # there; measured 8.23-8.27 here (N 800..1e5)
+    pos, radii, box, _ = fast
+    bp, bd = packing.neighbour_pairs(pos, radii, box, gap=0.05)
+    z = 2 * len(bp) / NF
+    assert 8.0 < z < 8.5, z
+    n = bd / np.linalg.norm(bd, axis=1)[:, None]
+    F = n.T @ n / len(n)
+    assert np.abs(F - np.eye(3) / 3).max() < 0.03, F  # statistical std ~0.006 for 8000 bonds
+
+
+def test_fast_packing_same_seed_same_bits(fast, tmp_path, monkeypatch):
+    pos, radii, box, _ = fast
+    p2, r2, b2 = packing.fast_packing(NF, seed=1, cache=False)
+    assert np.array_equal(pos, p2) and np.array_equal(radii, r2) and box == b2
+    monkeypatch.setattr(packing, "CACHE", str(tmp_path))
+    p3, _, _ = packing.fast_packing(NF, seed=2)
+    assert not np.array_equal(pos, p3)
+    p4, _, _ = packing.fast_packing(NF, seed=2)  # from the cache
+    assert np.array_equal(p3, p4)
+
+
+def test_fast_packing_iterations_do_not_grow_with_n(fast):
+    # the cost is (iterations) x O(N): linear in N when the iteration count is not. Measured
+    # 998 (N 500), 794 (2000), 809 (800), 830 (1e4); a count, not a timing, so the load of the machine
+    # cannot move it. Timings: docs/scaling.md
+    _, _, _, info = fast
+    small = {}
+    packing.fast_packing(500, seed=1, info=small, cache=False)
+    assert 0.7 < info["iterations"] / small["iterations"] < 1.4, (info["iterations"], small["iterations"])
+    assert info["rebuilds"] < 0.2 * info["iterations"]
+
+
+def test_fast_packing_rejects_bad_input():
+    with pytest.raises(ValueError, match="at least 2"):
+        packing.fast_packing(1)
+    with pytest.raises(ValueError, match="at least ~50"):
+        packing.fast_packing(10, cache=False)
+    with pytest.raises(ValueError, match="fraction"):
+        packing.fast_packing(100, fraction=0.8, cache=False)
+    with pytest.raises(ValueError, match="fuzz"):
+        packing.fast_packing(100, fuzz=1.5, cache=False)
