@@ -1,0 +1,257 @@
+#!/usr/bin/env python3
+"""Large N in LIGGGHTS under MPI (issue 11, item 5): cost per bond-step, memory per bond and
+bond exactness across processors, for a random packing of N spheres in Voronoi grains.
+
+    scripts/scaling.py [--n 1e4 1e5 1e6] [--np 1 2] [--reps 2] [--steps 20] [--vol]
+                       [--grain-spheres 1000] [--json results/scaling.json]
+
+For each N: crystal_dem.packing.fast_packing (cached on disk), Voronoi grains by position
+(crystal_dem.polycrystal.voronoi_grains, one grain per --grain-spheres spheres), then
+scripts/liggghts_decks/scale_bonds.in with -np 1 and -np 2 alternated run by run (--reps
+times each), so that the load of a shared machine falls on both process counts alike.
+
+Per run: the bond count at formation and after the run (the model prints both), the loop and
+pair time of the 'run steps' (LIGGGHTS' timer), and the peak resident memory (VmHWM from
+/proc/<pid>/status, polled every 0.2 s) of every LIGGGHTS process. Figures: wall time per
+bond-step (loop time / (steps x bonds)), cost per bond-step (the same x P: processor-seconds),
+memory per bond (sum of the processes' peaks / bonds; and the growth between sizes).
+
+Also importable (tests/test_liggghts_scaling.py): write_scene(), run_deck(), read_bonds().
+"""
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "python"))
+DECK = os.path.join(ROOT, "scripts", "liggghts_decks", "scale_bonds.in")
+PARAMS = os.path.join(ROOT, "calibration", "params", "ni_600C_imposed.json")
+DENSITY = 8400.0  # kg/m^3, as the RVE decks (data/reference.toml: Nimonic 75 ~8.37e3)
+
+
+def g(x):
+    return repr(float(x))
+
+
+def material_params():
+    """The calibrated Ni 600 C contact-level constants (the RVE's), and lambdaV."""
+    prm = json.load(open(PARAMS))
+    return {k: prm[k] for k in ("C11", "C12", "C44", "lambdaV", "formulation")}
+
+
+def write_scene(work, pos, radii, box, grain, quats, prm=None):
+    """The three include files of scale_bonds.in in work/: scene.data (atoms keyed by
+    position: id i+1 is sphere i, type = grain + 1), mat.in (one crystal/material block per
+    grain type, the same constants), orient.in (one 'set type' per grain). Returns the paths."""
+    prm = prm or material_params()
+    os.makedirs(work, exist_ok=True)
+    n, G = len(pos), len(quats)
+    data = os.path.join(work, "scene.data")
+    with open(data, "w") as f:
+        f.write(f"crystal-dem scaling: {n} spheres, {G} grains\n\n{n} atoms\n{G} atom types\n\n")
+        for ax in "xyz":
+            f.write(f"0 {g(box)} {ax}lo {ax}hi\n")
+        f.write("\nAtoms\n\n")
+        # atom_style sphere: id type diameter density x y z
+        rows = np.column_stack([np.arange(1, n + 1), grain + 1, 2 * radii, np.full(n, DENSITY), pos % box])
+        np.savetxt(f, rows, fmt=["%d", "%d", "%.17g", "%.17g", "%.17g", "%.17g", "%.17g"])
+    mat = os.path.join(work, "mat.in")
+    block = f"C11 {g(prm['C11'])} C12 {g(prm['C12'])} C44 {g(prm['C44'])} formulation {prm['formulation']}"
+    with open(mat, "w") as f:
+        f.write("fix mat all crystal/material " + " &\n    ".join(f"type {t + 1} {block}" for t in range(G)) + "\n")
+    orient = os.path.join(work, "orient.in")
+    with open(orient, "w") as f:
+        for t, q in enumerate(quats):
+            f.write(f"set type {t + 1} property/atom crystalOrientation {g(q[0])} {g(q[1])} {g(q[2])} {g(q[3])}\n")
+    return data, mat, orient
+
+
+def make_scene(work, n, seed=1, grain_spheres=1000, radius=1e-3, info=None):
+    """fast_packing + Voronoi grains (one per grain_spheres spheres, at least 2) + write_scene.
+    Returns dict(pos, radii, box, grain, quats, fraction, files)."""
+    from crystal_dem import packing, polycrystal
+    t0 = time.time()
+    pos, radii, box = packing.fast_packing(n, seed=seed, radius=radius, info=info)
+    t_pack = time.time() - t0
+    G = max(2, int(round(n / grain_spheres)))
+    pc = polycrystal.voronoi_grains(pos, box, n_grains=G, seed=seed, radii=radii)
+    files = write_scene(work, pos, radii, box, pc.grain, pc.grain_quats)
+    fraction = float(np.sum(4 / 3 * np.pi * radii ** 3) / box ** 3)
+    return dict(pos=pos % box, radii=radii, box=box, grain=pc.grain, quats=pc.grain_quats, fraction=fraction,
+                files=files, n_grains=G, pack_seconds=t_pack)
+
+
+def _descendants(pid):
+    """pids of the processes below pid (Linux /proc)."""
+    kids = {}
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                with open(f"/proc/{d}/stat") as f:
+                    ppid = int(f.read().rsplit(")", 1)[1].split()[1])
+                kids.setdefault(ppid, []).append(int(d))
+            except (OSError, IndexError, ValueError):
+                pass
+    out, todo = [], [pid]
+    while todo:
+        p = todo.pop()
+        out.append(p)
+        todo += kids.get(p, [])
+    return out
+
+
+def _status_kb(pid, key):
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            for line in f:
+                if line.startswith(key + ":"):
+                    return int(line.split()[1])
+    except OSError:
+        pass
+    return None
+
+
+def run_deck(work, nproc=1, steps=20, dt=2e-8, bf=1.05, dumpbonds=False, vol=False, vf=1.0, lv=None, drift=0.0,
+             vamp=0.5, grid=None, timeout=3600, out="scale"):
+    """scale_bonds.in in work/ (after write_scene). Returns the parsed figures and the peak RSS
+    (kB) of every LIGGGHTS process."""
+    prm = material_params()
+    cmd = [os.path.join(ROOT, "scripts", "liggghts"), "-np", str(nproc), "-in", DECK, "-var", "data", "scene.data",
+           "-var", "mat", "mat.in", "-var", "orient", "orient.in", "-var", "bf", g(bf), "-var", "steps", str(steps),
+           "-var", "dt", g(dt), "-var", "dumpbonds", "1" if dumpbonds else "0", "-var", "drift", g(drift),
+           "-var", "vamp", g(vamp), "-var", "out", out, "-log", f"log.{out}.np{nproc}"]
+    if vol:
+        cmd += ["-var", "vol", "1", "-var", "lv", g(prm["lambdaV"] if lv is None else lv), "-var", "vf", g(vf)]
+    if grid:
+        cmd += ["-var", "grid", grid]
+    t0 = time.time()
+    pr = subprocess.Popen(cmd, cwd=work, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, errors="replace",
+                          stdin=subprocess.DEVNULL)
+    peak = {}
+
+    def poll():
+        while pr.poll() is None:
+            for p in _descendants(pr.pid):
+                try:
+                    comm = open(f"/proc/{p}/comm").read().strip()
+                except OSError:
+                    continue
+                if comm.startswith("lmp"):
+                    hwm = _status_kb(p, "VmHWM")
+                    if hwm:
+                        peak[p] = max(peak.get(p, 0), hwm)
+            time.sleep(0.2)
+
+    th = threading.Thread(target=poll, daemon=True)
+    th.start()
+    try:
+        so, se = pr.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        pr.kill()
+        so, se = pr.communicate()
+        raise RuntimeError(f"LIGGGHTS timed out after {timeout} s in {work}:\n{so[-3000:]}")
+    th.join()
+    wall = time.time() - t0
+    if pr.returncode != 0:
+        raise RuntimeError(f"LIGGGHTS failed (rc={pr.returncode}) in {work}:\n{so[-3000:]}\n{se[-3000:]}")
+    m = re.search(r"aniso_bond: (\d+) bonds formed at step 0; critical time step ([0-9.eE+-]+)", so)
+    after = re.findall(r"aniso_bond: (\d+) bonds at the setup of the run at step (\d+)", so)
+    loops = re.findall(r"^Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", so, re.M)
+    pairs = re.findall(r"^Pair\s+time \(%\) = ([0-9.eE+-]+)", so, re.M)
+    neigh = re.findall(r"^Neigh\s+time \(%\) = ([0-9.eE+-]+)", so, re.M)
+    comm = re.findall(r"^Comm\s+time \(%\) = ([0-9.eE+-]+)", so, re.M)
+    mem = re.findall(r"^Memory usage per processor = ([0-9.eE+-]+) Mbytes", so, re.M)
+    if not m or not loops:
+        raise RuntimeError(f"no bond count or timer in the LIGGGHTS output ({work}):\n{so[-3000:]}")
+    k = [i for i, l in enumerate(loops) if int(l[2]) == steps]
+    k = k[-1] if k else len(loops) - 1
+    nb = int(m.group(1))
+    loop = float(loops[k][0])
+    res = dict(n=int(loops[k][3]), nproc=nproc, steps=steps, bonds_formed=nb,
+               bonds_after=int(after[-1][0]) if after else None, dt_crit=float(m.group(2)), loop=loop,
+               pair=float(pairs[k]) if k < len(pairs) else None, neigh=float(neigh[k]) if k < len(neigh) else None,
+               comm=float(comm[k]) if k < len(comm) else None,
+               lammps_mem_mb=float(mem[-1]) if mem else None, rss_peak_kb=sorted(peak.values()), wall=wall,
+               stdout=so)
+    res["wall_per_bond_step"] = loop / (steps * nb) if nb else None
+    res["cost_per_bond_step"] = res["wall_per_bond_step"] * nproc if nb else None
+    res["rss_total_kb"] = sum(peak.values())
+    return res
+
+
+def read_bonds(path):
+    """Bonds (flag 1) of a scale_bonds.in bond dump: (tags (m, 2) with a < b, K (m, 9)), sorted
+    by tags. Raises ValueError if a pair is listed twice."""
+    rows = []
+    with open(path) as f:
+        for line in f:
+            if line.startswith("ITEM: ENTRIES"):
+                break
+        for line in f:
+            rows.append(line.split())
+    a = np.array(rows, dtype=float).reshape(-1, 12)
+    a = a[a[:, 2] == 1]
+    t = np.sort(a[:, :2].astype(np.int64), axis=1)
+    o = np.lexsort((t[:, 1], t[:, 0]))
+    t, K = t[o], a[o, 3:]
+    if len(t) > 1 and np.any(np.all(t[1:] == t[:-1], axis=1)):
+        raise ValueError(f"{path}: a bond is listed twice")
+    return t, K
+
+
+def read_atoms(path):
+    """id type x y z qw qx qy qz of a scale_bonds.in atom dump, sorted by id."""
+    with open(path) as f:
+        lines = f.read().split("ITEM: ATOMS", 1)[1].splitlines()[1:]
+    a = np.array([l.split() for l in lines if l.strip()], dtype=float)
+    return a[np.argsort(a[:, 0])]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--n", nargs="+", type=float, default=[1e4, 1e5, 1e6])
+    ap.add_argument("--np", dest="nps", nargs="+", type=int, default=[1, 2])
+    ap.add_argument("--reps", type=int, default=2)
+    ap.add_argument("--steps", type=int, default=20)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--grain-spheres", type=int, default=1000)
+    ap.add_argument("--vol", action="store_true", help="add fix aniso_bond/volumetric (calibrated lambdaV)")
+    ap.add_argument("--work", default=os.path.join(ROOT, "results", "scaling"))
+    ap.add_argument("--json", default=None)
+    a = ap.parse_args()
+    out = dict(date=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), command=" ".join(sys.argv), runs=[], packings={})
+    for n in map(int, a.n):
+        work = os.path.join(a.work, f"n{n}")
+        info = {}
+        sc = make_scene(work, n, seed=a.seed, grain_spheres=a.grain_spheres, info=info)
+        out["packings"][n] = dict(info, n_grains=sc["n_grains"], fraction=sc["fraction"])
+        print(f"N = {n}: packing {info}, {sc['n_grains']} grains", flush=True)
+        for rep in range(a.reps):
+            for P in (a.nps if rep % 2 == 0 else a.nps[::-1]):  # alternate, and alternate the order
+                r = run_deck(work, P, steps=a.steps, vol=a.vol, vf=1 / sc["fraction"])
+                r.pop("stdout")
+                r["rep"] = rep
+                out["runs"].append(r)
+                ok = "exact" if r["bonds_after"] == r["bonds_formed"] else "CHANGED"
+                print(f"  np {P} rep {rep}: {r['bonds_formed']} bonds ({ok} after {a.steps} steps), loop {r['loop']:.3f} s, "
+                      f"{r['wall_per_bond_step'] * 1e9:.1f} ns wall / bond-step, {r['cost_per_bond_step'] * 1e9:.1f} ns cost, "
+                      f"RSS {[k // 1024 for k in r['rss_peak_kb']]} MiB = {r['rss_total_kb'] * 1024 / r['bonds_formed']:.0f} B/bond",
+                      flush=True)
+                if a.json:
+                    os.makedirs(os.path.dirname(os.path.abspath(a.json)), exist_ok=True)
+                    json.dump(out, open(a.json, "w"), indent=1)
+    bad = [r for r in out["runs"] if r["bonds_after"] != r["bonds_formed"]]
+    if bad:
+        print(f"bond count changed in {len(bad)} runs", file=sys.stderr)
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    main()
