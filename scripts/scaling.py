@@ -73,13 +73,35 @@ def write_scene(work, pos, radii, box, grain, quats, prm=None):
     return data, mat, orient
 
 
-def make_scene(work, n, seed=1, grain_spheres=1000, radius=1e-3, info=None):
+def tile(pos, radii, box, k):
+    """k x k x k periodic copies of a periodic packing: a periodic packing of k^3 n spheres
+    (the same local structure, so the same cost per bond; used when a machine is too busy to
+    relax the large packing itself)."""
+    sh = np.array([(i, j, l) for i in range(k) for j in range(k) for l in range(k)], float) * box
+    return (pos[None, :, :] + sh[:, None, :]).reshape(-1, 3), np.tile(radii, k ** 3), box * k
+
+
+def make_scene(work, n, seed=1, grain_spheres=1000, radius=1e-3, info=None, tiles=1):
     """fast_packing + Voronoi grains (one per grain_spheres spheres, at least 2) + write_scene.
-    Returns dict(pos, radii, box, grain, quats, fraction, files)."""
+    tiles k > 1: the packing of n / k^3 spheres, tiled k x k x k. Returns dict(pos, radii,
+    box, grain, quats, fraction, files, n_grains, pack_seconds)."""
     from crystal_dem import packing, polycrystal
     t0 = time.time()
-    pos, radii, box = packing.fast_packing(n, seed=seed, radius=radius, info=info)
+    if tiles > 1:
+        m = n // tiles ** 3
+        if m * tiles ** 3 != n:
+            raise ValueError(f"--tile {tiles}: n = {n} is not a multiple of {tiles ** 3}")
+        pos, radii, box = tile(*packing.fast_packing(m, seed=seed, radius=radius, info=info), tiles)
+    else:
+        pos, radii, box = packing.fast_packing(n, seed=seed, radius=radius, info=info)
     t_pack = time.time() - t0
+    # atoms in cell order: neighbours near in memory (a random order costs LIGGGHTS' pair loop
+    # cache misses on every bond), ids following it
+    pos = pos % box
+    nc = max(1, int(box // (4 * radius)))
+    c = np.minimum((pos * (nc / box)).astype(np.int64), nc - 1)
+    order = np.argsort((c[:, 0] * nc + c[:, 1]) * nc + c[:, 2], kind="stable")
+    pos, radii = pos[order], radii[order]
     G = max(2, int(round(n / grain_spheres)))
     pc = polycrystal.voronoi_grains(pos, box, n_grains=G, seed=seed, radii=radii)
     files = write_scene(work, pos, radii, box, pc.grain, pc.grain_quats)
@@ -219,7 +241,9 @@ def main():
     ap.add_argument("--n", nargs="+", type=float, default=[1e4, 1e5, 1e6])
     ap.add_argument("--np", dest="nps", nargs="+", type=int, default=[1, 2])
     ap.add_argument("--reps", type=int, default=2)
-    ap.add_argument("--steps", type=int, default=20)
+    ap.add_argument("--steps", type=int, default=20, help="at least this many steps; more at small N "
+                    "(2e6 / N) so that every run times about the same number of bond-steps")
+    ap.add_argument("--tile", type=int, default=1, help="relax N / k^3 spheres and tile them k x k x k")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--grain-spheres", type=int, default=1000)
     ap.add_argument("--vol", action="store_true", help="add fix aniso_bond/volumetric (calibrated lambdaV)")
@@ -230,17 +254,18 @@ def main():
     for n in map(int, a.n):
         work = os.path.join(a.work, f"n{n}")
         info = {}
-        sc = make_scene(work, n, seed=a.seed, grain_spheres=a.grain_spheres, info=info)
-        out["packings"][n] = dict(info, n_grains=sc["n_grains"], fraction=sc["fraction"])
+        sc = make_scene(work, n, seed=a.seed, grain_spheres=a.grain_spheres, info=info, tiles=a.tile)
+        out["packings"][n] = dict(info, n_grains=sc["n_grains"], fraction=sc["fraction"], tiles=a.tile)
+        steps = max(a.steps, int(2e6 / n))
         print(f"N = {n}: packing {info}, {sc['n_grains']} grains", flush=True)
         for rep in range(a.reps):
             for P in (a.nps if rep % 2 == 0 else a.nps[::-1]):  # alternate, and alternate the order
-                r = run_deck(work, P, steps=a.steps, vol=a.vol, vf=1 / sc["fraction"])
+                r = run_deck(work, P, steps=steps, vol=a.vol, vf=1 / sc["fraction"])
                 r.pop("stdout")
                 r["rep"] = rep
                 out["runs"].append(r)
                 ok = "exact" if r["bonds_after"] == r["bonds_formed"] else "CHANGED"
-                print(f"  np {P} rep {rep}: {r['bonds_formed']} bonds ({ok} after {a.steps} steps), loop {r['loop']:.3f} s, "
+                print(f"  np {P} rep {rep}: {r['bonds_formed']} bonds ({ok} after {steps} steps), loop {r['loop']:.3f} s, "
                       f"{r['wall_per_bond_step'] * 1e9:.1f} ns wall / bond-step, {r['cost_per_bond_step'] * 1e9:.1f} ns cost, "
                       f"RSS {[k // 1024 for k in r['rss_peak_kb']]} MiB = {r['rss_total_kb'] * 1024 / r['bonds_formed']:.0f} B/bond",
                       flush=True)
