@@ -8,7 +8,9 @@ bond exactness across processors, for a random packing of N spheres in Voronoi g
 For each N: crystal_dem.packing.fast_packing (cached on disk), Voronoi grains by position
 (crystal_dem.polycrystal.voronoi_grains, one grain per --grain-spheres spheres), then
 scripts/liggghts_decks/scale_bonds.in with -np 1 and -np 2 alternated run by run (--reps
-times each), so that the load of a shared machine falls on both process counts alike.
+times each), so that the load of a shared machine falls on both process counts alike, and
+before each run bench_pair.in (FCC 12^3 cells, 41,472 bonds) at the same process count, the
+yardstick: the ratio run / yardstick cancels most of the load (docs/scaling.md).
 
 Per run: the bond count at formation and after the run (the model prints both), the loop and
 pair time of the 'run steps' (LIGGGHTS' timer), and the peak resident memory (VmHWM from
@@ -208,6 +210,24 @@ def run_deck(work, nproc=1, steps=20, dt=2e-8, bf=1.05, dumpbonds=False, vol=Fal
     return res
 
 
+def run_baseline(work, nproc=1, cells=12, steps=100, timeout=1800):
+    """bench_pair.in (FCC, 12^3 cells, 41,472 bonds, aniso_bond) at nproc: the yardstick
+    measured next to every run, so that a shared machine's load cancels in the ratio.
+    Returns the loop time per bond-step (s)."""
+    os.makedirs(work, exist_ok=True)
+    cmd = [os.path.join(ROOT, "scripts", "liggghts"), "-np", str(nproc), "-in",
+           os.path.join(ROOT, "scripts", "liggghts_decks", "bench_pair.in"), "-var", "cells", str(cells),
+           "-var", "steps", str(steps), "-log", f"log.bench.np{nproc}"]
+    pr = subprocess.run(cmd, cwd=work, capture_output=True, text=True, errors="replace", timeout=timeout,
+                        stdin=subprocess.DEVNULL)
+    loops = re.findall(r"^Loop time of ([0-9.eE+-]+) on \d+ procs for (\d+) steps", pr.stdout, re.M)
+    m = re.search(r"aniso_bond: (\d+) bonds formed", pr.stdout)
+    if pr.returncode != 0 or not loops or not m:
+        raise RuntimeError(f"bench_pair.in failed (rc={pr.returncode}):\n{pr.stdout[-2000:]}\n{pr.stderr[-2000:]}")
+    loop = [float(t) for t, n in loops if int(n) == steps][-1]
+    return loop / (steps * int(m.group(1)))
+
+
 def read_bonds(path):
     """Bonds (flag 1) of a scale_bonds.in bond dump: (tags (m, 2) with a < b, K (m, 9)), sorted
     by tags. Raises ValueError if a pair is listed twice."""
@@ -236,6 +256,27 @@ def read_atoms(path):
     return a[np.argsort(a[:, 0])]
 
 
+def pack_bench(ns, iterations=100, reps=2, seed=1):
+    """CPU seconds per fast_packing iteration at each N, the sizes alternated rep by rep (the
+    first `iterations` of the relaxation, which stops there: the count to convergence is
+    N-independent, 800-1000, tests/test_packing.py). CPU time, not wall: the machine is shared."""
+    from crystal_dem import packing
+    out = []
+    for rep in range(reps):
+        for n in (ns if rep % 2 == 0 else ns[::-1]):
+            info = {}
+            try:
+                packing.fast_packing(int(n), seed=seed, maxiter=iterations, cache=False, info=info)
+            except RuntimeError:
+                pass  # not relaxed after `iterations`: expected
+            row = dict(n=int(n), rep=rep, iterations=info["iterations"], cpu=info["cpu_seconds"], wall=info["wall_seconds"],
+                       cpu_per_iteration=info["cpu_seconds"] / info["iterations"], rebuilds=info["rebuilds"])
+            print(f"fast_packing N = {int(n)}: {row['cpu_per_iteration'] * 1e3:.2f} ms cpu / iteration "
+                  f"({row['cpu_per_iteration'] / n * 1e9:.0f} ns per sphere), wall {row['wall']:.1f} s", flush=True)
+            out.append(row)
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--n", nargs="+", type=float, default=[1e4, 1e5, 1e6])
@@ -246,10 +287,20 @@ def main():
     ap.add_argument("--tile", type=int, default=1, help="relax N / k^3 spheres and tile them k x k x k")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--grain-spheres", type=int, default=1000)
+    ap.add_argument("--no-baseline", dest="baseline", action="store_false",
+                    help="skip bench_pair.in before each run (the yardstick the ratios are taken against)")
     ap.add_argument("--vol", action="store_true", help="add fix aniso_bond/volumetric (calibrated lambdaV)")
     ap.add_argument("--work", default=os.path.join(ROOT, "results", "scaling"))
     ap.add_argument("--json", default=None)
+    ap.add_argument("--pack-bench", type=int, default=0, metavar="K",
+                    help="only time K iterations of fast_packing at each N (cpu per iteration), no LIGGGHTS")
     a = ap.parse_args()
+    if a.pack_bench:
+        rows = pack_bench(a.n, a.pack_bench, a.reps, a.seed)
+        if a.json:
+            json.dump(dict(date=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), command=" ".join(sys.argv), pack=rows),
+                      open(a.json, "w"), indent=1)
+        return
     out = dict(date=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), command=" ".join(sys.argv), runs=[], packings={})
     for n in map(int, a.n):
         work = os.path.join(a.work, f"n{n}")
@@ -260,14 +311,18 @@ def main():
         print(f"N = {n}: packing {info}, {sc['n_grains']} grains", flush=True)
         for rep in range(a.reps):
             for P in (a.nps if rep % 2 == 0 else a.nps[::-1]):  # alternate, and alternate the order
+                base = run_baseline(os.path.join(a.work, "bench"), P) if a.baseline else None
                 r = run_deck(work, P, steps=steps, vol=a.vol, vf=1 / sc["fraction"])
                 r.pop("stdout")
                 r["rep"] = rep
+                r["baseline_wall_per_bond_step"] = base
+                r["ratio_to_baseline"] = r["wall_per_bond_step"] / base if base else None
                 out["runs"].append(r)
                 ok = "exact" if r["bonds_after"] == r["bonds_formed"] else "CHANGED"
                 print(f"  np {P} rep {rep}: {r['bonds_formed']} bonds ({ok} after {steps} steps), loop {r['loop']:.3f} s, "
                       f"{r['wall_per_bond_step'] * 1e9:.1f} ns wall / bond-step, {r['cost_per_bond_step'] * 1e9:.1f} ns cost, "
-                      f"RSS {[k // 1024 for k in r['rss_peak_kb']]} MiB = {r['rss_total_kb'] * 1024 / r['bonds_formed']:.0f} B/bond",
+                      f"RSS {[k // 1024 for k in r['rss_peak_kb']]} MiB = {r['rss_total_kb'] * 1024 / r['bonds_formed']:.0f} B/bond"
+                      + (f", {r['ratio_to_baseline']:.2f} x bench_pair ({base * 1e9:.1f} ns)" if base else ""),
                       flush=True)
                 if a.json:
                     os.makedirs(os.path.dirname(os.path.abspath(a.json)), exist_ok=True)

@@ -295,6 +295,9 @@ def fast_packing(n, seed=0, radius=1e-3, fuzz=0.1, fraction=0.655, ftol=5e-4, ma
         if moved.max() > (0.5 * skin) ** 2:
             p, v, rr, perm, I, J, S, pref, rs = rebuild(p, v, rr, perm)
             rebuilds += 1
+    if info is not None:  # also when not relaxed (a benchmark of the iteration cost may stop early)
+        info.update(cached=False, iterations=it, rebuilds=rebuilds, rms_force=float(frms),
+                    cpu_seconds=time.process_time() - c0, wall_seconds=time.time() - t0)
     if not frms < ftol:
         raise RuntimeError(f"fast_packing: not relaxed after {maxiter} iterations (rms force {frms:.3g} > ftol {ftol:g}); "
                            f"raise maxiter or ftol")
