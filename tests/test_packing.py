@@ -160,24 +160,29 @@ def test_fast_packing_bond_network_like_random_packing(fast):
     assert np.abs(F - np.eye(3) / 3).max() < 0.03, F  # statistical std ~0.006 for 8000 bonds
 
 
-def test_fast_packing_same_seed_same_bits(fast, tmp_path, monkeypatch):
-    pos, radii, box, _ = fast
-    p2, r2, b2 = packing.fast_packing(NF, seed=1, cache=False)
+@pytest.fixture(scope="module")
+def fast_small():
+    info = {}
+    pos, radii, box = packing.fast_packing(500, seed=1, info=info, cache=False)
+    return pos, radii, box, info
+
+
+def test_fast_packing_same_seed_same_bits(fast_small, tmp_path, monkeypatch):
+    pos, radii, box, _ = fast_small
+    p2, r2, b2 = packing.fast_packing(500, seed=1, cache=False)
     assert np.array_equal(pos, p2) and np.array_equal(radii, r2) and box == b2
     monkeypatch.setattr(packing, "CACHE", str(tmp_path))
-    p3, _, _ = packing.fast_packing(NF, seed=2)
+    p3, _, _ = packing.fast_packing(500, seed=2)
     assert not np.array_equal(pos, p3)
-    p4, _, _ = packing.fast_packing(NF, seed=2)  # from the cache
+    p4, _, _ = packing.fast_packing(500, seed=2)  # from the cache
     assert np.array_equal(p3, p4)
 
 
-def test_fast_packing_iterations_do_not_grow_with_n(fast):
+def test_fast_packing_iterations_do_not_grow_with_n(fast, fast_small):
     # the cost is (iterations) x O(N): linear in N when the iteration count is not. Measured
-    # 998 (N 500), 794 (2000), 809 (800), 830 (1e4); a count, not a timing, so the load of the machine
-    # cannot move it. Timings: docs/scaling.md
-    _, _, _, info = fast
-    small = {}
-    packing.fast_packing(500, seed=1, info=small, cache=False)
+    # 998 (N 500), 794 (2000), 809 (800), 830 (1e4), 840 (1e5), 792 (15,625); a count, not a
+    # timing, so the load of the machine cannot move it. Timings: docs/scaling.md
+    info, small = fast[3], fast_small[3]
     assert 0.7 < info["iterations"] / small["iterations"] < 1.4, (info["iterations"], small["iterations"])
     assert info["rebuilds"] < 0.2 * info["iterations"]
 
