@@ -77,9 +77,9 @@ def test_no_bond_lost_or_duplicated_while_spheres_change_processor(runs):
         # read_bonds refuses a pair listed twice; the same set of pairs after 50 steps
         assert np.array_equal(t0, t1)
         assert r["bonds_after"] == r["bonds_formed"] == len(t0)
-        # K is fixed at formation: bit for bit, except (20 of 3292 bonds under np 1, 18 under np 2) the bonds whose
-        # i and j swapped at a neighbour rebuild, which come back 1 ulp off (6.8e-16 of the
-        # largest entry; LIGGGHTS' history transfer, reported in docs/scaling.md)
+        # K is fixed at formation: bit for bit, except 20 of 3292 bonds (np 1; 18 under np 2),
+        # all among the 79 whose i and j swapped at a neighbour rebuild, which come back 1 ulp
+        # off (6.8e-16 of the largest entry; cause not investigated, docs/scaling.md)
         changed = np.any(K1 != K0, axis=1)
         assert changed.mean() < 0.05
         assert np.abs(K1 - K0).max() < 1e-14 * np.abs(K0).max()
