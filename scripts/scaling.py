@@ -3,7 +3,8 @@
 bond exactness across processors, for a random packing of N spheres in Voronoi grains.
 
     scripts/scaling.py [--n 1e4 1e5 1e6] [--np 1 2] [--reps 2] [--steps 20] [--vol]
-                       [--grain-spheres 1000] [--json results/scaling.json]
+                       [--grain-spheres 1000] [--tile K] [--no-baseline] [--json results/scaling.json]
+    scripts/scaling.py --n 1e4 1e5 1e6 --pack-bench 60      (cpu per fast_packing iteration only)
 
 For each N: crystal_dem.packing.fast_packing (cached on disk), Voronoi grains by position
 (crystal_dem.polycrystal.voronoi_grains, one grain per --grain-spheres spheres), then
