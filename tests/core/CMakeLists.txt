@@ -9,3 +9,10 @@ gtest_discover_tests(test_crystal_bond)
 # micro-benchmark of the core (figures, not a test): build/tests/core/bench_core
 add_executable(bench_core ${CMAKE_SOURCE_DIR}/tests/bench/bench_core.cpp)
 target_link_libraries(bench_core PRIVATE crystal_bond)
+
+# the creep clock's arithmetic (crystal_bond/creep_clock.hpp, issue 10), shared by the YADE and
+# LIGGGHTS adapters: its own executable (a self-contained block, so branches that add test files
+# to test_crystal_bond do not collide on one line)
+add_executable(test_creep_clock test_creep_clock.cpp)
+target_link_libraries(test_creep_clock PRIVATE crystal_bond GTest::gtest GTest::gtest_main)
+gtest_discover_tests(test_creep_clock)
