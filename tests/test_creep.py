@@ -112,3 +112,18 @@ def test_sweeps_recover_norton_exponent_and_activation_energy(tmp_path):
     assert r["n_stderr"] < 5e-3, r
     assert abs(r["Q_J_per_mol"] / r["law_Q"] - 1) < 2e-3, r
     assert len(r["points"]) == 5, r  # the shared centre point runs once
+
+
+def test_save_load_continues_a_creep_run_bit_for_bit(tmp_path):
+    # O.save / O.load mid-creep (32 spheres, creep slip with hardening and recovery and both
+    # dashpots, a creep step every 5 dynamic steps): the loaded run continues bit for bit,
+    # bodies, bonds, every bond's creep state and the clock
+    r = run_yade("tests/yade/case_creep_save_load.py", tmp_path)
+    assert r["bond_count"][0] == r["bond_count"][1] == 182, r  # 10 of the 192 lattice bonds lost to the perturbation
+    assert r["states_after_load"] == 182, r  # every bond's creep state came back with the file
+    for k in ("pos", "ori", "vel", "bonds", "creep_states", "clock"):
+        assert r[k] == 0.0, (k, r)
+    # the run really creeps across the save: the clock ran on both sides of it, the bonds
+    # hardened, slipped and their dashpots moved
+    assert 0 < r["mid"]["cycles"] < r["end"]["cycles"], r
+    assert r["end"]["s_over_s0_max"] > 1.01 and r["end"]["gamma_max"] > 1e-5 and r["end"]["viscous_max"] > 0, r

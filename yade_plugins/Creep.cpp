@@ -1,11 +1,13 @@
-// The creep clock (YADE adapter; the law is crystal_bond/creep.hpp). Gathers each bond's
-// local stress (Love-Weber, as AnisoBondSlip) and elastic displacement, calls the core and
-// scatters the inelastic displacement into the bond's plasticDisp.
+// The creep clock (YADE adapter; the law is crystal_bond/creep.hpp, the clock's arithmetic
+// crystal_bond/creep_clock.hpp). Gathers each bond's local stress (Love-Weber, as
+// AnisoBondSlip) and elastic displacement, calls the core and scatters the inelastic
+// displacement into the bond's plasticDisp.
 #include "Creep.hpp"
 #include "BondRegistry.hpp"
 
 #include <core/Scene.hpp>
 
+#include <algorithm>
 #include <sstream>
 
 namespace yade {
@@ -30,9 +32,122 @@ crystal_bond::CreepLaw AnisoBondCreep::law() const
 	return c;
 }
 
-void AnisoBondCreep::postLoad(AnisoBondCreep&) { crystal_bond::validate(law(), "AnisoBondCreep"); }
+crystal_bond::CreepClock AnisoBondCreep::clock() const
+{
+	crystal_bond::CreepClock k;
+	k.maxStrainIncrement = maxStrainIncrement;
+	k.growth             = growth;
+	k.dtMax              = dtMax;
+	return k;
+}
 
-void AnisoBondCreep::resetState() { states.clear(); }
+namespace {
+	uint64_t bondKey(Body::id_t a, Body::id_t b) { return (uint64_t(uint32_t(a)) << 32) | uint32_t(b); }
+}
+
+void AnisoBondCreep::postLoad(AnisoBondCreep&)
+{
+	crystal_bond::validate(law(), "AnisoBondCreep");
+	// O.load: the bonds' creep states come back from the saved arrays (preSave); from then on
+	// the map holds them and the arrays are emptied (so that a later attribute change, which
+	// also calls postLoad, cannot bring back an old state)
+	if (!savedIds.empty()) {
+		const size_t nb = savedIds.size() / 2;
+		if (savedIds.size() != 2 * nb || savedScalars.size() != 2 * nb || savedDisp.size() != 2 * nb)
+			throw std::runtime_error("AnisoBondCreep: the saved creep state is inconsistent (" + std::to_string(savedIds.size()) + " ids, "
+			                         + std::to_string(savedScalars.size()) + " scalars, " + std::to_string(savedDisp.size()) + " vectors)");
+		states.clear();
+		for (size_t k = 0; k < nb; ++k) {
+			crystal_bond::CreepBondState st;
+			st.s                                                   = savedScalars[2 * k];
+			st.Gamma                                               = savedScalars[2 * k + 1];
+			st.creepDisp                                           = savedDisp[2 * k];
+			st.viscousDisp                                         = savedDisp[2 * k + 1];
+			states[bondKey(savedIds[2 * k], savedIds[2 * k + 1])] = st;
+		}
+		builtGeneration = -1; // the cached bond list points into the old map
+		savedIds.clear();
+		savedScalars.clear();
+		savedDisp.clear();
+	}
+}
+
+void AnisoBondCreep::preSave(AnisoBondCreep&)
+{
+	// the creep state of every bond, in the order of the bond ids (the file does not depend on
+	// the hash map's layout)
+	std::vector<uint64_t> keys;
+	keys.reserve(states.size());
+	for (const auto& kv : states) keys.push_back(kv.first);
+	std::sort(keys.begin(), keys.end());
+	savedIds.clear();
+	savedScalars.clear();
+	savedDisp.clear();
+	for (uint64_t key : keys) {
+		const crystal_bond::CreepBondState& st = states.at(key);
+		savedIds.push_back(int(int32_t(uint32_t(key >> 32))));
+		savedIds.push_back(int(int32_t(uint32_t(key & 0xffffffffu))));
+		savedScalars.push_back(st.s);
+		savedScalars.push_back(st.Gamma);
+		savedDisp.push_back(st.creepDisp);
+		savedDisp.push_back(st.viscousDisp);
+	}
+}
+
+void AnisoBondCreep::postSave(AnisoBondCreep&)
+{
+	savedIds.clear();
+	savedScalars.clear();
+	savedDisp.clear();
+}
+
+void AnisoBondCreep::resetState()
+{
+	states.clear();
+	builtGeneration = -1;
+}
+
+boost::python::list AnisoBondCreep::bondStates() const
+{
+	std::vector<uint64_t> keys;
+	for (const auto& kv : states) keys.push_back(kv.first);
+	std::sort(keys.begin(), keys.end());
+	boost::python::list out;
+	for (uint64_t key : keys) {
+		const crystal_bond::CreepBondState& st = states.at(key);
+		out.append(boost::python::make_tuple(int(int32_t(uint32_t(key >> 32))), int(int32_t(uint32_t(key & 0xffffffffu))), st.s, st.Gamma,
+		                                     st.creepDisp, st.viscousDisp));
+	}
+	return out;
+}
+
+void AnisoBondCreep::gatherBonds()
+{
+	bonds.clear();
+	for (const auto& I : *scene->interactions) {
+		const AnisoBondPhys* ph = formedBond(I);
+		if (!ph) continue;
+		const auto a = I->getId1(), b = I->getId2();
+		if (!ph->plastic)
+			throw std::runtime_error("AnisoBondCreep: bond #" + std::to_string(a) + "+#" + std::to_string(b)
+			                         + " is an elastic-only AnisoBondPhys; creep moves the bonds' plasticDisp, which only AnisoPlasticBondPhys "
+			                           "has: give the CubicCrystalMat tau0 > 0 or a tensileStrength > 0");
+		auto it = states.find(bondKey(a, b));
+		if (it == states.end()) {
+			crystal_bond::CreepBondState s0st;
+			s0st.s = s0;
+			it     = states.emplace(bondKey(a, b), s0st).first;
+		}
+		// unordered_map keeps its elements in place when it grows: the pointer stays valid
+		bonds.push_back({ I, static_cast<AnisoPlasticBondPhys*>(const_cast<AnisoBondPhys*>(ph)), &it->second });
+	}
+	// canonical order (as AnisoBondSlip): the particles' stress sums and the mean strain do
+	// not depend on the interaction container's history, so O.save / O.load continues bit for bit
+	std::sort(bonds.begin(), bonds.end(), [](const BondRef& x, const BondRef& y) {
+		return std::make_pair(x.I->getId1(), x.I->getId2()) < std::make_pair(y.I->getId1(), y.I->getId2());
+	});
+	builtGeneration = aniso_bond::bondGeneration();
+}
 
 void AnisoBondCreep::action()
 {
@@ -47,14 +162,12 @@ void AnisoBondCreep::advance(long n)
 {
 	for (long k = 0; k < n; ++k) {
 		// forces at the current positions and plastic displacements (the scene does not move)
-		for (const auto& I : *scene->interactions) {
-			const AnisoBondPhys* ph = formedBond(I);
-			if (!ph || !ph->plastic) continue;
-			auto*                      pp = static_cast<AnisoPlasticBondPhys*>(const_cast<AnisoBondPhys*>(ph));
+		if (builtGeneration != aniso_bond::bondGeneration()) gatherBonds();
+		for (const BondRef& br : bonds) {
 			crystal_bond::BondResponse r;
-			bondResponse(scene, *I, *pp, r);
-			pp->normalForce = r.normalForce;
-			pp->shearForce  = r.shearForce;
+			bondResponse(scene, *br.I, *br.phys, r);
+			br.phys->normalForce = r.normalForce;
+			br.phys->shearForce  = r.shearForce;
 		}
 		cycle();
 	}
@@ -64,64 +177,45 @@ void AnisoBondCreep::cycle()
 {
 	const crystal_bond::CreepLaw c = law();
 	crystal_bond::validate(c, "AnisoBondCreep");
-	if (!(maxStrainIncrement > 0) || !(growth >= 1) || !(dtMax > 0))
-		throw std::invalid_argument("AnisoBondCreep: maxStrainIncrement and dtMax must be > 0 and growth >= 1");
-	// 1. the bonds, their creep state, and the Love-Weber stress of every particle
-	struct Item {
-		Interaction*                   I;
-		AnisoPlasticBondPhys*          phys;
-		crystal_bond::CreepBondState*  st;
-		Vector3r                       l; // current branch x_b - x_a (for the mean strain)
-	};
-	std::vector<Item>     items;
-	const size_t          n = scene->bodies->size();
-	std::vector<Matrix3r> sig(c.slips() ? n : 0, Matrix3r::Zero());
+	const crystal_bond::CreepClock clk = clock();
+	crystal_bond::validate(clk, "AnisoBondCreep");
+	if (builtGeneration != aniso_bond::bondGeneration()) gatherBonds();
+	// 1. the current branches and the Love-Weber stress of every particle
+	const long              N = bonds.size();
+	std::vector<Vector3r>   l(N); // current branch x_b - x_a (for the mean strain)
+	std::vector<Matrix3r>   sig(c.slips() ? scene->bodies->size() : 0, Matrix3r::Zero());
 	const std::vector<Real> invV = c.slips() ? inverseParticleVolumes(scene, volumeFactor) : std::vector<Real>();
-	for (const auto& I : *scene->interactions) {
-		const AnisoBondPhys* ph = formedBond(I);
-		if (!ph) continue;
-		const auto a = I->getId1(), b = I->getId2();
-		if (!ph->plastic)
-			throw std::runtime_error("AnisoBondCreep: bond #" + std::to_string(a) + "+#" + std::to_string(b)
-			                         + " is an elastic-only AnisoBondPhys; creep moves the bonds' plasticDisp, which only AnisoPlasticBondPhys "
-			                           "has: give the CubicCrystalMat tau0 > 0 or a tensileStrength > 0");
-		const Vector3r l = bondBranch(scene, *I);
-		if (c.slips()) addBondDipole(sig, invV, *I, *ph, l);
-		const uint64_t key = (uint64_t(uint32_t(a)) << 32) | uint32_t(b);
-		auto           it  = states.find(key);
-		if (it == states.end()) {
-			crystal_bond::CreepBondState s0st;
-			s0st.s = c.s0;
-			it     = states.emplace(key, s0st).first;
-		}
-		items.push_back({ I.get(), static_cast<AnisoPlasticBondPhys*>(const_cast<AnisoBondPhys*>(ph)), &it->second, l });
+	for (long k = 0; k < N; ++k) {
+		l[k] = bondBranch(scene, *bonds[k].I);
+		if (c.slips()) addBondDipole(sig, invV, *bonds[k].I, *bonds[k].phys, l[k]);
 	}
 	// 2. rates at the current state: the step bound
-	const long             N = items.size();
-	std::vector<Matrix3r>  sr(c.slips() ? N : 0);
-	std::vector<Matrix3r>  Rm(N);
-	std::vector<Vector3r>  e(c.viscous() ? N : 0);
-	Real                   rateMax = 0, viscMax = 0;
-	std::string            error;
+	static const Matrix3r Z3 = Matrix3r::Zero();
+	static const Vector3r Z  = Vector3r::Zero();
+	std::vector<Matrix3r> sr(c.slips() ? N : 0);
+	std::vector<Matrix3r> Rm(N);
+	std::vector<Vector3r> e(c.viscous() ? N : 0);
+	Real                  rateMax = 0, viscMax = 0;
+	std::string           error;
 #ifdef YADE_OPENMP
 #pragma omp parallel for schedule(static) reduction(max : rateMax, viscMax)
 #endif
 	for (long k = 0; k < N; ++k) {
-		const Item& it = items[k];
+		const BondRef& br = bonds[k];
 		try {
-			const State* s1 = Body::byId(it.I->getId1(), scene)->state.get();
-			const State* s2 = Body::byId(it.I->getId2(), scene)->state.get();
-			Rm[k]           = crystal_bond::midRotation(s1->ori * it.phys->invOriA0, s2->ori * it.phys->invOriB0).toRotationMatrix();
+			const State* s1 = Body::byId(br.I->getId1(), scene)->state.get();
+			const State* s2 = Body::byId(br.I->getId2(), scene)->state.get();
+			Rm[k]           = crystal_bond::midRotation(s1->ori * br.phys->invOriA0, s2->ori * br.phys->invOriB0).toRotationMatrix();
 			if (c.slips()) {
-				sr[k]          = Rm[k].transpose() * (0.5 * (sig[it.I->getId1()] + sig[it.I->getId2()])) * Rm[k];
-				const Matrix3r Qa = it.phys->invOriA0.conjugate().toRotationMatrix(), Qb = it.phys->invOriB0.conjugate().toRotationMatrix();
-				rateMax = std::max(rateMax, crystal_bond::creepBondRate(*it.st, sr[k], Qa, Qb, c));
+				sr[k]             = Rm[k].transpose() * (0.5 * (sig[br.I->getId1()] + sig[br.I->getId2()])) * Rm[k];
+				const Matrix3r Qa = br.phys->invOriA0.conjugate().toRotationMatrix(), Qb = br.phys->invOriB0.conjugate().toRotationMatrix();
+				rateMax           = std::max(rateMax, crystal_bond::creepBondRate(*br.st, sr[k], Qa, Qb, c));
 			}
 			if (c.viscous()) {
 				crystal_bond::BondResponse r;
-				bondResponse(scene, *it.I, *it.phys, r);
+				bondResponse(scene, *br.I, *br.phys, r);
 				e[k]    = r.relDisp;
-				viscMax = std::max(viscMax, e[k].norm() / it.phys->length0);
+				viscMax = std::max(viscMax, crystal_bond::dashpotStrain(e[k], br.phys->length0));
 			}
 		} catch (const std::exception& ex) {
 #ifdef YADE_OPENMP
@@ -131,58 +225,50 @@ void AnisoBondCreep::cycle()
 		}
 	}
 	if (!error.empty()) throw std::runtime_error("AnisoBondCreep: " + error);
-	Real dt = dtMax;
-	if (rateMax > 0) dt = std::min(dt, maxStrainIncrement / rateMax);
-	if (viscMax > 0) dt = std::min(dt, maxStrainIncrement / viscMax * crystal_bond::maxwellShortestTime(c));
-	if (lastDt > 0) dt = std::min(dt, growth * lastDt);
-	if (!std::isfinite(dt) || !(dt > 0))
-		throw std::runtime_error("AnisoBondCreep: creep time step is not finite and > 0 (" + std::to_string(dt) + " s; rate " + std::to_string(rateMax) + " 1/s)");
+	Real dt;
+	try {
+		dt = crystal_bond::creepStepSize(clk, c, rateMax, viscMax, lastDt);
+	} catch (const std::exception& ex) {
+		throw std::runtime_error(std::string("AnisoBondCreep: ") + ex.what());
+	}
 	// 3. advance every bond (independent: each writes only its own phys and state)
-	Matrix3r DL = Matrix3r::Zero(), LL = Matrix3r::Zero();
-	Real     Gsum = 0, Ssum = 0;
 	std::vector<Matrix3r> dl(N);
 #ifdef YADE_OPENMP
 #pragma omp parallel for schedule(static)
 #endif
 	for (long k = 0; k < N; ++k) {
-		const Item& it = items[k];
+		const BondRef& br = bonds[k];
 		try {
-			Vector3r dd = Vector3r::Zero();
-			if (c.slips()) {
-				const Matrix3r Qa = it.phys->invOriA0.conjugate().toRotationMatrix(), Qb = it.phys->invOriB0.conjugate().toRotationMatrix();
-				// the current branch in the reference frame: the plastic velocity gradient acts on the
-				// current lattice vector, so the creep strain rate stays gamma_dot (a.s)(a.m) at finite
-				// strain (the formation branch l0 would lag it by the factor l0/l: -4 % at 4 % strain)
-				dd += crystal_bond::creepBondSlip(*it.st, sr[k], Qa, Qb, c, Rm[k].transpose() * it.l, dt);
-			}
-			if (c.viscous()) {
-				const Vector3r dv = crystal_bond::maxwellIncrement(it.phys->stiffness, it.phys->normal0, e[k], c, dt);
-				it.st->viscousDisp += dv;
-				dd += dv;
-			}
-			if (!dd.allFinite()) throw std::runtime_error("non-finite creep displacement");
-			it.phys->plasticDisp += dd;
-			dl[k] = (Rm[k] * dd) * it.l.transpose();
+			const Matrix3r Qa = br.phys->invOriA0.conjugate().toRotationMatrix(), Qb = br.phys->invOriB0.conjugate().toRotationMatrix();
+			// the current branch in the reference frame: the plastic velocity gradient acts on the
+			// current lattice vector, so the creep strain rate stays gamma_dot (a.s)(a.m) at finite
+			// strain (the formation branch l0 would lag it by the factor l0/l: -4 % at 4 % strain)
+			const Vector3r dd = crystal_bond::creepBondStep(*br.st, c, c.slips() ? sr[k] : Z3, Qa, Qb, Rm[k].transpose() * l[k], br.phys->stiffness,
+			                                                br.phys->normal0, c.viscous() ? e[k] : Z, dt);
+			br.phys->plasticDisp += dd;
+			dl[k] = crystal_bond::CreepMeanStrain::dyad(Rm[k] * dd, l[k]);
 		} catch (const std::exception& ex) {
 #ifdef YADE_OPENMP
 #pragma omp critical(aniso_creep_error)
 #endif
-			if (error.empty()) error = "bond #" + std::to_string(it.I->getId1()) + "+#" + std::to_string(it.I->getId2()) + ": " + ex.what();
+			if (error.empty()) error = "bond #" + std::to_string(br.I->getId1()) + "+#" + std::to_string(br.I->getId2()) + ": " + ex.what();
 		}
 	}
 	if (!error.empty()) throw std::runtime_error("AnisoBondCreep: " + error);
+	crystal_bond::CreepMeanStrain ms;
+	Real                          Gsum = 0, Ssum = 0;
 	for (long k = 0; k < N; ++k) { // serial sums: the same numbers for any thread count
-		DL += dl[k];
-		LL += items[k].l * items[k].l.transpose();
-		Gsum += items[k].st->Gamma;
-		Ssum += items[k].st->s;
+		ms.add(dl[k], l[k]);
+		Gsum += bonds[k].st->Gamma;
+		Ssum += bonds[k].st->s;
 	}
-	const Matrix3r E = N > 0 && std::abs(LL.determinant()) > 0 ? Matrix3r(DL * LL.inverse()) : Matrix3r::Zero();
-	strainIncrement  = 0.5 * (E + E.transpose());
-	lastDt           = dt;
-	maxRate          = rateMax;
-	creepTime += dt;
-	++cycles;
+	strainIncrement = ms.strain();
+	crystal_bond::CreepClockState cs{ creepTime, lastDt, cycles };
+	cs.record(dt);
+	creepTime = cs.creepTime;
+	lastDt    = cs.lastDt;
+	cycles    = cs.cycles;
+	maxRate   = rateMax;
 	bondCount = N;
 	meanGamma = N ? Gsum / N : 0;
 	meanS     = N ? Ssum / N : 0;

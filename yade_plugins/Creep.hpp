@@ -13,7 +13,10 @@
 // on each CubicCrystalMat. A multi-phase scene would need per-material creep blocks (not done).
 //
 // The creep state of each bond (slip resistance s, accumulated creep slip, viscous
-// displacement) is kept by the engine, keyed by the bond's two body ids; the inelastic
+// displacement) is kept by the engine, keyed by the bond's two body ids, and saved with it
+// (O.save / O.load continue a creep run bit for bit, with the clock: creepTime, lastDt,
+// cycles, lastCycleIter); the engine walks the formed bonds in the canonical order of
+// AnisoBondSlip (sorted by ids, gathered once per bond generation); the inelastic
 // displacement goes into the bond's plasticDisp, which the law already subtracts, so the
 // law and the bonds of a scene without this engine are untouched (a scene without creep pays
 // nothing). This needs AnisoPlasticBondPhys bonds: a material with tau0 > 0 or a strength.
@@ -22,19 +25,31 @@
 #include "CubicCrystal.hpp"
 
 #include <crystal_bond/creep.hpp>
+#include <crystal_bond/creep_clock.hpp>
 
 #include <unordered_map>
 
 namespace yade {
 
 class AnisoBondCreep : public GlobalEngine {
+	struct BondRef {
+		shared_ptr<Interaction>       I; // keeps the interaction alive while cached
+		AnisoPlasticBondPhys*         phys;
+		crystal_bond::CreepBondState* st; // into states (an unordered_map does not move its elements)
+	};
 	std::unordered_map<uint64_t, crystal_bond::CreepBondState> states;
-	long                                                       lastCycleIter = -1;
+	std::vector<BondRef>                                       bonds;
+	long                                                       builtGeneration = -1;
+	void                                                       gatherBonds();
 	crystal_bond::CreepLaw                                     law() const;
+	crystal_bond::CreepClock                                   clock() const;
 
 public:
 	void action() override;
-	void postLoad(AnisoBondCreep&); // validates the law
+	void postLoad(AnisoBondCreep&); // validates the law; after O.load, restores the bonds' creep states
+	void preSave(AnisoBondCreep&);  // the bonds' creep states into the saved arrays
+	void postSave(AnisoBondCreep&);
+	boost::python::list bondStates() const;
 	void cycle();                   // one creep step now, at the bonds' current forces
 	void advance(long n);           // n creep steps without dynamics (forces refreshed statically)
 	void resetState();
@@ -64,11 +79,16 @@ public:
 		((Real,meanS,0,Attr::readonly,"mean slip resistance of the bonds [Pa]"))
 		((Matrix3r,strainIncrement,Matrix3r::Zero(),Attr::readonly,"least-squares mean inelastic strain of the last creep step, sym((sum dd l^T)(sum l l^T)^-1) over the bonds (global frame): the affine deformation a stress-controlled cell needs to follow it"))
 		((long,bondCount,0,Attr::readonly,"bonds advanced at the last creep step"))
+		((long,lastCycleIter,-1,Attr::readonly,"iteration of the last creep step taken by the engine in O.engines (-1: none yet); saved, so that a loaded run keeps its cycle phase"))
+		((std::vector<int>,savedIds,std::vector<int>(),Attr::hidden,"O.save only: body ids of the bonds whose creep state is saved (pairs)"))
+		((std::vector<Real>,savedScalars,std::vector<Real>(),Attr::hidden,"O.save only: slip resistance and accumulated creep slip of each saved bond"))
+		((std::vector<Vector3r>,savedDisp,std::vector<Vector3r>(),Attr::hidden,"O.save only: creep and viscous displacement of each saved bond"))
 		,
 		,
 		.def("cycle",&AnisoBondCreep::cycle,"Do one creep step now, at the bonds' current forces.")
 		.def("advance",&AnisoBondCreep::advance,(boost::python::arg("n")),"Do n creep steps without dynamic steps in between; before each the bond forces are re-evaluated at the current positions (a static scene).")
 		.def("resetState",&AnisoBondCreep::resetState,"Forget the creep state of all bonds (slip resistance back to s0); plasticDisp is kept.")
+		.def("bondStates",&AnisoBondCreep::bondStates,"The creep state of every bond the engine has seen, sorted by ids: a list of (id1, id2, s [Pa], Gamma, creepDisp [m], viscousDisp [m]).")
 	);
 	// clang-format on
 	DECLARE_LOGGER;
