@@ -1,10 +1,12 @@
 # Creep virtual test (issue 10): constant uniaxial stress on a periodic bonded RVE at
 # temperature T, lateral stresses zero, time advanced by the creep clock (AnisoBondCreep).
 #   scripts/yade scripts/creep.py [--stress 160] [--celsius 600 | --T 873.15] [--mode engineering|true]
-#        [--axis 0,0,1] [--cells 3] [--hours 20000] [--max-strain 0.042] [--max-strain-increment 1e-5]
-#        [--target-rate 1e-9] [--out results/creep.json] [--plot results/creep.png]
+#        [--axis 0,0,1] [--cells 3] [--grains N [--n 500] [--seed 1]] [--hours 20000] [--max-strain 0.042]
+#        [--max-strain-increment 4e-5] [--target-rate 1e-9] [--out results/creep.json] [--plot results/creep.png]
 # Default: the BCR-425 condition, 600 C and 160 MPa ([creep.nimonic75_bcr425]) on a [001]
-# single crystal (--grains is not wired in yet: crystal_dem.polycrystal). The bond creep law is
+# single crystal of 108 spheres; --grains N: a polycrystal of --n spheres in N periodic Voronoi
+# grains (crystal_dem.polycrystal, as scripts/tensile.py --grains; why the single crystal stays
+# the default: docs/validation.md "Creep", polycrystal). The bond creep law is
 # crystal_dem.creep.default_law(): n = 5 and Q = 276 kJ/mol ([creep.norton]) with the rate
 # constant calibrated to --target-rate (default: [creep.target_600C_160MPa], NOT certified).
 # Prints the minimum creep rate, the end of primary creep and the times to 2 % and 4 % strain;
@@ -30,6 +32,9 @@ ap.add_argument("--mode", default="engineering", choices=["engineering", "true"]
                 help="constant engineering stress (constant force, as a creep machine) or constant true stress")
 ap.add_argument("--axis", default="0,0,1", help="crystal axis along the load, h,k,l")
 ap.add_argument("--cells", type=int, default=3, help="FCC unit cells per side (4 cells^3 spheres)")
+ap.add_argument("--grains", type=int, default=None, help="polycrystal: this many periodic Voronoi grains (default: single crystal)")
+ap.add_argument("--n", type=int, default=500, help="spheres of the polycrystal (--grains)")
+ap.add_argument("--seed", type=int, default=1, help="packing and orientation seed of the polycrystal (--grains)")
 ap.add_argument("--hours", type=float, default=20000.0, help="creep time limit [h]")
 ap.add_argument("--max-strain", type=float, default=0.042, help="stop at this creep strain (0: run the full time)")
 ap.add_argument("--max-strain-increment", type=float, default=4e-5,
@@ -49,13 +54,17 @@ if not (T > 0):
     sys.exit(f"creep.py: temperature must be > 0 K (got {T} K)")
 axis = tuple(float(v) for v in args.axis.split(","))
 law = creep.default_law(T=T, target_rate=args.target_rate)
-print(f"creep: {args.stress:g} MPa ({args.mode}) at {T:.2f} K along [{args.axis}], {4 * args.cells ** 3} spheres; "
+if args.grains is not None and not (args.grains >= 1 and args.n >= 2 * args.grains):
+    sys.exit(f"creep.py: --grains {args.grains} --n {args.n}: need grains >= 1 and at least 2 spheres per grain")
+what = (f"along [{args.axis}], {4 * args.cells ** 3} spheres" if args.grains is None
+        else f"polycrystal, {args.n} spheres in {args.grains} grains (seed {args.seed})")
+print(f"creep: {args.stress:g} MPa ({args.mode}) at {T:.2f} K {what}; "
       f"law n = {law['m'] * law['p'] / (law['m'] + law['p']):g}, Q = {law['Q'] / 1e3:g} kJ/mol, "
       f"gamma0Dot = {law['gamma0Dot']:.4g} 1/s", flush=True)
 try:
     res = creep.run_creep(stress=args.stress * 1e6, law=law, axis=axis, cells=args.cells, mode=args.mode, hours=args.hours,
                           max_strain=args.max_strain or None, max_strain_increment=args.max_strain_increment,
-                          tensile_strength=args.tensile_strength * 1e6)
+                          tensile_strength=args.tensile_strength * 1e6, grains=args.grains, n=args.n, seed=args.seed)
 except ValueError as e:
     sys.exit(f"creep.py: {e}")
 
@@ -64,8 +73,11 @@ def hours(s):
     return "not reached" if s is None else f"{s / 3600:.0f} h"
 
 
-print(f"minimum creep rate      {res['min_rate_per_s']:.3e} 1/s (closed form of the law, true stress: "
-      f"{creep.steady_rate_single_crystal(law, args.stress * 1e6, axis):.3e})")
+print(f"minimum creep rate      {res['min_rate_per_s']:.3e} 1/s (" + (
+      f"closed form of the law, true stress: {creep.steady_rate_single_crystal(law, args.stress * 1e6, axis):.3e})"
+      if args.grains is None else f"a [001] single crystal's closed form: {creep.steady_rate_single_crystal(law, args.stress * 1e6):.3e})"))
+print(f"  (mean inelastic strain: {res['inelastic']['min_rate_per_s']:.3e} 1/s; the total strain creeps slower by about the "
+      f"elastic strain {res['elastic_strain']:.2e}, docs/validation.md)")
 print(f"end of primary creep    {hours(res['end_of_primary_s'])} at {res['end_of_primary_strain'] * 100:.2f} % strain")
 print(f"time to 2 % strain      {hours(res['time_to_2pct_s'])}")
 print(f"time to 4 % strain      {hours(res['time_to_4pct_s'])}")
@@ -89,7 +101,8 @@ if not args.no_plot:
     a1.axvline(res["end_of_primary_s"] / 3600, color="gray", ls=":", label="end of primary")
     a1.set_ylabel("creep strain [%]")
     a1.legend()
-    a1.set_title(f"{args.stress:g} MPa ({args.mode}), {T - 273.15:.0f} C, [{args.axis}] single crystal")
+    a1.set_title(f"{args.stress:g} MPa ({args.mode}), {T - 273.15:.0f} C, " + (f"[{args.axis}] single crystal" if args.grains is None
+                 else f"polycrystal ({args.n} spheres, {args.grains} grains)"))
     a2.semilogy(tr / 3600, r, "b-")
     a2.axhline(res["min_rate_per_s"], color="r", ls="--", label=f"minimum {res['min_rate_per_s']:.2e} 1/s")
     a2.axvline(res["end_of_primary_s"] / 3600, color="gray", ls=":")

@@ -55,10 +55,16 @@ def test_single_crystal_minimum_rate_matches_closed_form(creep_runs):
         assert c["bonds"] == 192 and not c["nan"], c
         # the load held to 1e-5 of the stress at the end of each cycle (measured max 1.1e-5)
         assert c["servo_error_max"] < 3e-5, c
-        # every bond at the applied stress: the minimum rate is the law's closed form; measured
-        # -5.3e-4 at both bounds (so not the clock's error); an O(elastic strain) effect of the
-        # lattice on the local stress would be n * 5.7e-4 = 2.8e-3 at most
-        assert abs(c["min_rate_per_s"] / c["closed_form_min_rate_per_s"] - 1) < 1.5e-3, c
+        # every bond at the applied stress: the mean inelastic strain creeps at the law's closed
+        # form; measured +3.7e-5 here (at 1.2 % strain the approach to the steady state is not
+        # quite over: +2e-6 .. +1e-5 at 1.6 %, calibration/creep_offset.py)
+        cf = c["closed_form_min_rate_per_s"]
+        assert abs(c["inelastic_min_rate_per_s"] / cf - 1) < 6e-5, c
+        # the cell's total strain creeps slower by the elastic strain: the bonds' stiffness is
+        # per displacement, so as creep lengthens them the specimen stiffens by (1 + creep
+        # strain) and its elastic strain falls by elastic strain x creep strain (measured
+        # offset / elastic strain = -0.98 .. -1.01 at 120-200 MPa and two clock bounds)
+        assert abs((c["min_rate_per_s"] / cf - 1) / c["elastic_strain"] + 1) < 0.05, c
         # primary then secondary: the end of primary is well inside the run
         assert 0 < c["end_of_primary_s"] < 0.8 * c["creep_time_s"], c
 

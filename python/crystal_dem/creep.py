@@ -164,23 +164,78 @@ def build_single_crystal(cells=3, axis=(0, 0, 1), constants=(221e9, 145e9, 102e9
     return creep, vf
 
 
+def build_polycrystal(n=500, grains=30, seed=1, law=None, contact=None, radius=1e-3, tensile_strength=270e6, gap=0.05,
+                      max_strain_increment=4e-5, damping=0.3, material="ni_600C"):
+    """Periodic polycrystal: a random packing of n spheres (crystal_dem.packing, seed) cut into
+    `grains` periodic Voronoi grains with uniform orientations (crystal_dem.polycrystal, as
+    scripts/tensile.py --grains), the calibrated contact constants of `material`
+    (calibration/params/<material>_imposed.json, volumetric term included), bonded, with the
+    creep clock; no rate-independent slip (tau0 = 0: at 160 MPa the creep law carries all of the
+    inelastic strain, as on the single crystal). Returns (creep engine, volume factor, volumetric
+    engine or None, grain statistics)."""
+    import json
+    import os
+    from yade import O, utils, Quaternion, AnisoBondCreep, AnisoBondVolumetric
+    from . import packing, polycrystal
+    from . import yadescene as ys
+    law = dict(default_law() if law is None else law)
+    validate_law(law)
+    if not (grains >= 1 and n >= 2 * grains):
+        raise ValueError(f"a polycrystal needs grains >= 1 and at least 2 spheres per grain (got {n} spheres, {grains} grains)")
+    if contact is None:
+        cfile = os.path.join(reference.REPO_ROOT, "calibration", "params", f"{material}_imposed.json")
+        contact = json.load(open(cfile))
+    pos, radii, box = packing.random_packing(n, seed=seed, radius=radius)
+    pc = polycrystal.voronoi_grains(pos, box, n_grains=grains, seed=seed, radii=radii)
+    O.reset()
+    O.periodic = True
+    O.cell.setBox(box, box, box)
+    mat = O.materials.append(ys.material(
+        contact["C11"], contact["C12"], contact["C44"], contact.get("formulation", "imposed"),
+        aspectN=contact.get("aspectN", 1.0), aspectS=contact.get("aspectS", 1.0),
+        bendingFactor=contact.get("bendingFactor", 1.0), twistingFactor=contact.get("twistingFactor", 1.0),
+        tensileStrength=tensile_strength))
+    for x, r, q in zip(pos, radii, pc.quats):
+        b = utils.sphere(tuple(x), r, material=mat)
+        b.state.ori = Quaternion(*map(float, q))
+        O.bodies.append(b)
+    vf = float(box ** 3 / np.sum(4 / 3 * np.pi * radii ** 3))  # sum V_i = cell volume
+    creep = AnisoBondCreep(volumeFactor=vf, dead=True, maxStrainIncrement=max_strain_increment, label="creep",
+                           **{k: float(law[k]) for k in LAW_KEYS})
+    extra = [creep]
+    vol = None
+    lambdaV = float(contact.get("lambdaV", 0.0))
+    if lambdaV > 0:
+        vol = AnisoBondVolumetric(lambdaV=lambdaV, volumeFactor=vf, label="volumetric")
+        extra = [vol, creep]
+    O.engines = ys.engines(detection=1 + gap, damping=damping, extra=extra)
+    O.dt = 1e-12
+    ys.bond_now()
+    ys.set_critical_dt(0.5)
+    return creep, vf, vol, pc.stats()
+
+
 class StressServo:
     """Holds the periodic cell at a target stress (tension positive) through its velocity
     gradient: each block of `block` steps, L = gain (target - sigma) / (E block dt), plus an
     affine predictor (a strain increment spread over the next block)."""
 
-    def __init__(self, modulus, block=10, gain=0.5, integral=0.0):
+    def __init__(self, modulus, block=10, gain=0.5, integral=0.0, volumetric=None):
         self.E, self.block, self.gain, self.ki = modulus, block, gain, integral
         self.acc = np.zeros((3, 3))  # integral of the stress error: carries the steady creep flow
+        self.vol = volumetric  # AnisoBondVolumetric engine whose stress adds to the bonds' (or None)
 
-    @staticmethod
-    def stress():
+    def stress(self):
         """Cauchy stress of the cell (tension positive): YADE's Love-Weber sum over the
-        interactions (all bonds here), symmetrised; the same as yadescene.bond_stress, in C++."""
+        interactions (all bonds here), symmetrised; the same as yadescene.bond_stress, in C++;
+        plus the volumetric term's, if any."""
         from yade import utils
         S = utils.getStress()
         S = np.array([[S[i, j] for j in range(3)] for i in range(3)])
-        return 0.5 * (S + S.T)
+        S = 0.5 * (S + S.T)
+        if self.vol is not None:
+            S = S + np.array([[self.vol.stress[i, j] for j in range(3)] for i in range(3)])
+        return S
 
     def run(self, target_fn, blocks, predictor=None, tol=None):
         from yade import O, Matrix3
@@ -206,11 +261,13 @@ class StressServo:
 
 def run_creep(stress=160e6, law=None, axis=(0, 0, 1), cells=3, mode="engineering", hours=1000.0, max_strain=None,
               max_strain_increment=4e-5, equil_blocks=8, block=10, servo_tol=1e-5, tensile_strength=270e6, max_cycles=200000,
-              progress=lambda msg: print(msg, flush=True), progress_every=10.0):
-    """Constant uniaxial stress along z on a single crystal (crystal axis `axis` along z),
-    lateral and shear stresses zero, for `hours` of creep time (or until `max_strain` creep
-    strain). mode: 'engineering' (the force on the initial section is constant) or 'true'
-    (the Cauchy stress is constant). Returns a dict with the curve and its analysis."""
+              progress=lambda msg: print(msg, flush=True), progress_every=10.0, grains=None, n=500, seed=1, save_at=None):
+    """Constant uniaxial stress along z on a single crystal (crystal axis `axis` along z, 4
+    cells^3 spheres) or, with `grains`, on a polycrystal of n spheres in that many Voronoi
+    grains (build_polycrystal, seed), lateral and shear stresses zero, for `hours` of creep
+    time (or until `max_strain` creep strain). mode: 'engineering' (the force on the initial
+    section is constant) or 'true' (the Cauchy stress is constant). Returns a dict with the
+    curve and its analysis. save_at: (cycle, path): O.save the scene after that creep cycle."""
     from yade import O
     from . import yadescene as ys
     if mode not in ("engineering", "true"):
@@ -219,11 +276,16 @@ def run_creep(stress=160e6, law=None, axis=(0, 0, 1), cells=3, mode="engineering
     validate_law(law)
     if not (stress > 0):
         raise ValueError(f"stress must be > 0 (got {stress} Pa)")
-    creep, vf = build_single_crystal(cells, axis, tensile_strength=tensile_strength, law=law,
-                                     max_strain_increment=max_strain_increment)
+    vol = grain_stats = None
+    if grains is None:
+        creep, vf = build_single_crystal(cells, axis, tensile_strength=tensile_strength, law=law,
+                                         max_strain_increment=max_strain_increment)
+    else:
+        creep, vf, vol, grain_stats = build_polycrystal(n, grains, seed, law=law, tensile_strength=tensile_strength,
+                                                        max_strain_increment=max_strain_increment)
     h0 = np.array([[O.cell.hSize[i, j] for j in range(3)] for i in range(3)])
     A0 = h0[0, 0] * h0[1, 1]
-    servo = StressServo(modulus=150e9, block=block)
+    servo = StressServo(modulus=150e9, block=block, volumetric=vol)
 
     def target():
         s = stress
@@ -253,7 +315,7 @@ def run_creep(stress=160e6, law=None, axis=(0, 0, 1), cells=3, mode="engineering
     eps0 = strain(h0, mode)
     # 2. creep: one creep step, then the dynamics re-equilibrate at the load
     t_end = hours * 3600.0
-    ts, es, dts, serr = [0.0], [0.0], [], []
+    ts, es, dts, serr, epl = [0.0], [0.0], [], [], [0.0]
     wall0 = last = time.time()
     V0 = float(np.linalg.det(h0))
     while creep.creepTime < t_end and creep.cycles < max_cycles:
@@ -267,6 +329,9 @@ def run_creep(stress=160e6, law=None, axis=(0, 0, 1), cells=3, mode="engineering
         es.append(strain(h0, mode) - eps0)
         dts.append(creep.lastDt)
         serr.append(err / stress)
+        epl.append(epl[-1] + float(de[2, 2]))
+        if save_at is not None and creep.cycles == save_at[0]:
+            O.save(save_at[1])
         if not math.isfinite(es[-1]):
             raise FloatingPointError("creep strain is not finite")
         if max_strain is not None and es[-1] >= max_strain:
@@ -278,13 +343,19 @@ def run_creep(stress=160e6, law=None, axis=(0, 0, 1), cells=3, mode="engineering
                      f"wall {time.time() - wall0:.0f} s")
     wall = time.time() - wall0
     res = analyse(ts, es)
-    res.update(stress_Pa=stress, mode=mode, axis=list(axis), cells=cells, spheres=len(O.bodies), bonds=creep.bondCount,
+    # the mean inelastic strain along the load (the sum of the clock's least-squares strain
+    # increments), whose rate is the creep rate the law gives without the specimen's elastic
+    # strain changing under it (docs/validation.md "Creep": the offset from the closed form)
+    res["inelastic"] = {k: v for k, v in analyse(ts, epl).items() if k != "rate_curve"}
+    res.update(stress_Pa=stress, mode=mode, axis=list(axis) if grains is None else None, cells=cells if grains is None else None,
+               grains=grains, seed=seed if grains is not None else None, grain_stats=grain_stats,
+               spheres=len(O.bodies), bonds=creep.bondCount,
                T_K=law["T"], law=law, cycles=int(creep.cycles), creep_time_s=float(creep.creepTime), wall_s=wall,
                elastic_strain=float(eps0), tensile_strength_specimen_Pa=float(strength),
                servo_error_max=float(max(serr)), servo_error_mean=float(np.mean(serr)),
                max_strain_increment=max_strain_increment, final_strain=float(es[-1]),
-               closed_form_min_rate_per_s=steady_rate_single_crystal(law, stress, axis) if mode == "true" else None,
-               curve=(ts, es))
+               closed_form_min_rate_per_s=steady_rate_single_crystal(law, stress, axis) if mode == "true" and grains is None else None,
+               curve=(ts, es), inelastic_curve=epl)
     return res
 
 

@@ -21,6 +21,7 @@ for inc in (8e-5, 4e-5):
                                        "elastic_strain", "tensile_strength_specimen_Pa", "bonds")}
     t, e = r["curve"]
     out[k]["strain_at_1000h"] = float(np.interp(1000 * 3600.0, t, e))
+    out[k]["inelastic_min_rate_per_s"] = r["inelastic"]["min_rate_per_s"]  # the mean inelastic strain's rate
     out[k]["wall_s"] = time.time() - t0
     out[k]["nan"] = bool(not np.all(np.isfinite(e)))
     print(k, out[k], flush=True)
