@@ -63,8 +63,9 @@ def test_single_crystal_minimum_rate_matches_closed_form(creep_runs):
         # the cell's total strain creeps slower by the elastic strain: the bonds' stiffness is
         # per displacement, so as creep lengthens them the specimen stiffens by (1 + creep
         # strain) and its elastic strain falls by elastic strain x creep strain (measured
-        # offset / elastic strain = -0.98 .. -1.01 at 120-200 MPa and two clock bounds)
-        assert abs((c["min_rate_per_s"] / cf - 1) / c["elastic_strain"] + 1) < 0.05, c
+        # (total - inelastic) / inelastic / elastic strain = -0.98 .. -1.01 at 120-200 MPa and
+        # two clock bounds, calibration/creep_offset.py)
+        assert abs((c["min_rate_per_s"] / c["inelastic_min_rate_per_s"] - 1) / c["elastic_strain"] + 1) < 0.05, c
         # primary then secondary: the end of primary is well inside the run
         assert 0 < c["end_of_primary_s"] < 0.8 * c["creep_time_s"], c
 
@@ -133,3 +134,26 @@ def test_save_load_continues_a_creep_run_bit_for_bit(tmp_path):
     # hardened, slipped and their dashpots moved
     assert 0 < r["mid"]["cycles"] < r["end"]["cycles"], r
     assert r["end"]["s_over_s0_max"] > 1.01 and r["end"]["gamma_max"] > 1e-5 and r["end"]["viscous_max"] > 0, r
+
+
+def test_polycrystal_creeps_with_the_law_activation_energy(tmp_path):
+    # 100 spheres in 5 Voronoi grains (run_creep grains=, as scripts/creep.py --grains), 160 MPa
+    # true stress at 600 C and 625 C to 0.2 % creep strain: the same run with the creep time
+    # divided by the Arrhenius factor of the law, cycle for cycle, so the polycrystal's apparent
+    # activation energy is the law's Q. Not bit for bit: the servo's early exit (stress within
+    # tolerance) can fall one block apart between the two runs; measured 7.1e-5 on the times and
+    # 1.7e-5 of the final strain on the strains
+    r = run_yade("tests/yade/case_creep_poly.py", tmp_path)
+    a, b = r["873.15"], r["898.15"]
+    assert a["spheres"] == 100 and a["grain_stats"]["grains_with_spheres"] == 5 and a["bonds"] > 300, a
+    assert a["cycles"] == b["cycles"], (a["cycles"], b["cycles"])
+    k = b["arrhenius"] / a["arrhenius"]
+    t1, t2, e1, e2 = (np.array(v) for v in (a["t"], b["t"], a["e"], b["e"]))
+    assert np.abs(t1[1:] / k / t2[1:] - 1).max() < 3e-4
+    assert np.abs(e1 - e2).max() < 1e-4 * e1.max()
+    # apparent Q from the time to the final strain at the two temperatures
+    Qapp = creep.R_GAS * math.log(t1[-1] / t2[-1]) / (1 / 873.15 - 1 / 898.15)
+    assert abs(Qapp / 276e3 - 1) < 1e-4, Qapp  # measured -1.1e-5
+    # primary creep emerges in the polycrystal too: the rate falls 20x (measured) over the run
+    rc = np.array(a["rate_curve"])
+    assert rc[1] > 10 * rc[-1], (rc[1], rc[-1])
