@@ -27,7 +27,37 @@ ap.add_argument("--cells", type=int, default=2)
 ap.add_argument("--max-strain-increment", type=float, default=1.6e-4)
 ap.add_argument("--max-strain", type=float, default=0.012)
 ap.add_argument("--out", default=os.path.join(ROOT, "results", "creep_sweep.json"))
+ap.add_argument("--calibrate-polycrystal", metavar="RUN.json",
+                help="instead of the sweeps: from a polycrystal run of scripts/creep.py --grains (its JSON), the factor on "
+                     "gamma0Dot that brings its minimum rate to --target-rate (default [creep.target_600C_160MPa]), written "
+                     "to calibration/params/creep_polycrystal.json")
+ap.add_argument("--target-rate", type=float, default=None)
 args = ap.parse_args(argv)
+
+if args.calibrate_polycrystal:
+    # at steady state every bond creeps at (r/h)(s_ss/s0)^p with s_ss^(m+p) proportional to
+    # gamma0Dot: all rates scale as gamma0Dot^(p/(m+p)) at an unchanged stress field, so one
+    # measured run gives the factor in closed form (exact for bonds above their floor s0)
+    import datetime
+    run = json.load(open(args.calibrate_polycrystal))
+    if not run.get("grains"):
+        sys.exit("creep_sweep.py: --calibrate-polycrystal needs the JSON of a scripts/creep.py --grains run")
+    ref = reference.load()["creep"]["target_600C_160MPa"]
+    target = float(ref["min_creep_rate_per_s"]) if args.target_rate is None else args.target_rate
+    law = run["law"]
+    single = creep.default_law(T=law["T"], target_rate=args.target_rate)["gamma0Dot"]
+    measured = run["min_rate_per_s"]
+    factor = law["gamma0Dot"] / single * (target / measured) ** ((law["m"] + law["p"]) / law["p"])
+    out = dict(gamma0_factor=factor, measured_min_rate_per_s=measured, target_min_rate_per_s=target,
+               factor_of_the_run=law["gamma0Dot"] / single, run=os.path.relpath(os.path.abspath(args.calibrate_polycrystal), ROOT),
+               spheres=run["spheres"], grains=run["grains"], seed=run["seed"], stress_MPa=run["stress_Pa"] / 1e6, mode=run["mode"],
+               T_K=law["T"], date=datetime.date.today().isoformat(),
+               note="in-sample: the factor is fitted to this run's minimum rate; the target rate is NOT certified data")
+    path = os.path.join(ROOT, creep.POLY_CALIBRATION)
+    json.dump(out, open(path, "w"), indent=1)
+    print(f"polycrystal minimum rate {measured:.4e} 1/s against {target:.4e}: gamma0Dot factor {factor:.5g} "
+          f"(the run had {out['factor_of_the_run']:.5g}); wrote {path}")
+    sys.exit(0)
 
 done = json.load(open(args.out)) if os.path.exists(args.out) else {}
 points = done.get("points", {})

@@ -53,7 +53,10 @@ T = args.T if args.T is not None else (args.celsius + 273.15 if args.celsius is 
 if not (T > 0):
     sys.exit(f"creep.py: temperature must be > 0 K (got {T} K)")
 axis = tuple(float(v) for v in args.axis.split(","))
-law = creep.default_law(T=T, target_rate=args.target_rate)
+law = creep.default_law(T=T, target_rate=args.target_rate, polycrystal=args.grains is not None)
+if args.grains is not None:
+    print(f"polycrystal rate constant: {creep.polycrystal_factor():.4g} x the single crystal's ({creep.POLY_CALIBRATION}; "
+          "1 = not calibrated)", flush=True)
 if args.grains is not None and not (args.grains >= 1 and args.n >= 2 * args.grains):
     sys.exit(f"creep.py: --grains {args.grains} --n {args.n}: need grains >= 1 and at least 2 spheres per grain")
 what = (f"along [{args.axis}], {4 * args.cells ** 3} spheres" if args.grains is None

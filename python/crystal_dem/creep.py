@@ -22,16 +22,32 @@ BASE_LAW = dict(T=873.15, Tref=873.15, Q=276e3, m=10.0, p=10.0, s0=40e6, h=1.67e
 LAW_KEYS = tuple(BASE_LAW)
 
 
-def default_law(T=None, target_rate=None, axis=(0, 0, 1)):
+POLY_CALIBRATION = "calibration/params/creep_polycrystal.json"  # written by calibration/creep_sweep.py --calibrate-polycrystal
+
+
+def default_law(T=None, target_rate=None, axis=(0, 0, 1), polycrystal=False):
     """BASE_LAW with gamma0Dot calibrated to the reference minimum creep rate (at its T and
-    stress, [creep.target_600C_160MPa]), then set to temperature T (K)."""
+    stress, [creep.target_600C_160MPa]), then set to temperature T (K). polycrystal=True: the
+    rate constant times the polycrystal's factor from POLY_CALIBRATION (measured on a Voronoi
+    polycrystal, which creeps slower than the [001] single crystal at the same law); without
+    that file, the single crystal's law."""
     ref = reference.load()["creep"]["target_600C_160MPa"]
     law = dict(BASE_LAW, T=float(ref["T"]), Tref=float(ref["T"]))
     rate = float(ref["min_creep_rate_per_s"]) if target_rate is None else float(target_rate)
     law["gamma0Dot"] = calibrate_gamma0(law, rate, float(ref["stress"]) * 1e6, axis)
+    if polycrystal:
+        law["gamma0Dot"] *= polycrystal_factor()
     if T is not None:
         law["T"] = float(T)
     return law
+
+
+def polycrystal_factor():
+    """gamma0Dot of the polycrystal over that of the single crystal (1 without a calibration)."""
+    import json
+    import os
+    path = os.path.join(reference.REPO_ROOT, POLY_CALIBRATION)
+    return float(json.load(open(path))["gamma0_factor"]) if os.path.exists(path) else 1.0
 
 
 def validate_law(law):
