@@ -55,10 +55,17 @@ def test_single_crystal_minimum_rate_matches_closed_form(creep_runs):
         assert c["bonds"] == 192 and not c["nan"], c
         # the load held to 1e-5 of the stress at the end of each cycle (measured max 1.1e-5)
         assert c["servo_error_max"] < 3e-5, c
-        # every bond at the applied stress: the minimum rate is the law's closed form; measured
-        # -5.3e-4 at both bounds (so not the clock's error); an O(elastic strain) effect of the
-        # lattice on the local stress would be n * 5.7e-4 = 2.8e-3 at most
-        assert abs(c["min_rate_per_s"] / c["closed_form_min_rate_per_s"] - 1) < 1.5e-3, c
+        # every bond at the applied stress: the mean inelastic strain creeps at the law's closed
+        # form; measured +3.7e-5 here (at 1.2 % strain the approach to the steady state is not
+        # quite over: +2e-6 .. +1e-5 at 1.6 %, calibration/creep_offset.py)
+        cf = c["closed_form_min_rate_per_s"]
+        assert abs(c["inelastic_min_rate_per_s"] / cf - 1) < 6e-5, c
+        # the cell's total strain creeps slower by the elastic strain: the bonds' stiffness is
+        # per displacement, so as creep lengthens them the specimen stiffens by (1 + creep
+        # strain) and its elastic strain falls by elastic strain x creep strain (measured
+        # (total - inelastic) / inelastic / elastic strain = -0.98 .. -1.01 at 120-200 MPa and
+        # two clock bounds, calibration/creep_offset.py)
+        assert abs((c["min_rate_per_s"] / c["inelastic_min_rate_per_s"] - 1) / c["elastic_strain"] + 1) < 0.05, c
         # primary then secondary: the end of primary is well inside the run
         assert 0 < c["end_of_primary_s"] < 0.8 * c["creep_time_s"], c
 
@@ -112,3 +119,41 @@ def test_sweeps_recover_norton_exponent_and_activation_energy(tmp_path):
     assert r["n_stderr"] < 5e-3, r
     assert abs(r["Q_J_per_mol"] / r["law_Q"] - 1) < 2e-3, r
     assert len(r["points"]) == 5, r  # the shared centre point runs once
+
+
+def test_save_load_continues_a_creep_run_bit_for_bit(tmp_path):
+    # O.save / O.load mid-creep (32 spheres, creep slip with hardening and recovery and both
+    # dashpots, a creep step every 5 dynamic steps): the loaded run continues bit for bit,
+    # bodies, bonds, every bond's creep state and the clock
+    r = run_yade("tests/yade/case_creep_save_load.py", tmp_path)
+    assert r["bond_count"][0] == r["bond_count"][1] == 182, r  # 10 of the 192 lattice bonds lost to the perturbation
+    assert r["states_after_load"] == 182, r  # every bond's creep state came back with the file
+    for k in ("pos", "ori", "vel", "bonds", "creep_states", "clock"):
+        assert r[k] == 0.0, (k, r)
+    # the run really creeps across the save: the clock ran on both sides of it, the bonds
+    # hardened, slipped and their dashpots moved
+    assert 0 < r["mid"]["cycles"] < r["end"]["cycles"], r
+    assert r["end"]["s_over_s0_max"] > 1.01 and r["end"]["gamma_max"] > 1e-5 and r["end"]["viscous_max"] > 0, r
+
+
+def test_polycrystal_creeps_with_the_law_activation_energy(tmp_path):
+    # 100 spheres in 5 Voronoi grains (run_creep grains=, as scripts/creep.py --grains), 160 MPa
+    # true stress at 600 C and 625 C to 0.2 % creep strain: the same run with the creep time
+    # divided by the Arrhenius factor of the law, cycle for cycle, so the polycrystal's apparent
+    # activation energy is the law's Q. Not bit for bit: the servo's early exit (stress within
+    # tolerance) can fall one block apart between the two runs; measured 7.1e-5 on the times and
+    # 1.7e-5 of the final strain on the strains
+    r = run_yade("tests/yade/case_creep_poly.py", tmp_path)
+    a, b = r["873.15"], r["898.15"]
+    assert a["spheres"] == 100 and a["grain_stats"]["grains_with_spheres"] == 5 and a["bonds"] > 300, a
+    assert a["cycles"] == b["cycles"], (a["cycles"], b["cycles"])
+    k = b["arrhenius"] / a["arrhenius"]
+    t1, t2, e1, e2 = (np.array(v) for v in (a["t"], b["t"], a["e"], b["e"]))
+    assert np.abs(t1[1:] / k / t2[1:] - 1).max() < 3e-4
+    assert np.abs(e1 - e2).max() < 1e-4 * e1.max()
+    # apparent Q from the time to the final strain at the two temperatures
+    Qapp = creep.R_GAS * math.log(t1[-1] / t2[-1]) / (1 / 873.15 - 1 / 898.15)
+    assert abs(Qapp / 276e3 - 1) < 1e-4, Qapp  # measured -1.1e-5
+    # primary creep emerges in the polycrystal too: the rate falls 20x (measured) over the run
+    rc = np.array(a["rate_curve"])
+    assert rc[1] > 10 * rc[-1], (rc[1], rc[-1])
