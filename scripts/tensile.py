@@ -39,6 +39,12 @@ ap.add_argument("--h0", type=float, help="initial hardening modulus [MPa]")
 ap.add_argument("--tauSat", type=float, help="Voce saturation stress [MPa]")
 ap.add_argument("--reform", type=float, help="re-forming distance, fraction of the bond radius (0 = never)")
 ap.add_argument("--tensile-strength", type=float, help="bond tensile strength [MPa] (0 = never breaks)")
+ap.add_argument("--gb-rule", choices=["dominant", "hill", "voigt", "series"],
+                help="grain-boundary rule of the bonds between grains (default: the contact file's, else dominant; "
+                     "docs/theory.md, 'Which rule for a polycrystal')")
+ap.add_argument("--grain-seed", type=int, help="seed of the Voronoi grain seeds and orientations (default: --seed)")
+ap.add_argument("--untextured", action="store_true",
+                help="polycrystal: remove the degree-4 texture of the random orientation set (crystal_dem.polycrystal.untextured)")
 ap.add_argument("--strain", type=float, default=0.45, help="final engineering strain")
 ap.add_argument("--dstrain", type=float, default=2e-6,
                 help="true-strain increment per time step (rate = dstrain/dt); quasi-static check: docs/validation.md")
@@ -134,12 +140,21 @@ if args.grains is not None:
         except ImportError:
             fail("--grains N needs crystal_dem.polycrystal (branch 'poly', not merged yet); use --grains spheres")
         try:
-            pc = polycrystal.voronoi_grains(pos, box, n_grains=ng, seed=args.seed, radii=radii)
+            pc = polycrystal.voronoi_grains(pos, box, n_grains=ng, seed=args.seed if args.grain_seed is None else args.grain_seed,
+                                            radii=radii)
         except ValueError as e:
             fail(e.args[0])
+        if args.untextured:
+            gq, uinfo = polycrystal.untextured(pc.grain_quats, pc.grain_volumes())
+            pc.grain_quats = gq
+            pc.quats = gq[pc.grain]
+            print(f"untextured orientation set: texture index {uinfo['texture_index_before']:.3f} -> "
+                  f"{uinfo['texture_index_after']:.1e} (grains turned by {uinfo['turn_mean_deg']:.1f} deg on average)")
         orientations = [Quaternion(*map(float, x)) for x in pc.quats]
         grain_ids = np.asarray(pc.grain)
-        poly = dict(grains=ng, rule="periodic Voronoi grains (crystal_dem.polycrystal)", stats=pc.stats())
+        poly = dict(grains=ng, rule="periodic Voronoi grains (crystal_dem.polycrystal)", stats=pc.stats(),
+                    grain_seed=args.seed if args.grain_seed is None else args.grain_seed, untextured=bool(args.untextured),
+                    texture_index=polycrystal.texture_index(pc.grain_quats, pc.grain_volumes()))
         print(f"polycrystal: {ng} Voronoi grains, {args.n / ng:.1f} spheres per grain")
 elif args.orientation:
     q = [float(v) for v in args.orientation.split(",")]
@@ -156,7 +171,7 @@ print(f"plastic parameters ({psource}): " + ", ".join(
     else f"{k}={v}" for k, v in plastic.items()))
 try:
     spec = tensile.Specimen(crystal, plastic, kind=kind, axis=axis, cells=args.cells, n=args.n, seed=args.seed,
-                            contact=contact, orientations=orientations, damping=args.damping)
+                            contact=contact, orientations=orientations, damping=args.damping, gb_rule=args.gb_rule)
 except ValueError as e:
     fail(e.args[0])
 rec = tensile.run_tension(spec, strain=args.strain, dstrain=args.dstrain, vtk_dir=args.vtk,
@@ -187,7 +202,8 @@ elif args.material == "ni_600C" and args.grains is not None:
         lines.append(f"  {k:5s} {('%.1f' % (v / 1e6)) if v else '  n/a':>8s} MPa   600 C band {rng[0]:.0f}-{rng[1]:.0f} MPa "
                      f"(estimate): {verdict}")
         ref_plot[k] = tuple(rng)
-print(f"\nresult ({spec.orientation_kind}, {spec.n} spheres, {rec['steps']} steps, {rec['wall_s']:.0f} s):")
+print(f"\nresult ({spec.orientation_kind}, {spec.n} spheres, {rec['steps']} steps, {rec['wall_s']:.0f} s"
+      + (f", grain-boundary rule {spec.gb_rule}" if args.grains is not None else "") + "):")
 print(f"  E     {res['E'] / 1e9:8.1f} GPa")
 for k in ("Rp02", "Rp05"):
     print(f"  {k:5s} {('%.1f' % (res[k] / 1e6)) if res[k] else '  n/a':>8s} MPa")
@@ -203,7 +219,7 @@ if lines:
 out = dict(material=args.material, crystal=crystal.tolist(), specimen=kind, orientation=spec.orientation_kind,
            axis=list(axis) if args.grains is None else None, polycrystal=poly, n=spec.n, bonds=spec.nbonds0,
            cells=args.cells if kind == "lattice" else None, seed=args.seed, plastic=plastic, plastic_source=psource,
-           contact=contact, damping=args.damping, dt=spec.dt, **res, curve={k: v for k, v in rec.items()
+           contact=contact, grain_boundary_rule=spec.gb_rule, damping=args.damping, dt=spec.dt, **res, curve={k: v for k, v in rec.items()
                                                                             if isinstance(v, (list, dict))},
            failed=rec["failed"], steps=rec["steps"], wall_s=rec["wall_s"], rate=rec["rate"], dstrain=rec["dstrain"],
            schmid_factor=tensile.schmid_factor(axis) if args.grains is None else None)

@@ -169,3 +169,73 @@ def test_hill_average_and_isotropic_projection():
     lam, mu = E * nu / ((1 + nu) * (1 - 2 * nu)), E / (2 * (1 + nu))
     iso2 = pc.isotropic_projection(cubic.voigt_cubic(lam + 2 * mu, lam, mu))
     assert abs(iso2["E"] - E) < 1e-9 and abs(iso2["nu"] - nu) < 1e-12 and iso2["anisotropy"] < 1e-14
+
+
+# ---- texture-free orientation sets and the continuum references of one grain set ----
+
+NI600 = (221e9, 145e9, 102e9)
+
+
+def test_untextured_set_has_isotropic_voigt_and_reuss_averages_and_stays_uniform():
+    """The 9 degree-4 texture coefficients of 40 random grains are removed by small turns:
+    the Voigt and Reuss averages of the set (computed by rotating C, independent of the
+    texture tensor) become isotropic, and the set keeps the statistics of a uniform sample."""
+    q = pc._from_scipy(Rotation.random(40, random_state=7))
+    w = np.random.default_rng(7).uniform(0.5, 1.5, 40)  # unequal grain volumes
+    before = pc.continuum_bounds(q, w, *NI600)
+    assert pc.texture_index(np.array([[1.0, 0, 0, 0]])) == pytest.approx(1.0)
+    assert 0.05 < pc.texture_index(q, w) < 0.4  # a finite random sample is textured (about 1/sqrt(40))
+    assert before["voigt"]["anisotropy"] > 0.01
+    qu, info = pc.untextured(q, w)
+    assert info["texture_index_after"] < 1e-6
+    after = pc.continuum_bounds(qu, w, *NI600)
+    h = pc.hill_average(*NI600)
+    for k in ("voigt", "reuss"):
+        assert after[k]["anisotropy"] < 1e-6
+        assert after[k]["G"] == pytest.approx(h[k]["G"], rel=1e-6)  # the untextured Reuss G is the textbook one
+    assert info["turn_mean_deg"] < 10.0  # small turns (measured 6.0 deg for 50 grains)
+    # still a uniform sample: mean misorientation of neighbouring pairs near Mackenzie's 40.7 deg
+    mis = pc.misorientation(qu[:-1], qu[1:])
+    assert abs(mis.mean() - 40.74) < 3 * 7.5 / np.sqrt(len(mis))  # Mackenzie sd 7.5 deg
+
+
+def test_fft_homogenisation_exact_for_one_crystal_and_for_a_laminate():
+    """Moulinec-Suquet FFT: one crystal returns its own stiffness; two grains whose Voronoi
+    cells are layers (seeds stacked along z) return the closed-form laminate (in-plane strains
+    and out-of-plane tractions continuous), exactly since the voxel faces are the interfaces."""
+    q = pc._from_scipy(Rotation.random(2, random_state=3))
+    Cg = pc.grain_stiffnesses(q, *NI600)
+    C1, _ = pc.fft_stiffness(np.zeros((6, 6, 6), int), Cg[:1])
+    assert np.abs(C1 - Cg[0]).max() / np.abs(Cg[0]).max() < 1e-12
+    gid = pc.voxel_grains(np.array([[0.5, 0.5, 0.25], [0.5, 0.5, 0.75]]), 1.0, 8)
+    assert np.array_equal(gid[:, :, :4], np.zeros((8, 8, 4), int)) and np.all(gid[:, :, 4:] == 1)
+    C, its = pc.fft_stiffness(gid, Cg, tol=1e-11)
+    P, N = [0, 1, 5], [2, 3, 4]  # in-plane (11 22 12) and out-of-plane (33 23 13) Voigt slots
+    Ceff = np.zeros((6, 6))
+    for k in range(6):
+        E = np.zeros(6)
+        E[k] = 1.0
+        Sinv = sum(0.5 * np.linalg.inv(c[np.ix_(N, N)]) for c in Cg)
+        sN = np.linalg.solve(Sinv, E[N] + sum(0.5 * np.linalg.inv(c[np.ix_(N, N)]) @ c[np.ix_(N, P)] @ E[P] for c in Cg))
+        sig = np.zeros(6)
+        for c in Cg:
+            eN = np.linalg.solve(c[np.ix_(N, N)], sN - c[np.ix_(N, P)] @ E[P])
+            e = E.copy()
+            e[N] = eN
+            sig += 0.5 * c @ e
+        Ceff[:, k] = sig
+    assert np.abs(C - Ceff).max() / np.abs(Ceff).max() < 1e-8
+
+
+def test_fft_aggregate_keeps_the_bulk_modulus_and_lies_between_the_bounds_of_its_set():
+    """Any cubic polycrystal has the crystal's bulk modulus exactly (the hydrostatic strain
+    is the exact field), and its effective G lies between the Reuss and Voigt averages of the
+    same grains."""
+    seeds = np.random.default_rng(2).random((8, 3))
+    q = pc._from_scipy(Rotation.random(8, random_state=2))
+    gid = pc.voxel_grains(seeds, 1.0, 12)
+    C, _ = pc.fft_stiffness(gid, pc.grain_stiffnesses(q, *NI600), tol=1e-8)
+    iso = pc.isotropic_projection(C)
+    b = pc.continuum_bounds(q, np.bincount(gid.ravel(), minlength=8), *NI600)
+    assert iso["K"] == pytest.approx((NI600[0] + 2 * NI600[1]) / 3, rel=1e-9)
+    assert b["reuss"]["G"] < iso["G"] < b["voigt"]["G"]

@@ -240,3 +240,198 @@ def isotropic_projection(V):
     Ciso = (K - 2 * G / 3) * np.einsum("ij,kl->ijkl", d, d) + G * (np.einsum("ik,jl->ijkl", d, d) + np.einsum("il,jk->ijkl", d, d))
     return dict(K=float(K), G=float(G), E=float(9 * K * G / (3 * K + G)), nu=float((3 * K - 2 * G) / (2 * (3 * K + G))),
                 anisotropy=float(np.linalg.norm(C - Ciso) / np.linalg.norm(C)))
+
+
+# ---- fourth-order texture, texture-free orientation sets, continuum references of one grain set ----
+#
+# Why these: a finite set of grains is never exactly untextured, and a cubic crystal's
+# stiffness has only isotropic (degree 0) and degree-4 harmonic parts, C = C_iso + c H with
+# c = C11 - C12 - 2 C44 and H the traceless part of A = sum_a e_a e_a e_a e_a (crystal
+# axes e_a). The Voigt average of a grain set is therefore isotropic exactly when the
+# volume-weighted degree-4 texture tensor T = sum_g w_g dev(R_g A) vanishes, and the same T
+# decides the Reuss average (the compliance has the same shape). Its size relative to one
+# crystal, |T| / |dev A|, is the texture index below: 1 for a single crystal, about
+# 1/sqrt(G_eff) for G random grains. The residual anisotropy of a 50-grain aggregate is set
+# by T first (docs/validation.md, "Polycrystal elasticity"), so an orientation set with T = 0
+# separates the model's own anisotropy from the sample's.
+
+_ISO4 = None
+
+
+def _iso4():
+    global _ISO4
+    if _ISO4 is None:
+        d = np.eye(3)
+        _ISO4 = (np.einsum("ij,kl->ijkl", d, d) + np.einsum("ik,jl->ijkl", d, d) + np.einsum("il,jk->ijkl", d, d)) / 5.0
+    return _ISO4
+
+
+def texture_tensor(quats, weights=None):
+    """Degree-4 texture tensor T = sum_g w_g (sum_a r_ga^4 - iso) / sum_g w_g (r_ga: the
+    crystal axes of grain g in the lab, quats (G, 4) w,x,y,z crystal -> lab). Zero for an
+    orientation set whose Voigt and Reuss averages of any cubic crystal are isotropic."""
+    R = _to_scipy(quats).as_matrix()  # columns: crystal axes in the lab
+    w = np.ones(len(R)) if weights is None else np.asarray(weights, float)
+    w = w / w.sum()
+    A = np.einsum("g,gia,gja,gka,gla->ijkl", w, R, R, R, R, optimize=True)
+    return A - _iso4()
+
+
+def texture_index(quats, weights=None):
+    """|T| / |T of one crystal| (0 untextured, 1 single crystal)."""
+    one = texture_tensor(np.array([[1.0, 0, 0, 0]]))
+    return float(np.linalg.norm(texture_tensor(quats, weights)) / np.linalg.norm(one))
+
+
+def untextured(quats, weights=None, tol=1e-10, maxiter=2000):
+    """The orientation set closest to `quats` (a uniform random sample) whose degree-4
+    texture tensor vanishes: each grain is turned by a small rotation vector, found by
+    minimising |T|^2 + 1e-4 |T_0|^2 mean |dphi|^2 from zero (L-BFGS, analytic gradient).
+    The small penalty keeps the turns minimal, so the set is still a sample of the uniform
+    distribution (its misorientation statistics do not change, tested), with the 9 texture
+    coefficients that a finite sample leaves over removed, as the texture-minimised
+    orientation sets of crystal-plasticity RVEs. Returns (new quats (G, 4), info dict)."""
+    from scipy.optimize import minimize
+    q0 = np.asarray(quats, float)
+    G = len(q0)
+    w = np.ones(G) if weights is None else np.asarray(weights, float)
+    w = w / w.sum()
+    R0 = _to_scipy(q0).as_matrix()
+    T0 = np.linalg.norm(texture_tensor(q0, w))
+    lam = 1e-4 * T0 ** 2 / G
+    iso = _iso4()
+    eps = np.zeros((3, 3, 3))
+    eps[0, 1, 2] = eps[1, 2, 0] = eps[2, 0, 1] = 1
+    eps[0, 2, 1] = eps[2, 1, 0] = eps[1, 0, 2] = -1
+
+    def fun(x):
+        phi = x.reshape(G, 3)
+        dR = Rotation.from_rotvec(phi).as_matrix()
+        R = dR @ R0
+        T = np.einsum("g,gia,gja,gka,gla->ijkl", w, R, R, R, R, optimize=True) - iso
+        f = np.sum(T * T) + lam * np.sum(phi * phi)
+        # gradient with respect to a small extra rotation of grain g (left), delta r = dtheta x r,
+        # then mapped to the rotation vector by the (near-identity) Jacobian: adequate for the
+        # small turns sought; L-BFGS only needs a descent direction of the right size
+        TR = np.einsum("ijkl,gja,gka,gla->gia", T, R, R, R, optimize=True)  # T contracted thrice
+        dfdr = 8 * w[:, None, None] * TR  # d|T|^2 / d r_ga (4 slots, symmetric T)
+        # d r = e(theta) r: df/dtheta_m = sum_a dfdr_ia eps_imn r_na
+        g = np.einsum("gia,imn,gna->gm", dfdr, eps, R, optimize=True)
+        return f, (g + 2 * lam * phi).ravel()
+
+    r = minimize(fun, np.zeros(3 * G), jac=True, method="L-BFGS-B",
+                 options=dict(maxiter=maxiter, ftol=1e-30, gtol=1e-16, maxcor=30))
+    phi = r.x.reshape(G, 3)
+    q = _from_scipy(Rotation.from_rotvec(phi) * _to_scipy(q0))
+    info = dict(texture_index_before=texture_index(q0, w), texture_index_after=texture_index(q, w),
+                turn_mean_deg=float(np.degrees(np.linalg.norm(phi, axis=1)).mean()),
+                turn_max_deg=float(np.degrees(np.linalg.norm(phi, axis=1)).max()), iterations=int(r.nit))
+    if info["texture_index_after"] > max(tol, 1e-3 * info["texture_index_before"]):
+        raise RuntimeError(f"untextured: texture index only reduced to {info['texture_index_after']:.2e} "
+                           f"(from {info['texture_index_before']:.2e}); too few grains for 9 conditions?")
+    return q, info
+
+
+def grain_stiffnesses(quats, C11, C12, C44):
+    """(G, 6, 6) Voigt stiffness (engineering shear) of each grain in the lab frame."""
+    from .cubic import voigt_cubic, voigt_to_tensor, tensor_to_voigt
+    C = voigt_to_tensor(voigt_cubic(C11, C12, C44))
+    R = _to_scipy(quats).as_matrix()
+    Cg = np.einsum("gia,gjb,gkc,gld,abcd->gijkl", R, R, R, R, C, optimize=True)
+    return np.array([tensor_to_voigt(c) for c in Cg])
+
+
+def continuum_bounds(quats, weights, C11, C12, C44):
+    """Voigt (mean stiffness) and Reuss (inverse mean compliance) 6x6 of THIS grain set
+    (weights: grain volumes), their mean (Hill), each with isotropic_projection(): the
+    continuum's own K, G, E and anisotropy residual for the sample at hand."""
+    Cg = grain_stiffnesses(quats, C11, C12, C44)
+    w = np.asarray(weights, float) / np.sum(weights)
+    CV = np.einsum("g,gij->ij", w, Cg)
+    CR = np.linalg.inv(np.einsum("g,gij->ij", w, np.linalg.inv(Cg)))
+    out = {}
+    for name, M in (("voigt", CV), ("reuss", CR), ("hill", 0.5 * (CV + CR))):
+        out[name] = dict(C=M, **isotropic_projection(M))
+    return out
+
+
+def voxel_grains(seeds, cell, n):
+    """Grain id of each voxel centre of an n^3 grid over the periodic cell (nearest seed,
+    minimum image): the Voronoi tessellation the sphere assignment samples."""
+    cell = np.broadcast_to(np.asarray(cell, float), (3,))
+    ax = [(np.arange(n) + 0.5) * cell[k] / n for k in range(3)]
+    X = np.stack(np.meshgrid(*ax, indexing="ij"), -1).reshape(-1, 3)
+    return cKDTree(np.asarray(seeds, float), boxsize=cell).query(X)[1].reshape(n, n, n)
+
+
+def fft_stiffness(grain_ids, Cg, tol=1e-9, maxiter=500):
+    """Effective 6x6 stiffness (Voigt, engineering shear) of a periodic heterogeneous
+    linear-elastic continuum on a voxel grid (grain_ids (n, n, n) into Cg (G, 6, 6)), by
+    the basic FFT scheme of Moulinec & Suquet (1998): eps^(i+1) = eps^i - Gamma0 * sigma^i
+    with the Green operator of an isotropic reference medium (K0 = the grains' common bulk
+    modulus, 2 mu0 = the mean of the extreme shear eigenvalues), to equilibrium
+    |div sigma| / |sigma| < tol in Fourier space. This is the exact continuum answer for the
+    same grains (geometry and orientations) up to the voxel resolution, the reference a DEM
+    polycrystal is judged against beyond the Hill estimate. Returns (C, iterations)."""
+    n = grain_ids.shape[0]
+    g = grain_ids.reshape(-1)
+    Cv = Cg[g]  # (n^3, 6, 6)
+    # reference medium from the grains' eigenvalues (Mandel form: 3K, C11 - C12 twice, 2 C44 thrice)
+    em = _mandel_eigenvalues(Cg[0])
+    K0 = em.max() / 3.0  # the hydrostatic eigenvalue 3K is the largest for a stable metal crystal
+    shear = np.sort(em)[:-1]
+    mu0 = 0.25 * (shear.min() + shear.max())
+    lam0 = K0 - 2 * mu0 / 3
+    f = np.fft.fftfreq(n)
+    xi = np.stack(np.meshgrid(f, f, f, indexing="ij"), -1)
+    xi2 = np.sum(xi * xi, -1)
+    xi2[0, 0, 0] = 1.0
+    c2 = (lam0 + mu0) / (mu0 * (lam0 + 2 * mu0))
+    out = np.zeros((6, 6))
+    its = 0
+    for k in range(6):
+        E = np.zeros(6)
+        E[k] = 1.0
+        e = np.tile(E, (n ** 3, 1))
+        for it in range(maxiter):
+            s = np.einsum("vij,vj->vi", Cv, e).reshape(n, n, n, 6)
+            S = _voigt_to_mat(np.fft.fftn(s, axes=(0, 1, 2)), stress=True)  # (n,n,n,3,3)
+            Sx = np.einsum("...ij,...j->...i", S, xi)
+            div = np.sqrt(np.sum(np.abs(Sx) ** 2)) / np.abs(S[0, 0, 0]).max() / n ** 1.5
+            if it > 0 and div < tol:
+                break
+            xSx = np.einsum("...i,...i->...", xi, Sx)
+            dE = (np.einsum("...h,...k->...kh", xi, Sx) + np.einsum("...k,...h->...kh", xi, Sx)) / (2 * mu0 * xi2[..., None, None]) \
+                - c2 * np.einsum("...k,...h->...kh", xi, xi) * (xSx / xi2 ** 2)[..., None, None]
+            dE[0, 0, 0] = 0
+            de = np.real(np.fft.ifftn(_mat_to_voigt(dE, strain=True), axes=(0, 1, 2))).reshape(-1, 6)
+            e = e - de
+        its = max(its, it)
+        s = np.einsum("vij,vj->vi", Cv, e)
+        out[:, k] = s.mean(0)
+    return 0.5 * (out + out.T), its
+
+
+def _mandel_eigenvalues(V):
+    """Eigenvalues of a Voigt (engineering shear) stiffness in Mandel form, C_M = D C D with
+    D = diag(1, 1, 1, sqrt2, sqrt2, sqrt2) (sigma_M = D sigma_V, e_V = D eps_M)."""
+    D = np.diag(np.r_[1, 1, 1, np.sqrt(2), np.sqrt(2), np.sqrt(2)])
+    M = D @ np.asarray(V, float) @ D
+    return np.linalg.eigvalsh(0.5 * (M + M.T))
+
+
+def _voigt_to_mat(v, stress=True):
+    """(..., 6) Voigt -> (..., 3, 3); strain=True halves the shear (engineering -> tensor)."""
+    f = 1.0 if stress else 0.5
+    m = np.empty(v.shape[:-1] + (3, 3), dtype=v.dtype)
+    for I, (i, j) in enumerate(VOIGT_PAIRS):
+        m[..., i, j] = m[..., j, i] = v[..., I] * (1.0 if i == j else f)
+    return m
+
+
+def _mat_to_voigt(m, strain=True):
+    f = 2.0 if strain else 1.0
+    return np.stack([m[..., i, j] * (1.0 if i == j else f) for (i, j) in VOIGT_PAIRS], -1)
+
+
+VOIGT_PAIRS = [(0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1)]

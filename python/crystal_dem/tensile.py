@@ -37,6 +37,7 @@ from yade import O, utils, Vector3, Matrix3, Quaternion, AnisoBondSlip, AnisoBon
 from . import packing, reference
 from . import yadescene as ys
 
+DEFAULT_GB_RULE = "dominant"  # docs/theory.md, "Which rule for a polycrystal" (measured in docs/validation.md)
 AXES = {"001": (0, 0, 1), "011": (0, 1, 1), "111": (1, 1, 1), "123": (1, 2, 3)}
 PLASTIC_KEYS = ("tau0", "hardening", "h0", "tauSat", "reformDistance", "tensileStrength", "bendingStrength",
                 "twistingStrength", "rotationLimit", "friction")
@@ -110,12 +111,17 @@ class Specimen:
     kind='packing': random packing of n spheres (crystal_dem.packing, seed), contact
     parameters `contact` (a calibration/params file: C11, C12, C44, lambdaV, ...), one
     orientation for all spheres (quaternion) or a list per sphere.
+    gb_rule: grain-boundary rule of the bonds between grains (default: the contact file's
+    'grainBoundaryRule', else DEFAULT_GB_RULE = 'dominant', the rule that keeps the
+    polycrystal's K and E at the Hill average with single-crystal parameters: docs/theory.md,
+    "Which rule for a polycrystal"; the material's own default 'series' gives E 8.8 % low).
     """
 
     def __init__(self, crystal, plastic, kind="lattice", axis=(0, 0, 1), cells=3, n=1000, seed=1, contact=None,
-                 orientations=None, gap=0.05, damping=0.2, radius=1e-3, dt_fraction=0.5, log=print):
+                 orientations=None, gap=0.05, damping=0.2, radius=1e-3, dt_fraction=0.5, gb_rule=None, log=print):
         self.log = log
         self.kind = kind
+        self.gb_rule = None  # a lattice is one crystal: no boundary bonds
         self.crystal = tuple(float(c) for c in crystal)
         self.plastic = check_plastic(dict(plastic))
         O.reset()
@@ -140,7 +146,9 @@ class Specimen:
                 contact["C11"], contact["C12"], contact["C44"], contact.get("formulation", "imposed"),
                 aspectN=contact.get("aspectN", 1.0), aspectS=contact.get("aspectS", 1.0),
                 bendingFactor=contact.get("bendingFactor", 1.0), twistingFactor=contact.get("twistingFactor", 1.0),
+                grainBoundaryRule=gb_rule or contact.get("grainBoundaryRule", DEFAULT_GB_RULE),
                 **extra_mat))
+            self.gb_rule = gb_rule or contact.get("grainBoundaryRule", DEFAULT_GB_RULE)
             if orientations is None:
                 orientations = [axis_to_z(axis)] * len(pos)
                 self.orientation_kind = f"single crystal, [{axis_label(axis)}] along z"
