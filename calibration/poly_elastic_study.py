@@ -32,6 +32,7 @@ ap.add_argument("--sets", default="random,untextured")
 ap.add_argument("--rules", default="dominant")
 ap.add_argument("--fft", type=int, default=32, help="voxels per cell edge of the FFT reference (0: none)")
 ap.add_argument("--no-network", action="store_true", help="continuum references only")
+ap.add_argument("--single", action="store_true", help="also the bulk modulus of each packing as one crystal")
 ap.add_argument("--out")
 a = ap.parse_args()
 
@@ -58,6 +59,12 @@ for s in [int(x) for x in a.seeds.split(",")]:
         pos, radii, box = packing.random_packing(a.n, seed=s, radius=1e-3)
     else:
         pos, radii, box = net.pos, net.radii, net.box
+    if a.single and net is not None and (s, "one crystal", None) not in done:
+        C, _ = net.stiffness(params, None)
+        iso = pc.isotropic_projection(C)
+        res["cases"].append(dict(seed=s, set="one crystal", rule=None, K=iso["K"]))
+        print(f"seed {s} one crystal: K {err(iso['K'], 'K'):+.2f} % (the packing's own calibration error)", flush=True)
+        json.dump(res, open(out_path, "w"), indent=1)
     poly = pc.voronoi_grains(pos, box, n_grains=a.grains, seed=s, radii=radii)
     w = poly.grain_volumes()
     for kind in a.sets.split(","):

@@ -4,8 +4,9 @@ bonds so that a polycrystal RVE reproduces Rp0.2 and Rp0.5 of a tensile target.
     /usr/bin/python3 calibration/tensile_calibrate.py --material ni_rt      # BCR-661, room temperature
     /usr/bin/python3 calibration/tensile_calibrate.py --material ni_600C    # 600 C band (an estimate)
 
-Each trial is one run of scripts/tensile.py (random packing, every sphere its own randomly
-oriented grain, the calibrated elastic contact constants of the material, Voce hardening)
+Each trial is one run of scripts/tensile.py (random packing, 50 Voronoi grains with the
+'dominant' grain-boundary rule by default (--grains spheres: every sphere its own grain, as the
+first calibration), the calibrated elastic contact constants of the material, Voce hardening)
 to a small strain, past Rp0.5. Runs are cached under results/tensile_calibration/ by their
 parameters, so an interrupted calibration resumes.
 
@@ -40,6 +41,10 @@ ap.add_argument("--tau0", type=float, help="first guess [MPa] (default Rp0.2 / 3
 ap.add_argument("--h0", type=float, default=640.0, help="first guess [MPa]")
 ap.add_argument("--tauSat", type=float, default=400.0, help="Voce saturation [MPa] (not calibrated here)")
 ap.add_argument("--iterations", type=int, default=4)
+ap.add_argument("--grains", default="50", help="Voronoi grains (default 50), or 'spheres' (every sphere its own grain, "
+                                              "the first calibration of 2026-12-14)")
+ap.add_argument("--gb-rule", default="dominant", help="grain-boundary rule (docs/theory.md: dominant is the default)")
+ap.add_argument("--dstrain", type=float, default=2e-6, help="true-strain increment per step (docs/validation.md: rate study)")
 ap.add_argument("--jobs", type=int, default=1)
 args = ap.parse_args()
 
@@ -63,11 +68,14 @@ os.makedirs(CACHE, exist_ok=True)
 def run(tau0, h0):
     key = dict(material=args.material, n=args.n, seed=args.seed, strain=args.strain, tau0=round(tau0, 3),
                h0=round(h0, 3), tauSat=args.tauSat)
+    if args.grains != "spheres" or args.dstrain != 2e-6:  # keys of the 2026-12-14 runs unchanged
+        key.update(grains=args.grains, gb_rule=args.gb_rule, dstrain=args.dstrain)
     name = hashlib.sha1(json.dumps(key, sort_keys=True).encode()).hexdigest()[:12]
     out = os.path.join(CACHE, f"{args.material}-{name}.json")
     if not os.path.exists(out):
         cmd = [os.path.join(ROOT, "scripts", "yade"), "-j1", os.path.join(ROOT, "scripts", "tensile.py"),
-               "--material", args.material, "--grains", "spheres", "--n", str(args.n), "--seed", str(args.seed),
+               "--material", args.material, "--grains", args.grains, "--n", str(args.n), "--seed", str(args.seed),
+               "--gb-rule", args.gb_rule, "--dstrain", str(args.dstrain),
                "--tau0", f"{tau0:.3f}", "--hardening", "voce", "--h0", f"{h0:.3f}", "--tauSat", f"{args.tauSat}",
                "--reform", "0", "--strain", str(args.strain), "--out", out]
         print("running", " ".join(cmd[2:]), flush=True)
@@ -106,7 +114,9 @@ out = dict(tau0=best["tau0"] * 1e6, hardening="voce", h0=best["h0"] * 1e6, tauSa
            reformDistance=0.0, material=args.material, target=target, tolerance=tol, target_source=source,
            result=dict(Rp02=best["Rp02"], Rp05=best["Rp05"], E_GPa=best["E"]),
            M_eff=best["Rp02"] / best["tau0"], taylor_factor_random_fcc=taylor,
-           rve=dict(n=args.n, seed=args.seed, grains="every sphere its own grain", strain=args.strain),
+           rve=dict(n=args.n, seed=args.seed, grains="every sphere its own grain" if args.grains == "spheres" else
+                    f"{args.grains} Voronoi grains", grain_boundary_rule=args.gb_rule, dstrain=args.dstrain,
+                    strain=args.strain),
            history=history, note="written by calibration/tensile_calibrate.py; stresses in Pa (history in MPa); "
                                  "tauSat not calibrated (Rm needs large strain with re-forming)")
 pfile = os.path.join(ROOT, "calibration", "params", f"{args.material}_plastic.json")

@@ -239,3 +239,45 @@ def test_fft_aggregate_keeps_the_bulk_modulus_and_lies_between_the_bounds_of_its
     b = pc.continuum_bounds(q, np.bincount(gid.ravel(), minlength=8), *NI600)
     assert iso["K"] == pytest.approx((NI600[0] + 2 * NI600[1]) / 3, rel=1e-9)
     assert b["reuss"]["G"] < iso["G"] < b["voigt"]["G"]
+
+
+def test_self_consistent_shear_modulus():
+    """Hershey-Kroener G: exact for an isotropic crystal, between Reuss and Voigt, and for
+    Ni 600 C above Hill (69.47 against 68.67 GPa), the continuum value a polycrystal model's G
+    is to be compared with beyond the Hill estimate."""
+    C11, C12 = 250e9, 150e9
+    assert pc.self_consistent_shear(C11, C12, (C11 - C12) / 2) == pytest.approx((C11 - C12) / 2, rel=1e-12)
+    g = pc.self_consistent_shear(*NI600)
+    h = pc.hill_average(*NI600)
+    assert h["reuss"]["G"] < g < h["voigt"]["G"]
+    assert g / h["hill"]["G"] - 1 == pytest.approx(0.01157, abs=2e-4)
+
+
+def test_model_residual_is_the_samples_texture_and_g_lies_above_the_full_field_continuum():
+    """The exact relaxed bonded polycrystal (crystal_dem.network, = YADE to 8e-6; 500 spheres,
+    50 Voronoi grains, rule 'dominant', single-crystal parameters) against the full-field FFT
+    continuum of the same grains: with the random orientation set the model's anisotropy
+    residual is the continuum's (measured 4.55 against 4.36 %); with the texture removed it
+    falls to 1.73 % (FFT 0.50 %), so a residual above 3 % at 50 grains is the sample's.
+    The model's G lies above the continuum's by the boundary layer (measured +0.50 and +0.61
+    points at 10 spheres per grain on this packing, whose single crystal is itself soft)."""
+    import json
+    import os
+    from crystal_dem import network, reference
+    params = json.load(open(os.path.join(reference.REPO_ROOT, "calibration", "params", "ni_600C_imposed.json")))
+    H = pc.hill_average(*NI600)["hill"]
+    net = network.Network(500, 1)
+    p = pc.voronoi_grains(net.pos, net.box, n_grains=50, seed=1, radii=net.radii)
+    qu, info = pc.untextured(p.grain_quats, p.grain_volumes())
+    gid = pc.voxel_grains(p.seeds, net.box, 16)
+    out = {}
+    for name, q in (("random", p.grain_quats), ("untextured", qu)):
+        C, _ = net.stiffness(params, q[p.grain], "dominant")
+        F, _ = pc.fft_stiffness(gid, pc.grain_stiffnesses(q, *NI600), tol=1e-6)
+        out[name] = pc.isotropic_projection(C), pc.isotropic_projection(F)
+    (mr, fr), (mu, fu) = out["random"], out["untextured"]
+    assert fr["anisotropy"] > 0.035 and abs(mr["anisotropy"] - fr["anisotropy"]) < 0.005  # 4.55 vs 4.36 %
+    assert fu["anisotropy"] < 0.007 and mu["anisotropy"] < 0.022  # 0.50 %, 1.73 %
+    for m, f in ((mr, fr), (mu, fu)):
+        assert 0.002 < m["G"] / f["G"] - 1 < 0.012  # +0.50, +0.61 points
+        assert f["G"] / H["G"] - 1 == pytest.approx(0.0116, abs=0.006)  # near self-consistent (+1.16 %): 1.02, 0.64 %

@@ -1,0 +1,94 @@
+"""Tensile speed-against-error studies (issue 9 item 5): Rp0.2, Rp0.5 and Rm of the polycrystal
+against the strain rate (quasi-static convergence) and over packing/grain seeds.
+
+    /usr/bin/python3 calibration/tensile_study.py rate  --dstrains 3.2e-5,1.6e-5,8e-6,4e-6,2e-6 [--strain 0.008]
+    /usr/bin/python3 calibration/tensile_study.py seeds --seeds 1,2,3,4,5 --dstrain 8e-6 [--strain 0.01]
+
+Each case is one run of scripts/tensile.py (ni_rt by default, --n 500 spheres, --grains 50,
+the 'dominant' grain-boundary rule, the parameter files' plastic parameters unless --tau0 etc.
+are given, which are passed through). Runs are cached under results/tensile_study/ by their
+arguments; the table goes to results/tensile_study-<mode>.json. The slowest rate is the
+reference: the recommended rate is the fastest whose Rp0.2 (and Rm, with --strain large) lies
+within 1 % of it.
+"""
+import argparse
+import hashlib
+import json
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ap = argparse.ArgumentParser()
+ap.add_argument("mode", choices=["rate", "seeds"])
+ap.add_argument("--material", default="ni_rt")
+ap.add_argument("--n", type=int, default=500)
+ap.add_argument("--grains", default="50")
+ap.add_argument("--strain", type=float, default=0.008)
+ap.add_argument("--dstrains", default="3.2e-5,1.6e-5,8e-6,4e-6,2e-6")
+ap.add_argument("--dstrain", type=float, default=8e-6)
+ap.add_argument("--seeds", default="1,2,3,4,5")
+ap.add_argument("--seed", type=int, default=1)
+ap.add_argument("--extra", default="", help="further scripts/tensile.py options, e.g. '--reform 0.1 --untextured'")
+a = ap.parse_args()
+CACHE = os.path.join(ROOT, "results", "tensile_study")
+os.makedirs(CACHE, exist_ok=True)
+
+
+def run(seed, dstrain):
+    opts = ["--material", a.material, "--n", str(a.n), "--grains", a.grains, "--seed", str(seed), "--strain", str(a.strain),
+            "--dstrain", f"{dstrain:g}"] + a.extra.split()
+    name = hashlib.sha1(" ".join(opts).encode()).hexdigest()[:12]
+    out = os.path.join(CACHE, f"{a.material}-{name}.json")
+    if not os.path.exists(out):
+        cmd = [os.path.join(ROOT, "scripts", "yade"), "-j1", os.path.join(ROOT, "scripts", "tensile.py")] + opts + [
+            "--out", out, "--no-plot"]
+        print("running", " ".join(opts), flush=True)
+        t0 = time.time()
+        p = subprocess.run(cmd, capture_output=True, text=True, stdin=subprocess.DEVNULL)
+        if p.returncode != 0 or not os.path.exists(out):
+            sys.exit(f"run failed:\n{p.stdout[-3000:]}\n{p.stderr[-3000:]}")
+        print(f"  {time.time() - t0:.0f} s wall", flush=True)
+    d = json.load(open(out))
+    return dict(seed=seed, dstrain=dstrain, rate=d["rate"], steps=d["steps"], wall_s=d["wall_s"], E=d["E"] / 1e9,
+                Rp02=(d["Rp02"] or float("nan")) / 1e6, Rp05=(d["Rp05"] or float("nan")) / 1e6, Rm=d["Rm"] / 1e6,
+                Rm_at_end=d["Rm_at_end"], uniform_elongation=d["uniform_elongation"], file=os.path.relpath(out, ROOT),
+                grain_boundary_rule=d.get("grain_boundary_rule"), plastic=d["plastic"])
+
+
+rows = []
+if a.mode == "rate":
+    for ds in sorted((float(x) for x in a.dstrains.split(",")), reverse=True):
+        rows.append(run(a.seed, ds))
+    ref = min(rows, key=lambda r: r["dstrain"])
+    print(f"\n{'dstrain':>9s} {'rate 1/s':>9s} {'steps':>7s} {'wall s':>7s} {'E GPa':>7s} {'Rp0.2':>7s} {'err %':>6s} "
+          f"{'Rp0.5':>7s} {'err %':>6s} {'Rm':>7s} {'err %':>6s}")
+    for r in rows:
+        for k in ("Rp02", "Rp05", "Rm"):
+            r[f"{k}_vs_slowest"] = r[k] / ref[k] - 1
+        print(f"{r['dstrain']:9.2g} {r['rate']:9.3g} {r['steps']:7d} {r['wall_s']:7.0f} {r['E']:7.1f} {r['Rp02']:7.1f} "
+              f"{100*r['Rp02_vs_slowest']:+6.2f} {r['Rp05']:7.1f} {100*r['Rp05_vs_slowest']:+6.2f} {r['Rm']:7.1f} "
+              f"{100*r['Rm_vs_slowest']:+6.2f}" + (" (Rm at end)" if r["Rm_at_end"] else ""))
+    ok = [r for r in rows if all(abs(r[f"{k}_vs_slowest"]) <= 0.01 for k in ("Rp02", "Rp05", "Rm"))]
+    best = max(ok, key=lambda r: r["dstrain"])
+    print(f"fastest within 1 % of the slowest ({ref['dstrain']:g}): dstrain {best['dstrain']:g}")
+    summary = dict(recommended_dstrain=best["dstrain"], reference_dstrain=ref["dstrain"])
+else:
+    for s in (int(x) for x in a.seeds.split(",")):
+        rows.append(run(s, a.dstrain))
+    summary = {}
+    for k in ("E", "Rp02", "Rp05", "Rm"):
+        v = np.array([r[k] for r in rows])
+        summary[k] = dict(mean=float(np.mean(v)), sd=float(np.std(v, ddof=1)) if len(v) > 1 else 0.0,
+                          min=float(v.min()), max=float(v.max()))
+    for r in rows:
+        print(f"seed {r['seed']}: E {r['E']:.1f} GPa  Rp0.2 {r['Rp02']:.1f}  Rp0.5 {r['Rp05']:.1f}  Rm {r['Rm']:.1f} MPa  "
+              f"({r['steps']} steps, {r['wall_s']:.0f} s)")
+    for k, v in summary.items():
+        print(f"{k}: mean {v['mean']:.1f}, sd {v['sd']:.2f} ({100*v['sd']/v['mean']:.2f} %), range {v['min']:.1f}-{v['max']:.1f}")
+out = os.path.join(ROOT, "results", f"tensile_study-{a.mode}.json")
+json.dump(dict(args=vars(a), rows=rows, summary=summary, date=time.strftime("%Y-%m-%d %H:%M")), open(out, "w"), indent=1)
+print(f"wrote {os.path.relpath(out, ROOT)}")
