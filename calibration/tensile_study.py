@@ -41,7 +41,10 @@ os.makedirs(CACHE, exist_ok=True)
 def run(seed, dstrain):
     opts = ["--material", a.material, "--n", str(a.n), "--grains", a.grains, "--seed", str(seed), "--strain", str(a.strain),
             "--dstrain", f"{dstrain:g}"] + a.extra.split()
-    name = hashlib.sha1(" ".join(opts).encode()).hexdigest()[:12]
+    # the key holds the plastic parameter file's content too: a recalibration must not reuse old runs
+    pfile = os.path.join(ROOT, "calibration", "params", f"{a.material}_plastic.json")
+    pkey = hashlib.sha1(open(pfile, "rb").read()).hexdigest()[:8] if os.path.exists(pfile) else ""
+    name = hashlib.sha1((" ".join(opts) + pkey).encode()).hexdigest()[:12]
     out = os.path.join(CACHE, f"{a.material}-{name}.json")
     if not os.path.exists(out):
         cmd = [os.path.join(ROOT, "scripts", "yade"), "-j1", os.path.join(ROOT, "scripts", "tensile.py")] + opts + [
