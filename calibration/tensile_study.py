@@ -3,6 +3,12 @@ against the strain rate (quasi-static convergence) and over packing/grain seeds.
 
     /usr/bin/python3 calibration/tensile_study.py rate  --dstrains 3.2e-5,1.6e-5,8e-6,4e-6,2e-6 [--strain 0.008]
     /usr/bin/python3 calibration/tensile_study.py seeds --seeds 1,2,3,4,5 --dstrain 8e-6 [--strain 0.01]
+    /usr/bin/python3 calibration/tensile_study.py hardening --json results/tensile.json   # large-strain run: who hardens
+
+'hardening' splits the true stress of a large-strain run into the bonds' Voce resolved
+shear strength at their mean accumulated slip, tau(Gamma_mean), and the aggregate factor
+M = sigma_true / tau(Gamma_mean): a rising M at saturated tau is hardening from the bond
+network's geometry (no Considere maximum), not from the law.
 
 Each case is one run of scripts/tensile.py (ni_rt by default, --n 500 spheres, --grains 50,
 the 'dominant' grain-boundary rule, the parameter files' plastic parameters unless --tau0 etc.
@@ -23,7 +29,8 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ap = argparse.ArgumentParser()
-ap.add_argument("mode", choices=["rate", "seeds"])
+ap.add_argument("mode", choices=["rate", "seeds", "hardening"])
+ap.add_argument("--json", help="hardening: a scripts/tensile.py JSON to analyse (no run)")
 ap.add_argument("--material", default="ni_rt")
 ap.add_argument("--n", type=int, default=500)
 ap.add_argument("--grains", default="50")
@@ -63,7 +70,26 @@ def run(seed, dstrain):
 
 
 rows = []
-if a.mode == "rate":
+if a.mode == "hardening":
+    import math
+    d = json.load(open(a.json))
+    p, c, cur = d["plastic"], d["curve"]["counts"], d["curve"]
+    t0, ts, h0 = p["tau0"], p.get("tauSat", p["tau0"]), p.get("h0", 0.0)
+
+    def tau(g):
+        if p.get("hardening") == "voce":
+            return ts - (ts - t0) * math.exp(-h0 * g / (ts - t0))
+        return t0 + h0 * g if p.get("hardening") == "linear" else t0
+    e_all, s_all, se_all = np.array(cur["e_eng"]), np.array(cur["sigma_true"]), np.array(cur["s_eng"])
+    print(f"{'e_eng':>7s} {'sigma_true':>10s} {'s_eng':>7s} {'Gamma_mean':>10s} {'tau MPa':>8s} {'M':>6s} {'re-formed':>9s} {'coord':>6s}")
+    for e, g, rf, co in zip(c["e_eng"], c["gamma_mean"], c["reformed"], c["coordination"]):
+        st = float(np.interp(e, e_all, s_all))
+        r = dict(e_eng=e, sigma_true=st / 1e6, s_eng=float(np.interp(e, e_all, se_all)) / 1e6, gamma_mean=g, tau=tau(g) / 1e6, M=st / tau(g),
+                 reformed=rf, coordination=co)
+        rows.append(r)
+        print(f"{e:7.4f} {r['sigma_true']:10.1f} {r['s_eng']:7.1f} {g:10.4f} {r['tau']:8.1f} {r['M']:6.3f} {rf:9d} {co:6.2f}")
+    summary = dict(Rm=d["Rm"] / 1e6, Rm_at_end=d["Rm_at_end"], uniform_elongation=d["uniform_elongation"])
+elif a.mode == "rate":
     for ds in sorted((float(x) for x in a.dstrains.split(",")), reverse=True):
         rows.append(run(a.seed, ds))
     ref = min(rows, key=lambda r: r["dstrain"])
