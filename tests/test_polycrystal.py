@@ -169,3 +169,115 @@ def test_hill_average_and_isotropic_projection():
     lam, mu = E * nu / ((1 + nu) * (1 - 2 * nu)), E / (2 * (1 + nu))
     iso2 = pc.isotropic_projection(cubic.voigt_cubic(lam + 2 * mu, lam, mu))
     assert abs(iso2["E"] - E) < 1e-9 and abs(iso2["nu"] - nu) < 1e-12 and iso2["anisotropy"] < 1e-14
+
+
+# ---- texture-free orientation sets and the continuum references of one grain set ----
+
+NI600 = (221e9, 145e9, 102e9)
+
+
+def test_untextured_set_has_isotropic_voigt_and_reuss_averages_and_stays_uniform():
+    """The 9 degree-4 texture coefficients of 40 random grains are removed by small turns:
+    the Voigt and Reuss averages of the set (computed by rotating C, independent of the
+    texture tensor) become isotropic, and the set keeps the statistics of a uniform sample."""
+    q = pc._from_scipy(Rotation.random(40, random_state=7))
+    w = np.random.default_rng(7).uniform(0.5, 1.5, 40)  # unequal grain volumes
+    before = pc.continuum_bounds(q, w, *NI600)
+    assert pc.texture_index(np.array([[1.0, 0, 0, 0]])) == pytest.approx(1.0)
+    assert 0.05 < pc.texture_index(q, w) < 0.4  # a finite random sample is textured (about 1/sqrt(40))
+    assert before["voigt"]["anisotropy"] > 0.01
+    qu, info = pc.untextured(q, w)
+    assert info["texture_index_after"] < 1e-6
+    after = pc.continuum_bounds(qu, w, *NI600)
+    h = pc.hill_average(*NI600)
+    for k in ("voigt", "reuss"):
+        assert after[k]["anisotropy"] < 1e-6
+        assert after[k]["G"] == pytest.approx(h[k]["G"], rel=1e-6)  # the untextured Reuss G is the textbook one
+    assert info["turn_mean_deg"] < 10.0  # small turns (measured 6.0 deg for 50 grains)
+    # still a uniform sample: mean misorientation of neighbouring pairs near Mackenzie's 40.7 deg
+    mis = pc.misorientation(qu[:-1], qu[1:])
+    assert abs(mis.mean() - 40.74) < 3 * 7.5 / np.sqrt(len(mis))  # Mackenzie sd 7.5 deg
+
+
+def test_fft_homogenisation_exact_for_one_crystal_and_for_a_laminate():
+    """Moulinec-Suquet FFT: one crystal returns its own stiffness; two grains whose Voronoi
+    cells are layers (seeds stacked along z) return the closed-form laminate (in-plane strains
+    and out-of-plane tractions continuous), exactly since the voxel faces are the interfaces."""
+    q = pc._from_scipy(Rotation.random(2, random_state=3))
+    Cg = pc.grain_stiffnesses(q, *NI600)
+    C1, _ = pc.fft_stiffness(np.zeros((6, 6, 6), int), Cg[:1])
+    assert np.abs(C1 - Cg[0]).max() / np.abs(Cg[0]).max() < 1e-12
+    gid = pc.voxel_grains(np.array([[0.5, 0.5, 0.25], [0.5, 0.5, 0.75]]), 1.0, 8)
+    assert np.array_equal(gid[:, :, :4], np.zeros((8, 8, 4), int)) and np.all(gid[:, :, 4:] == 1)
+    C, its = pc.fft_stiffness(gid, Cg, tol=1e-11)
+    P, N = [0, 1, 5], [2, 3, 4]  # in-plane (11 22 12) and out-of-plane (33 23 13) Voigt slots
+    Ceff = np.zeros((6, 6))
+    for k in range(6):
+        E = np.zeros(6)
+        E[k] = 1.0
+        Sinv = sum(0.5 * np.linalg.inv(c[np.ix_(N, N)]) for c in Cg)
+        sN = np.linalg.solve(Sinv, E[N] + sum(0.5 * np.linalg.inv(c[np.ix_(N, N)]) @ c[np.ix_(N, P)] @ E[P] for c in Cg))
+        sig = np.zeros(6)
+        for c in Cg:
+            eN = np.linalg.solve(c[np.ix_(N, N)], sN - c[np.ix_(N, P)] @ E[P])
+            e = E.copy()
+            e[N] = eN
+            sig += 0.5 * c @ e
+        Ceff[:, k] = sig
+    assert np.abs(C - Ceff).max() / np.abs(Ceff).max() < 1e-8
+
+
+def test_fft_aggregate_keeps_the_bulk_modulus_and_lies_between_the_bounds_of_its_set():
+    """Any cubic polycrystal has the crystal's bulk modulus exactly (the hydrostatic strain
+    is the exact field), and its effective G lies between the Reuss and Voigt averages of the
+    same grains."""
+    seeds = np.random.default_rng(2).random((8, 3))
+    q = pc._from_scipy(Rotation.random(8, random_state=2))
+    gid = pc.voxel_grains(seeds, 1.0, 12)
+    C, _ = pc.fft_stiffness(gid, pc.grain_stiffnesses(q, *NI600), tol=1e-8)
+    iso = pc.isotropic_projection(C)
+    b = pc.continuum_bounds(q, np.bincount(gid.ravel(), minlength=8), *NI600)
+    assert iso["K"] == pytest.approx((NI600[0] + 2 * NI600[1]) / 3, rel=1e-9)
+    assert b["reuss"]["G"] < iso["G"] < b["voigt"]["G"]
+
+
+def test_self_consistent_shear_modulus():
+    """Hershey-Kroener G: exact for an isotropic crystal, between Reuss and Voigt, and for
+    Ni 600 C above Hill (69.47 against 68.67 GPa), the continuum value a polycrystal model's G
+    is to be compared with beyond the Hill estimate."""
+    C11, C12 = 250e9, 150e9
+    assert pc.self_consistent_shear(C11, C12, (C11 - C12) / 2) == pytest.approx((C11 - C12) / 2, rel=1e-12)
+    g = pc.self_consistent_shear(*NI600)
+    h = pc.hill_average(*NI600)
+    assert h["reuss"]["G"] < g < h["voigt"]["G"]
+    assert g / h["hill"]["G"] - 1 == pytest.approx(0.01157, abs=2e-4)
+
+
+def test_model_residual_is_the_samples_texture_and_g_lies_above_the_full_field_continuum():
+    """The exact relaxed bonded polycrystal (crystal_dem.network, = YADE to 8e-6; 500 spheres,
+    50 Voronoi grains, rule 'dominant', single-crystal parameters) against the full-field FFT
+    continuum of the same grains: with the random orientation set the model's anisotropy
+    residual is the continuum's (measured 4.55 against 4.36 %); with the texture removed it
+    falls to 1.73 % (FFT 0.50 %), so a residual above 3 % at 50 grains is the sample's.
+    The model's G lies above the continuum's by the boundary layer (measured +0.50 and +0.61
+    points at 10 spheres per grain on this packing, whose single crystal is itself soft)."""
+    import json
+    import os
+    from crystal_dem import network, reference
+    params = json.load(open(os.path.join(reference.REPO_ROOT, "calibration", "params", "ni_600C_imposed.json")))
+    H = pc.hill_average(*NI600)["hill"]
+    net = network.Network(500, 1)
+    p = pc.voronoi_grains(net.pos, net.box, n_grains=50, seed=1, radii=net.radii)
+    qu, info = pc.untextured(p.grain_quats, p.grain_volumes())
+    gid = pc.voxel_grains(p.seeds, net.box, 16)
+    out = {}
+    for name, q in (("random", p.grain_quats), ("untextured", qu)):
+        C, _ = net.stiffness(params, q[p.grain], "dominant")
+        F, _ = pc.fft_stiffness(gid, pc.grain_stiffnesses(q, *NI600), tol=1e-6)
+        out[name] = pc.isotropic_projection(C), pc.isotropic_projection(F)
+    (mr, fr), (mu, fu) = out["random"], out["untextured"]
+    assert fr["anisotropy"] > 0.035 and abs(mr["anisotropy"] - fr["anisotropy"]) < 0.005  # 4.55 vs 4.36 %
+    assert fu["anisotropy"] < 0.007 and mu["anisotropy"] < 0.022  # 0.50 %, 1.73 %
+    for m, f in ((mr, fr), (mu, fu)):
+        assert 0.002 < m["G"] / f["G"] - 1 < 0.012  # +0.50, +0.61 points
+        assert f["G"] / H["G"] - 1 == pytest.approx(0.0116, abs=0.006)  # near self-consistent (+1.16 %): 1.02, 0.64 %
