@@ -19,10 +19,12 @@
 // every bond needs; Slip: what only a slipping scene stores, d_p included: zero without
 // slip; Failure: breakage, plastic bending/twisting, the contact spring of a broken or
 // unbonded pair and re-forming, stored only by a scene that has strengths, re-forming or
-// contacts), doc. The groups are contiguous blocks in the order Force, Slip, Failure
-// (checked), so an engine may store any leading subset or, with the *At functions below,
-// each block where it likes (LIGGGHTS: Force, then Slip if some material slips, then
-// Failure if needed: 33, 52, 50 or 69 history values).
+// contacts; Creep: the state of the time-dependent law of crystal_bond/creep.hpp, stored
+// only by a scene with creep parameters), doc. The groups are contiguous blocks in the order
+// Force, Slip, Failure, Creep (checked), so an engine may store any leading subset or, with
+// the *At functions below, each block where it likes (LIGGGHTS: Force, then Slip if some
+// material slips or creeps, then Failure if needed, then Creep if needed: 33, 52, 50 or 69
+// history values, 60 or 77 with creep).
 #pragma once
 
 #include "bond.hpp"
@@ -64,15 +66,20 @@
 	X(contactShear,     3, Evolving, Failure, "tangential force of the contact law on b (global frame) [N]: broken or unbonded pairs") \
 	X(reformDistance,   1, Fixed,    Failure, "re-forming distance, a fraction of the bond radius; 0: never") \
 	X(plasticDisp0,     3, Evolving, Failure, "d_p carried over at the last (re-)formation [m]") \
-	X(reformCount,      1, Evolving, Failure, "how many times the bond was re-formed")
+	X(reformCount,      1, Evolving, Failure, "how many times the bond was re-formed") \
+	X(creepDisp,        3, Evolving, Creep, "inelastic displacement from creep slip, bond reference frame [m] (included in plasticDisp)") \
+	X(viscousDisp,      3, Evolving, Creep, "displacement of the Maxwell dashpot, bond reference frame [m] (included in plasticDisp)") \
+	X(creepS,           1, Evolving, Creep, "slip resistance s of the creep law [Pa]; 0: not started (taken as s0)") \
+	X(creepGamma,       1, Evolving, Creep, "accumulated creep slip (dimensionless)")
 // clang-format on
 
 namespace crystal_bond {
 
 // 1: the 30-double layout before issue 8 (no slot; restart files of that layout have 32
-// history values per pair in LIGGGHTS). 2: Force + Slip (50 doubles). 3: this table (+ the
-// Failure block, 67 doubles).
-constexpr double kLayoutVersion = 3;
+// history values per pair in LIGGGHTS). 2: Force + Slip (50 doubles). 3: + the Failure block
+// (67 doubles). 4: this table (+ the Creep block of issue 10, 75 doubles; the offsets of the
+// other blocks are those of layout 3).
+constexpr double kLayoutVersion = 4;
 
 // A BondState plus everything else of the table (member names = field names).
 struct BondRecord : BondState {
@@ -97,6 +104,10 @@ struct BondRecord : BondState {
 	double reformDistance   = 0;
 	Vec3   plasticDisp0     = Vec3::Zero();
 	double reformCount      = 0;
+	Vec3   creepDisp        = Vec3::Zero(); // creep state (issue 10): crystal_bond::CreepBondState in the table
+	Vec3   viscousDisp      = Vec3::Zero();
+	double creepS           = 0;
+	double creepGamma       = 0;
 
 	bool slips() const { return tau0 > 0; }
 	FailureParams failureParams() const
@@ -122,7 +133,7 @@ struct BondRecord : BondState {
 namespace history {
 
 enum Lifetime { Fixed, Evolving };
-enum Group { Force, Slip, Failure };
+enum Group { Force, Slip, Failure, Creep };
 
 namespace offset {
 	enum : int {
@@ -136,10 +147,11 @@ constexpr int kDoubles = offset::end_;
 // the Force fields form the leading block [0, kForceDoubles), then Slip, then Failure
 constexpr int kForceDoubles = offset::plasticDisp;
 constexpr int kSlipDoubles    = offset::strengths - offset::plasticDisp;
-constexpr int kFailureDoubles = offset::end_ - offset::strengths;
+constexpr int kFailureDoubles = offset::creepDisp - offset::strengths;
+constexpr int kCreepDoubles   = offset::end_ - offset::creepDisp;
 // first offset and size of each group's block
-constexpr int groupBegin(Group g) { return g == Force ? 0 : g == Slip ? offset::plasticDisp : offset::strengths; }
-constexpr int groupSize(Group g) { return g == Force ? kForceDoubles : g == Slip ? kSlipDoubles : kFailureDoubles; }
+constexpr int groupBegin(Group g) { return g == Force ? 0 : g == Slip ? offset::plasticDisp : g == Failure ? offset::strengths : offset::creepDisp; }
+constexpr int groupSize(Group g) { return g == Force ? kForceDoubles : g == Slip ? kSlipDoubles : g == Failure ? kFailureDoubles : kCreepDoubles; }
 
 struct Field {
 	const char* name;
@@ -173,8 +185,8 @@ namespace detail {
 		return ok;
 	}
 } // namespace detail
-static_assert(detail::forceBlockLeads(), "state table: the groups must be contiguous blocks in the order Force, Slip, Failure "
-                                         "(plasticDisp first of Slip, strengths first of Failure)");
+static_assert(detail::forceBlockLeads(), "state table: the groups must be contiguous blocks in the order Force, Slip, Failure, Creep "
+                                         "(plasticDisp first of Slip, strengths first of Failure, creepDisp first of Creep)");
 
 // name of value k of the array: the field name, with the component index when n > 1
 inline std::string valueName(int k)

@@ -78,6 +78,7 @@ COHESION_MODEL(COHESION_ANISO_BOND,aniso_bond,20)
 #include "contact_models.h"
 #include "domain.h"
 #include "error.h"
+#include "fix_aniso_bond_creep.h"
 #include "fix_aniso_bond_volumetric.h"
 #include "fix_crystal_material.h"
 #include "fix_property_atom.h"
@@ -122,6 +123,10 @@ public:
 		FixCrystalMaterial* mat = static_cast<FixCrystalMaterial*>(modify->find_fix_style("crystal/material", 0));
 		slipLayout_    = mat && mat->anySlip() && !cmb->is_wall();
 		failureLayout_ = mat && mat->anyFailure() && !cmb->is_wall();
+		// creep (issue 10): the Slip block holds d_p (creep moves it) and the grains'
+		// orientations; the Creep block (registered below) the law's state
+		creepLayout_ = mat && mat->anyCreep() && !cmb->is_wall();
+		if (creepLayout_) slipLayout_ = true;
 		// stored groups: Force, [Slip], [Failure]; the names are the table's
 		std::vector<std::string> names = { "abond_flag", "abond_step" };
 		namespace cbh = crystal_bond::history;
@@ -129,6 +134,11 @@ public:
 			if ((gr == cbh::Slip && !slipLayout_) || (gr == cbh::Failure && !failureLayout_)) continue;
 			if (gr == cbh::Failure) failAt_ = static_cast<int>(names.size());
 			for (int k = cbh::groupBegin(gr); k < cbh::groupBegin(gr) + cbh::groupSize(gr); ++k) names.push_back("abond_" + cbh::valueName(k));
+		}
+		if (creepLayout_) { // the Creep block last (fix aniso_bond/creep reads it at creepAt_)
+			creepAt_ = static_cast<int>(names.size());
+			for (int k = cbh::groupBegin(cbh::Creep); k < cbh::groupBegin(cbh::Creep) + cbh::groupSize(cbh::Creep); ++k)
+				names.push_back("abond_" + cbh::valueName(k));
 		}
 		const int n = static_cast<int>(names.size());
 		for (int k = 0; k < n; ++k) {
@@ -235,6 +245,22 @@ public:
 			slipActive_ = true;
 		}
 		attachVolumetric();
+		attachCreep();
+	}
+
+	// creep clock (fix aniso_bond/creep, issue 10): the fix reads and writes the bonds' Slip and
+	// Creep blocks in this model's history. Creep together with the failure state (breakage,
+	// contacts, re-forming) is not supported yet: refused.
+	void attachCreep()
+	{
+		if (fixMat_->anyCreep() && !creepLayout_)
+			error->all(FLERR, "cohesion model aniso_bond: fix crystal/material has creep parameters but was defined after the pair_style "
+			                  "line: define it before pair_style (the model then keeps the creep state)");
+		if (creepLayout_ && failureLayout_)
+			error->all(FLERR, "cohesion model aniso_bond: creep parameters together with failure parameters (strengths, reformDistance) "
+			                  "are not supported in LIGGGHTS yet");
+		FixAnisoBondCreep* fc = static_cast<FixAnisoBondCreep*>(modify->find_fix_style("aniso_bond/creep", 0));
+		if (fc && creepLayout_) fc->attach(histOffset_, creepAt_);
 	}
 
 	// many-body volumetric term (fix aniso_bond/volumetric, issue 11): the fix reads the bonds
@@ -419,6 +445,8 @@ private:
 	bool                timePass_      = false;  // this pass is a time step (shearupdate): state may change
 	bigint              nIntactLocal_ = 0, nBrokenSeenLocal_ = 0, nBreaksRunLocal_ = 0, nReformedRunLocal_ = 0, nBreaksSinceBound_ = 0;
 	bool                slipLayout_ = false;     // the history holds the whole state table
+	bool                creepLayout_ = false;    // the history holds the Creep block (at creepAt_)
+	int                 creepAt_     = 0;
 	bool                slipPass_   = false;     // this pass applies slip and accumulates stresses
 	FixPropertyAtom*    fixStress_  = nullptr;   // per-atom Love-Weber stress of the last step
 	struct Contribution {
@@ -662,6 +690,7 @@ private:
 				                  fixMat_->crystalConstants(type[b]), checkedOrientation(Qa, "a"), checkedOrientation(Qb, "b"));
 				history::packGroup<history::Force>(r, h + kCore);
 				if (slipLayout_) history::packGroup<history::Slip>(r, h + kCore);
+				if (creepLayout_) history::packGroupAt<history::Creep>(r, h + creepAt_); // creep state from zero
 				if (failureLayout_) {
 					setFailureParameters(r, fixMat_->failure(type[a]), fixMat_->failure(type[b]), fixMat_->reformDistance(type[a]),
 					                     fixMat_->reformDistance(type[b]));

@@ -9,6 +9,8 @@
                                  [crystal_constants C11 C12 C44]
                                  [tensileStrength v] [bendingStrength v] [twistingStrength v]
                                  [rotationLimit v] [friction v] [reformDistance v]
+                                 [T v] [Tref v] [Q v] [gamma0Dot v] [m v] [s0 v] [h v] [r0 v] [p v]
+                                 [tauN v] [tauS v]        (creep, see creepLaw below)
                                  [type T2 ...]
    Failure, contact and re-forming (issue 8; names and meaning of YADE's CubicCrystalMat,
    crystal_bond/failure.hpp, contact.hpp, reform.hpp): tensileStrength [Pa] (bond breaks when
@@ -47,6 +49,7 @@ FixStyle(crystal/material,FixCrystalMaterial)
 #define LMP_FIX_CRYSTAL_MATERIAL_H
 
 #include <crystal_bond/contact.hpp>
+#include <crystal_bond/creep.hpp>
 #include <crystal_bond/failure.hpp>
 #include <crystal_bond/hardening.hpp>
 #include <crystal_bond/reform.hpp>
@@ -79,6 +82,8 @@ public:
 		fail_.assign(ntypes + 1, crystal_bond::FailureParams());
 		friction_.assign(ntypes + 1, 0.5);
 		reform_.assign(ntypes + 1, 0.0);
+		creep_.assign(ntypes + 1, crystal_bond::CreepLaw());
+		creepSet_.assign(ntypes + 1, 0);
 		int iarg = 3;
 		if (iarg >= narg) error->all(FLERR, "fix crystal/material: expected 'type T C11 v C12 v C44 v ...'");
 		while (iarg < narg) {
@@ -93,6 +98,8 @@ public:
 			crystal_bond::CubicConstants cc{ 0, 0, 0 };
 			crystal_bond::FailureParams  fp;
 			double                       friction = 0.5, reformDistance = 0;
+			crystal_bond::CreepLaw       creep;
+			bool                         gotCreep = false;
 			bool got[3] = { false, false, false };
 			while (iarg < narg && strcmp(arg[iarg], "type") != 0) {
 				const std::string key = arg[iarg];
@@ -126,8 +133,9 @@ public:
 				else if (key == "formulation") {
 					try { m.formulation = crystal_bond::parseFormulation(val); }
 					catch (const std::invalid_argument& e) { error->all(FLERR, (std::string("fix crystal/material: ") + e.what()).c_str()); }
-				} else
-					error->all(FLERR, ("fix crystal/material: unknown keyword '" + key + "' (C11 C12 C44 formulation aspectN aspectS bending_factor twisting_factor tau0 hardening h0 tauSat crystal_constants tensileStrength bendingStrength twistingStrength rotationLimit friction reformDistance)").c_str());
+				} else if (creepKeyword(key, val, creep)) gotCreep = true;
+				else
+					error->all(FLERR, ("fix crystal/material: unknown keyword '" + key + "' (C11 C12 C44 formulation aspectN aspectS bending_factor twisting_factor tau0 hardening h0 tauSat crystal_constants tensileStrength bendingStrength twistingStrength rotationLimit friction reformDistance; creep: T Tref Q gamma0Dot m s0 h r0 p tauN tauS)").c_str());
 				iarg += 2;
 			}
 			if (!got[0] || !got[1] || !got[2])
@@ -154,6 +162,7 @@ public:
 			} catch (const std::invalid_argument& e) {
 				error->all(FLERR, e.what());
 			}
+			setCreep(t, creep, gotCreep, who);
 			mats_[t] = m;
 			hard_[t] = h;
 			crystal_[t] = cc;
@@ -212,7 +221,51 @@ public:
 		return false;
 	}
 
+	// Creep (issue 10): the time-dependent law of crystal_bond/creep.hpp per type, with the
+	// names of YADE's AnisoBondCreep: T Tref [K], Q [J/mol], gamma0Dot [1/s], m, s0 [Pa], h [Pa],
+	// r0 [Pa/s], p, tauN tauS [s]. A type with any of them creeps (validated by the core:
+	// "temperature T must be finite and > 0 K", "activation energy Q must be finite and >= 0",
+	// ...); a law with neither slip (gamma0Dot > 0) nor a dashpot (tauN, tauS > 0) is refused
+	// (it would do nothing). fix aniso_bond/creep advances the creeping bonds
+	// (fix_aniso_bond_creep.h); their history then holds the Creep block of the state table.
+	bool creeps(int type) const { return type >= 1 && type < (int)creepSet_.size() && creepSet_[type]; }
+	const crystal_bond::CreepLaw& creepLaw(int type) const { return creep_[type]; }
+	bool anyCreep() const
+	{
+		for (size_t t = 1; t < creepSet_.size(); ++t)
+			if (creepSet_[t]) return true;
+		return false;
+	}
+
 private:
+	std::vector<crystal_bond::CreepLaw> creep_;
+	std::vector<char>                   creepSet_;
+
+	bool creepKeyword(const std::string& key, const char* val, crystal_bond::CreepLaw& c)
+	{
+		double* slot = key == "T" ? &c.T : key == "Tref" ? &c.Tref : key == "Q" ? &c.Q : key == "gamma0Dot" ? &c.gamma0Dot
+		             : key == "m" ? &c.m : key == "s0" ? &c.s0 : key == "h" ? &c.h : key == "r0" ? &c.r0 : key == "p" ? &c.p
+		             : key == "tauN" ? &c.tauN : key == "tauS" ? &c.tauS : nullptr;
+		if (!slot) return false;
+		*slot = number(val, key.c_str());
+		return true;
+	}
+
+	void setCreep(int t, const crystal_bond::CreepLaw& c, bool given, const std::string& who)
+	{
+		creepSet_[t] = 0;
+		if (!given) return;
+		try {
+			crystal_bond::validate(c, who);
+			if (!c.slips() && !c.viscous())
+				throw std::invalid_argument(who + ": creep parameters without gamma0Dot > 0 or a dashpot (tauN, tauS > 0) do nothing: give one");
+		} catch (const std::invalid_argument& e) {
+			error->all(FLERR, e.what());
+		}
+		creep_[t]    = c;
+		creepSet_[t] = 1;
+	}
+
 	std::vector<crystal_bond::BondMaterial> mats_;
 	std::vector<crystal_bond::Hardening>    hard_;
 	std::vector<crystal_bond::CubicConstants> crystal_;

@@ -1,6 +1,7 @@
 // The bond state schema (crystal_bond/state.hpp, issue 8 "Structure"): offsets generated from
 // the table are contiguous and complete, pack/unpack round-trips bit for bit for random
 // states, and a packed record evaluates exactly like the record itself.
+#include <crystal_bond/creep_record.hpp>
 #include <crystal_bond/history.hpp>
 
 #include <gtest/gtest.h>
@@ -26,10 +27,11 @@ BondRecord randomRecord(std::mt19937& g)
 	auto       d = [&] { return std::ldexp(U(g), E(g)); };
 	BondRecord r;
 	for (int i = 0; i < 9; ++i) r.stiffness.data()[i] = d();
-	for (Vec3* v : { &r.armA, &r.armB, &r.normal0, &r.crystalConstants, &r.plasticDisp, &r.strengths, &r.plasticRot, &r.contactShear, &r.plasticDisp0 })
+	for (Vec3* v : { &r.armA, &r.armB, &r.normal0, &r.crystalConstants, &r.plasticDisp, &r.strengths, &r.plasticRot, &r.contactShear, &r.plasticDisp0,
+	                 &r.creepDisp, &r.viscousDisp })
 		for (int k = 0; k < 3; ++k) (*v)[k] = d();
 	for (double* v : { &r.layout, &r.kBend, &r.kTwist, &r.length0, &r.area, &r.hardeningLaw, &r.tau0, &r.h0, &r.tauSat, &r.slipGamma, &r.rotationLimit,
-	                   &r.plasticRotAcc, &r.failureMode, &r.reformDistance, &r.reformCount }) *v = d();
+	                   &r.plasticRotAcc, &r.failureMode, &r.reformDistance, &r.reformCount, &r.creepS, &r.creepGamma }) *v = d();
 	for (Quat* q : { &r.grainA, &r.grainB, &r.rotA, &r.rotB }) *q = Quat(d(), d(), d(), d()); // not unit: a copy must not normalise
 	return r;
 }
@@ -49,8 +51,10 @@ TEST(State, OffsetsAreContiguousAndCoverTheArray)
 	}
 	EXPECT_EQ(next, history::kDoubles);
 	EXPECT_EQ(history::offset::layout, 0); // the version slot stays at a fixed place in every layout
-	EXPECT_EQ(history::kDoubles, 67);      // this layout (kLayoutVersion 3): a change must bump the version
-	EXPECT_EQ(kLayoutVersion, 3);
+	EXPECT_EQ(history::kDoubles, 75);      // this layout (kLayoutVersion 4): a change must bump the version
+	EXPECT_EQ(kLayoutVersion, 4);
+	EXPECT_EQ(history::kCreepDoubles, 8); // the Creep block of issue 10, after the blocks of layout 3 (their offsets unchanged)
+	EXPECT_EQ(history::groupBegin(history::Creep), 67);
 	EXPECT_EQ(history::kSlipDoubles, 19);    // the slip block of layout 2, unchanged
 	EXPECT_EQ(history::kFailureDoubles, 17);
 	EXPECT_EQ(history::groupBegin(history::Failure), 50);
@@ -109,6 +113,9 @@ TEST(State, PackUnpackRoundTripIsBitForBit)
 		for (int k = history::groupBegin(history::Failure); k < history::kDoubles; ++k)
 			ASSERT_EQ(std::memcmp(&g[k], "\xCD\xCD\xCD\xCD\xCD\xCD\xCD\xCD", 8), 0) << k;
 		history::packGroup<history::Failure>(r, g);
+		for (int k = history::groupBegin(history::Creep); k < history::kDoubles; ++k)
+			ASSERT_EQ(std::memcmp(&g[k], "\xCD\xCD\xCD\xCD\xCD\xCD\xCD\xCD", 8), 0) << k;
+		history::packGroup<history::Creep>(r, g);
 		for (int k = 0; k < history::kDoubles; ++k) ASSERT_TRUE(sameBits(g[k], h[k])) << history::valueName(k);
 		// a block stored elsewhere (LIGGGHTS: Failure right after Force when nothing slips)
 		double fb[history::kFailureDoubles];
@@ -122,6 +129,15 @@ TEST(State, PackUnpackRoundTripIsBitForBit)
 		ASSERT_TRUE(sameBits(fu.failureMode, r.failureMode) && sameBits(fu.reformCount, r.reformCount) && sameBits(fu.plasticRotAcc, r.plasticRotAcc));
 		ASSERT_EQ(fu.tau0, 0); // other groups untouched
 		ASSERT_EQ(fu.area, 0);
+		// the Creep block stored elsewhere (LIGGGHTS: after Force, Slip and, if any, Failure)
+		double cb[history::kCreepDoubles];
+		history::packGroupAt<history::Creep>(r, cb);
+		for (int k = 0; k < history::kCreepDoubles; ++k) ASSERT_TRUE(sameBits(cb[k], h[history::groupBegin(history::Creep) + k]));
+		BondRecord cu;
+		history::unpackGroupAt<history::Creep>(cb, cu);
+		for (int k = 0; k < 3; ++k) ASSERT_TRUE(sameBits(cu.creepDisp[k], r.creepDisp[k]) && sameBits(cu.viscousDisp[k], r.viscousDisp[k]));
+		ASSERT_TRUE(sameBits(cu.creepS, r.creepS) && sameBits(cu.creepGamma, r.creepGamma));
+		ASSERT_EQ(cu.plasticDisp, Vec3::Zero()); // other groups untouched
 	}
 }
 
@@ -266,4 +282,60 @@ TEST(State, ReformCarriesForceAndMoment)
 	EXPECT_EQ(r.plasticDisp0, r.plasticDisp);
 	EXPECT_FALSE(needsReform(r));
 	EXPECT_EQ(r.tau0, 100e6);
+}
+
+// The creep law on a record (creep_record.hpp, what LIGGGHTS' fix aniso_bond/creep calls) is
+// creep.hpp's creepBondSlip + maxwellIncrement on a CreepBondState (what YADE's AnisoBondCreep
+// calls), bit for bit; the state round-trips through the Creep block; the clock's step rule is
+// YADE's min(dtMax, maxInc/rate, maxInc/visc tmin, growth lastDt).
+TEST(State, CreepStepOnARecordIsTheCoreLaw)
+{
+	std::mt19937 g(11);
+	BondMaterial m;
+	m.C = { 221e9, 145e9, 102e9 };
+	const Quat Qa = randomRotation(g), Qb = randomRotation(g);
+	BondRecord r  = formBond<BondRecord>(m, m, Vec3(0, 0, 0), Vec3(1e-3, 2e-4, -1e-4), 0.5e-3, 0.52e-3, Qa, Qb);
+	setSlipParameters(r, Hardening{}, Hardening{}, m.C, m.C, Qa, Qb);
+	CreepLaw c;
+	c.T = 900, c.gamma0Dot = 1.3e-10, c.s0 = 40e6, c.h = 1.67e9, c.r0 = 0.0708, c.tauN = 2e7, c.tauS = 1e7;
+	Mat3 sigma;
+	sigma << 150e6, 20e6, -10e6, 20e6, -30e6, 5e6, -10e6, 5e6, 60e6;
+	const Mat3 R = randomRotation(g).slerp(0.999, Quat::Identity()).toRotationMatrix();
+	const Vec3 l(1.0e-3, 2.1e-4, -1e-4), e(2e-7, -1e-7, 5e-8);
+	CreepBondState st;
+	st.s          = c.s0;
+	Vec3 dp       = Vec3::Zero();
+	for (int k = 0; k < 5; ++k) {
+		const double dt  = 1e3 * (k + 1);
+		const Mat3   sl  = localCreepStress(sigma, R);
+		const Vec3   ddR = creepBondStep(r, sl, R, l, e, c, dt);
+		Vec3         dd  = creepBondSlip(st, R.transpose() * sigma * R, Qa.toRotationMatrix(), Qb.toRotationMatrix(), c, R.transpose() * l, dt);
+		const Vec3   dv  = maxwellIncrement(r.stiffness, r.normal0, e, c, dt);
+		st.viscousDisp += dv;
+		dd += dv;
+		dp += dd;
+		for (int i = 0; i < 3; ++i) {
+			ASSERT_TRUE(sameBits(ddR[i], dd[i]));
+			ASSERT_TRUE(sameBits(r.plasticDisp[i], dp[i]) && sameBits(r.creepDisp[i], st.creepDisp[i]) && sameBits(r.viscousDisp[i], st.viscousDisp[i]));
+		}
+		ASSERT_TRUE(sameBits(r.creepS, st.s) && sameBits(r.creepGamma, st.Gamma));
+		const CreepBondRates q = creepBondRates(r, sl, e, c);
+		ASSERT_TRUE(sameBits(q.slipRate, creepBondRate(st, sl, Qa.toRotationMatrix(), Qb.toRotationMatrix(), c)));
+	}
+	EXPECT_GT(r.creepGamma, 0);
+	EXPECT_GT(r.creepS, c.s0);
+	double cb[history::kCreepDoubles];
+	history::packGroupAt<history::Creep>(r, cb);
+	BondRecord u;
+	history::unpackGroupAt<history::Creep>(cb, u);
+	EXPECT_TRUE(sameBits(u.creepS, r.creepS) && sameBits(u.creepGamma, r.creepGamma) && sameBits(u.viscousDisp[2], r.viscousDisp[2]));
+	// the step rule
+	CreepClock k;
+	const double rate = 3e-9, visc = 1e-3, tmin = maxwellShortestTime(c);
+	EXPECT_TRUE(sameBits(creepTimeStep(k, rate, creepViscousBound(k, c, visc), 0), std::min(k.dtMax, std::min(k.maxStrainIncrement / rate, k.maxStrainIncrement / visc * tmin))));
+	EXPECT_EQ(creepTimeStep(k, rate, INFINITY, 10.0), 20.0); // growth 2 from the last step
+	EXPECT_EQ(creepTimeStep(k, 0, INFINITY, 0), k.dtMax);
+	EXPECT_THROW(validate(CreepClock{ 0, 4e-5, 2, 1e6 }), std::invalid_argument);
+	EXPECT_THROW(validate(CreepClock{ 100, 0, 2, 1e6 }), std::invalid_argument);
+	EXPECT_THROW(validate(CreepClock{ 100, 4e-5, 0.5, 1e6 }), std::invalid_argument);
 }
