@@ -17,7 +17,9 @@ Each comparison has its own tolerance (TOL below), set 10-50x above the value me
 this machine (written next to it), so a real regression fails; --tol-np / --tol-yade replace
 all np1/np2 resp. YADE tolerances. Prints a table; exits non-zero when a tolerance fails.
 --json FILE writes the figures. --rve: only the volumetric-term check of issue 11 (the
-calibrated Ni 600 C RVE, affine C11 C12 C44 LIGGGHTS vs YADE, np 2 vs np 1).
+calibrated Ni 600 C RVE, affine C11 C12 C44 LIGGGHTS vs YADE, np 2 vs np 1). --creep: only the
+creep check of issue 10 (a single bond and a small block under constant load with the creep
+clock: creep displacement against creep time and per-bond d_p, YADE vs LIGGGHTS, np 2 vs np 1).
 
     scripts/crosscheck.py [--cells 3] [--no-yade] [--no-dynamic] [--json out.json]
 Run inside YADE (internal): CROSSCHECK_IN=in.json CROSSCHECK_OUT=out.json scripts/yade crosscheck.py
@@ -592,8 +594,12 @@ def main(argv=None):
     ap.add_argument("--json", default=None)
     ap.add_argument("--rve", action="store_true", help="only the volumetric-term RVE check (issue 11): calibrated Ni 600 C "
                     "RVE, C11 C12 C44 LIGGGHTS vs YADE, np 2 vs np 1")
+    ap.add_argument("--creep", action="store_true", help="only the creep check (issue 10): a single bond and a small block under "
+                    "constant load with the creep clock, YADE vs LIGGGHTS, np 2 vs np 1")
     a = ap.parse_args(argv)
     work = a.workdir or tempfile.mkdtemp(prefix="crosscheck-")
+    if a.creep:
+        return creep_main(work, yade=not a.no_yade and yade_available(), json_out=a.json)[0]
     if a.rve:
         return rve_main(work, yade=not a.no_yade and yade_available(), json_out=a.json)
     mat = dict(NI600, formulation=a.formulation)
@@ -994,8 +1000,351 @@ def rve_volumetric(work, n=1000, seed=1, amp=1e-5, yade=True):
     return out
 
 
+# ----------------------------------------------------------------------------- creep (issue 10)
+# The time-dependent bond law (crystal_bond/creep.hpp) and its creep clock in both engines:
+# YADE's AnisoBondCreep and LIGGGHTS' fix aniso_bond/creep (same core functions,
+# crystal_bond/creep_record.hpp). Scenes both engines can run step for step: a bonded
+# assembly whose lowest atoms are held (YADE fixed bodies; LIGGGHTS atoms left out of the
+# integration), whose top atoms carry a constant force along z (YADE O.forces.addF each step;
+# LIGGGHTS fix addforce), all free atoms a viscous drag -gamma v (YADE the same force; LIGGGHTS
+# fix viscous, which sees the same half-step velocity), no other damping. With these forces
+# leapfrog (YADE) and velocity Verlet (LIGGGHTS) give the same positions once their first
+# half-step velocities agree: LIGGGHTS starts the loaded atoms at v0 = dt F / (2 m - dt gamma)
+# (creep_v0), so that v(dt/2) = dt F / m as in YADE, which starts at rest. Every cycleSteps
+# steps the clock takes one creep step at the equilibrium the damped dynamics reached, so the
+# creep displacement of the loaded atoms is recorded against the creep time at each cycle.
+#   creep_bond_scene: a single bond along [001] (atom 1 held, atom 2 pulled);
+#   creep_block_scene: a two-grain FCC block (2^3 cells, 32 atoms), bottom layer held, top
+#   layer pulled (160 MPa on the section), grain-boundary bonds slip on both grains' systems.
+# The law: the default Nimonic 75 law (crystal_dem.creep.default_law, at 600 C) taken to
+# T = 900 K (the Arrhenius factor in play) with dashpots (tauN 2e7 s, tauS 1e7 s at Tref), so
+# slip, hardening, recovery and the Maxwell elements all act. YADE needs AnisoPlasticBondPhys
+# bonds (plasticDisp): its material gets a tensile strength no bond reaches (1e13 Pa).
+CREEP_LAW = dict(T=900.0, Tref=873.15, Q=276e3, m=10.0, p=10.0, s0=40e6, h=1.67e9, r0=0.0708,
+                 gamma0Dot=1.3119002520027808e-10, tauN=2e7, tauS=1e7)
+CREEP_CLOCK = dict(cycleSteps=200, maxStrainIncrement=4e-5)
+CREEP_DT, CREEP_GAMMA = 1e-8, 50.0  # time step [s] (critical ~3e-8), drag [N s/m] (critical for the single bond: 55)
+CREEP_TOL = {
+    # YADE vs LIGGGHTS, the issue's bar (creep displacement against creep time, relative to
+    # the largest creep displacement / the creep time); measured below
+    "yade": 1e-8,
+    # -np 2 vs -np 1: the brief's bar
+    "np": 1e-10,
+}
+
+
+def creep_bond_scene(F=200.0):
+    R = 0.5e-3
+    p = dict(box=[[-2e-3, 2e-3], [-2e-3, 2e-3], [-2e-3, 4e-3]], periodic=[False] * 3, pos=[[0.0, 0.0, 0.0], [0.0, 0.0, 2 * R]],
+             radius=[R, R], ori=[[1.0, 0.0, 0.0, 0.0]] * 2, density=8400.0, factor=1.001)
+    p["bonds"] = bond_list(p)
+    return p, [1], {2: F}
+
+
+def creep_block_scene(cells=2, stress=160e6, seed=3):
+    p = fcc_packing(cells=cells, periodic=False, grains=2, seed=seed)
+    p["box"] = [[lo - 2e-3, hi + 2e-3] for lo, hi in p["box"]]
+    x = np.asarray(p["pos"])
+    z = x[:, 2]
+    R = p["radius"][0]
+    fixed = [i + 1 for i in np.nonzero(z < z.min() + 0.1 * R)[0]]
+    top = [i + 1 for i in np.nonzero(z > z.max() - 0.1 * R)[0]]
+    a0 = 2 * np.sqrt(2) * R
+    F = stress * (cells * a0) ** 2 / len(top)
+    return p, fixed, {t: F for t in top}
+
+
+def creep_mass(p, i):
+    return p["density"] * 4.0 / 3.0 * np.pi * p["radius"][i - 1] ** 3
+
+
+def creep_v0(p, tag, F, dt=CREEP_DT, gamma=CREEP_GAMMA):
+    """LIGGGHTS start velocity of a loaded atom: velocity Verlet's v(dt/2) = v0 + dt/(2m) (F - gamma v0)
+    equals leapfrog's dt F / m (YADE, from rest)."""
+    m = creep_mass(p, tag)
+    return dt * F / (2 * m - dt * gamma)
+
+
+def creep_history_layout():
+    """history_layout of a creeping scene: Force, Slip (d_p, grains), Creep blocks."""
+    L = history_layout(slip=True, failure=False)
+    k = L["_size"]
+    for name, n, group in state_table():
+        if group == "Creep":
+            L[name] = slice(k, k + n)
+            k += n
+    L["_size"] = k
+    return L
+
+
+def creep_thermo(stdout):
+    """[(step, creep time, cycles, z of the loaded atoms' centre)] of the creep run's thermo lines."""
+    out, on = [], False
+    for line in stdout.splitlines():
+        t = line.split()
+        if t[:2] == ["Step", "creep[1]"]:
+            on = True
+            continue
+        if on and line.startswith("Loop time"):
+            on = False
+            continue
+        if on and len(t) == 4:
+            try:
+                out.append((int(t[0]), float(t[1]), float(t[2]), float(t[3])))
+            except ValueError:
+                pass
+    # a deck with several runs prints the step between them twice (end of one, setup of the next)
+    return [c for k, c in enumerate(out) if k + 1 == len(out) or out[k + 1][0] != c[0]]
+
+
+def creep_liggghts(work, scene, nproc=1, cycles=30, law=None, clock=None, restart_at=None, steps=None):
+    """LIGGGHTS run of a creep scene (packing.in): the curve from thermo, final atoms and bonds.
+    restart_at: also write creep.restart after that many cycles (the run goes on in the same
+    process); steps: run this many steps (default cycles * cycleSteps)."""
+    p, fixed, loads = scene
+    law, clock = dict(law or CREEP_LAW), dict(CREEP_CLOCK, **(clock or {}))
+    N = int(clock["cycleSteps"])
+    mat = dict(NI600, **law)
+    top = sorted(loads)
+    F = loads[top[0]]
+    assert all(v == F for v in loads.values())
+    extra = [f"group held id {' '.join(map(str, fixed))}", "group free subtract all held", f"group top id {' '.join(map(str, top))}",
+             "unfix integr", "fix integr free nve/sphere", f"fix visc free viscous {g(CREEP_GAMMA)}", f"fix load top addforce 0.0 0.0 {g(F)}"]
+    extra += [f"set atom {t} vz {g(creep_v0(p, t, F))}" for t in top]
+    extra += ["fix creep all aniso_bond/creep " + " ".join(f"{k} {v}" for k, v in clock.items()) + f" volumeFactor {SLIP_VF!r}",
+              "variable ztop equal xcm(top,z)", "thermo_style custom step f_creep[1] f_creep[3] v_ztop", f"thermo {N}",
+              "thermo_modify format float %.17g"]
+    total = steps if steps is not None else cycles * N
+    if restart_at:
+        extra += [f"run {restart_at * N}", "write_restart creep.restart"]
+        total -= restart_at * N
+    os.makedirs(work, exist_ok=True)
+    write_liggghts_inputs(p, mat, work, extra=extra)
+    n = 9 + creep_history_layout()["_size"]
+    cols = " ".join(f"c_bonds[{k}]" for k in range(1, n + 1))
+    open(os.path.join(work, "bonddump.in"), "w").write(f'write_dump all local ${{bname}} {cols} modify format "{" ".join(["%.17g"] * n)}"\n')
+    cmd = [os.path.join(ROOT, "scripts", "liggghts"), "-np", str(nproc), "-in", DECK, "-var", "scene", "scene.in", "-var", "orient", "orient.in",
+           "-var", "disp", "disp.in", "-var", "out", "out", "-var", "steps", str(total), "-var", "dt", repr(CREEP_DT),
+           "-var", "bondopts", f"bond_distance_factor {p['factor']} contact_distance_factor 1.2", "-log", "log.liggghts"]
+    pr = subprocess.run(cmd, cwd=work, capture_output=True, text=True, errors="replace", timeout=1800, stdin=subprocess.DEVNULL)
+    if pr.returncode != 0 or not os.path.exists(os.path.join(work, "out.bonds")):
+        raise RuntimeError(f"LIGGGHTS failed (rc={pr.returncode}) in {work}:\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
+    return creep_liggghts_result(work, pr.stdout)
+
+
+def creep_liggghts_result(work, stdout):
+    atoms = read_dump(os.path.join(work, "out.atoms"))
+    L = creep_history_layout()
+    bonds = {}
+    for k, v in canonical_bonds(read_dump(os.path.join(work, "out.bonds"))).items():
+        h = v["hist"]
+        bonds[k] = dict(flag=h[0], force=v["force"], dp=h[L["plasticDisp"]], creepDisp=h[L["creepDisp"]], viscousDisp=h[L["viscousDisp"]],
+                        s=h[L["creepS"]][0], gamma=h[L["creepGamma"]][0])
+    curve = creep_thermo(stdout)
+    return dict(atoms=atoms[np.argsort(atoms[:, 0])], bonds=bonds, curve=curve, stdout=stdout)
+
+
+CREEP_RESTARTED = """read_restart creep.restart
+newton       off
+communicate  single vel yes
+neighbor     1e-4 bin
+neigh_modify delay 0
+fix ori all property/atom crystalOrientation vector yes yes no 1 0 0 0
+{mat}
+pair_style   gran model off tangential off cohesion aniso_bond bond_step 0 bond_distance_factor {bf} contact_distance_factor 1.2
+pair_coeff   * *
+timestep     {dt}
+fix integr free nve/sphere
+fix visc free viscous {gamma}
+fix load top addforce 0.0 0.0 {F}
+fix creep all aniso_bond/creep {clock} volumeFactor {vf}
+variable ztop equal xcm(top,z)
+compute      bonds all pair/gran/local id force torque history
+thermo_style custom step f_creep[1] f_creep[3] v_ztop
+thermo {N}
+thermo_modify format float %.17g
+run {steps}
+write_dump   all custom out.atoms id type x y z vx vy vz fx fy fz tqx tqy tqz modify format "%d %d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g"
+variable     bname string out.bonds
+include      bonddump.in
+"""
+
+
+def creep_restart(work, scene, nproc=1, cycles=20, restart_at=10):
+    """The block run for `cycles` creep cycles with write_restart after `restart_at` (one
+    process), and its continuation from the file in a new process. Returns (uninterrupted, restarted)."""
+    p, fixed, loads = scene
+    a = creep_liggghts(os.path.join(work, "full"), scene, nproc, cycles=cycles, restart_at=restart_at)
+    d = os.path.join(work, "restarted")
+    os.makedirs(d, exist_ok=True)
+    os.replace(os.path.join(work, "full", "creep.restart"), os.path.join(d, "creep.restart"))
+    os.replace(os.path.join(work, "full", "bonddump.in"), os.path.join(d, "bonddump.in"))
+    N = int(CREEP_CLOCK["cycleSteps"])
+    mat = dict(NI600, **CREEP_LAW)
+    deck = CREEP_RESTARTED.format(mat="fix mat all crystal/material type 1 " + " ".join(f"{k} {v}" for k, v in mat.items()), bf=p["factor"], dt=repr(CREEP_DT),
+                                  gamma=g(CREEP_GAMMA), F=g(next(iter(loads.values()))), clock=" ".join(f"{k} {v}" for k, v in CREEP_CLOCK.items()),
+                                  vf=repr(SLIP_VF), N=N, steps=(cycles - restart_at) * N)
+    open(os.path.join(d, "in"), "w").write(deck)
+    pr = subprocess.run([os.path.join(ROOT, "scripts", "liggghts"), "-np", str(nproc), "-in", "in", "-log", "log.liggghts"], cwd=d,
+                        capture_output=True, text=True, errors="replace", timeout=900, stdin=subprocess.DEVNULL)
+    if pr.returncode != 0 or not os.path.exists(os.path.join(d, "out.bonds")):
+        raise RuntimeError(f"LIGGGHTS failed (rc={pr.returncode}) in {d}:\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
+    return a, creep_liggghts_result(d, pr.stdout)
+
+
+def creep_yade(work, scene, cycles=30, law=None, clock=None, timeout=1800):
+    """The same scene in YADE (creep_yade_side inside scripts/yade)."""
+    p, fixed, loads = scene
+    os.makedirs(work, exist_ok=True)
+    inp, out = os.path.join(work, "yade_in.json"), os.path.join(work, "yade_out.json")
+    json.dump(dict(packing=p, mat=NI600, law=dict(law or CREEP_LAW), clock=dict(CREEP_CLOCK, **(clock or {})), fixed=fixed,
+                   loads={str(k): v for k, v in loads.items()}, cycles=cycles, dt=CREEP_DT, gamma=CREEP_GAMMA, volume_factor=SLIP_VF),
+              open(inp, "w"))
+    env = dict(os.environ, CROSSCHECK_CREEP_IN=inp, CROSSCHECK_OUT=out, CRYSTAL_DEM_NO_BUILD="1")
+    pr = subprocess.run([os.path.join(ROOT, "scripts", "yade"), "-j1", os.path.abspath(__file__)], cwd=work,
+                        capture_output=True, text=True, errors="replace", timeout=timeout, env=env, stdin=subprocess.DEVNULL)
+    if pr.returncode != 0 or not os.path.exists(out):
+        raise RuntimeError(f"YADE failed (rc={pr.returncode}):\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
+    r = json.load(open(out))
+    bonds = {(a, b): dict(dp=np.array(dp), force=np.array(f)) for a, b, dp, f in r["bonds"]}
+    return dict(curve=[tuple(c) for c in r["curve"]], bonds=bonds, meanGamma=r["meanGamma"], meanS=r["meanS"], bondCount=r["bondCount"])
+
+
+def creep_yade_side():
+    """Runs inside YADE: bond the scene, then damped dynamics under the loads with AnisoBondCreep."""
+    import builtins
+    from yade import O, utils, Quaternion, Vector3, AnisoBondCreep, PyRunner
+    sys.path.insert(0, os.path.join(ROOT, "python"))
+    from crystal_dem import yadescene as ys
+    d = json.load(open(os.environ["CROSSCHECK_CREEP_IN"]))
+    p, mat, law, clock = d["packing"], d["mat"], d["law"], d["clock"]
+    O.reset()
+    m = O.materials.append(ys.material(mat["C11"], mat["C12"], mat["C44"], density=p["density"], tensileStrength=1e13))
+    held = set(t - 1 for t in d["fixed"])
+    ids = O.bodies.append([utils.sphere(tuple(x), r, material=m, fixed=(i in held)) for i, (x, r) in enumerate(zip(p["pos"], p["radius"]))])
+    for i, q in zip(ids, p["ori"]):
+        O.bodies[i].state.ori = Quaternion(*q)
+    O.engines = ys.engines(detection=p["factor"])
+    O.dt = d["dt"]
+    ys.bond_now()
+    creep = AnisoBondCreep(cycleSteps=int(clock["cycleSteps"]), maxStrainIncrement=float(clock["maxStrainIncrement"]),
+                           volumeFactor=float(d["volume_factor"]), label="creep", **{k: float(v) for k, v in law.items()})
+    loads = {int(k) - 1: float(v) for k, v in d["loads"].items()}
+    free = [i for i in ids if i not in held]
+    top = sorted(loads)
+    gamma = float(d["gamma"])
+    curve, seen = [], [0]
+
+    def step():  # before Newton: the drag sees the half-step velocity that moved the positions
+        for i in free:
+            f = -gamma * O.bodies[i].state.vel
+            if i in loads:
+                f += Vector3(0, 0, loads[i])
+            O.forces.addF(i, f)
+        if creep.cycles != seen[0]:  # a creep step was taken in this iteration: positions are those of its equilibrium
+            seen[0] = creep.cycles
+            curve.append((O.iter, creep.creepTime, creep.cycles, sum(O.bodies[i].state.pos[2] for i in top) / len(top)))
+
+    builtins._crosscheck_creep_step = step
+    O.engines = O.engines[:3] + [creep, PyRunner(iterPeriod=1, initRun=True, command="_crosscheck_creep_step()")] + O.engines[3:]
+    # YADE's iteration k + 1 computes the forces at LIGGGHTS' positions of step k (bond_now took
+    # iteration 0); the clock's first action (k + 1 = 1) starts its count, so creep step j is
+    # taken at iteration 1 + j N = LIGGGHTS step j N
+    n = int(d["cycles"]) * int(clock["cycleSteps"]) + 1
+    O.run(n, True)
+    if O.iter < n:
+        raise RuntimeError(f"YADE stopped at iteration {O.iter} of {n}")
+    bonds = []
+    for I in ys.bonds():
+        a, b = I.id1, I.id2
+        dp = np.array(I.phys.plasticDisp)
+        f = np.array(I.phys.normalForce + I.phys.shearForce)
+        if a > b:
+            a, b, dp, f = b, a, -dp, -f
+        bonds.append([a + 1, b + 1, dp.tolist(), f.tolist()])
+    json.dump(dict(curve=curve, bonds=bonds, meanGamma=creep.meanGamma, meanS=creep.meanS, bondCount=creep.bondCount),
+              open(os.environ["CROSSCHECK_OUT"], "w"))
+
+
+def creep_curve_diff(A, B):
+    """(creep time, creep displacement) differences of two curves cycle by cycle: creep
+    displacement = z of the loaded atoms' centre minus its value at the first creep step,
+    relative to the largest creep displacement of A; times relative to A's last."""
+    a = np.array([c[1:] for c in A if c[2] > 0])
+    b = np.array([c[1:] for c in B if c[2] > 0])
+    n = min(len(a), len(b))
+    if n < 2 or not np.array_equal(a[:n, 1], b[:n, 1]):
+        return dict(n=n, time=float("inf"), disp=float("inf"), max_disp=0.0)
+    ua, ub = a[:n, 2] - a[0, 2], b[:n, 2] - b[0, 2]
+    return dict(n=n, time=float(np.max(np.abs(a[:n, 0] - b[:n, 0])) / a[n - 1, 0]),
+                disp=float(np.max(np.abs(ua - ub)) / np.max(np.abs(ua))), max_disp=float(np.max(np.abs(ua))),
+                creep_time=float(a[n - 1, 0]), cycles=int(a[n - 1, 1]))
+
+
+def creep_bond_diff(A, B, keys=("dp",)):
+    """per-bond differences relative to the largest of each in A, and the bonds only in A / B."""
+    common = sorted(set(A) & set(B))
+    out = {}
+    for k in keys:
+        a = np.array([np.atleast_1d(A[c][k]) for c in common])
+        b = np.array([np.atleast_1d(B[c][k]) for c in common])
+        out[k] = float(np.max(np.linalg.norm(a - b, axis=1)) / np.max(np.linalg.norm(a, axis=1)))
+    return out, len(set(A) - set(B)), len(set(B) - set(A))
+
+
+def creep_main(work, yade=True, cycles=30, json_out=None):
+    """Prints the creep cross-check (single bond, block; YADE vs LIGGGHTS, np 2 vs np 1);
+    non-zero exit when a tolerance of CREEP_TOL fails."""
+    rows, ok = [], True
+
+    def check(name, value, tol, extra=""):
+        nonlocal ok
+        passed = value <= tol
+        ok &= passed
+        rows.append(dict(name=name, value=value, tol=tol, result="ok" if passed else "FAIL", extra=extra))
+
+    out = {}
+    for name, scene in (("bond", creep_bond_scene()), ("block", creep_block_scene())):
+        L1 = creep_liggghts(os.path.join(work, f"{name}-np1"), scene, 1, cycles=cycles)
+        out[name] = dict(L1=L1)
+        c = L1["curve"]
+        if yade:
+            Y = creep_yade(os.path.join(work, f"{name}-yade"), scene, cycles=cycles)
+            out[name]["Y"] = Y
+            dc = creep_curve_diff(c, Y["curve"])
+            check(f"{name}: creep displacement YADE vs LIGGGHTS", dc["disp"], CREEP_TOL["yade"],
+                  f"{dc['n']} creep steps to {dc.get('creep_time', 0) / 3600:.4g} h, creep displacement {dc['max_disp']:.4e} m")
+            check(f"{name}: creep time YADE vs LIGGGHTS", dc["time"], CREEP_TOL["yade"])
+            e, ol, oy = creep_bond_diff(L1["bonds"], Y["bonds"], ("dp",))
+            check(f"{name}: per-bond d_p YADE vs LIGGGHTS", e["dp"], CREEP_TOL["yade"], f"only L {ol}, only Y {oy}")
+            check(f"{name}: same bonds YADE / LIGGGHTS", float(ol + oy), 0)
+            lg = np.mean([v["gamma"] for v in L1["bonds"].values()])
+            check(f"{name}: mean creep slip YADE vs LIGGGHTS", abs(lg / Y["meanGamma"] - 1), CREEP_TOL["yade"], f"{lg:.6e}")
+        if name == "block":
+            L2 = creep_liggghts(os.path.join(work, f"{name}-np2"), scene, 2, cycles=cycles)
+            out[name]["L2"] = L2
+            p = scene[0]
+            xm = 0.5 * (p["box"][0][0] + p["box"][0][1])
+            side = np.asarray(p["pos"])[:, 0] >= xm
+            cross = sum(1 for ta, tb in p["bonds"] if side[ta - 1] != side[tb - 1])
+            dc = creep_curve_diff(c, L2["curve"])
+            check("block: creep displacement np2 vs np1", dc["disp"], CREEP_TOL["np"], f"{cross} of {len(p['bonds'])} bonds across the processors")
+            check("block: creep time np2 vs np1", dc["time"], CREEP_TOL["np"])
+            e, o1, o2 = creep_bond_diff(L1["bonds"], L2["bonds"], ("dp", "creepDisp", "viscousDisp", "s", "gamma"))
+            for k, v in e.items():
+                check(f"block: per-bond {k} np2 vs np1", v, CREEP_TOL["np"])
+            check("block: bonds lost np1/np2", float(o1 + o2 + (len(L1["bonds"]) != len(p["bonds"]))), 0, f"{len(L1['bonds'])}, {len(L2['bonds'])}")
+    for r in rows:
+        print(f"{r['name']:48s} {r['value']:11.3e} {r['tol']:8.0e}  {r['result']:6s} {r['extra']}")
+    if json_out:
+        json.dump(dict(ok=bool(ok), rows=rows), open(json_out, "w"), indent=1)
+    return (0 if ok else 1), out, rows
+
+
 if __name__ == "__main__":
-    if os.environ.get("CROSSCHECK_RVE_IN") and os.environ.get("CROSSCHECK_OUT"):
+    if os.environ.get("CROSSCHECK_CREEP_IN") and os.environ.get("CROSSCHECK_OUT"):
+        creep_yade_side()
+    elif os.environ.get("CROSSCHECK_RVE_IN") and os.environ.get("CROSSCHECK_OUT"):
         rve_yade_side()
     elif os.environ.get("CROSSCHECK_IN") and os.environ.get("CROSSCHECK_OUT"):
         yade_side()
