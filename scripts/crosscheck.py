@@ -1025,11 +1025,19 @@ CREEP_LAW = dict(T=900.0, Tref=873.15, Q=276e3, m=10.0, p=10.0, s0=40e6, h=1.67e
 CREEP_CLOCK = dict(cycleSteps=200, maxStrainIncrement=4e-5)
 CREEP_DT, CREEP_GAMMA = 1e-8, 50.0  # time step [s] (critical ~3e-8), drag [N s/m] (critical for the single bond: 55)
 CREEP_TOL = {
-    # YADE vs LIGGGHTS, the issue's bar (creep displacement against creep time, relative to
-    # the largest creep displacement / the creep time); measured below
-    "yade": 1e-8,
-    # -np 2 vs -np 1: the brief's bar
+    # YADE vs LIGGGHTS (creep displacement against creep time, relative to the largest creep
+    # displacement / the last creep time; per-bond d_p; mean creep slip). The issue asks 1e-8.
+    # Measured (2026-12-15): single bond 0.0 in all four (bit-identical); block displacement
+    # 4.8e-12, time 4.1e-13, d_p 2.6e-13, mean slip 2.0e-13 (summation orders of the particles'
+    # forces and stresses differ between the engines). The tolerance sits 20x above the block.
+    "yade": 1e-10,
+    # -np 2 vs -np 1 on the block (the issue's 1e-10): measured displacement 2.4e-12, time
+    # 4.0e-13, d_p 1.6e-13, creepDisp 1.6e-13, viscousDisp 2.0e-11 (the smallest quantity, so
+    # the largest relative round-off), s 7.1e-15, Gamma 1.5e-13; the tolerance is 5x the largest
     "np": 1e-10,
+    # restart at creep step 6 of 12 against the uninterrupted run: measured -np 1 displacement
+    # 3.8e-12, time 1.6e-16, d_p 3.0e-15, viscousDisp 3.6e-11; -np 2 7.6e-12, 9.9e-14, 2.4e-13, 5.1e-11
+    "restart": 1e-10,
 }
 
 
@@ -1047,10 +1055,10 @@ def creep_block_scene(cells=2, stress=160e6, seed=3):
     x = np.asarray(p["pos"])
     z = x[:, 2]
     R = p["radius"][0]
-    fixed = [i + 1 for i in np.nonzero(z < z.min() + 0.1 * R)[0]]
-    top = [i + 1 for i in np.nonzero(z > z.max() - 0.1 * R)[0]]
+    fixed = [int(i) + 1 for i in np.nonzero(z < z.min() + 0.1 * R)[0]]
+    top = [int(i) + 1 for i in np.nonzero(z > z.max() - 0.1 * R)[0]]
     a0 = 2 * np.sqrt(2) * R
-    F = stress * (cells * a0) ** 2 / len(top)
+    F = float(stress * (cells * a0) ** 2 / len(top))
     return p, fixed, {t: F for t in top}
 
 

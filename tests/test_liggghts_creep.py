@@ -50,6 +50,8 @@ def _yade(runs):
 
 @pytest.mark.parametrize("name", ["bond", "block"])
 def test_yade_and_liggghts_creep_alike(runs, name):
+    # measured: the single bond bit-identical (0.0), the block 4.8e-12 on the creep
+    # displacement (tolerance in crosscheck.CREEP_TOL; the issue asks 1e-8)
     by = _yade(runs)
     for k in ("creep displacement YADE vs LIGGGHTS", "creep time YADE vs LIGGGHTS", "per-bond d_p YADE vs LIGGGHTS",
               "mean creep slip YADE vs LIGGGHTS"):
@@ -74,12 +76,12 @@ def test_restart_in_the_middle_of_creep_continues(tmp_path):
     cb = [r for r in b["curve"] if r[2] > 6]
     assert [r[2] for r in ca] == [r[2] for r in cb] == list(range(7, 13)), (ca, cb)
     d = cc.creep_curve_diff([r for r in a["curve"] if r[2] > 0], [r for r in a["curve"] if r[2] > 0][:6] + cb)
-    assert d["time"] <= RESTART_TOL and d["disp"] <= RESTART_TOL, d
+    # the continuation is not bit for bit (LIGGGHTS sums forces in neighbour-list order, which
+    # a restart changes): measured displacement 3.8e-12, d_p 3.0e-15, viscousDisp 3.6e-11
+    tol = cc.CREEP_TOL["restart"]
+    assert d["time"] <= tol and d["disp"] <= tol, d
     e, o1, o2 = cc.creep_bond_diff(a["bonds"], b["bonds"], ("dp", "creepDisp", "viscousDisp", "s", "gamma"))
-    assert o1 == o2 == 0 and max(e.values()) <= RESTART_TOL, e
-
-
-RESTART_TOL = 1e-10
+    assert o1 == o2 == 0 and max(e.values()) <= tol, e
 
 
 @pytest.mark.parametrize("edit, message", [
