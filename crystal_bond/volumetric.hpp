@@ -84,4 +84,29 @@ inline void accumulateVolumetricFrequencyBound(
 	for (size_t j = 0; j < g.size(); ++j) *rowNb[j] += coeff * g[j].norm() * ismNb[j] * all;
 }
 
+// Hessian-vector product of one site at its current state (for the time-step estimate of
+// timestep.hpp). With F the current deformation gradient, P = dE/dF = coeff ln J F^-T, and
+// a change dl_j = v_j - v_i of the bond vectors (dF = sum_j dl_j g_j^T),
+//     dP = coeff [ tr(F^-1 dF) F^-T  -  ln J F^-T dF^T F^-T ],
+// and the force on neighbour j, -P g_j, changes by -dP g_j. kvNeighbour[j] receives the
+// stiffness times v on neighbour j, +dP g_j; the site's own particle gets minus their sum.
+// Exact (no linearisation about the reference state): the ln J term is the geometric
+// stiffness of a compressed or dilated site. Throws if the site is inverted (J <= 0).
+inline void volumetricSiteHessianProduct(
+        const std::vector<Vec3>& l, const std::vector<Vec3>& g, double coeff, const std::vector<Vec3>& dl, std::vector<Vec3>& kvNeighbour)
+{
+	Mat3 F = Mat3::Zero(), dF = Mat3::Zero();
+	for (size_t j = 0; j < l.size(); ++j) {
+		F += l[j] * g[j].transpose();
+		dF += dl[j] * g[j].transpose();
+	}
+	const double J = F.determinant();
+	if (!(J > 0)) throw std::runtime_error("volumetric term: particle neighbourhood inverted or degenerate (det F <= 0)");
+	const Mat3 Fi  = F.inverse();
+	const Mat3 FiT = Fi.transpose();
+	const Mat3 dP  = coeff * ((Fi * dF).trace() * FiT - std::log(J) * FiT * dF.transpose() * FiT);
+	kvNeighbour.resize(l.size());
+	for (size_t j = 0; j < l.size(); ++j) kvNeighbour[j] = dP * g[j];
+}
+
 } // namespace crystal_bond

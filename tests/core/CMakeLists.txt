@@ -9,3 +9,8 @@ gtest_discover_tests(test_crystal_bond)
 # micro-benchmark of the core (figures, not a test): build/tests/core/bench_core
 add_executable(bench_core ${CMAKE_SOURCE_DIR}/tests/bench/bench_core.cpp)
 target_link_libraries(bench_core PRIVATE crystal_bond)
+
+# the Lanczos time-step estimate (crystal_bond/timestep.hpp; issue 11 item 4)
+add_executable(test_timestep test_timestep.cpp)
+target_link_libraries(test_timestep PRIVATE crystal_bond GTest::gtest GTest::gtest_main)
+gtest_discover_tests(test_timestep)
