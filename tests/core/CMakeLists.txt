@@ -16,3 +16,8 @@ target_link_libraries(bench_core PRIVATE crystal_bond)
 add_executable(test_creep_clock test_creep_clock.cpp)
 target_link_libraries(test_creep_clock PRIVATE crystal_bond GTest::gtest GTest::gtest_main)
 gtest_discover_tests(test_creep_clock)
+
+# the Lanczos time-step estimate (crystal_bond/timestep.hpp; issue 11 item 4)
+add_executable(test_timestep test_timestep.cpp)
+target_link_libraries(test_timestep PRIVATE crystal_bond GTest::gtest GTest::gtest_main)
+gtest_discover_tests(test_timestep)
