@@ -79,8 +79,8 @@ def hours(s):
 print(f"minimum creep rate      {res['min_rate_per_s']:.3e} 1/s (" + (
       f"closed form of the law, true stress: {creep.steady_rate_single_crystal(law, args.stress * 1e6, axis):.3e})"
       if args.grains is None else f"a [001] single crystal's closed form: {creep.steady_rate_single_crystal(law, args.stress * 1e6):.3e})"))
-print(f"  (mean inelastic strain: {res['inelastic']['min_rate_per_s']:.3e} 1/s; the total strain creeps slower by about the "
-      f"elastic strain {res['elastic_strain']:.2e}, docs/validation.md)")
+print(f"  (of the mean inelastic strain: {res['inelastic']['min_rate_per_s']:.3e} 1/s; under a constant true stress the total "
+      f"strain creeps slower by the elastic strain, {res['elastic_strain']:.2e}: docs/validation.md, the offset)")
 print(f"end of primary creep    {hours(res['end_of_primary_s'])} at {res['end_of_primary_strain'] * 100:.2f} % strain")
 print(f"time to 2 % strain      {hours(res['time_to_2pct_s'])}")
 print(f"time to 4 % strain      {hours(res['time_to_4pct_s'])}")
