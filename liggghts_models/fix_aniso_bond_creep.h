@@ -25,19 +25,21 @@
    the fix line with the same ID after read_restart); the bonds' creep state is in their
    contact history (Creep block of crystal_bond/state.hpp).
 
-   How (all arithmetic in crystal_bond/creep_record.hpp, YADE's AnisoBondCreep::cycle):
+   How (all arithmetic in crystal_bond/creep_record.hpp and creep_clock.hpp, YADE's
+   AnisoBondCreep::cycle):
    1. every intact creeping bond in the pair's neighbour list is evaluated at the current
       positions (crystal_bond::evaluate, with its d_p: the forces the pair computed in this
       step) and its dipole -sym(f (x) l) / (2 V) goes to its local atoms, summed per atom in
       the order of the partners' tags (the same numbers under any processor layout);
    2. ghosts get the stresses (forward communication);
    3. each bond's creep-slip rate and dashpot strain at its local stress R^T (s_a + s_b)/2 R;
-      maxima over all processors; dt_creep (crystal_bond::creepTimeStep);
+      maxima over all processors; dt_creep (crystal_bond::creepStepSize);
    4. each bond: crystal_bond::creepBondStep (slip and dashpot into d_p, state into the
       Creep block). With newton off a bond across two processors (or across the periodic
       boundary of one) has a history copy per side; each is advanced with identical inputs.
    Refused: no aniso_bond pair style, no type with creep parameters, fix crystal/material after
-   the pair style, the two types of a bond with different creep laws, failure parameters
+   the pair style, creeping types with different laws (one law per scene, as YADE's), a bond
+   between a creeping and a non-creeping type, failure parameters
    together with creep (not supported yet), bad clock parameters. */
 
 #ifdef FIX_CLASS
@@ -86,8 +88,8 @@ public:
 			const std::string key = arg[k];
 			const double      v   = number(arg[k + 1], key.c_str());
 			if (key == "cycleSteps") {
-				if (v != std::floor(v)) error->all(FLERR, "fix aniso_bond/creep: cycleSteps must be a whole number >= 1");
-				clock_.cycleSteps = static_cast<long>(v);
+				if (v != std::floor(v) || !(v >= 1) || v > 1e9) error->all(FLERR, "fix aniso_bond/creep: cycleSteps must be a whole number >= 1");
+				cycleSteps_ = static_cast<int>(v);
 			} else if (key == "maxStrainIncrement") clock_.maxStrainIncrement = v;
 			else if (key == "growth") clock_.growth = v;
 			else if (key == "dtMax") clock_.dtMax = v;
@@ -100,7 +102,7 @@ public:
 			error->all(FLERR, e.what());
 		}
 		if (!(volumeFactor_ > 0)) error->all(FLERR, "fix aniso_bond/creep: volumeFactor must be finite and > 0");
-		nevery         = static_cast<int>(clock_.cycleSteps);
+		nevery         = cycleSteps_;
 		restart_global = 1;
 		scalar_flag    = 1;
 		vector_flag    = 1;
@@ -130,22 +132,31 @@ public:
 			                  "(T Tref Q gamma0Dot m s0 h r0 p tauN tauS), defined before the pair style");
 		mat_ = static_cast<FixCrystalMaterial*>(modify->find_fix_style("crystal/material", 0));
 		if (!mat_ || !mat_->anyCreep()) error->all(FLERR, "fix aniso_bond/creep: no atom type of fix crystal/material has creep parameters");
+		// one creep law for the scene (as YADE's AnisoBondCreep): the clock's step bound uses it
+		law_ = nullptr;
+		for (int t = 1; t <= mat_->ntypes(); ++t) {
+			if (!mat_->creeps(t)) continue;
+			if (!law_) law_ = &mat_->creepLaw(t);
+			else if (!sameLaw(*law_, mat_->creepLaw(t)))
+				error->all(FLERR, "fix aniso_bond/creep: the atom types of fix crystal/material have different creep laws; the clock takes one "
+				                  "law for the scene (as YADE's AnisoBondCreep): give every creeping type the same T Tref Q gamma0Dot m s0 h r0 p tauN tauS");
+		}
 		if (modify->find_fix_style("aniso_bond/creep", 1)) error->all(FLERR, "define only one fix aniso_bond/creep");
 	}
 
 	void end_of_step() { cycle(); }
 
-	double compute_scalar() { return creepTime_; }
+	double compute_scalar() { return state_.creepTime; }
 
 	double compute_vector(int k)
 	{
-		const double v[7] = { creepTime_, lastDt_, static_cast<double>(cycles_), maxRate_, meanGamma_, meanS_, static_cast<double>(bondCount_) };
+		const double v[7] = { state_.creepTime, state_.lastDt, static_cast<double>(state_.cycles), maxRate_, meanGamma_, meanS_, static_cast<double>(bondCount_) };
 		return k >= 0 && k < 7 ? v[k] : 0.0;
 	}
 
 	void write_restart(FILE* fp)
 	{
-		double list[3] = { creepTime_, lastDt_, static_cast<double>(cycles_) };
+		double list[3] = { state_.creepTime, state_.lastDt, static_cast<double>(state_.cycles) };
 		if (comm->me == 0) {
 			int size = static_cast<int>(sizeof(list));
 			fwrite(&size, sizeof(int), 1, fp);
@@ -156,9 +167,9 @@ public:
 	void restart(char* buf)
 	{
 		const double* list = reinterpret_cast<const double*>(buf);
-		creepTime_         = list[0];
-		lastDt_            = list[1];
-		cycles_            = static_cast<bigint>(list[2]);
+		state_.creepTime   = list[0];
+		state_.lastDt      = list[1];
+		state_.cycles      = static_cast<long>(list[2]);
 	}
 
 	int pack_comm(int n, int* list, double* buf, int, int*)
@@ -204,10 +215,10 @@ public:
 					const bool iIsA = tag[i] < tag[j];
 					const int  a = iIsA ? i : j, b = iIsA ? j : i;
 					if (!mat_->creeps(type[a]) && !mat_->creeps(type[b])) continue;
-					if (!mat_->creeps(type[a]) || !mat_->creeps(type[b]) || !sameLaw(mat_->creepLaw(type[a]), mat_->creepLaw(type[b])))
-						fail(tag[a], tag[b], "the two atom types of a creeping bond need the same creep law (fix crystal/material)");
+					if (!mat_->creeps(type[a]) || !mat_->creeps(type[b]))
+						fail(tag[a], tag[b], "one of the two atom types of this bond has creep parameters, the other not (fix crystal/material)");
 					CreepBond bd;
-					bd.h = h, bd.a = a, bd.b = b, bd.law = &mat_->creepLaw(type[a]);
+					bd.h = h, bd.a = a, bd.b = b;
 					BondRecord& r = bd.r;
 					cbh::unpackGroup<cbh::Force>(h + 2, r);
 					cbh::unpackGroup<cbh::Slip>(h + 2, r);
@@ -237,17 +248,18 @@ public:
 		// 2. the partners' stresses on ghosts (collective)
 		comm->forward_comm_fix(this);
 		// 3. rates at the current state: the step bound over all processors
-		double mine[2] = { 0, -INFINITY }, all[2] = { 0, 0 }; // max slip rate, max of -(dashpot bound)
+		const CreepLaw& c = *law_;
+		double mine[2] = { 0, 0 }, all[2] = { 0, 0 }; // largest creep-slip rate, largest dashpot strain
 		for (CreepBond& bd : bonds_) {
 			bd.sl = localCreepStress(0.5 * (stressOf(bd.a) + stressOf(bd.b)), bd.R);
-			const CreepBondRates q = creepBondRates(bd.r, bd.sl, bd.e, *bd.law);
+			const CreepBondRates q = creepBondRates(bd.r, bd.sl, bd.e, c);
 			mine[0]                = std::max(mine[0], q.slipRate);
-			mine[1]                = std::max(mine[1], -creepViscousBound(clock_, *bd.law, q.viscous));
+			mine[1]                = std::max(mine[1], q.viscous);
 		}
 		MPI_Allreduce(mine, all, 2, MPI_DOUBLE, MPI_MAX, world);
 		double dt = 0;
 		try {
-			dt = creepTimeStep(clock_, all[0], -all[1], lastDt_);
+			dt = creepStepSize(clock_, c, all[0], all[1], state_.lastDt);
 		} catch (const std::exception& e) {
 			error->all(FLERR, (std::string("fix aniso_bond/creep: ") + e.what()).c_str());
 		}
@@ -255,7 +267,7 @@ public:
 		double sums[3] = { 0, 0, 0 }, sumsAll[3] = { 0, 0, 0 }; // bonds counted once, Gamma, s
 		for (CreepBond& bd : bonds_) {
 			try {
-				creepBondStep(bd.r, bd.sl, bd.R, bd.l, bd.e, *bd.law, dt);
+				creepBondStep(bd.r, bd.sl, bd.R, bd.l, bd.e, c, dt);
 			} catch (const std::exception& e) {
 				fail(tag[bd.a], tag[bd.b], e.what());
 			}
@@ -268,10 +280,8 @@ public:
 			}
 		}
 		MPI_Allreduce(sums, sumsAll, 3, MPI_DOUBLE, MPI_SUM, world);
-		creepTime_ += dt;
-		lastDt_    = dt;
+		state_.record(dt);
 		maxRate_   = all[0];
-		++cycles_;
 		bondCount_ = static_cast<bigint>(sumsAll[0]);
 		meanGamma_ = sumsAll[0] > 0 ? sumsAll[1] / sumsAll[0] : 0;
 		meanS_     = sumsAll[0] > 0 ? sumsAll[2] / sumsAll[0] : 0;
@@ -281,7 +291,6 @@ private:
 	struct CreepBond {
 		double*                       h;
 		int                           a, b; // local indices (b may be a ghost image), a = lower tag
-		const crystal_bond::CreepLaw* law;
 		crystal_bond::BondRecord      r;
 		crystal_bond::Vec3            e, l; // elastic displacement (reference frame), current branch
 		crystal_bond::Mat3            R, sl; // mid-rotation, local stress
@@ -291,12 +300,15 @@ private:
 		double s[6];          // xx yy zz yz xz xy
 	};
 	crystal_bond::CreepClock  clock_;
+	crystal_bond::CreepClockState state_;   // creep time, last step, steps done (restart)
+	int                       cycleSteps_ = 100;
+	const crystal_bond::CreepLaw* law_ = nullptr; // the scene's creep law
 	double                    volumeFactor_ = 1.0;
 	int                       histOffset_ = 0, creepAt_ = 0;
 	bool                      attached_ = false;
 	FixCrystalMaterial*       mat_      = nullptr;
-	double                    creepTime_ = 0, lastDt_ = 0, maxRate_ = 0, meanGamma_ = 0, meanS_ = 0;
-	bigint                    cycles_ = 0, bondCount_ = 0;
+	double                    maxRate_ = 0, meanGamma_ = 0, meanS_ = 0;
+	bigint                    bondCount_ = 0;
 	std::vector<CreepBond>         bonds_;
 	std::vector<Contribution> contrib_;
 	std::vector<double>       sigma_; // 6 per owned + ghost atom

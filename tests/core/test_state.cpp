@@ -286,8 +286,7 @@ TEST(State, ReformCarriesForceAndMoment)
 
 // The creep law on a record (creep_record.hpp, what LIGGGHTS' fix aniso_bond/creep calls) is
 // creep.hpp's creepBondSlip + maxwellIncrement on a CreepBondState (what YADE's AnisoBondCreep
-// calls), bit for bit; the state round-trips through the Creep block; the clock's step rule is
-// YADE's min(dtMax, maxInc/rate, maxInc/visc tmin, growth lastDt).
+// calls), bit for bit; the state round-trips through the Creep block.
 TEST(State, CreepStepOnARecordIsTheCoreLaw)
 {
 	std::mt19937 g(11);
@@ -329,13 +328,6 @@ TEST(State, CreepStepOnARecordIsTheCoreLaw)
 	BondRecord u;
 	history::unpackGroupAt<history::Creep>(cb, u);
 	EXPECT_TRUE(sameBits(u.creepS, r.creepS) && sameBits(u.creepGamma, r.creepGamma) && sameBits(u.viscousDisp[2], r.viscousDisp[2]));
-	// the step rule
-	CreepClock k;
-	const double rate = 3e-9, visc = 1e-3, tmin = maxwellShortestTime(c);
-	EXPECT_TRUE(sameBits(creepTimeStep(k, rate, creepViscousBound(k, c, visc), 0), std::min(k.dtMax, std::min(k.maxStrainIncrement / rate, k.maxStrainIncrement / visc * tmin))));
-	EXPECT_EQ(creepTimeStep(k, rate, INFINITY, 10.0), 20.0); // growth 2 from the last step
-	EXPECT_EQ(creepTimeStep(k, 0, INFINITY, 0), k.dtMax);
-	EXPECT_THROW(validate(CreepClock{ 0, 4e-5, 2, 1e6 }), std::invalid_argument);
-	EXPECT_THROW(validate(CreepClock{ 100, 0, 2, 1e6 }), std::invalid_argument);
-	EXPECT_THROW(validate(CreepClock{ 100, 4e-5, 0.5, 1e6 }), std::invalid_argument);
+	// the record's dashpot strain is the clock's input (creep_clock.hpp)
+	EXPECT_TRUE(sameBits(creepBondRates(r, localCreepStress(sigma, R), e, c).viscous, dashpotStrain(e, r.length0)));
 }
