@@ -89,6 +89,7 @@ def test_restart_in_the_middle_of_creep_continues(tmp_path):
     ({"Q": -1.0}, "activation energy Q must be finite and >= 0"),
     ({"gamma0Dot": -1e-10}, "rate constant gamma0Dot must be finite and >= 0"),
     ({"gamma0Dot": 0.0, "tauN": 0.0, "tauS": 0.0}, "do nothing"),
+    ({"tensileStrength": 340e6}, "together with failure parameters .* not supported in LIGGGHTS yet"),
 ])
 def test_bad_creep_parameters_are_refused(tmp_path, edit, message):
     p, fixed, loads = cc.creep_bond_scene()
