@@ -44,6 +44,9 @@
    slip parameters, grain orientations, Gamma) when a type has tau0 > 0, Failure (17:
    strengths, psi_p, mode, contact spring, re-forming) when a type has a strength or a
    re-forming distance; offsets and names generated from the table.
+   Creep (issue 10; a fix crystal/material type with creep parameters): the Slip block (d_p,
+   grains) and, last, the Creep block (8: creep and dashpot displacements, slip resistance,
+   accumulated creep slip), advanced by fix aniso_bond/creep (fix_aniso_bond_creep.h).
    Failure (docs/liggghts.md "Failure"): crystal_bond::failureStep after the bond's elastic
    response, crystal_bond::contactStep for broken and unbonded touching pairs, re-forming
    (crystal_bond::reform) after the slip step at YADE's geometry. Without strengths none of it
