@@ -142,6 +142,21 @@ inline Quat midRotation(const Quat& a, const Quat& b)
 	return Quat((a.coeffs() + s * b.coeffs()).normalized());
 }
 
+// The rotation matrix of midRotation(a, b), from the unnormalised sum q = a +- b: R(q) =
+// R(q/|q|) with the factor 2/|q|^2 in place of 2 (Eigen's toRotationMatrix of the normalised
+// sum: no square root and one division instead of four; the same to round-off).
+inline Mat3 midRotationMatrix(const Quat& a, const Quat& b)
+{
+	const double s = (a.coeffs().dot(b.coeffs()) >= 0) ? 1.0 : -1.0;
+	const double w = a.w() + s * b.w(), x = a.x() + s * b.x(), y = a.y() + s * b.y(), z = a.z() + s * b.z();
+	const double k = 2.0 / (w * w + x * x + y * y + z * z);
+	const double tx = k * x, ty = k * y, tz = k * z;
+	const double twx = tx * w, twy = ty * w, twz = tz * w, txx = tx * x, txy = ty * x, txz = tz * x, tyy = ty * y, tyz = tz * y, tzz = tz * z;
+	Mat3 R;
+	R << 1 - (tyy + tzz), txy - twz, txz + twy, txy + twz, 1 - (txx + tzz), tyz - twx, txz - twy, tyz + twx, 1 - (txx + tyy);
+	return R;
+}
+
 // Rotation vector (axis * angle, angle in [0, pi]) of a unit quaternion.
 inline Vec3 rotationVector(const Quat& q_)
 {
@@ -205,7 +220,7 @@ inline Vec3 plasticRotation(const Bond&, long)
 template <bool Full, class Bond>
 CRYSTAL_BOND_FLATTEN void evaluateImpl(const Bond& b, const Vec3& xa, const Vec3& xb, const Quat& Da, const Quat& Db, BondResponse& out)
 {
-	const Mat3 R  = midRotation(Da, Db).toRotationMatrix();
+	const Mat3 R  = midRotationMatrix(Da, Db);
 	// d = c_b - c_a written as (l - l0) + (D_b - I) arm_b - (D_a - I) arm_a, so that the
 	// small relative displacement is not the difference of two absolute positions: its
 	// round-off is eps*L instead of eps*|x| (matters far from the origin).

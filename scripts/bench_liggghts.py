@@ -6,10 +6,14 @@
     the full response and the Failure block are paid, nothing breaks), interleaved, best of
     --repeat;
   * LIGGGHTS: aniso_bond vs pair gran hooke/tangential history on the same FCC packing
-    (scripts/liggghts_decks/bench_pair.in), serial and mpirun -np 2, best of --repeat
-    interleaved runs, 'Pair time' and 'Loop time' per bond-step;
-  * YADE on the same scene (scripts/bench_fcc_yade.py), 1 and 2 OpenMP threads.
-    /usr/bin/python3 scripts/bench_liggghts.py [--cells 12] [--steps 300] [--repeat 3]
+    (scripts/liggghts_decks/bench_pair.in), serial and mpirun -np 2, --repeat rounds; in each
+    round the two styles run back to back (interleaved, so both see the same machine load) and
+    the round's ratio of 'Pair time' is kept: the median and the range of the ratios over the
+    rounds are reported (and the best pair and loop time of each style, per bond-step);
+  * YADE on the same scene (scripts/bench_fcc_yade.py), 1 and 2 OpenMP threads (--no-yade: skip).
+    /usr/bin/python3 scripts/bench_liggghts.py [--cells 12] [--steps 300] [--repeat 3] [--np 1,2]
+  * --ab OLD_LMP: instead, A/B of two builds of aniso_bond (OLD_LMP against the current
+    build), interleaved the same way: the ratio new / old of the pair time.
 """
 import argparse
 import json
@@ -24,6 +28,9 @@ ap.add_argument("--steps", type=int, default=300)
 ap.add_argument("--repeat", type=int, default=3)
 ap.add_argument("--out", default=os.path.join(ROOT, "results", "bench_liggghts.json"))
 ap.add_argument("--slip", action="store_true", help="only the slip / failure cost in LIGGGHTS (slip_box.in)")
+ap.add_argument("--np", default="1,2", help="process counts of the LIGGGHTS pair benchmark (default 1,2)")
+ap.add_argument("--no-yade", action="store_true", help="skip the YADE runs")
+ap.add_argument("--ab", metavar="OLD_LMP", help="A/B of the aniso_bond pair time: this lmp binary against the current build")
 a = ap.parse_args()
 env = dict(os.environ, CRYSTAL_DEM_NO_BUILD="1")
 
@@ -64,41 +71,82 @@ if a.slip:
 pairs = 6 * 4 * a.cells ** 3
 
 
-def lig(model, np_):
-    out = subprocess.run([os.path.join(ROOT, "scripts", "liggghts"), "-np", str(np_), "-in",
-                          os.path.join(ROOT, "scripts", "liggghts_decks", "bench_pair.in"), "-var", "model", model,
-                          "-var", "cells", str(a.cells), "-var", "steps", str(a.steps)],
-                         capture_output=True, text=True, env=env, cwd="/tmp", stdin=subprocess.DEVNULL).stdout
+def lig(model, np_, lmp=None):
+    """(pair time, loop time) [s] of one run of bench_pair.in; lmp: that binary instead of the cached build."""
+    deck = ["-in", os.path.join(ROOT, "scripts", "liggghts_decks", "bench_pair.in"), "-var", "model", model,
+            "-var", "cells", str(a.cells), "-var", "steps", str(a.steps)]
+    if lmp is None:
+        cmd = [os.path.join(ROOT, "scripts", "liggghts"), "-np", str(np_)] + deck
+    else:
+        cmd = ([lmp] if np_ == 1 else ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(np_), lmp]) + deck
+    out = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd="/tmp", stdin=subprocess.DEVNULL).stdout
     pair = float(re.findall(r"^Pair\s+time \(%\) = ([0-9.eE+-]+)", out, re.M)[-1])
     loop = float(re.findall(r"^Loop time of ([0-9.eE+-]+)", out, re.M)[-1])
     return pair, loop
 
 
-res = {}
-for np_ in (1, 2):
-    best = {m: [1e30, 1e30] for m in ("aniso", "hooke")}
-    for _ in range(a.repeat):
-        for m in best:  # interleaved, so both see the same machine load
-            p, l = lig(m, np_)
+def interleaved(variants, np_):
+    """variants: {name: (model, lmp)}; --repeat rounds, the variants back to back in each
+    round (the first variant first in odd rounds, last in even ones). Returns the best (pair,
+    loop) per variant and the per-round pair times."""
+    best = {m: [1e30, 1e30] for m in variants}
+    rounds = []
+    for k in range(a.repeat):
+        order = list(variants) if k % 2 == 0 else list(variants)[::-1]
+        t = {}
+        for m in order:
+            p, l = lig(*variants[m][:1], np_, variants[m][1])
+            t[m] = p
             best[m] = [min(best[m][0], p), min(best[m][1], l)]
+        rounds.append(t)
+        print(f"  np{np_} round {k + 1}: " + "  ".join(f"{m} {t[m]:.4f} s" for m in variants), flush=True)
+    return best, rounds
+
+
+def ratio_stats(rounds, num, den):
+    r = sorted(t[num] / t[den] for t in rounds)
+    return dict(median=float(np.median(r)), min=r[0], max=r[-1], all=r)
+
+
+import numpy as np  # noqa: E402
+
+res = dict(cells=a.cells, steps=a.steps, repeat=a.repeat, pairs=pairs)
+nps = [int(x) for x in a.np.split(",")]
+if a.ab:
+    for np_ in nps:
+        best, rounds = interleaved({"new": ("aniso", None), "old": ("aniso", a.ab)}, np_)
+        st = ratio_stats(rounds, "new", "old")
+        res[f"ab_np{np_}"] = dict(st, new_pair_ns=1e9 * best["new"][0] / (a.steps * pairs), old_pair_ns=1e9 * best["old"][0] / (a.steps * pairs))
+        print(f"A/B aniso_bond pair time new / old, np{np_}: median x{st['median']:.3f} [{st['min']:.3f}-{st['max']:.3f}] over {a.repeat} rounds")
+    os.makedirs(os.path.dirname(a.out), exist_ok=True)
+    json.dump(res, open(a.out.replace(".json", "_ab.json"), "w"), indent=1)
+    raise SystemExit(0)
+for np_ in nps:
+    best, rounds = interleaved({"aniso": ("aniso", None), "hooke": ("hooke", None)}, np_)
     for m, (p, l) in best.items():
         res[f"liggghts_{m}_np{np_}"] = dict(pair_ns=1e9 * p / (a.steps * pairs), loop_ns=1e9 * l / (a.steps * pairs))
-    res[f"ratio_pair_np{np_}"] = best["aniso"][0] / best["hooke"][0]
-for j in (1, 2):
+    res[f"ratio_pair_np{np_}"] = ratio_stats(rounds, "aniso", "hooke")
+if a.no_yade:
+    nps_y = []
+else:
+    nps_y = (1, 2)
+for j in nps_y:
     out = subprocess.run([os.path.join(ROOT, "scripts", "yade"), f"-j{j}", os.path.join(ROOT, "scripts", "bench_fcc_yade.py"),
                           str(a.cells), str(a.steps)], capture_output=True, text=True, env=env, stdin=subprocess.DEVNULL).stdout
     res[f"yade_j{j}"] = json.loads(out.split("RESULT ", 1)[1].splitlines()[0])
-print(f"{'':28s}{'pair/loop ns per bond-step':>28s}")
-for np_ in (1, 2):
+print(f"{'':28s}{'pair/loop ns per bond-step (best)':>34s}")
+for np_ in nps:
     for m in ("aniso", "hooke"):
         r = res[f"liggghts_{m}_np{np_}"]
         print(f"LIGGGHTS {m:6s} np{np_}        {r['pair_ns']:10.1f} {r['loop_ns']:10.1f}")
-    print(f"  aniso / hooke pair time, np{np_}: x{res[f'ratio_pair_np{np_}']:.2f}  (goal <= 1.5)")
-for j in (1, 2):
+    st = res[f"ratio_pair_np{np_}"]
+    print(f"  aniso / hooke pair time, np{np_}: median x{st['median']:.3f} [{st['min']:.3f}-{st['max']:.3f}] over {a.repeat} interleaved rounds  (goal <= 1.2)")
+for j in nps_y:
     r = res[f"yade_j{j}"]
     print(f"YADE ours -j{j} ({r['bonds']} bonds)  {r['loop_ns_per_bond']:10.1f} {r['step_ns_per_bond']:10.1f}  (InteractionLoop / whole step)")
-print(f"strong scaling LIGGGHTS aniso loop np1/np2: x{res['liggghts_aniso_np1']['loop_ns'] / res['liggghts_aniso_np2']['loop_ns']:.2f}; "
-      f"YADE -j1/-j2: x{res['yade_j1']['step_ns_per_bond'] / res['yade_j2']['step_ns_per_bond']:.2f}")
-print(f"YADE whole step / LIGGGHTS loop (serial, ours): x{res['yade_j1']['step_ns_per_bond'] / res['liggghts_aniso_np1']['loop_ns']:.2f}")
+if nps_y and 1 in nps and 2 in nps:
+    print(f"strong scaling LIGGGHTS aniso loop np1/np2: x{res['liggghts_aniso_np1']['loop_ns'] / res['liggghts_aniso_np2']['loop_ns']:.2f}; "
+          f"YADE -j1/-j2: x{res['yade_j1']['step_ns_per_bond'] / res['yade_j2']['step_ns_per_bond']:.2f}")
+    print(f"YADE whole step / LIGGGHTS loop (serial, ours): x{res['yade_j1']['step_ns_per_bond'] / res['liggghts_aniso_np1']['loop_ns']:.2f}")
 os.makedirs(os.path.dirname(a.out), exist_ok=True)
 json.dump(res, open(a.out, "w"), indent=1)
