@@ -68,6 +68,7 @@ COHESION_MODEL(COHESION_ANISO_BOND,aniso_bond,20)
 
 #include <crystal_bond/bond.hpp>
 #include <crystal_bond/contact.hpp>
+#include <crystal_bond/energy.hpp>
 #include <crystal_bond/failure.hpp>
 #include <crystal_bond/history.hpp>
 #include <crystal_bond/state.hpp>
@@ -75,6 +76,7 @@ COHESION_MODEL(COHESION_ANISO_BOND,aniso_bond,20)
 #include "atom.h"
 #include "cohesion_model_base.h"
 #include "comm.h"
+#include "compute_aniso_bond_energy.h"
 #include "contact_models.h"
 #include "domain.h"
 #include "error.h"
@@ -91,6 +93,7 @@ COHESION_MODEL(COHESION_ANISO_BOND,aniso_bond,20)
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -129,6 +132,14 @@ public:
 			if ((gr == cbh::Slip && !slipLayout_) || (gr == cbh::Failure && !failureLayout_)) continue;
 			if (gr == cbh::Failure) failAt_ = static_cast<int>(names.size());
 			for (int k = cbh::groupBegin(gr); k < cbh::groupBegin(gr) + cbh::groupSize(gr); ++k) names.push_back("abond_" + cbh::valueName(k));
+		}
+		// energy (compute aniso_bond/energy defined before the pair style): the plastic bonds'
+		// memory of their last force and moment (energy.hpp), after the other blocks
+		energyMemory_ = (slipLayout_ || failureLayout_) && !cmb->is_wall() && modify->find_compute_style_strict("aniso_bond/energy", 0);
+		if (energyMemory_) {
+			energyAt_ = static_cast<int>(names.size());
+			for (const char* e : { "abond_e_force0", "abond_e_force1", "abond_e_force2", "abond_e_moment0", "abond_e_moment1", "abond_e_moment2", "abond_e_step" })
+				names.push_back(e);
 		}
 		const int n = static_cast<int>(names.size());
 		for (int k = 0; k < n; ++k) {
@@ -182,6 +193,7 @@ public:
 		ensureHistoryPages(false);
 		FixCrystalMaterial* mat = static_cast<FixCrystalMaterial*>(modify->find_fix_style("crystal/material", 0));
 		failureActive_ = failureLayout_;
+		lean_          = !slipLayout_ && !failureLayout_;
 		slipActive_ = mat && mat->anySlip();
 		if (!slipActive_) return;
 		fixStress_ = static_cast<FixPropertyAtom*>(modify->find_fix_property("anisoBondStress", "property/atom", "vector", 6, 0, "aniso_bond", false));
@@ -235,6 +247,20 @@ public:
 			slipActive_ = true;
 		}
 		attachVolumetric();
+		attachEnergy();
+	}
+
+	// compute aniso_bond/energy (issue 8, item 6): found at every init; the plastic bonds'
+	// memory exists only if the compute came before the pair style (checked)
+	void attachEnergy()
+	{
+		energyC_ = static_cast<ComputeAnisoBondEnergy*>(modify->find_compute_style_strict("aniso_bond/energy", 0));
+		lean_    = !slipLayout_ && !failureLayout_ && !energyC_;
+		if (!energyC_) return;
+		if ((slipLayout_ || failureLayout_) && !energyMemory_)
+			error->all(FLERR, "compute aniso_bond/energy: this scene slips or fails, and the energy bookkeeping needs a per-bond memory: "
+			                  "define the compute BEFORE the pair_style line");
+		energyC_->attach(fixVol_);
 	}
 
 	// many-body volumetric term (fix aniso_bond/volumetric, issue 11): the fix reads the bonds
@@ -255,6 +281,7 @@ public:
 	{
 		nFormedLocal_ = 0;
 		nIntactLocal_ = nBrokenSeenLocal_ = 0;
+		if (energyC_) energyC_->local[ComputeAnisoBondEnergy::BondElastic] = energyC_->local[ComputeAnisoBondEnergy::ContactElastic] = 0;
 		timePass_     = sidata.shearupdate != 0;
 		if (update->setupflag) nBreaksRunLocal_ = nReformedRunLocal_ = 0;
 		// rotation increment exp(omega dt) of every owned and ghost atom, once per step (the
@@ -267,6 +294,9 @@ public:
 			for (int k = 0; k < nall; ++k)
 				crystal_bond::history::packQuat(crystal_bond::history::spinIncrement(vec(omega[k]), update->dt), &inc_[4 * static_cast<size_t>(k)]);
 			incStep_ = static_cast<double>(update->ntimestep);
+			// no rotation advanced yet in this pass (a NaN pattern: no valid D has it)
+			if (memo_.size() < static_cast<size_t>(nall)) memo_.resize(nall);
+			for (int k = 0; k < nall; ++k) memo_[k] = RotationMemo{ { NAN, NAN, NAN, NAN }, { NAN, NAN, NAN, NAN } };
 		}
 		formingNow_ = !isWall_ && update->ntimestep == static_cast<bigint>(bondStep_);
 		// bound pass: the setup pass of a run (after read_restart, 'set', a new timestep...)
@@ -441,6 +471,81 @@ private:
 	std::vector<double> inc_;            // exp(omega dt) per owned+ghost atom (w x y z)
 	double              incStep_ = -1;   // step inc_ was computed for
 	crystal_bond::BondRecord scratch_;   // unpacked bond, overwritten for every bond
+	bool                lean_ = false;   // elastic-only scene (no Slip, Failure block, no energy compute): ForceView path
+
+	// energy bookkeeping (compute aniso_bond/energy; nothing of it without the compute)
+	ComputeAnisoBondEnergy*        energyC_      = nullptr;
+	bool                           energyMemory_ = false; // the history holds the memory block (at energyAt_)
+	int                            energyAt_     = 0;
+	crystal_bond::BondEnergyMemory mem_;                  // this bond's memory (scratch)
+	crystal_bond::Vec3             dDp_ = crystal_bond::Vec3::Zero(); // this bond's d_p change in this pass (slip, re-forming)
+	void loadMemory(const double* h)
+	{
+		const double* m = h + energyAt_;
+		mem_.force      = crystal_bond::Vec3(m[0], m[1], m[2]);
+		mem_.moment     = crystal_bond::Vec3(m[3], m[4], m[5]);
+		mem_.step       = static_cast<long>(m[6]);
+	}
+	// stored and dissipated energy of one intact-bond law step (energy.hpp), counted by the
+	// owner of atom a (each bond once); a time step also keeps the memory and the dissipation
+	template <class Bond>
+	void tallyBond(double* h, const Bond& b, const crystal_bond::BondResponse& r, const crystal_bond::Vec3& dPsiP, bool broke, int a)
+	{
+		typedef ComputeAnisoBondEnergy E;
+		const bool local = a < atom->nlocal;
+		if (!energyMemory_) { // elastic scene: stored energy only
+			if (local) energyC_->local[E::BondElastic] += r.energy;
+			return;
+		}
+		crystal_bond::BondEnergyMemory m = mem_;
+		const crystal_bond::BondEnergyStep e = crystal_bond::bondEnergyStep(b, r, dDp_, dPsiP, broke, static_cast<long>(update->ntimestep), m);
+		if (local) {
+			double* t = energyC_->local;
+			t[E::BondElastic] += e.elastic;
+			if (timePass_) {
+				t[E::Slip] += e.slip;
+				t[E::Bending] += e.bending;
+				t[E::Twisting] += e.twisting;
+				t[E::Breakage] += e.breakage;
+			}
+		}
+		if (!timePass_) return; // a setup or compute-only pass keeps no memory
+		double* hm = h + energyAt_;
+		for (int k = 0; k < 3; ++k) { hm[k] = m.force[k]; hm[3 + k] = m.moment[k]; }
+		hm[6] = static_cast<double>(m.step);
+	}
+
+	// The Force fields that evaluateForces reads, as a view of the history (no copy): the
+	// members have the names of the state table's fields (crystal_bond::evaluate is a template
+	// over the bond type), at the table's offsets. No plasticDisp / plasticRot member: the core
+	// then uses its compile-time zeros, as for an elastic BondState.
+	struct ForceView {
+		Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> stiffness; // stored row-major
+		Eigen::Map<const crystal_bond::Vec3> armA, armB, normal0;
+		double kBend, kTwist;
+		explicit ForceView(const double* c)
+		    : stiffness(c + crystal_bond::history::offset::stiffness), armA(c + crystal_bond::history::offset::armA),
+		      armB(c + crystal_bond::history::offset::armB), normal0(c + crystal_bond::history::offset::normal0),
+		      kBend(c[crystal_bond::history::offset::kBend]), kTwist(c[crystal_bond::history::offset::kTwist]) {}
+	};
+
+	// D <- exp(omega dt) D for atom k's bond with rotation D (history::advanceRotation with the
+	// atom's increment of this step). All bonds of an atom that formed at the same step carry
+	// the same D bit for bit, so the result of the last call for atom k is reused when D is the
+	// same (compared bit for bit): the same numbers, one quaternion product and normalisation
+	// per atom instead of one per bond end (measured: 10 % of an elastic scene's pair time).
+	struct RotationMemo { double in[4], out[4]; };
+	std::vector<RotationMemo> memo_; // per owned + ghost atom, reset by beginPass
+	crystal_bond::Quat advanced(int k, const crystal_bond::Quat& D)
+	{
+		RotationMemo& m = memo_[k];
+		const double d[4] = { D.w(), D.x(), D.y(), D.z() };
+		if (std::memcmp(d, m.in, sizeof d) == 0) return crystal_bond::Quat(m.out[0], m.out[1], m.out[2], m.out[3]); // bits, not ==: -0 != +0
+		const crystal_bond::Quat r = crystal_bond::history::advanceRotation(D, crystal_bond::history::unpackQuat(&inc_[4 * static_cast<size_t>(k)]));
+		std::memcpy(m.in, d, sizeof d);
+		m.out[0] = r.w(); m.out[1] = r.x(); m.out[2] = r.y(); m.out[3] = r.z();
+		return r;
+	}
 
 	// inverse square roots of mass and moment of inertia (solid sphere) of atom k of bond
 	// ta-tb; stops with an error for a mass or radius that is not finite and > 0 (a zero
@@ -578,8 +683,14 @@ private:
 		double** w = atom->omega;
 		const int    o = offsetOf(history::offset::contactShear);
 		Vec3         shear(hf[o], hf[o + 1], hf[o + 2]);
+		const Vec3   shear0 = shear;
 		const ContactResponse c = contactStep(shear, cp, vec(x[a]), vec(x[b]), atom->radius[a], atom->radius[b], vec(v[a]), vec(v[b]), vec(w[a]), vec(w[b]),
 		                                      timePass_ ? update->dt : 0.0);
+		if (energyC_ && a < atom->nlocal) { // stored in the springs; friction (YADE's rule: a spring that lets go dissipates)
+			double* e = energyC_->local;
+			e[ComputeAnisoBondEnergy::ContactElastic] += c.elastic;
+			if (timePass_) e[ComputeAnisoBondEnergy::Friction] += c.friction + (!c.touching && cp.ks > 0 ? 0.5 * shear0.squaredNorm() / cp.ks : 0.0);
+		}
 		if (timePass_) {
 			hf[o] = shear[0]; hf[o + 1] = shear[1]; hf[o + 2] = shear[2];
 			if (flag == kBroken && !c.touching && !justBroke) h[kFlag] = kBrokenOpen;
@@ -610,7 +721,8 @@ private:
 		const double dt = update->dt;
 		const Vec3   xa = vec(x[a]) - dt * vec(v[a]), xb = vec(x[b]) - dt * vec(v[b]);
 		BondResponse old;
-		evaluateForces(bs, xa, xb, Da, Db, old);
+		if (energyC_) evaluate(bs, xa, xb, Da, Db, old); // + energy, rotation (energy.hpp)
+		else evaluateForces(bs, xa, xb, Da, Db, old);
 		const Quat   Qa = (Da * bs.grainA).normalized(), Qb = (Db * bs.grainB).normalized();
 		const double ra = atom->radius[a], rb = atom->radius[b];
 		BondGeometryOptions opt;
@@ -618,7 +730,13 @@ private:
 		const int* type = atom->type;
 		try {
 			const BondState nb = formBond<BondState>(fixMat_->material(type[a]), fixMat_->material(type[b]), xa, xb, ra, rb, Qa, Qb, opt);
+			// energy (YADE's AnisoBondSlip): this step's slip as seen from the new bond, and the
+			// change of stored energy of the swap (reformDissip)
+			double correction = 0;
+			if (energyC_ && mem_.step == static_cast<long>(update->ntimestep) - 1) dDp_ = carryEnergyMemory(bs, nb, old.rotation, dDp_, mem_, correction);
 			reform(bs, nb, Qa, Qb, old.force, old.moment);
+			if (energyC_ && a < atom->nlocal)
+				energyC_->local[ComputeAnisoBondEnergy::Reform] += old.energy - carriedEnergy(nb, old.force, old.moment, bs.plasticDisp) - correction;
 		} catch (const std::invalid_argument& e) {
 			fail(atom->tag[a], atom->tag[b], (std::string("re-forming: ") + e.what()).c_str());
 		}
@@ -672,17 +790,23 @@ private:
 			}
 			h[kFlag] = kBonded;
 			h[kStep] = static_cast<double>(update->ntimestep);
+			if (energyMemory_) h[energyAt_ + 6] = -2; // no force applied yet (energy.hpp: first order once)
 			if (a < atom->nlocal) ++nFormedLocal_; // counted once per bond over all processors
 		}
 		if (sd.contact_flags) *sd.contact_flags |= CONTACT_COHESION_MODEL;
 
+		if (energyMemory_) loadMemory(h);
+		dDp_.setZero();
 		BondRecord& bs = scratch_; // reused: constructing a BondState per bond costs ~7 % of the pair time
 		// the fixed force fields (BondState + layout slot) into bs, the rotations into locals:
 		// the elastic path reads nothing else (measured: unpacking the rotations through the
-		// record instead cost 13 % of an elastic scene's pair time)
-		history::unpackGroup<history::Force, history::Fixed>(h + kCore, bs);
+		// record instead cost 13 % of an elastic scene's pair time). An elastic-only scene
+		// (lean_) copies nothing: its force is evaluated from a view of the history (ForceView),
+		// bs is only filled for a bound pass
+		const double layout = h[kCore + history::offset::layout];
+		if (layout != kLayoutVersion) failLayout(tag[a], tag[b], layout);
+		if (!lean_ || boundPass_) history::unpackGroup<history::Force, history::Fixed>(h + kCore, bs);
 		if (slipLayout_) history::detail::get(h + kCore + history::offset::plasticDisp, bs.plasticDisp); // else stays 0
-		if (bs.layout != kLayoutVersion) failLayout(tag[a], tag[b], bs.layout);
 		if (failureLayout_) history::unpackGroupAt<history::Failure>(h + failAt_, bs); // else plasticRot stays 0
 		Quat Da = history::unpackQuat(h + kCore + history::kRotA), Db = history::unpackQuat(h + kCore + history::kRotB);
 		if (boundPass_) { // setup or formation pass: every bond enters the frequency bound
@@ -699,12 +823,14 @@ private:
 			// slip step from the stresses of the previous step, with the rotations of that step
 			// (as YADE's AnisoBondSlip after that step's forces): d_p for this step's force
 			if (slipPass_ && h[kCore + history::offset::tau0] > 0) {
+				const Vec3 dp0 = bs.plasticDisp;
 				slip(h, bs, a, b, Da, Db);
+				if (energyC_) dDp_ = bs.plasticDisp - dp0;
 				if (failureLayout_ && bs.reformDistance > 0 && needsReform(bs)) reformBond(h, bs, a, b, Da, Db);
 			}
 			if (now == h[kStep] + 1 && now == incStep_) { // the usual case: one step since the last update
-				Da = history::advanceRotation(Da, history::unpackQuat(&inc_[4 * static_cast<size_t>(a)]));
-				Db = history::advanceRotation(Db, history::unpackQuat(&inc_[4 * static_cast<size_t>(b)]));
+				Da = advanced(a, Da);
+				Db = advanced(b, Db);
 			} else {
 				const double dt = update->dt * (now - h[kStep]);
 				Da = history::advanceRotation(Da, vec(atom->omega[a]), dt);
@@ -725,8 +851,14 @@ private:
 		}
 
 		BondResponse out;
-		if (!failureLayout_) {
-			evaluateForces(bs, vec(x[a]), vec(x[b]), Da, Db, out); // force, torques only: no diagnostics needed here
+		if (lean_) {
+			evaluateForces(ForceView(h + kCore), vec(x[a]), vec(x[b]), Da, Db, out); // the same template, no copy
+		} else if (!failureLayout_) {
+			if (!energyC_) evaluateForces(bs, vec(x[a]), vec(x[b]), Da, Db, out); // force, torques only: no diagnostics needed here
+			else {
+				evaluate(bs, vec(x[a]), vec(x[b]), Da, Db, out);
+				tallyBond(h, bs, out, Vec3::Zero(), false, a);
+			}
 		} else if (failureStepOf(h, bs, a, b, Da, Db, out)) { // broke in this step: from now on a contact
 			return contactForce(sd, h, a, b, iIsA, i_forces, j_forces, true);
 		}
@@ -749,6 +881,11 @@ private:
 		evaluate(bs, vec(x[a]), vec(x[b]), Da, Db, out);
 		FailureState st{ bs.plasticRot, bs.plasticRotAcc, BondMode::Intact };
 		const BondMode m = failureStep(bs, st, bs.failureParams(), out);
+		if (energyC_) {
+			const Vec3 dPsiP = st.plasticRot - bs.plasticRot;
+			bs.plasticRot    = st.plasticRot; // (bs is scratch) energy.hpp reads the new psi_p
+			tallyBond(h, bs, out, dPsiP, m != BondMode::Intact, a);
+		}
 		if (!timePass_) return false;
 		double* const hf = h + failAt_;
 		history::detail::put(st.plasticRot, hf + offsetOf(history::offset::plasticRot));
