@@ -1,7 +1,7 @@
 """LIGGGHTS compute aniso_bond/energy (issue 8, item 6): the bond energies with the core's
 bookkeeping (crystal_bond/energy.hpp), the names of YADE's O.energy.
 
-* balance (OPEN, xfail: 3.6-4.6 % of the dissipation is missing): a free two-grain cluster (scripts/crosscheck.py fail_dynamic_path: started with an
+* balance (OPEN, xfail: off by 3.6-4.6 % of the dissipation, from the breaks): a free two-grain cluster (scripts/crosscheck.py fail_dynamic_path: started with an
   axial velocity field and random spins; bonds slip, re-form, bend and twist plastically and
   break, broken faces touch and slide) conserves stored + kinetic + dissipated, with the
   time-centred kinetic energy of velocity Verlet, K_n = 1/2 m v_{n-1/2} . v_{n+1/2}
@@ -79,9 +79,12 @@ def balance(e):
     return total - total[0], K[0]
 
 
-@pytest.mark.xfail(strict=True, reason="open (2026-12-15): the free-cluster balance misses 3.6 % of the dissipated energy "
-                   "(4.6 % with spins), growing along the run; the tallies agree with YADE's (test below), so the gap is in "
-                   "what this balance leaves out or in the LIGGGHTS sequence, not found yet")
+@pytest.mark.xfail(strict=True, reason="open (2026-12-15): the free-cluster balance is off by 3.6 % of the dissipated energy "
+                   "(4.6 % with spins), from the breaks only: the same cluster closes to 5e-8 with slip, plastic bending/"
+                   "twisting, friction and re-forming but no breakage, and is off by 1.5e-3 (5 tension breaks) and 1.8e-2 "
+                   "(27 rotation-limit breaks) of stored + dissipated with them. Likely cause: a bond that breaks while its "
+                   "faces overlap is charged in full to breakageRelease, and the contact that takes over stores part of "
+                   "the same energy at once (energy.hpp's rule, shared with YADE, whose tallies agree: test below)")
 def test_free_cluster_closes_the_energy_balance(dyn):
     e = dyn[1]
     intact, broken_seen, broke, reformed = e["counts"]
