@@ -6,6 +6,8 @@ bookkeeping (crystal_bond/energy.hpp), the names of YADE's O.energy.
   break, broken faces touch and slide) conserves stored + kinetic + dissipated, with the
   time-centred kinetic energy of velocity Verlet, K_n = 1/2 m v_{n-1/2} . v_{n+1/2}
   = 1/2 m |v_n|^2 - dt^2/8 |f_n|^2/m (and the same for rotations): no external work;
+* balance without breakage (same cluster, no spins, slip + plastic moments + friction + re-forming):
+  closes to 4.6e-8 of stored + dissipated;
 * -np 2 equals -np 1 (each bond counted once, by the owner of its lower-tag atom);
 * YADE vs LIGGGHTS: the prescribed slip + failure path of the cross-check (fail_path) gives the
   same energies in both engines (YADE: O.energy of tests/yade/case_liggghts_energy.py);
@@ -77,6 +79,27 @@ def balance(e):
     K = e["ke"] + e["erot"] - dt * dt / 8 * (e["f2"] + e["t2"])
     total = K + sum(e["E"][n] for n in NAMES)
     return total - total[0], K[0]
+
+
+def test_free_cluster_without_breakage_closes_the_energy_balance(tmp_path):
+    # the free cluster, no spins, slip + plastic bending and twisting + friction + re-forming,
+    # strengths that do not break: stored + time-centred kinetic + dissipated is conserved
+    mat = dict(cc.SLIP_MAT, bendingStrength=60e6, twistingStrength=45e6, friction=0.4, reformDistance=0.004)
+    p, vel, omega, steps, dt = cc.fail_dynamic_path(spin=0.0)
+    d = str(tmp_path / "nobreak")
+    r = cc.run_liggghts(p, mat, d, 1, steps=steps, dt=dt, vel=vel, omega=omega, edit_scene=with_compute,
+                        bondopts=f"bond_distance_factor {p['factor']} contact_distance_factor 1.2 volume_factor {cc.SLIP_VF!r}",
+                        extra=energy_print(1))
+    e = read_energy(d)
+    e["dt"] = dt
+    E = {n: e["E"][n][-1] for n in NAMES}
+    assert cc.counts_line(r["stdout"])[3] > 0 and E["breakageRelease"] == 0, r["stdout"][-400:]  # re-formings, no break
+    assert E["slipDissip"] > 0 and E["bendingDissip"] > 0 and E["reformDissip"] != 0, E
+    res, _ = balance(e)
+    scale = E["bondElastic"] + sum(E[n] for n in NAMES if n not in STORED)
+    # measured 2026-12-15: 4.6e-8 of stored + dissipated at worst along the run (elastic only
+    # 2.3e-7: the trapezoid of the bonds' nonlinear kinematics)
+    assert float(np.max(np.abs(res))) / scale < 1e-6, float(np.max(np.abs(res))) / scale
 
 
 @pytest.mark.xfail(strict=True, reason="open (2026-12-15): the free-cluster balance is off by 3.6 % of the dissipated energy "
