@@ -1,5 +1,6 @@
 // The bond law (YADE adapter; the physics is crystal_bond::evaluate, failureStep, contactStep).
 #include "BondRegistry.hpp"
+#include "BondLoop.hpp"
 #include "CubicCrystal.hpp"
 
 #include <core/Scene.hpp>
@@ -11,75 +12,89 @@ YADE_PLUGIN((Law2_ScGeom6D_AnisoBondPhys_AnisoBond));
 
 bool Law2_ScGeom6D_AnisoBondPhys_AnisoBond::go(shared_ptr<IGeom>& ig, shared_ptr<IPhys>& ip, Interaction* I)
 {
-	auto*            phys = static_cast<AnisoBondPhys*>(ip.get());
-	const Body::id_t id1 = I->getId1(), id2 = I->getId2();
+	auto* phys = static_cast<AnisoBondPhys*>(ip.get());
 	if (phys->bonded) {
 		crystal_bond::BondResponse r;
-		if (!phys->plastic) {
-			bondResponse(scene, *I, *phys, r);
-			if (scene->trackEnergy) scene->energy->add(r.energy, "bondElastic", bondElasticIx, /*reset*/ true);
-		} else {
-			auto* pp = static_cast<AnisoPlasticBondPhys*>(phys);
-			bondResponse(scene, *I, *pp, r);
-			const Vector3r         psiP0 = pp->plasticRot;
-			crystal_bond::BondMode mode  = crystal_bond::BondMode::Intact;
-			if (pp->strengths != Vector3r::Zero()) {
-				crystal_bond::FailureParams p;
-				p.tensileStrength  = pp->strengths[0];
-				p.bendingStrength  = pp->strengths[1];
-				p.twistingStrength = pp->strengths[2];
-				p.rotationLimit    = pp->rotationLimit;
-				crystal_bond::FailureState st{ pp->plasticRot, pp->plasticRotAcc, crystal_bond::BondMode::Intact };
-				mode              = crystal_bond::failureStep(*pp, st, p, r);
-				pp->plasticRot    = st.plasticRot;
-				pp->plasticRotAcc = st.plasticRotAcc;
-			}
-			const bool broke = (mode != crystal_bond::BondMode::Intact);
-			if (scene->trackEnergy) { // energy.hpp: stored, and what slip, the moments and breakage dissipated
-				const crystal_bond::BondEnergyStep e = crystal_bond::bondEnergyStep(
-				        *pp, r, pp->slipSinceLaw, pp->plasticRot - psiP0, broke, scene->iter, pp->energyMemory);
-				pp->slipSinceLaw = Vector3r::Zero();
-				scene->energy->add(e.elastic, "bondElastic", bondElasticIx, true);
-				if (e.slip != 0) scene->energy->add(e.slip, "slipDissip", slipIx, false);
-				if (e.bending != 0) scene->energy->add(e.bending, "bendingDissip", bendingIx, false);
-				if (e.twisting != 0) scene->energy->add(e.twisting, "twistingDissip", twistingIx, false);
-				if (e.breakage != 0) scene->energy->add(e.breakage, "breakageRelease", breakageIx, false);
-			}
-			if (broke) { // broken: from now on a contact
-				phys->bonded      = false;
-				phys->broken      = true;
-				pp->failureMode   = static_cast<int>(mode);
-				phys->normalForce = phys->shearForce = phys->moment = Vector3r::Zero();
-				aniso_bond::bumpBondGeneration();
-				// kept for this step so that the break can be seen (mode, plastic state);
-				// from the next step on a contact, or dropped when apart
-				if (static_cast<ScGeom*>(ig.get())->penetrationDepth <= 0) return true;
-			}
-		}
-		if (phys->bonded) {
-			phys->normalForce = r.normalForce;
-			phys->shearForce  = r.shearForce;
-			phys->moment      = r.moment;
+		if (aniso_bond::lawBondStep(*this, I, phys, r)) {
+			const Body::id_t id1 = I->getId1(), id2 = I->getId2();
 			scene->forces.addForce(id1, -r.force);
 			scene->forces.addForce(id2, r.force);
 			scene->forces.addTorque(id1, r.torqueA);
 			scene->forces.addTorque(id2, r.torqueB);
 			return true;
 		}
+		// broken in this step: kept for this step so that the break can be seen (mode,
+		// plastic state); from the next step on a contact, or dropped when apart
+		if (static_cast<ScGeom*>(ig.get())->penetrationDepth <= 0) return true;
 	}
+	return aniso_bond::lawContactStep(*this, I, phys, static_cast<ScGeom*>(ig.get())->penetrationDepth);
+}
+
+bool aniso_bond::lawBondStep(Law2_ScGeom6D_AnisoBondPhys_AnisoBond& law, Interaction* I, AnisoBondPhys* phys, crystal_bond::BondResponse& r)
+{
+	Scene* const scene = law.scene;
+	if (!phys->plastic) {
+		bondResponse(scene, *I, *phys, r);
+		if (scene->trackEnergy) scene->energy->add(r.energy, "bondElastic", law.bondElasticIx, /*reset*/ true);
+	} else {
+		auto* pp = static_cast<AnisoPlasticBondPhys*>(phys);
+		bondResponse(scene, *I, *pp, r);
+		const Vector3r         psiP0 = pp->plasticRot;
+		crystal_bond::BondMode mode  = crystal_bond::BondMode::Intact;
+		if (pp->strengths != Vector3r::Zero()) {
+			crystal_bond::FailureParams p;
+			p.tensileStrength  = pp->strengths[0];
+			p.bendingStrength  = pp->strengths[1];
+			p.twistingStrength = pp->strengths[2];
+			p.rotationLimit    = pp->rotationLimit;
+			crystal_bond::FailureState st{ pp->plasticRot, pp->plasticRotAcc, crystal_bond::BondMode::Intact };
+			mode              = crystal_bond::failureStep(*pp, st, p, r);
+			pp->plasticRot    = st.plasticRot;
+			pp->plasticRotAcc = st.plasticRotAcc;
+		}
+		const bool broke = (mode != crystal_bond::BondMode::Intact);
+		if (scene->trackEnergy) { // energy.hpp: stored, and what slip, the moments and breakage dissipated
+			const crystal_bond::BondEnergyStep e = crystal_bond::bondEnergyStep(
+			        *pp, r, pp->slipSinceLaw, pp->plasticRot - psiP0, broke, scene->iter, pp->energyMemory);
+			pp->slipSinceLaw = Vector3r::Zero();
+			scene->energy->add(e.elastic, "bondElastic", law.bondElasticIx, true);
+			if (e.slip != 0) scene->energy->add(e.slip, "slipDissip", law.slipIx, false);
+			if (e.bending != 0) scene->energy->add(e.bending, "bendingDissip", law.bendingIx, false);
+			if (e.twisting != 0) scene->energy->add(e.twisting, "twistingDissip", law.twistingIx, false);
+			if (e.breakage != 0) scene->energy->add(e.breakage, "breakageRelease", law.breakageIx, false);
+		}
+		if (broke) { // broken: from now on a contact
+			phys->bonded      = false;
+			phys->broken      = true;
+			pp->failureMode   = static_cast<int>(mode);
+			phys->normalForce = phys->shearForce = phys->moment = Vector3r::Zero();
+			aniso_bond::bumpBondGeneration();
+			return false;
+		}
+	}
+	phys->normalForce = r.normalForce;
+	phys->shearForce  = r.shearForce;
+	phys->moment      = r.moment;
+	return true;
+}
+
+bool aniso_bond::lawContactStep(Law2_ScGeom6D_AnisoBondPhys_AnisoBond& law, Interaction* I, AnisoBondPhys* phys, Real penetrationDepth)
+{
+	Scene* const scene = law.scene;
 	// unbonded or broken: contact while the spheres overlap, dropped once apart
-	if (static_cast<ScGeom*>(ig.get())->penetrationDepth <= 0) {
+	if (penetrationDepth <= 0) {
 		// the tangential spring's energy (at most (mu F_n)^2 / 2 k_s of the last touch) goes with it
 		if (scene->trackEnergy && phys->contactShear != Vector3r::Zero() && phys->ks > 0)
-			scene->energy->add(0.5 * phys->contactShear.squaredNorm() / phys->ks, "frictionDissip", frictionIx, false);
+			scene->energy->add(0.5 * phys->contactShear.squaredNorm() / phys->ks, "frictionDissip", law.frictionIx, false);
 		phys->contactShear = Vector3r::Zero();
 		return false;
 	}
-	const State* s1 = Body::byId(id1, scene)->state.get();
-	const State* s2 = Body::byId(id2, scene)->state.get();
-	const auto*  sp1 = static_cast<const Sphere*>(Body::byId(id1, scene)->shape.get());
-	const auto*  sp2 = static_cast<const Sphere*>(Body::byId(id2, scene)->shape.get());
-	Vector3r     x2 = s2->pos, v2 = s2->vel;
+	const Body::id_t id1 = I->getId1(), id2 = I->getId2();
+	const State*     s1  = Body::byId(id1, scene)->state.get();
+	const State*     s2  = Body::byId(id2, scene)->state.get();
+	const auto*      sp1 = static_cast<const Sphere*>(Body::byId(id1, scene)->shape.get());
+	const auto*      sp2 = static_cast<const Sphere*>(Body::byId(id2, scene)->shape.get());
+	Vector3r         x2 = s2->pos, v2 = s2->vel;
 	if (scene->isPeriodic) {
 		x2 += scene->cell->intrShiftPos(I->cellDist);
 		v2 += scene->cell->intrShiftVel(I->cellDist);
@@ -89,8 +104,8 @@ bool Law2_ScGeom6D_AnisoBondPhys_AnisoBond::go(shared_ptr<IGeom>& ig, shared_ptr
 	                                         sp2->radius, s1->vel, v2, s1->angVel, s2->angVel, scene->dt);
 	phys->contactShear = shear;
 	if (scene->trackEnergy) {
-		scene->energy->add(c.elastic, "contactElastic", contactElasticIx, true);
-		if (c.friction != 0) scene->energy->add(c.friction, "frictionDissip", frictionIx, false);
+		scene->energy->add(c.elastic, "contactElastic", law.contactElasticIx, true);
+		if (c.friction != 0) scene->energy->add(c.friction, "frictionDissip", law.frictionIx, false);
 	}
 	phys->normalForce  = c.force.dot((x2 - s1->pos).normalized()) * (x2 - s1->pos).normalized();
 	phys->shearForce   = c.force - phys->normalForce;
