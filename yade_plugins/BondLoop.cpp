@@ -108,10 +108,11 @@ void AnisoBondLoop::action()
 			scene->forces.addTorque(id2, r.torqueB);
 			continue;
 		}
-		// broke in this step: a contact from the next step on, run by the InteractionLoop; in
-		// this step what the Law2 does with ScGeom's penetration depth (same formula as
+		// broke in this step: a contact from the next step on, run by the InteractionLoop (the
+		// break bumped the bond generation, so the next step's gather() hands the pair back;
+		// not now: the loop, which runs after this engine, would step the pair a second time);
+		// in this step what the Law2 does with ScGeom's penetration depth (same formula as
 		// Ig2_Sphere_Sphere_ScGeom): kept while apart, a contact at once if overlapping
-		I->functorCache.geomExists = true;
 		const State& s1 = *Body::byId(id1, scene)->state;
 		const State& s2 = *Body::byId(id2, scene)->state;
 		Vector3r     l  = s2.se3.position - s1.se3.position;
