@@ -2,9 +2,9 @@
 # same scenes: a periodic single crystal (108 spheres, random initial velocities and spins,
 # lattice perturbed so that every bond has its own history) strained by the cell,
 #   elastic: elastic bonds only;
-#   slip:    slip (AnisoBondSlip, linear hardening), plastic bending, re-forming, no breakage;
+#   slip:    slip (AnisoBondSlip, linear hardening), plastic bending, no breakage;
 #   failure: the same with a lower tensile strength: bonds break and the broken pairs go on as
-#            contacts in the InteractionLoop.
+#            contacts in the InteractionLoop, slipped bonds re-form.
 # Each scene runs N steps with and without AnisoBondLoop in O.engines (same thread count,
 # given by scripts/yade -jN), and with the InteractionLoop run over its interactions sorted by
 # body ids (loopOnSortedInteractions: the lean path's order of the force sums, so that the
@@ -127,11 +127,12 @@ for name, plastic in SCENES.items():
 # O.save / O.load with the lean path (serial runs are bit-reproducible)
 if save_load:
     out["save_load"] = {}
-    for name in ("elastic", "failure"):
-        plastic = SCENES[name]
-        run(plastic, True, N)
+    # (failure_loop: the InteractionLoop path on the failure scene, for comparison)
+    for name, lean in (("elastic", True), ("failure", True), ("failure_loop", False)):
+        plastic = SCENES[name.replace("_loop", "")]
+        run(plastic, lean, N)
         ref_bodies, ref_bonds = state()
-        run(plastic, True, N // 2)
+        run(plastic, lean, N // 2)
         path = os.path.join(tempfile.mkdtemp(), "mid.bin.gz")
         O.save(path)
         O.load(path)
@@ -140,7 +141,7 @@ if save_load:
         out["save_load"][name] = dict(
             bodies_diff=float(np.abs(bodies - ref_bodies).max()),
             bonds_diff=float(np.abs(bonds - ref_bonds).max()) if bonds.shape == ref_bonds.shape else None,
-            lean_after_load=isinstance(O.engines[2], AnisoBondLoop) and O.engines[2].bondCount > 0, **counts())
+            lean_after_load=(isinstance(O.engines[2], AnisoBondLoop) and O.engines[2].bondCount > 0) == lean, **counts())
 
 # engine order: after the InteractionLoop is refused with a clear error
 build(None, False)
