@@ -24,6 +24,10 @@
 #include <pkg/common/NormShearPhys.hpp>
 #include <pkg/dem/ScGeom.hpp>
 
+namespace crystal_bond {
+struct FrequencySite; // crystal_bond/timestep.hpp (included by Engines.cpp only)
+}
+
 namespace yade {
 
 class CubicCrystalMat : public Material {
@@ -235,6 +239,8 @@ public:
 	void postLoad(AnisoBondVolumetric&); // validates lambdaV and volumeFactor, rebuilds the sites
 	// adds this term's stiffness to the guard's per-body Gershgorin rows (2 per body)
 	void addFrequencyBound(std::vector<double>& rows, const std::vector<double>& ism);
+	// appends this term's sites at the current positions, for the guard's Lanczos estimate
+	void addFrequencySites(std::vector<crystal_bond::FrequencySite>& sites);
 	// clang-format off
 	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(AnisoBondVolumetric,GlobalEngine,"Many-body volumetric term: each bonded particle i stores E_i = 1/2 lambdaV V_i (ln J_i)^2, J_i the determinant of the least-squares deformation gradient of its bond vectors (engine-neutral core: crystal_bond/volumetric.hpp). Under affine strain it adds lambdaV (sum V_i / V) to C11 and C12 and nothing to C44, which is how the model reaches nickel's positive Cauchy pressure C12 - C44 that pairwise bonds cannot give. Objective, momentum-conserving, periodic-cell aware. Put it in the engine list after the InteractionLoop and before :yref:`AnisoBondGuard` (the guard refuses the other order, since its NaN check must see these forces), only in scenes that need it. Neighbour lists are rebuilt whenever bonds are formed.",
 		((Real,lambdaV,0,Attr::triggerPostLoad,"volumetric modulus lambda_v [Pa] (finite, >= 0: a negative value would destabilise the crystal and make the time-step bound unsafe; ValueError)"))
@@ -287,19 +293,27 @@ class AnisoBondGuard : public GlobalEngine {
 	long                checkedGeneration = -1;
 	std::vector<double> checkedInputs, scratchInputs;
 	Real                warnedDt = -1; // 'warn' policy: warn once per (dt, bound) pair
-	std::string         validPolicy = "error";
+	std::string         validPolicy = "error", validEstimate = "gershgorin";
+	Real                validSafety = 0.96;
 	void                boundInputs(std::vector<double>& in) const;
 	void                checkEngineOrder() const;
+	void                lanczosEstimate(const std::vector<double>& ism, const std::vector<double>& isI); // sets lanczos*
 
 public:
 	void action() override;
-	void postLoad(AnisoBondGuard&); // validates timeStepPolicy
+	void postLoad(AnisoBondGuard&); // validates timeStepPolicy, estimate, safetyFactor
 	Real computeCriticalDt();
 	// clang-format off
-	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(AnisoBondGuard,GlobalEngine,"Serial checks for anisotropic bond scenes; put it after the :yref:`InteractionLoop` and after :yref:`AnisoBondVolumetric` (it refuses to run before it). (1) Raises, as a Python exception, any error met while forming bonds inside the parallel interaction loop (non-positive-definite stiffness, NaN orientation). (2) Computes the critical time step of the bonded system (a rigorous Gershgorin upper bound of the largest eigenfrequency, translations and rotations, volumetric term included, so the value is safe) whenever anything it depends on changes (bonds, masses, inertias, fixed bodies, the volumetric engines and their parameters), and refuses every step with O.dt above it (policy 'error'), or warns ('warn'). A moving bonded body with zero or negative mass or inertia is an error. (3) Every nanCheckPeriod steps, raises if a force or torque is not finite.",
-		((Real,criticalDt,-1,Attr::readonly,"critical time step of the bonded system [s] (2/omega_max, omega_max from the Gershgorin bound); -1 before the first check"))
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(AnisoBondGuard,GlobalEngine,"Serial checks for anisotropic bond scenes; put it after the :yref:`InteractionLoop` and after :yref:`AnisoBondVolumetric` (it refuses to run before it). (1) Raises, as a Python exception, any error met while forming bonds inside the parallel interaction loop (non-positive-definite stiffness, NaN orientation). (2) Computes the critical time step of the bonded system whenever anything it depends on changes (bonds, masses, inertias, fixed bodies, the volumetric engines and their parameters), and refuses every step with O.dt above it (policy 'error'), or warns ('warn'). Two estimates (:yref:`estimate<AnisoBondGuard.estimate>`): 'gershgorin' (default), a rigorous Gershgorin upper bound of the largest eigenfrequency (translations and rotations, volumetric term included), measured 2.5-3.0x below the stability limit; 'lanczos', the largest eigenfrequency itself by Lanczos on the mass-normalised stiffness (crystal_bond/timestep.hpp), reported with a safety factor: criticalDt = max(gershgorinDt, safetyFactor * lanczosDt). A moving bonded body with zero or negative mass or inertia is an error. (3) Every nanCheckPeriod steps, raises if a force or torque is not finite.",
+		((Real,criticalDt,-1,Attr::readonly,"critical time step of the bonded system [s] from the chosen estimate: 2/omega_max with omega_max from the Gershgorin bound ('gershgorin'), or max(gershgorinDt, safetyFactor * lanczosDt) ('lanczos'); -1 before the first check"))
+		((Real,gershgorinDt,-1,Attr::readonly,"2/omega_bound from the Gershgorin bound [s] (rigorous: below the stability limit), computed with either estimate; -1 before the first check"))
+		((Real,lanczosDt,-1,Attr::readonly,"2/sqrt(theta) [s], theta the Lanczos estimate of omega_max^2 (a Rayleigh quotient, so the stable step is below this value): the estimated stability limit; -1 unless estimate='lanczos' (the default pays nothing for it)"))
+		((long,lanczosIterations,0,Attr::readonly,"Hessian-vector products of the last Lanczos estimate (each costs about one pass of 12x12 products over the bonds)"))
+		((Real,lanczosResidual,0,Attr::readonly,"relative residual |H s - theta s|/theta of the top Ritz pair of the last Lanczos estimate (an eigenvalue lies within it)"))
 		((long,bondCount,0,Attr::readonly,"number of bonds at the last check"))
 		((string,timeStepPolicy,"error",Attr::triggerPostLoad,"what to do when O.dt > criticalDt: 'error' (raise, every step), 'warn' (log once per change), 'off'; anything else is a ValueError"))
+		((string,estimate,"gershgorin",Attr::triggerPostLoad,"'gershgorin' (rigorous bound) or 'lanczos' (largest eigenfrequency by Lanczos, safe with probability 1 - 1e-6 over start vectors for the linearised system; docs/theory.md, 'Critical time step'); anything else is a ValueError"))
+		((Real,safetyFactor,0.96,Attr::triggerPostLoad,"'lanczos': criticalDt = safetyFactor * lanczosDt (at least gershgorinDt); in (0, 1), ValueError otherwise. It sets the Lanczos iterations: theta >= safetyFactor^2 omega_max^2 with probability 1 - 1e-6"))
 		((int,nanCheckPeriod,100,,"check forces and torques for NaN/inf every this many steps (0 = never)"))
 		,
 		,

@@ -3,6 +3,8 @@
 #include "BondRegistry.hpp"
 #include "CubicCrystal.hpp"
 
+#include <crystal_bond/timestep.hpp>
+
 #include <core/Scene.hpp>
 #include <pkg/common/Sphere.hpp>
 
@@ -132,6 +134,26 @@ void AnisoBondVolumetric::addFrequencyBound(std::vector<double>& rows, const std
 			rowNb.push_back(&rows[2 * n.id]);
 		}
 		crystal_bond::accumulateVolumetricFrequencyBound(s.g, s.coeff, ism[s.id], ismNb, rows[2 * s.id], rowNb);
+	}
+}
+
+void AnisoBondVolumetric::addFrequencySites(std::vector<crystal_bond::FrequencySite>& out)
+{
+	if (builtGeneration != aniso_bond::bondGeneration()) build();
+	const Matrix3r hSize = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Identity();
+	for (const Site& s : sites) {
+		crystal_bond::FrequencySite f;
+		f.centre          = s.id;
+		f.coeff           = s.coeff;
+		f.g               = s.g;
+		const Vector3r xi = Body::byId(s.id, scene)->state->pos;
+		for (const auto& n : s.nb) {
+			Vector3r xj = Body::byId(n.id, scene)->state->pos;
+			if (scene->isPeriodic) xj += hSize * n.cellDist.cast<Real>();
+			f.nb.push_back(n.id);
+			f.l.push_back(xj - xi);
+		}
+		out.push_back(std::move(f));
 	}
 }
 
@@ -275,6 +297,21 @@ void AnisoBondGuard::postLoad(AnisoBondGuard&)
 		throw std::invalid_argument("AnisoBondGuard.timeStepPolicy must be 'error', 'warn' or 'off' (got '" + bad + "')");
 	}
 	validPolicy = timeStepPolicy;
+	if (estimate != "gershgorin" && estimate != "lanczos") {
+		const std::string bad = estimate;
+		estimate              = validEstimate;
+		throw std::invalid_argument("AnisoBondGuard.estimate must be 'gershgorin' or 'lanczos' (got '" + bad + "')");
+	}
+	if (!(safetyFactor > 0 && safetyFactor < 1)) {
+		const Real bad = safetyFactor;
+		safetyFactor   = validSafety;
+		std::ostringstream msg;
+		msg << "AnisoBondGuard.safetyFactor must be in (0, 1) (got " << bad << ")";
+		throw std::invalid_argument(msg.str());
+	}
+	if (estimate != validEstimate || safetyFactor != validSafety) checkedGeneration = -1; // recompute at the next step
+	validEstimate = estimate;
+	validSafety   = safetyFactor;
 }
 
 Real AnisoBondGuard::computeCriticalDt()
@@ -302,9 +339,72 @@ Real AnisoBondGuard::computeCriticalDt()
 	for (const auto& e : scene->engines)
 		if (auto* vol = dynamic_cast<AnisoBondVolumetric*>(e.get())) vol->addFrequencyBound(rows, ism);
 	const double w2 = rows.empty() ? 0.0 : *std::max_element(rows.begin(), rows.end());
-	criticalDt      = crystal_bond::criticalTimeStepFromBound(w2);
+	gershgorinDt    = crystal_bond::criticalTimeStepFromBound(w2);
+	criticalDt      = gershgorinDt;
 	bondCount       = count;
+	if (estimate == "lanczos") {
+		lanczosEstimate(ism, isI);
+		// both are safe; the Gershgorin one is rigorous, so never report less than it
+		criticalDt = std::max(gershgorinDt, safetyFactor * lanczosDt);
+	} else {
+		lanczosDt         = -1;
+		lanczosIterations = 0;
+		lanczosResidual   = 0;
+	}
 	return criticalDt;
+}
+
+// The bonded system at its current state as the core's FrequencySystem: every body's inverse
+// square-root mass and inertia (0 for fixed or unbonded bodies; the smallest principal
+// inertia, as the bound), each formed bond with its plastic state and the current pair
+// state, in canonical order (so the estimate does not depend on the interaction container's
+// history), and the volumetric sites; then crystal_bond::estimateCriticalTimeStep.
+void AnisoBondGuard::lanczosEstimate(const std::vector<double>& ism, const std::vector<double>& isI)
+{
+	crystal_bond::FrequencySystem sys;
+	sys.invSqrtMass.assign(6 * ism.size(), 0.0);
+	for (size_t i = 0; i < ism.size(); ++i)
+		for (int k = 0; k < 3; ++k) {
+			sys.invSqrtMass[6 * i + k]     = ism[i];
+			sys.invSqrtMass[6 * i + 3 + k] = isI[i];
+		}
+	std::vector<std::pair<Interaction*, const AnisoBondPhys*>> formed;
+	for (const auto& I : *scene->interactions)
+		if (const AnisoBondPhys* phys = formedBond(I)) formed.push_back({ I.get(), phys });
+	std::sort(formed.begin(), formed.end(), [](const auto& x, const auto& y) {
+		return std::make_pair(x.first->getId1(), x.first->getId2()) < std::make_pair(y.first->getId1(), y.first->getId2());
+	});
+	sys.bonds.reserve(formed.size());
+	for (const auto& [I, phys] : formed) {
+		crystal_bond::FrequencyBond fb;
+		fb.stiffness = phys->stiffness;
+		fb.armA      = phys->armA;
+		fb.armB      = phys->armB;
+		fb.normal0   = phys->normal0;
+		fb.kBend     = phys->kBend;
+		fb.kTwist    = phys->kTwist;
+		fb.length0   = phys->length0;
+		fb.area      = phys->area;
+		if (phys->plastic) {
+			const auto* pp = static_cast<const AnisoPlasticBondPhys*>(phys);
+			fb.plasticDisp = pp->plasticDisp;
+			fb.plasticRot  = pp->plasticRot;
+		}
+		fb.a      = I->getId1();
+		fb.b      = I->getId2();
+		fb.branch = bondBranch(scene, *I);
+		fb.Da     = Body::byId(fb.a, scene)->state->ori * phys->invOriA0;
+		fb.Db     = Body::byId(fb.b, scene)->state->ori * phys->invOriB0;
+		sys.bonds.push_back(fb);
+	}
+	for (const auto& e : scene->engines)
+		if (auto* vol = dynamic_cast<AnisoBondVolumetric*>(e.get())) vol->addFrequencySites(sys.sites);
+	crystal_bond::LanczosOptions o;
+	o.safetyFactor    = safetyFactor;
+	const auto est    = crystal_bond::estimateCriticalTimeStep(sys, o);
+	lanczosDt         = est.limitDt;
+	lanczosIterations = est.iterations;
+	lanczosResidual   = est.residual;
 }
 
 // Everything the bound depends on besides the bonds themselves (their generation is
