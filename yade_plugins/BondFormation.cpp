@@ -163,6 +163,19 @@ void Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys::go(
 	}
 }
 
+// --- new neighbours (issue 8 item 3) ---
+AnisoBondPhys* Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys::bondPair(const shared_ptr<Interaction>& I)
+{
+	const shared_ptr<Body>& b1 = Body::byId(I->getId1(), scene);
+	const shared_ptr<Body>& b2 = Body::byId(I->getId2(), scene);
+	if (!I->phys) go(b1->material, b2->material, I); // the pair's phys (contact stiffness), as the loop makes it
+	auto* phys = dynamic_cast<AnisoBondPhys*>(I->phys.get());
+	if (!phys) return nullptr;
+	if (!phys->bonded && !phys->broken) formBond(b1->material, b2->material, I, phys);
+	return phys->bonded ? phys : nullptr;
+}
+// --- end new neighbours ---
+
 void Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys::formBond(
         const shared_ptr<Material>& m1, const shared_ptr<Material>& m2, const shared_ptr<Interaction>& I, AnisoBondPhys* phys)
 {

@@ -23,7 +23,11 @@ bool Law2_ScGeom6D_AnisoBondPhys_AnisoBond::go(shared_ptr<IGeom>& ig, shared_ptr
 			bondResponse(scene, *I, *pp, r);
 			const Vector3r         psiP0 = pp->plasticRot;
 			crystal_bond::BondMode mode  = crystal_bond::BondMode::Intact;
-			if (pp->strengths != Vector3r::Zero()) {
+			// new neighbours (issue 8 item 3): AnisoBondSlip released this bond after the last
+			// step (its pair left the bonding distance); it leaves now as a break would, without
+			// a crack, its mid-step energy booked as reformDissip
+			const bool released = (pp->failureMode == -1);
+			if (pp->strengths != Vector3r::Zero() && !released) {
 				crystal_bond::FailureParams p;
 				p.tensileStrength  = pp->strengths[0];
 				p.bendingStrength  = pp->strengths[1];
@@ -34,7 +38,7 @@ bool Law2_ScGeom6D_AnisoBondPhys_AnisoBond::go(shared_ptr<IGeom>& ig, shared_ptr
 				pp->plasticRot    = st.plasticRot;
 				pp->plasticRotAcc = st.plasticRotAcc;
 			}
-			const bool broke = (mode != crystal_bond::BondMode::Intact);
+			const bool broke = released || (mode != crystal_bond::BondMode::Intact);
 			if (scene->trackEnergy) { // energy.hpp: stored, and what slip, the moments and breakage dissipated
 				const crystal_bond::BondEnergyStep e = crystal_bond::bondEnergyStep(
 				        *pp, r, pp->slipSinceLaw, pp->plasticRot - psiP0, broke, scene->iter, pp->energyMemory);
@@ -43,12 +47,15 @@ bool Law2_ScGeom6D_AnisoBondPhys_AnisoBond::go(shared_ptr<IGeom>& ig, shared_ptr
 				if (e.slip != 0) scene->energy->add(e.slip, "slipDissip", slipIx, false);
 				if (e.bending != 0) scene->energy->add(e.bending, "bendingDissip", bendingIx, false);
 				if (e.twisting != 0) scene->energy->add(e.twisting, "twistingDissip", twistingIx, false);
-				if (e.breakage != 0) scene->energy->add(e.breakage, "breakageRelease", breakageIx, false);
+				if (e.breakage != 0) {
+					if (released) scene->energy->add(e.breakage, "reformDissip", reformIx, false);
+					else scene->energy->add(e.breakage, "breakageRelease", breakageIx, false);
+				}
 			}
 			if (broke) { // broken: from now on a contact
 				phys->bonded      = false;
-				phys->broken      = true;
-				pp->failureMode   = static_cast<int>(mode);
+				phys->broken      = !released; // a released pair is no crack: it may bond again
+				pp->failureMode   = released ? 0 : static_cast<int>(mode);
 				phys->normalForce = phys->shearForce = phys->moment = Vector3r::Zero();
 				aniso_bond::bumpBondGeneration();
 				// kept for this step so that the break can be seen (mode, plastic state);

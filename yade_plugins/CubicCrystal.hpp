@@ -107,7 +107,7 @@ public:
 		((Vector3r,hardeningParams,Vector3r::Zero(),Attr::readonly,"tau0, h0, tauSat [Pa] of the bond (mean of its two materials at formation)"))
 		((int,hardeningLaw,0,Attr::readonly,"0 perfect, 1 linear, 2 voce"))
 		((Vector3r,crystalConstants,Vector3r::Zero(),Attr::readonly,"C11, C12, C44 [Pa] used as local moduli by the slip return mapping"))
-		((int,failureMode,0,Attr::readonly,"0 intact, 1 tension (crack), 2 bending (tilt), 3 twisting (twist)"))
+		((int,failureMode,0,Attr::readonly,"0 intact, 1 tension (crack), 2 bending (tilt), 3 twisting (twist); -1 for one step: released by :yref:`AnisoBondSlip` because the pair left the bonding distance (not a crack)"))
 		((Vector3r,plasticRot,Vector3r::Zero(),Attr::readonly,"plastic relative rotation psi_p of the bond, reference frame [rad]; the moments act on psi - psi_p"))
 		((Real,plasticRotAcc,0,Attr::readonly,"accumulated plastic rotation [rad]"))
 		((Vector3r,strengths,Vector3r::Zero(),Attr::readonly,"tensile, bending and twisting strengths of the bond [Pa] (mean of its materials)"))
@@ -175,6 +175,12 @@ class Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys : public IPhysFunctor {
 	void formBond(const shared_ptr<Material>& m1, const shared_ptr<Material>& m2, const shared_ptr<Interaction>& I, AnisoBondPhys* phys);
 
 public:
+	// --- new neighbours (issue 8 item 3): AnisoBondSlip bonds a pair through the formation rule ---
+	// Bond the pair of I now (I has its geometry; its phys is created when missing), unless it
+	// is bonded or a broken bond (never across a crack). Serial callers only. Returns the bond
+	// or nullptr (an error is queued for the guard, as in the loop).
+	AnisoBondPhys* bondPair(const shared_ptr<Interaction>& I);
+	// --- end new neighbours ---
 	void go(const shared_ptr<Material>& m1, const shared_ptr<Material>& m2, const shared_ptr<Interaction>& I) override;
 	void postLoad(Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys&); // validates radiusFactor
 	// bondNow is a request for the step that runs next: setting it records that step's
@@ -212,6 +218,7 @@ public:
 	// --- energy bookkeeping: O.energy indices (O.trackEnergy) ---
 	int bondElasticIx = -1, contactElasticIx = -1, slipIx = -1, bendingIx = -1, twistingIx = -1, breakageIx = -1, frictionIx = -1;
 	// --- end energy bookkeeping ---
+	int reformIx = -1; // "reformDissip": bonds released when the particles' neighbourhood changed (new neighbours, issue 8)
 };
 REGISTER_SERIALIZABLE(Law2_ScGeom6D_AnisoBondPhys_AnisoBond);
 
@@ -263,14 +270,20 @@ class AnisoBondSlip : public GlobalEngine {
 	std::vector<BondRef> bonds;
 	long                 builtGeneration = -1;
 	void                 gatherBonds();
+	// new neighbours (issue 8 item 3): release and bond the pairs of particles that re-formed a bond
+	void                 updateNeighbourhoods(std::vector<Body::id_t>& ids);
 
 public:
 	void action() override;
+	void postLoad(AnisoBondSlip&); // validates neighbourDistance
 	// clang-format off
 	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(AnisoBondSlip,GlobalEngine,"Crystallographic slip of :yref:`AnisoBondPhys` bonds whose material has tau0 > 0 (engine-neutral core: crystal_bond/bond_slip.hpp, slip.hpp). Each step: the Love-Weber stress of every particle from its bonds' forces (sigma_i = (1/V_i) sum 1/2 D_b, D_b = -sym(f_b (x) l_b)), the mean of the two particles' stresses as the bond's local stress, the return mapping onto the Schmid polyhedron of the bond's grain(s) (rate-independent, implicit hardening), and the plastic displacement eps_p l0 it implies; the law uses it from the next step on. Put it after the InteractionLoop and before :yref:`AnisoBondGuard`.",
 		((Real,volumeFactor,1.0,,"V_i = volumeFactor * 4/3 pi r_i^3 in the particles' Love-Weber stress (1/solid fraction in a packing, so that sum V_i is the volume)"))
 		((long,slippingCount,0,Attr::readonly,"bonds that slipped in the last step"))
 		((long,reformedCount,0,Attr::readonly,"bonds re-formed since the engine was created"))
+		((Real,neighbourDistance,-1,Attr::triggerPostLoad,"new neighbours (bonds between particles that become neighbours under large strain): when a particle re-forms one of its bonds, its bonds whose centres are now farther apart than neighbourDistance (r1+r2) are released and its unbonded pairs within it (not broken bonds) are bonded, stress-free in shear, carrying the contact's normal force, with the mean slip of the particles' bonds (docs/theory.md, 'New neighbours'). < 0: the interactionDetectionFactor of the scene's Ig2 (the distance the first bonds were formed within); 0: off (re-forming keeps each pair); > 0: this factor. Costs nothing in a step without re-forming"))
+		((long,newBondCount,0,Attr::readonly,"bonds formed between new neighbours since the engine was created"))
+		((long,releasedCount,0,Attr::readonly,"bonds released because their pair left the bonding distance, since the engine was created"))
 		,
 		,
 	);

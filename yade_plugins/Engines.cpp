@@ -3,12 +3,15 @@
 #include "BondRegistry.hpp"
 #include "CubicCrystal.hpp"
 
+#include <core/InteractionLoop.hpp>
 #include <core/Scene.hpp>
 #include <pkg/common/Sphere.hpp>
+#include <pkg/dem/Ig2_Sphere_Sphere_ScGeom.hpp>
 
 #include <algorithm>
 #include <cstdint>
 #include <sstream>
+#include <map>
 #include <tuple>
 
 namespace yade {
@@ -193,6 +196,7 @@ void AnisoBondSlip::action()
 	std::string error;
 	long        reformed = 0;
 	const bool  trackEnergy = scene->trackEnergy;
+	std::vector<char> reformedAt(slipping.size(), 0); // written by bond k only
 #ifdef YADE_OPENMP
 #pragma omp parallel for schedule(dynamic, 64) reduction(+ : count, reformed)
 #endif
@@ -253,6 +257,7 @@ void AnisoBondSlip::action()
 			phys->plasticRot   = pr;
 			++phys->reformCount;
 			++reformed;
+			reformedAt[k] = 1;
 			aniso_bond::bumpBondGeneration();
 		}
 		} catch (const std::exception& e) {
@@ -265,6 +270,127 @@ void AnisoBondSlip::action()
 	if (!error.empty()) throw std::runtime_error("AnisoBondSlip: " + error);
 	reformedCount += reformed;
 	slippingCount = count;
+	// 4. the particles that re-formed a bond update their neighbourhoods (serial; only in steps
+	// with re-forming, so a scene without it pays nothing)
+	if (reformed > 0 && neighbourDistance != 0) {
+		std::vector<Body::id_t> ids;
+		for (size_t k = 0; k < slipping.size(); ++k)
+			if (reformedAt[k]) ids.push_back(slipping[k].first->getId1()), ids.push_back(slipping[k].first->getId2());
+		updateNeighbourhoods(ids);
+	}
+}
+
+void AnisoBondSlip::postLoad(AnisoBondSlip&) { crystal_bond::validateNeighbourDistance(neighbourDistance, "AnisoBondSlip"); }
+
+// New neighbours (issue 8 item 3; the rule is crystal_bond/reform.hpp's, docs/theory.md "New
+// neighbours"). ids: particles that re-formed a bond in this step. Serial, in a canonical order
+// (particles by id, pairs by ids), so the result does not depend on the interaction
+// container's order or on which particle of a pair is first.
+void AnisoBondSlip::updateNeighbourhoods(std::vector<Body::id_t>& ids)
+{
+	std::sort(ids.begin(), ids.end());
+	ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+	// the formation rule: our Ip2 (radiusFactor, the materials' parameters) and the detection factor
+	shared_ptr<InteractionLoop>                             loop;
+	Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys*      ip2    = nullptr;
+	Real                                                    factor = neighbourDistance;
+	for (const auto& e : scene->engines)
+		if (auto l = dynamic_pointer_cast<InteractionLoop>(e)) {
+			for (const auto& f : l->physDispatcher->functors)
+				if (auto* p = dynamic_cast<Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys*>(f.get())) ip2 = p, loop = l;
+			if (loop == l && factor < 0)
+				for (const auto& f : l->geomDispatcher->functors)
+					if (auto* g = dynamic_cast<Ig2_Sphere_Sphere_ScGeom*>(f.get())) factor = g->interactionDetectionFactor;
+		}
+	if (!ip2) return;
+	if (factor < 0) factor = 1.0;
+	auto reforms = [](const Body& b) {
+		const auto* m = dynamic_cast<const CubicCrystalMat*>(b.material.get());
+		return m && m->reformDistance > 0 && dynamic_cast<const Sphere*>(b.shape.get());
+	};
+	auto radius = [](const Body& b) { return static_cast<const Sphere*>(b.shape.get())->radius; };
+	std::vector<shared_ptr<Interaction>> toBond;
+	for (Body::id_t i : ids) {
+		const shared_ptr<Body>& bi = Body::byId(i, scene);
+		if (!bi || !reforms(*bi)) continue;
+		for (const auto& kv : bi->intrs) {
+			const shared_ptr<Interaction>& I  = kv.second;
+			const shared_ptr<Body>&        b1 = Body::byId(I->getId1(), scene);
+			const shared_ptr<Body>&        b2 = Body::byId(I->getId2(), scene);
+			if (!b1 || !b2 || !reforms(*b1) || !reforms(*b2)) continue;
+			const bool within = crystal_bond::withinBondingDistance(bondBranch(scene, *I).norm(), radius(*b1), radius(*b2), factor);
+			auto*      phys   = dynamic_cast<AnisoBondPhys*>(I->phys.get());
+			if (I->isReal() && phys && phys->bonded) {
+				if (!within && phys->plastic && static_cast<AnisoPlasticBondPhys*>(phys)->failureMode == 0) {
+					static_cast<AnisoPlasticBondPhys*>(phys)->failureMode = -1; // the law releases it in the next step
+					++releasedCount;
+				}
+			} else if (within && !(phys && phys->broken) && (!I->phys || phys))
+				toBond.push_back(I);
+		}
+	}
+	if (toBond.empty()) return;
+	std::sort(toBond.begin(), toBond.end(), [](const shared_ptr<Interaction>& x, const shared_ptr<Interaction>& y) {
+		return std::make_pair(x->getId1(), x->getId2()) < std::make_pair(y->getId1(), y->getId2());
+	});
+	toBond.erase(std::unique(toBond.begin(), toBond.end()), toBond.end());
+	// the particles' slip before any of these bonds forms (inherited hardening)
+	std::map<Body::id_t, std::pair<int, double>> slipOf;
+	for (const auto& I : toBond)
+		for (Body::id_t id : { I->getId1(), I->getId2() })
+			if (!slipOf.count(id)) {
+				std::pair<int, double> s{ 0, 0.0 };
+				for (const auto& kv : Body::byId(id, scene)->intrs) {
+					const auto* p = dynamic_cast<const AnisoBondPhys*>(kv.second->phys.get());
+					if (kv.second->isReal() && p && p->bonded && p->plastic && static_cast<const AnisoPlasticBondPhys*>(p)->hardeningParams[0] > 0)
+						++s.first, s.second += static_cast<const AnisoPlasticBondPhys*>(p)->slipGamma;
+				}
+				slipOf[id] = s;
+			}
+	const Matrix3r hSize = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Identity();
+	for (const auto& I : toBond) {
+		const shared_ptr<Body>& b1 = Body::byId(I->getId1(), scene);
+		const shared_ptr<Body>& b2 = Body::byId(I->getId2(), scene);
+		// what the pair's contact applied in this step (zero for a pair with a gap) and stores
+		Vector3r contactForce = Vector3r::Zero();
+		double   contactEnergy = 0;
+		if (I->isReal()) {
+			const auto* c = static_cast<const AnisoBondPhys*>(I->phys.get());
+			contactForce  = c->normalForce + c->shearForce;
+			contactEnergy = crystal_bond::contactSpringEnergy(crystal_bond::ContactParams{ c->kn, c->ks, c->friction }, c->normalForce.norm(), c->contactShear);
+		} else {
+			// a pair with a gap has no geometry (the law dropped it): make it as the loop would
+			bool swap = false;
+			if (!I->functorCache.geom) I->functorCache.geom = loop->geomDispatcher->getFunctor2D(b1->shape, b2->shape, swap);
+			if (!I->functorCache.geom || swap) continue;
+			const Vector3r shift2 = scene->isPeriodic ? Vector3r(hSize * I->cellDist.cast<Real>()) : Vector3r::Zero();
+			if (!I->functorCache.geom->go(b1->shape, b2->shape, *b1->state, *b2->state, shift2, /*force*/ true, I)) continue;
+			I->iterMadeReal = scene->iter;
+		}
+		AnisoBondPhys* phys = ip2->bondPair(I);
+		if (!phys || !phys->plastic) continue;
+		auto*                                  pp = static_cast<AnisoPlasticBondPhys*>(phys);
+		const auto                             sa = slipOf[I->getId1()], sb = slipOf[I->getId2()];
+		const crystal_bond::NeighbourBondStart st = crystal_bond::neighbourBondStart(*pp, contactForce, contactEnergy);
+		pp->plasticDisp = pp->plasticDisp0 = st.plasticDisp;
+		if (pp->hardeningParams[0] > 0) {
+			crystal_bond::Hardening h;
+			h.law         = static_cast<crystal_bond::HardeningLaw>(pp->hardeningLaw);
+			h.tau0        = pp->hardeningParams[0];
+			h.h0          = pp->hardeningParams[1];
+			h.tauSat      = pp->hardeningParams[2];
+			pp->slipGamma = crystal_bond::inheritedSlip(sa.first, sa.second, sb.first, sb.second);
+			pp->tauC      = h.tauC(pp->slipGamma);
+		}
+		if (scene->trackEnergy) {
+			pp->energyMemory.force  = st.memoryForce;
+			pp->energyMemory.moment = Vector3r::Zero();
+			pp->energyMemory.step   = scene->iter;
+			pp->slipSinceLaw        = st.slipIncrement;
+			if (st.swapEnergy != 0) scene->energy->add(st.swapEnergy, "reformDissip", reformIx, false);
+		}
+		++newBondCount;
+	}
 }
 
 void AnisoBondGuard::postLoad(AnisoBondGuard&)

@@ -1,5 +1,5 @@
 find_package(GTest REQUIRED)
-add_executable(test_crystal_bond test_core.cpp test_volumetric.cpp test_slip.cpp test_slip_lattice.cpp test_failure.cpp test_state.cpp test_grain_boundary.cpp test_creep.cpp test_energy.cpp)
+add_executable(test_crystal_bond test_core.cpp test_volumetric.cpp test_slip.cpp test_slip_lattice.cpp test_failure.cpp test_state.cpp test_grain_boundary.cpp test_creep.cpp test_energy.cpp test_reform_neighbours.cpp)
 target_link_libraries(test_crystal_bond PRIVATE crystal_bond GTest::gtest GTest::gtest_main)
 # the slip-system test reads data/reference.toml
 target_compile_definitions(test_crystal_bond PRIVATE CRYSTAL_DEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
