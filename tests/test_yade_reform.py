@@ -13,3 +13,26 @@ def test_single_bond_sheared_through_reformings(yade):
     assert r["force_jump_at_reforms"] < 3 * r["force_step_typical"], r
     assert r["force_jump_at_reforms"] < 1e-4, r
     assert r["gamma"] > 0.1, r  # it really slipped (accumulated slip 0.2)
+
+
+# --- new neighbours (issue 8 item 3) ---
+def test_new_neighbours_follow_the_geometric_coordination(yade):
+    # 108-sphere crystal sheared to gamma = 0.6 with slip and re-forming (case_reform_neighbours.py)
+    r = yade("tests/yade/case_reform_neighbours.py")
+    rows = r["rows"]
+    assert rows[-1]["strain"] > 0.5 and r["new"] > 0 and r["released"] > 0, {k: r[k] for k in ("new", "released", "reformed")}
+    assert r["broken"] == 0, r["broken"]
+    # bonded coordination against the geometric one within the bonding distance, measured from
+    # the positions alone: they start equal (bondNow) and the bonded one follows
+    assert rows[0]["Zb"] == rows[0]["Zg"], rows[0]
+    assert max(abs(x["Zb"] - x["Zg"]) for x in rows) < 0.3, [(x["strain"], x["Zb"], x["Zg"]) for x in rows]
+    # (measured: at most 0.13 apart, at 10 % strain where the geometry changes fastest) while
+    # the geometry changed: Z_g from 11.98 to 6.09 (measured)
+    assert max(abs(x["Zg"] - rows[0]["Zg"]) for x in rows) > 5, [x["Zg"] for x in rows]
+    # energy balance through the swaps and releases: measured at most 1.05e-5 of the work along
+    # the path (issue's bar 1e-3; the small-strain shear closes to 5e-11, so most of this is the
+    # trapezoid of the bonds' kinematics at large rotations, not located further)
+    assert abs(r["max_abs_residual"]) < 5e-5, r["max_abs_residual"]
+    # force continuity of new bonds: the pair's normal force in the bond's first step against the
+    # step before (contact or gap), relative to the median bond force
+    assert r["max_jump"] < 1.0, r["max_jump"]

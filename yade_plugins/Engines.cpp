@@ -295,7 +295,7 @@ void AnisoBondSlip::updateNeighbourhoods(std::vector<Body::id_t>& ids)
 	Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys*      ip2    = nullptr;
 	Real                                                    factor = neighbourDistance;
 	for (const auto& e : scene->engines)
-		if (auto l = dynamic_pointer_cast<InteractionLoop>(e)) {
+		if (auto l = boost::dynamic_pointer_cast<InteractionLoop>(e)) {
 			for (const auto& f : l->physDispatcher->functors)
 				if (auto* p = dynamic_cast<Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys*>(f.get())) ip2 = p, loop = l;
 			if (loop == l && factor < 0)

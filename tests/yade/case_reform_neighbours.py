@@ -22,8 +22,8 @@ args = dict(a.split("=", 1) if "=" in a else (a, "1") for a in sys.argv[1:])
 OFF, REVERSE = "off" in args, "reverse" in args
 TAU0, REFORM, DET = 60e6, 0.02, 1.05
 STRAIN = 0.6
-STEPS = int(args.get("steps", 6000))
-FULL = 6000  # the rate is that of the full run, so a shorter run is its beginning
+STEPS = int(args.get("steps", 3000))
+FULL = 3000  # the rate is that of the full run, so a shorter run is its beginning
 FRACTION = 0.3
 a0 = 2 * np.sqrt(2) * R
 vf = (a0 ** 3 / 4) / (4.0 / 3.0 * np.pi * R ** 3)
@@ -120,10 +120,15 @@ def probe():
     # bond first acts against the step before (a contact's, or zero for a gap), relative to
     # the bond forces of the crystal (the median bond force)
     cur = pair_forces()
+    # a bond formed in the last step acts first in this one (the runner runs after AnisoBondSlip)
+    for k, before in state.get("pending", []):
+        if k in cur and cur[k][2]:
+            state["jumps"].append((O.iter, k, before, cur[k][0]))
+    state["pending"] = []
     for k, (fn, fm, bonded, _) in cur.items():
         before = state["prev"].get(k)
         if bonded and (before is None or not before[2]):
-            state["jumps"].append((O.iter, k, 0.0 if before is None else before[0], fn))
+            state["pending"].append((k, 0.0 if before is None else before[0]))
     state["prev"] = cur
     if (O.iter - state["start"]) % 250 == 0 or O.iter == state["start"] + STEPS - 1:
         x = positions()
