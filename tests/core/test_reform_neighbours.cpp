@@ -79,7 +79,7 @@ TEST(NewNeighbours, SwapFromAContactKeepsTheNormalForceAndTheEnergyBalance)
 				evaluate(b, Vec3::Zero(), x, Quat::Identity(), Quat::Identity(), r0);
 				normalJump = (r0.force - c.normalForce * b.normal0).norm() / c.normalForce;
 				shearAfter = r0.shearForce.norm() / c.normalForce;
-				EXPECT_GT((c.force - c.normalForce * b.normal0).norm(), 0.3 * c.normalForce) << "the contact must carry shear for this test";
+				EXPECT_GT((c.force - c.normalForce * b.normal0).norm(), 0.29 * c.normalForce) << "the contact must carry shear (here sliding at mu F_n)";
 			}
 		} else {
 			BondResponse r;
