@@ -17,7 +17,8 @@ def test_single_bond_sheared_through_reformings(yade):
 
 # --- new neighbours (issue 8 item 3) ---
 def test_new_neighbours_follow_the_geometric_coordination(yade):
-    # 108-sphere crystal sheared to gamma = 0.6 with slip and re-forming (case_reform_neighbours.py)
+    # 108-sphere crystal sheared to gamma = 0.6 with slip and re-forming (case_reform_neighbours.py;
+    # 83 s measured on the shared machine)
     r = yade("tests/yade/case_reform_neighbours.py")
     rows = r["rows"]
     assert rows[-1]["strain"] > 0.5 and r["new"] > 0 and r["released"] > 0, {k: r[k] for k in ("new", "released", "reformed")}
@@ -34,5 +35,9 @@ def test_new_neighbours_follow_the_geometric_coordination(yade):
     # trapezoid of the bonds' kinematics at large rotations, not located further)
     assert abs(r["max_abs_residual"]) < 5e-5, r["max_abs_residual"]
     # force continuity of new bonds: the pair's normal force in the bond's first step against the
-    # step before (contact or gap), relative to the median bond force
-    assert r["max_jump"] < 1.0, r["max_jump"]
+    # step before (contact or gap), relative to the median bond force. All 82 formed on pairs
+    # with a gap (zero force before), so the first force is one step's relative motion through
+    # the bond, K v dt: about 3.5e8 N/m x 4e-7 m (the cell's shear per step over 2R, plus the
+    # spheres' vibration) = 0.05-0.1 of the median 2.9 kN; measured 0.096
+    assert r["new_on_contacts"] == 0 and r["new_bond_events"] == r["new"], r
+    assert r["max_jump"] < 0.15, r["max_jump"]
