@@ -39,7 +39,7 @@ if te:
     hill = polycrystal.hill_average(C11, C12, C44)
     E = te["E"]
     row("tensile", "E [GPa]", f"{E / 1e9:.1f}", f"Hill {hill['hill']['E'] / 1e9:.1f} (Reuss {hill['reuss']['E'] / 1e9:.1f})",
-        f"{100 * (E / hill['hill']['E'] - 1):+.1f} % from Hill (series grain-boundary rule: near Reuss, docs/validation.md)")
+        f"{100 * (E / hill['hill']['E'] - 1):+.1f} % from Hill ({te.get('grain_boundary_rule', 'series')} grain-boundary rule, docs/validation.md)")
     band = ref["tensile"]["nimonic75_600C"] if te["material"] == "ni_600C" else None
     cert = ref["tensile"]["nimonic75_rt_bcr661"] if te["material"] == "ni_rt" else None
     for k, lab in (("Rp02", "Rp0.2"), ("Rp05", "Rp0.5")):
