@@ -59,6 +59,7 @@ struct ContactResponse {
 	// force before and after the slide (second order), and the energy in the springs after the step
 	double friction    = 0;        // [J]
 	double elastic     = 0;        // 1/2 F_n^2/k_n + 1/2 |F_t|^2/k_s [J]
+	double power       = 0;        // F . v_rel: rate of work of the contact force on the pair, with the step's velocities [W]
 	bool   touching    = false;
 	bool   sliding     = false;
 };
@@ -108,6 +109,7 @@ inline ContactResponse contactStep(Vec3& shear, const ContactParams& p, const Ve
 	}
 	out.force   = out.normalForce * n + shear;
 	out.elastic = contactSpringEnergy(p, out.normalForce, shear);
+	out.power   = out.force.dot(vrel); // = F.v_b - F.v_a + torqueA.w_a + torqueB.w_b (energy.hpp, contactTakeover)
 	out.torqueA = armA.cross(-out.force);
 	out.torqueB = armB.cross(out.force);
 	return out;

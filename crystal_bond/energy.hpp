@@ -100,6 +100,25 @@ BondEnergyStep bondEnergyStep(const Bond& b, const BondResponse& r, const Vec3& 
 	return e;
 }
 
+// A bond that breaks in step n while its faces overlap: the contact of the broken pair takes
+// over in the same step (both engines), so the force the leapfrog applies goes from the bond's
+// f_{n-1} to the contact's F_n, and the swap is at the mid-step like any change of the law.
+// bondEnergyStep books the bond's mid-step energy as released; the contact that takes over
+// already holds, at that instant, its own mid-step energy, which by the same argument is its
+// energy at step n plus what it dissipated in this step minus the work its force F_n does over
+// the second half-step (the trapezoid's half): E_c(n) + D_f(n) + 1/2 dt F_n . v_rel. The part
+// of the normal spring is 1/2 k_n delta_n (delta_n + dt n . v_rel) = 1/2 k_n delta_n delta_{n-1}
+// (the bilinear form, as for the bond); the tangential spring starts at zero and contributes 0
+// (sliding or not). Subtract this from the breakage: the energy released is what the bond held
+// minus what the contact keeps (docs/theory.md, "Breakage with overlapping faces"). Without it
+// a break in compression releases the contact's share twice (once as breakage, once as
+// contactElastic): measured in tests/core/test_energy.cpp.
+// c: the contact's response of this step (contactStep with the step's velocities), dt that step.
+inline double contactTakeover(const ContactResponse& c, double dt)
+{
+	return c.touching ? c.elastic + c.friction + 0.5 * dt * c.power : 0.0;
+}
+
 // A bond re-formed in the step of its slip dDp (reform.hpp): the new bond nb takes over from
 // the next law step on, so for the leapfrog the swap, like any plastic change, happens at the
 // mid-step. Seen from nb (reference frame: the global frame of now), the force applied in this

@@ -721,6 +721,9 @@ private:
 			double* e = energyC_->local;
 			e[ComputeAnisoBondEnergy::ContactElastic] += c.elastic;
 			if (timePass_) e[ComputeAnisoBondEnergy::Friction] += c.friction + (!c.touching && cp.ks > 0 ? 0.5 * shear0.squaredNorm() / cp.ks : 0.0);
+			// broke in this step with its faces overlapping: the contact keeps part of the energy
+			// booked as released (energy.hpp, contactTakeover)
+			if (timePass_ && justBroke) e[ComputeAnisoBondEnergy::Breakage] -= contactTakeover(c, update->dt);
 		}
 		if (timePass_) {
 			hf[o] = shear[0]; hf[o + 1] = shear[1]; hf[o + 2] = shear[2];

@@ -13,6 +13,7 @@ YADE_PLUGIN((Law2_ScGeom6D_AnisoBondPhys_AnisoBond));
 bool Law2_ScGeom6D_AnisoBondPhys_AnisoBond::go(shared_ptr<IGeom>& ig, shared_ptr<IPhys>& ip, Interaction* I)
 {
 	auto* phys = static_cast<AnisoBondPhys*>(ip.get());
+	const bool wasBonded = phys->bonded;
 	if (phys->bonded) {
 		crystal_bond::BondResponse r;
 		if (aniso_bond::lawBondStep(*this, I, phys, r)) {
@@ -27,7 +28,7 @@ bool Law2_ScGeom6D_AnisoBondPhys_AnisoBond::go(shared_ptr<IGeom>& ig, shared_ptr
 		// plastic state); from the next step on a contact, or dropped when apart
 		if (static_cast<ScGeom*>(ig.get())->penetrationDepth <= 0) return true;
 	}
-	return aniso_bond::lawContactStep(*this, I, phys, static_cast<ScGeom*>(ig.get())->penetrationDepth);
+	return aniso_bond::lawContactStep(*this, I, phys, static_cast<ScGeom*>(ig.get())->penetrationDepth, wasBonded);
 }
 
 bool aniso_bond::lawBondStep(Law2_ScGeom6D_AnisoBondPhys_AnisoBond& law, Interaction* I, AnisoBondPhys* phys, crystal_bond::BondResponse& r)
@@ -85,7 +86,7 @@ bool aniso_bond::lawBondStep(Law2_ScGeom6D_AnisoBondPhys_AnisoBond& law, Interac
 	return true;
 }
 
-bool aniso_bond::lawContactStep(Law2_ScGeom6D_AnisoBondPhys_AnisoBond& law, Interaction* I, AnisoBondPhys* phys, Real penetrationDepth)
+bool aniso_bond::lawContactStep(Law2_ScGeom6D_AnisoBondPhys_AnisoBond& law, Interaction* I, AnisoBondPhys* phys, Real penetrationDepth, bool justBroke)
 {
 	Scene* const scene = law.scene;
 	// unbonded or broken: contact while the spheres overlap, dropped once apart
@@ -113,6 +114,12 @@ bool aniso_bond::lawContactStep(Law2_ScGeom6D_AnisoBondPhys_AnisoBond& law, Inte
 	if (scene->trackEnergy) {
 		scene->energy->add(c.elastic, "contactElastic", law.contactElasticIx, true);
 		if (c.friction != 0) scene->energy->add(c.friction, "frictionDissip", law.frictionIx, false);
+		// a bond that broke (or was released) in this step with its faces overlapping: the
+		// contact keeps part of the energy booked as released (energy.hpp, contactTakeover)
+		if (justBroke && c.touching) {
+			if (phys->broken) scene->energy->add(-crystal_bond::contactTakeover(c, scene->dt), "breakageRelease", law.breakageIx, false);
+			else scene->energy->add(-crystal_bond::contactTakeover(c, scene->dt), "reformDissip", law.reformIx, false);
+		}
 	}
 	phys->normalForce  = c.force.dot((x2 - s1->pos).normalized()) * (x2 - s1->pos).normalized();
 	phys->shearForce   = c.force - phys->normalForce;

@@ -119,7 +119,7 @@ void AnisoBondLoop::action()
 		if (peri) l = (s2.se3.position + hSize * I->cellDist.cast<Real>()) - s1.se3.position;
 		const Real pen = static_cast<const Sphere*>(Body::byId(id1, scene)->shape.get())->radius
 		        + static_cast<const Sphere*>(Body::byId(id2, scene)->shape.get())->radius - l.norm();
-		if (pen > 0) aniso_bond::lawContactStep(*lw, I, phys, pen);
+		if (pen > 0) aniso_bond::lawContactStep(*lw, I, phys, pen, /*justBroke*/ true);
 	}
 	bondCount = n;
 	if (stale) builtGeneration = -1; // rebuilt (and flags restored) at the next step

@@ -14,7 +14,7 @@ namespace aniso_bond {
 	bool lawBondStep(Law2_ScGeom6D_AnisoBondPhys_AnisoBond& law, Interaction* I, AnisoBondPhys* phys, crystal_bond::BondResponse& r);
 	// The contact law of an unbonded or broken pair with the overlap penetrationDepth
 	// (r1 + r2 - distance, as ScGeom's); adds its forces; false when apart (to be erased).
-	bool lawContactStep(Law2_ScGeom6D_AnisoBondPhys_AnisoBond& law, Interaction* I, AnisoBondPhys* phys, Real penetrationDepth);
+	bool lawContactStep(Law2_ScGeom6D_AnisoBondPhys_AnisoBond& law, Interaction* I, AnisoBondPhys* phys, Real penetrationDepth, bool justBroke = false);
 } // namespace aniso_bond
 
 // --- lean bond path (issue 11 item 2): AnisoBondLoop, yade_plugins/BondLoop.cpp ---

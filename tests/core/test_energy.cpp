@@ -285,3 +285,78 @@ TEST(Energy, ReformingKeepsTheBalance)
 	// correction of carryEnergyMemory -1.2e-6)
 	EXPECT_NEAR((E + Dslip + Dreform) / W, 1.0, 1e-13);
 }
+
+// A bond broken at its rotation limit while its faces overlap (issue 8: the free-cluster
+// balance with breakage). Two spheres of radius R at L = 2R (touching at formation); b is
+// pushed into a (overlap), then bent about y while sheared along y (plastic bending, then
+// breakage at the rotation limit), and keeps sliding on a after the break; the contact of the
+// broken pair (brokenBondContactParams) takes over in the step of the break, as both engines
+// do. The agent's work is the engines' own: the trapezoid of the forces and torques applied,
+// with the velocities that moved the positions (leapfrog), so the balance
+// work = stored + bending + breakage + friction is exact up to the trapezoid of the bond's
+// nonlinear kinematics. Booking the bond's mid-step energy as released in full (bondEnergyStep
+// alone) counts the contact's share twice; contactTakeover subtracts it.
+TEST(Energy, BreakWithOverlappingFacesHandsItsEnergyToTheContact)
+{
+	EBond         b = bondAlongX();
+	FailureParams p;
+	p.bendingStrength = 300e6;
+	const double Rb = std::sqrt(b.area / M_PI), My = p.bendingStrength * M_PI * Rb * Rb * Rb / 4, thy = My / b.kBend;
+	p.rotationLimit = 0.5 * thy;
+	const ContactParams cp = brokenBondContactParams(b, 0.3);
+	const double        dt = 1e-8, kn = cp.kn;
+	const double        delta0 = 4 * My / (kL * kn); // overlap: normal force 4 M_y / L, comparable with the moment's energy
+	const int           N1 = 40, N = 400;
+	Vec3             xb(kL, 0, 0), shear = Vec3::Zero();
+	Quat             Db = Quat::Identity();
+	FailureState     st;
+	BondEnergyMemory mem;
+	Vec3             fPrev = Vec3::Zero(), tPrev = Vec3::Zero(), tPrevA = Vec3::Zero();
+	double           W = 0, Dbend = 0, released = 0, naive = 0, Dfric = 0, E = 0;
+	int              broke = -1;
+	for (int n = 1; n <= N; ++n) {
+		// velocities of this step (moved x_{n-1} -> x_n): push in, then bend and shear
+		const Vec3 v = n <= N1 ? Vec3(-delta0 / (N1 * dt), 0, 0) : Vec3(0, 0.02 * thy * kR / dt, 0);
+		const Vec3 w = n <= N1 ? Vec3::Zero() : Vec3(0, 0.05 * thy / dt, 0);
+		xb += v * dt;
+		if (w.norm() > 0) Db = (Quat(Eigen::AngleAxisd(w.norm() * dt, w.normalized())) * Db).normalized();
+		Vec3 f, tB, tA;
+		if (broke < 0) {
+			BondResponse r;
+			evaluate(b, Vec3::Zero(), xb, Quat::Identity(), Db, r);
+			const Vec3     psiP0 = st.plasticRot;
+			const BondMode mode  = failureStep(b, st, p, r);
+			b.plasticRot         = st.plasticRot;
+			const BondEnergyStep e = bondEnergyStep(b, r, Vec3::Zero(), st.plasticRot - psiP0, mode != BondMode::Intact, n, mem);
+			Dbend += e.bending;
+			if (mode == BondMode::Intact) {
+				f = r.force, tA = r.torqueA, tB = r.torqueB, E = e.elastic;
+			} else {
+				broke = n;
+				released += e.breakage;
+				naive += e.breakage;
+			}
+		}
+		if (broke >= 0) { // the contact, from the step of the break on
+			const ContactResponse c = contactStep(shear, cp, Vec3::Zero(), xb, kR, kR, Vec3::Zero(), v, Vec3::Zero(), w, dt);
+			EXPECT_TRUE(c.touching) << n;
+			if (n == broke) released -= contactTakeover(c, dt);
+			Dfric += c.friction;
+			f = c.force, tA = c.torqueA, tB = c.torqueB, E = c.elastic;
+		}
+		// work done on the pair by the agent that moves b (a is held): minus the trapezoid of
+		// the pair's forces on b
+		W -= 0.5 * ((fPrev + f).dot(v) + (tPrev + tB).dot(w)) * dt;
+		fPrev = f, tPrev = tB, tPrevA = tA;
+	}
+	ASSERT_GT(broke, N1 + 5);
+	ASSERT_GT(Dbend, 0);
+	ASSERT_GT(Dfric, 0.1 * W); // the pieces slide after the break
+	const double balance = (E + Dbend + released + Dfric - W) / W, before = (E + Dbend + naive + Dfric - W) / W;
+	// measured -8.8e-9 of the work (-1.4e-9, -2.4e-10, -5.5e-11 with 2, 4, 8 times smaller
+	// increments: the trapezoid of the bond's nonlinear kinematics, second order); without the
+	// take-over +3.6e-2 (the contact's share, 3.2e-4 J, whatever the increments)
+	EXPECT_NEAR(balance, 0.0, 2e-8) << "W " << W << " E " << E << " released " << released << " friction " << Dfric;
+	EXPECT_GT(before, 1e-2);
+	EXPECT_NEAR((naive - released) / (0.5 * kn * delta0 * delta0), 1.0, 0.05); // what the contact keeps: about its normal spring's energy
+}
