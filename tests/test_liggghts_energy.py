@@ -1,11 +1,13 @@
 """LIGGGHTS compute aniso_bond/energy (issue 8, item 6): the bond energies with the core's
 bookkeeping (crystal_bond/energy.hpp), the names of YADE's O.energy.
 
-* balance (OPEN, xfail: off by 3.6-4.6 % of the dissipation, from the breaks): a free two-grain cluster (scripts/crosscheck.py fail_dynamic_path: started with an
+* balance: a free two-grain cluster (scripts/crosscheck.py fail_dynamic_path: started with an
   axial velocity field and random spins; bonds slip, re-form, bend and twist plastically and
   break, broken faces touch and slide) conserves stored + kinetic + dissipated, with the
   time-centred kinetic energy of velocity Verlet, K_n = 1/2 m v_{n-1/2} . v_{n+1/2}
-  = 1/2 m |v_n|^2 - dt^2/8 |f_n|^2/m (and the same for rotations): no external work;
+  = 1/2 m |v_n|^2 - dt^2/8 |f_n|^2/m (and the same for rotations): no external work; 9.6e-6 of
+  the dissipated energy with 53 breaks (a bond that breaks with its faces overlapping hands
+  part of its energy to the contact that takes over: energy.hpp, contactTakeover);
 * balance without breakage (same cluster, no spins, slip + plastic moments + friction + re-forming):
   closes to 4.6e-8 of stored + dissipated;
 * -np 2 equals -np 1 (each bond counted once, by the owner of its lower-tag atom);
@@ -102,12 +104,6 @@ def test_free_cluster_without_breakage_closes_the_energy_balance(tmp_path):
     assert float(np.max(np.abs(res))) / scale < 1e-6, float(np.max(np.abs(res))) / scale
 
 
-@pytest.mark.xfail(strict=True, reason="open (2026-12-15): the free-cluster balance is off by 3.6 % of the dissipated energy "
-                   "(4.6 % with spins), from the breaks only: the same cluster closes to 5e-8 with slip, plastic bending/"
-                   "twisting, friction and re-forming but no breakage, and is off by 1.5e-3 (5 tension breaks) and 1.8e-2 "
-                   "(27 rotation-limit breaks) of stored + dissipated with them. Likely cause: a bond that breaks while its "
-                   "faces overlap is charged in full to breakageRelease, and the contact that takes over stores part of "
-                   "the same energy at once (energy.hpp's rule, shared with YADE, whose tallies agree: test below)")
 def test_free_cluster_closes_the_energy_balance(dyn):
     e = dyn[1]
     intact, broken_seen, broke, reformed = e["counts"]
@@ -119,10 +115,14 @@ def test_free_cluster_closes_the_energy_balance(dyn):
     res, K0 = balance(e)
     D = sum(E[n] for n in NAMES if n not in STORED)
     # K0 (91 J) is mostly the cluster's drift; the scale of the balance is the dissipated energy
-    # (1.1e-2 J). Measured 2026-12-15: max |residual| 4.9e-4 J = 4.6e-2 of D (3.6e-2 without the
-    # spins); the issue's bar is 1e-3 of the work
+    # (1.0e-2 J). Measured 2026-12-15: max |residual| 9.6e-6 of D (53 breaks, 51 of them in
+    # bending; the spheres touch at formation, so a bond in compression breaks overlapping). Before the contact's take-over was subtracted from
+    # the breakage (energy.hpp, contactTakeover) it was 4.6e-2: the contact's share of a
+    # broken bond's energy was counted twice. What is left falls with the step (same physical
+    # time: 6.0e-6 at dt/2, 9.3e-7 at dt/4, with 81 and 104 breaks): the leapfrog's own error
+    # where contacts switch on between steps, not the bookkeeping. The issue's bar is 1e-3
     worst = float(np.max(np.abs(res)) / D)
-    assert worst < 1e-3, (worst, float(res[-1] / D))
+    assert worst < 3e-5, (worst, float(res[-1] / D))
 
 
 def test_np2_equals_np1(dyn):
