@@ -116,9 +116,10 @@ def test_free_cluster_closes_the_energy_balance(dyn):
     D = sum(E[n] for n in NAMES if n not in STORED)
     # K0 (91 J) is mostly the cluster's drift; the scale of the balance is the dissipated energy
     # (1.0e-2 J). Measured 2026-12-15: max |residual| 9.6e-6 of D (53 breaks, 51 of them in
-    # bending; the spheres touch at formation, so a bond in compression breaks overlapping). Before the contact's take-over was subtracted from
-    # the breakage (energy.hpp, contactTakeover) it was 4.6e-2: the contact's share of a
-    # broken bond's energy was counted twice. What is left falls with the step (same physical
+    # bending; the spheres touch at formation, so a bond in compression breaks overlapping).
+    # Before the contact's take-over was subtracted from the breakage (energy.hpp,
+    # contactTakeover) it was 4.6e-2: the contact's share of a broken bond's energy was
+    # counted twice. What is left falls with the step (same physical
     # time: 6.0e-6 at dt/2, 9.3e-7 at dt/4, with 81 and 104 breaks): the leapfrog's own error
     # where contacts switch on between steps, not the bookkeeping. The bar is 1e-3
     worst = float(np.max(np.abs(res)) / D)

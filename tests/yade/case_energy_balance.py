@@ -13,6 +13,7 @@
 #     K_n = 1/2 m u_{n-1/2} . u_{n+1/2} + 1/2 I w_{n-1/2} . w_{n+1/2},   u_{n+1/2} = u_{n-1/2} + dt F_n/m,
 # with u_{n-1/2} = v_{n-1/2} - L x_{n-1} (the discrete fluctuation that the leapfrog advances
 # by dt F/m exactly). Leapfrog work then telescopes exactly (docs/theory.md, "Energy").
+# The probe (KineticProbe, CellWork, energy_sample) is in common.py.
 # Also written: the naive K from the half-step velocities (what NewtonIntegrator reports as
 # "kinetic") and the average of the two half-step velocities.
 import sys
@@ -50,50 +51,20 @@ dt = ys.set_critical_dt(FRACTION)
 rate = STRAIN / (STEPS * dt)
 L = np.zeros((3, 3))
 L[0, 1] = rate
-DISS = ("slipDissip", "bendingDissip", "twistingDissip", "breakageRelease", "frictionDissip", "reformDissip", "nonviscDamp")
+DISS = ENERGY_DISS
 ids = [b.id for b in O.bodies]
-mass = np.array([O.bodies[i].state.mass for i in ids])
-inert = np.array([O.bodies[i].state.inertia[0] for i in ids])
-state = {"W": 0.0, "p": None, "rows": []}
-
-
-def energy(name):
-    return O.energy[name] if name in O.energy.keys() else 0.0
-
-
-def kinetic():
-    """K at the current step n (forces F_n known, velocities v_{n-1/2}): time-centred,
-    naive (half-step) and averaged forms."""
-    x = np.array([vec(O.bodies[i].state.pos) for i in ids])
-    v = np.array([vec(O.bodies[i].state.vel) for i in ids])
-    w = np.array([vec(O.bodies[i].state.angVel) for i in ids])
-    F = np.array([vec(O.forces.f(i, sync=True)) for i in ids])
-    T = np.array([vec(O.forces.t(i)) for i in ids])
-    um = v - (x - dt * v) @ L.T  # u_{n-1/2} = v_{n-1/2} - L x_{n-1}
-    up = um + dt * F / mass[:, None]
-    wp = w + dt * T / inert[:, None]
-    rot_c = 0.5 * np.sum(inert * np.sum(w * wp, axis=1))
-    K_c = 0.5 * np.sum(mass * np.sum(um * up, axis=1)) + rot_c
-    un = v - x @ L.T  # YADE's fluctuation velocity (NewtonIntegrator's "kinetic")
-    K_naive = 0.5 * np.sum(mass * np.sum(un * un, axis=1)) + 0.5 * np.sum(inert * np.sum(w * w, axis=1))
-    ua, wa = 0.5 * (um + up), 0.5 * (w + wp)
-    K_avg = 0.5 * np.sum(mass * np.sum(ua * ua, axis=1)) + 0.5 * np.sum(inert * np.sum(wa * wa, axis=1))
-    return K_c, K_naive, K_avg
+K = KineticProbe(ids, dt, L)  # time-centred, half-step and averaged kinetic energy (common.py)
+work = CellWork(dt, L)
+state = {"rows": []}
 
 
 def snapshot():
-    K_c, K_n, K_a = kinetic()
-    return {"iter": O.iter, "strain": float(O.cell.trsf[0, 1]), "W": state["W"], "stored": energy("bondElastic") + energy("contactElastic"),
-            "K": K_c, "K_naive": K_n, "K_avg": K_a, **{d: energy(d) for d in DISS},
+    return {"iter": O.iter, "strain": float(O.cell.trsf[0, 1]), **energy_sample(K, work.W, forms=True),
             "slipping": slip.slippingCount, "tau": float(utils.getStress()[0, 1])}
 
 
 def probe():
-    S = utils.getStress()
-    p = O.cell.volume * sum(S[i, j] * L[i, j] for i in range(3) for j in range(3))
-    if state["p"] is not None:
-        state["W"] += 0.5 * (state["p"] + p) * dt
-    state["p"] = p
+    work.step()
     if (O.iter - state["start"]) % 250 == 0:
         state["rows"].append(snapshot())
 

@@ -56,19 +56,11 @@ dt = ys.set_critical_dt(FRACTION)
 rate = STRAIN / (FULL * dt)
 L = np.zeros((3, 3))
 L[0, 1] = rate
-DISS = ("slipDissip", "bendingDissip", "twistingDissip", "breakageRelease", "frictionDissip", "reformDissip", "nonviscDamp")
+DISS = ENERGY_DISS
 ids = list(range(N))
-mass = np.array([O.bodies[i].state.mass for i in ids])
-inert = np.array([O.bodies[i].state.inertia[0] for i in ids])
-state = {"W": 0.0, "p": None, "rows": [], "prev": {}, "watch": {}, "jumps": []}
-
-
-def energy(name):
-    return O.energy[name] if name in O.energy.keys() else 0.0
-
-
-def positions():
-    return np.array([vec(O.bodies[i].state.pos) for i in ids])
+K = KineticProbe(ids, dt, L)  # time-centred kinetic energy, cell work (common.py)
+work = CellWork(dt, L)
+state = {"rows": [], "bonded": set(), "counts": None, "watch": [], "jumps": [], "on_contacts": 0, "rescan": False}
 
 
 def geometric_pairs(x):
@@ -86,17 +78,6 @@ def geometric_pairs(x):
     return n // 2
 
 
-def kinetic(x):
-    v = np.array([vec(O.bodies[i].state.vel) for i in ids])
-    w = np.array([vec(O.bodies[i].state.angVel) for i in ids])
-    F = np.array([vec(O.forces.f(i, sync=True)) for i in ids])
-    T = np.array([vec(O.forces.t(i)) for i in ids])
-    um = v - (x - dt * v) @ L.T
-    up = um + dt * F / mass[:, None]
-    wp = w + dt * T / inert[:, None]
-    return 0.5 * np.sum(mass * np.sum(um * up, axis=1)) + 0.5 * np.sum(inert * np.sum(w * wp, axis=1))
-
-
 def pair_forces():
     """force on body 2 of every real pair (bond or contact), keyed by the pair's original indices"""
     out = {}
@@ -110,33 +91,45 @@ def pair_forces():
     return out
 
 
+def bonded_pairs():
+    return {tuple(sorted((orig[i.id1], orig[i.id2]))): i for i in O.interactions if i.isReal and i.phys.bonded}
+
+
 def probe():
-    S = utils.getStress()
-    p = O.cell.volume * sum(S[i, j] * L[i, j] for i in range(3) for j in range(3))
-    if state["p"] is not None:
-        state["W"] += 0.5 * (state["p"] + p) * dt
-    state["p"] = p
+    work.step()
     # force continuity of new bonds: the pair's normal force (along the branch) in the step the
-    # bond first acts against the step before (a contact's, or zero for a gap), relative to
-    # the bond forces of the crystal (the median bond force)
-    cur = pair_forces()
-    # a bond formed in the last step acts first in this one (the runner runs after AnisoBondSlip)
-    for k, before in state.get("pending", []):
-        if k in cur and cur[k][2]:
-            state["jumps"].append((O.iter, k, before, cur[k][0]))
-    state["pending"] = []
-    for k, (fn, fm, bonded, _) in cur.items():
-        before = state["prev"].get(k)
-        if bonded and (before is None or not before[2]):
-            state["pending"].append((k, 0.0 if before is None else before[0]))
-    state["prev"] = cur
+    # bond first acts (this runner runs after AnisoBondSlip, so a bond formed in step n acts
+    # first in step n+1) against the pair's force before it, relative to the median bond force
+    # of the crystal. Before: zero for a pair with a gap at the formation step (no contact
+    # force); a pair that was a touching contact is counted in on_contacts (none measured).
+    # The pairs are scanned only in steps where the plugin's counts changed (not every step).
+    for k, I in state["watch"]:
+        if I.isReal and I.phys.bonded:
+            f = vec(I.phys.normalForce + I.phys.shearForce)
+            l = vec(O.bodies[I.id2].state.pos - O.bodies[I.id1].state.pos + O.cell.hSize * I.cellDist)
+            state["jumps"].append((O.iter, k, 0.0, float(f.dot(l) / np.linalg.norm(l))))
+    state["watch"] = []
+    counts = (slip.newBondCount, slip.releasedCount)
+    # a released bond leaves in the next law step: scan the step after a change as well
+    if counts != state["counts"] or state["rescan"]:
+        state["rescan"] = counts != state["counts"]
+        cur = bonded_pairs()
+        if state["counts"] is not None:
+            for k in sorted(set(cur) - state["bonded"]):
+                I = cur[k]
+                l = vec(O.bodies[I.id2].state.pos - O.bodies[I.id1].state.pos + O.cell.hSize * I.cellDist)
+                if np.linalg.norm(l) < 2 * R:  # overlapping at formation: it was a contact
+                    state["on_contacts"] += 1
+                else:
+                    state["watch"].append((k, I))
+        state["bonded"], state["counts"] = set(cur), counts
     if (O.iter - state["start"]) % 250 == 0 or O.iter == state["start"] + STEPS - 1:
-        x = positions()
-        bonds = ys.bonds()
-        state["rows"].append({"iter": O.iter, "strain": float(O.cell.trsf[0, 1]), "bonds": len(bonds), "Zb": 2.0 * len(bonds) / N,
+        x = K.positions()
+        cur = pair_forces()
+        nbonds = sum(1 for v in cur.values() if v[2])
+        state["rows"].append({"iter": O.iter, "strain": float(O.cell.trsf[0, 1]), "bonds": nbonds, "Zb": 2.0 * nbonds / N,
                               "Zg": 2.0 * geometric_pairs(x) / N, "new": slip.newBondCount, "released": slip.releasedCount,
-                              "reformed": slip.reformedCount, "W": state["W"], "stored": energy("bondElastic") + energy("contactElastic"),
-                              "K": kinetic(x), **{d: energy(d) for d in DISS}, "tau": float(utils.getStress()[0, 1]),
+                              "reformed": slip.reformedCount, **energy_sample(K, work.W, x=x), "tau": float(utils.getStress()[0, 1]),
                               "fmed": float(np.median([v[1] for v in cur.values() if v[2]]))})
 
 
@@ -145,14 +138,13 @@ O.trackEnergy = True
 O.cell.velGrad = Matrix3(*L.flatten())
 O.step()
 state["start"] = O.iter
-state["prev"] = pair_forces()
 runner.dead = False
 it0 = O.iter
 O.run(STEPS, True)
 assert O.iter == it0 + STEPS, (O.iter, it0)  # O.wait() may return without raising (YADE quirk)
 rows = state["rows"]
 a, e = rows[0], rows[-1]
-resid = [(r["W"] - (r["stored"] - a["stored"] + r["K"] - a["K"] + sum(r[d] - a[d] for d in DISS))) / max(r["W"], 1e-300) for r in rows]
+resid = [balance_residual(r, a) for r in rows]
 fmed = float(np.median([r["fmed"] for r in rows]))
 jumps = [abs(j[3] - j[2]) / fmed for j in state["jumps"]]
 final = sorted((k, v[3].tolist()) for k, v in pair_forces().items() if v[2])
@@ -160,7 +152,7 @@ res = {"off": OFF, "reverse": REVERSE, "N": N, "bonds0": nb0, "steps": STEPS, "d
        "rows": rows, "residual": resid[-1], "max_abs_residual": float(max(abs(x) for x in resid[1:])),
        "new": slip.newBondCount, "released": slip.releasedCount, "reformed": slip.reformedCount,
        "new_bond_events": len(state["jumps"]), "max_jump": float(max(jumps)) if jumps else 0.0,
-       "new_on_contacts": sum(1 for j in state["jumps"] if j[2] != 0.0), "fmed": fmed,
+       "new_on_contacts": state["on_contacts"], "fmed": fmed,
        "broken": sum(1 for i in O.interactions if i.isReal and i.phys.broken),
        "final_bond_pairs": [k for k, _ in final], "final_forces": [f for _, f in final],
        "gamma_new_max": float(max([i.phys.slipGamma for i in ys.bonds()] or [0]))}

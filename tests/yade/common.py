@@ -79,3 +79,98 @@ def fcc_cluster(a0, cells=1):
                     if np.all(p <= cells + 1e-9):
                         pts.append(p * a0)
     return np.unique(np.round(np.array(pts), 12), axis=0)
+
+
+# --- Energy probe (issue 8, item 6; docs/theory.md "Energy") -----------------------------
+# Run from a PyRunner placed after the law and AnisoBondSlip and before NewtonIntegrator
+# (O.engines = ys.engines(extra=[..., runner])): the forces F_n of the step are complete, the
+# velocities are still the half-step v_{n-1/2}. Used by case_energy_balance.py,
+# case_reform_neighbours.py and case_energy_breakage.py.
+ENERGY_DISS = ("slipDissip", "bendingDissip", "twistingDissip", "breakageRelease", "frictionDissip", "reformDissip", "nonviscDamp")
+
+
+def energy_of(name):
+    """O.energy[name], 0 when the tally does not exist (yet)."""
+    return O.energy[name] if name in O.energy.keys() else 0.0
+
+
+def stored_energy():
+    return energy_of("bondElastic") + energy_of("contactElastic") + energy_of("volumetricElastic")
+
+
+class KineticProbe:
+    """Kinetic energy at the instant of the positions x_n, for the leapfrog: the time-centred
+        K_n = 1/2 m u_{n-1/2} . u_{n+1/2} + 1/2 I w_{n-1/2} . w_{n+1/2},  u_{n+1/2} = u_{n-1/2} + dt F_n/m,
+    with u = v - L x the fluctuation of a periodic cell of velocity gradient L (u_{n-1/2} =
+    v_{n-1/2} - L x_{n-1}, which the leapfrog advances by dt F/m exactly; L = 0 without a cell),
+    and two O(dt^2)-offset forms for comparison: YADE's half-step "kinetic" and the mean of the
+    two half-step velocities. One vectorised pass over the bodies (numpy)."""
+
+    def __init__(self, ids, dt, L=None):
+        self.ids, self.dt = list(ids), dt
+        self.L = np.zeros((3, 3)) if L is None else np.asarray(L, float)
+        self.mass = np.array([O.bodies[i].state.mass for i in self.ids])
+        self.inert = np.array([O.bodies[i].state.inertia[0] for i in self.ids])
+
+    def positions(self):
+        return np.array([vec(O.bodies[i].state.pos) for i in self.ids])
+
+    def __call__(self, x=None, forms=False):
+        """K_c, or (K_c, K_naive, K_avg) with forms=True."""
+        dt, L, m, I = self.dt, self.L, self.mass[:, None], self.inert
+        x = self.positions() if x is None else x
+        st = [O.bodies[i].state for i in self.ids]
+        v = np.array([vec(s.vel) for s in st])
+        w = np.array([vec(s.angVel) for s in st])
+        F = np.array([vec(O.forces.f(i, sync=True)) for i in self.ids])
+        T = np.array([vec(O.forces.t(i)) for i in self.ids])
+        um = v - (x - dt * v) @ L.T
+        up = um + dt * F / m
+        wp = w + dt * T / I[:, None]
+        K_c = 0.5 * np.sum(m[:, 0] * np.sum(um * up, axis=1)) + 0.5 * np.sum(I * np.sum(w * wp, axis=1))
+        if not forms:
+            return K_c
+        un = v - x @ L.T  # YADE's fluctuation velocity (NewtonIntegrator's "kinetic")
+        K_naive = 0.5 * np.sum(m[:, 0] * np.sum(un * un, axis=1)) + 0.5 * np.sum(I * np.sum(w * w, axis=1))
+        ua, wa = 0.5 * (um + up), 0.5 * (w + wp)
+        K_avg = 0.5 * np.sum(m[:, 0] * np.sum(ua * ua, axis=1)) + 0.5 * np.sum(I * np.sum(wa * wa, axis=1))
+        return K_c, K_naive, K_avg
+
+
+class CellWork:
+    """Work of a periodic cell of constant velocity gradient L on the particles, midpoint rule in
+    the stress (the mid-step stress taken as the mean of the two end steps):
+        W = sum_n dt 1/2 (V_n sigma_n + V_{n+1} sigma_{n+1}) : L,  sigma = utils.getStress()
+    (the full, non-symmetric Love-Weber sum: the spin of L works on its skew part). Call step()
+    once per step from the probe."""
+
+    def __init__(self, dt, L):
+        self.dt, self.L, self.W, self.p = dt, np.asarray(L, float), 0.0, None
+
+    def step(self):
+        S = utils.getStress()
+        p = O.cell.volume * sum(S[i, j] * self.L[i, j] for i in range(3) for j in range(3))
+        if self.p is not None:
+            self.W += 0.5 * (self.p + p) * self.dt
+        self.p = p
+        return self.W
+
+
+def energy_sample(K, W=0.0, x=None, forms=False):
+    """One row of the balance: work W, stored, time-centred K (and the other forms), every
+    dissipation tally of ENERGY_DISS."""
+    row = {"W": W, "stored": stored_energy(), **{d: energy_of(d) for d in ENERGY_DISS}}
+    if forms:
+        row["K"], row["K_naive"], row["K_avg"] = K(x, forms=True)
+    else:
+        row["K"] = K(x)
+    return row
+
+
+def balance_residual(row, start, Kname="K", scale=None):
+    """(W - (d stored + d K + d dissipated)) between the rows start and row, divided by scale
+    (default: the work W of row)."""
+    lhs = row["W"] - start["W"]
+    rhs = row["stored"] - start["stored"] + row[Kname] - start[Kname] + sum(row[d] - start[d] for d in ENERGY_DISS)
+    s = scale if scale is not None else max(abs(lhs), 1e-300)
+    return (lhs - rhs) / s
