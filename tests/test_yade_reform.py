@@ -18,7 +18,8 @@ def test_single_bond_sheared_through_reformings(yade):
 # --- new neighbours (issue 8 item 3) ---
 def test_new_neighbours_follow_the_geometric_coordination(yade):
     # 108-sphere crystal sheared to gamma = 0.6 with slip and re-forming (case_reform_neighbours.py;
-    # 83 s measured on the shared machine)
+    # 18 s CPU, 51 s wall on the shared machine; was 36 s CPU, 114 s wall in the same run with
+    # the pair scan at every step, identical results)
     r = yade("tests/yade/case_reform_neighbours.py")
     rows = r["rows"]
     assert rows[-1]["strain"] > 0.5 and r["new"] > 0 and r["released"] > 0, {k: r[k] for k in ("new", "released", "reformed")}
