@@ -166,9 +166,14 @@ def test_yade_and_liggghts_give_the_same_energies(tmp_path):
     # measured 2026-12-15: stored and every dissipation mode 3.3e-13 of the largest energy or
     # less (the force cross-check gives 2e-12); asserted at 1e-11
     assert max(v for n, v in diffs.items() if n != "reformDissip") < 1e-11, diffs
-    # re-forming: LIGGGHTS 5.823e-5 J, YADE 5.928e-5 J (1.8 %): the swap is charged at a different
-    # point of the two engines' sequences (open; it is 6e-4 of the slip work)
-    assert Y["reformDissip"] > 0 and abs(L["reformDissip"] - Y["reformDissip"]) < 0.03 * Y["reformDissip"], (L["reformDissip"], Y["reformDissip"])
+    # re-forming: YADE's run ends with one more slip step than LIGGGHTS' (its last iteration's
+    # AnisoBondSlip re-forms the bonds LIGGGHTS would re-form at the start of its next pass),
+    # and a swap is booked when it is made. Compared at the same point of the sequence, YADE's
+    # tally before that last slip step. Measured 2026-12-15: 5.823393500050e-5 J in both,
+    # 1.5e-16 of the largest energy (2.5e-13 of the tally; 1.8 % against the tally after
+    # YADE's last slip step, 5.928e-5 J); asserted at 1e-11 of the largest energy as the others
+    Yb = y["energy_before_last_slip"]["reformDissip"]
+    assert Yb > 0 and abs(L["reformDissip"] - Yb) / scale < 1e-11, (L["reformDissip"], Yb, Y["reformDissip"])
 
 
 def test_elastic_scene_keeps_its_history_and_late_compute_is_refused(tmp_path):
