@@ -76,3 +76,21 @@ def test_break_cascade(cascade):
     assert 0 < r["max_overlap"] <= r["overlap_bound"], r
     assert r["max_overlap"] < 0.02 * r["R"], r
     assert r["D"]["frictionDissip"] > 0, r["D"]
+
+
+@pytest.fixture(scope="module")
+def free_breakage(tmp_path_factory):
+    return run_yade("tests/yade/case_energy_breakage.py", tmp_path_factory.mktemp("energy_breakage"))
+
+
+def test_free_cluster_with_breakage_closes_the_energy_balance(free_breakage):
+    # the LIGGGHTS energy test's free cluster (tests/test_liggghts_energy.py) in YADE: slip,
+    # re-forming, plastic bending and twisting, breaks with overlapping faces, friction
+    r = free_breakage
+    d = r["diss"]
+    assert r["breaks"] > 20 and r["reformed"] > 0, r  # MEASURED_COUNTS
+    for n in ("slipDissip", "bendingDissip", "breakageRelease", "frictionDissip"):
+        assert d[n] > 0, (n, d)
+    # stored + time-centred kinetic + dissipated is conserved (no external work), judged
+    # against the dissipated energy: MEASURED_BALANCE
+    assert r["max_abs_residual"] < BAR, r["max_abs_residual"]
