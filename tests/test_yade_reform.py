@@ -39,6 +39,7 @@ def test_new_neighbours_follow_the_geometric_coordination(yade):
     # step before (contact or gap), relative to the median bond force. All 82 formed on pairs
     # with a gap (zero force before), so the first force is one step's relative motion through
     # the bond, K v dt: about 3.5e8 N/m x 4e-7 m (the cell's shear per step over 2R, plus the
-    # spheres' vibration) = 0.05-0.1 of the median 2.9 kN; measured 0.096
+    # spheres' vibration) = 0.05-0.1 of the median 2.9 kN; measured 0.096 (on the merged HEAD
+    # d497fe5, 2026-12-15: 73 new bonds, 392 released, max jump 0.119, balance 1.10e-5)
     assert r["new_on_contacts"] == 0 and r["new_bond_events"] == r["new"], r
     assert r["max_jump"] < 0.15, r["max_jump"]
