@@ -18,8 +18,8 @@ def test_single_bond_sheared_through_reformings(yade):
 # --- new neighbours (issue 8 item 3) ---
 def test_new_neighbours_follow_the_geometric_coordination(yade):
     # 108-sphere crystal sheared to gamma = 0.6 with slip and re-forming (case_reform_neighbours.py;
-    # 18 s CPU, 51 s wall on the shared machine; was 36 s CPU, 114 s wall in the same run with
-    # the pair scan at every step, identical results)
+    # 19 s CPU, 51-63 s wall on the shared machine; was 36 s CPU, 114 s wall in the same run
+    # with the pair scan at every step, identical results)
     r = yade("tests/yade/case_reform_neighbours.py")
     rows = r["rows"]
     assert rows[-1]["strain"] > 0.5 and r["new"] > 0 and r["released"] > 0, {k: r[k] for k in ("new", "released", "reformed")}
@@ -31,10 +31,12 @@ def test_new_neighbours_follow_the_geometric_coordination(yade):
     # (measured: at most 0.13 apart, at 10 % strain where the geometry changes fastest) while
     # the geometry changed: Z_g from 11.98 to 6.09 (measured)
     assert max(abs(x["Zg"] - rows[0]["Zg"]) for x in rows) > 5, [x["Zg"] for x in rows]
-    # energy balance through the swaps and releases: measured at most 1.05e-5 of the work along
-    # the path (issue's bar 1e-3; the small-strain shear closes to 5e-11, so most of this is the
-    # trapezoid of the bonds' kinematics at large rotations, not located further)
-    assert abs(r["max_abs_residual"]) < 5e-5, r["max_abs_residual"]
+    # energy balance through the swaps and releases: measured at most 8.2e-7 of the work along
+    # the path (at the end; 1.3e-7 or less up to gamma = 0.55), sampled before AnisoBondSlip.
+    # Sampled after it (as until 2026-12-15) it was 1.1e-5: the swaps of the sample's own step
+    # were booked while the stored energy they change enters only with the next law step (a
+    # timing artifact of the probe, not an energy error). Issue's bar 1e-3
+    assert abs(r["max_abs_residual"]) < 4e-6, r["max_abs_residual"]
     # force continuity of new bonds: the pair's normal force in the bond's first step against the
     # step before (contact or gap), relative to the median bond force. All 82 formed on pairs
     # with a gap (zero force before), so the first force is one step's relative motion through

@@ -47,9 +47,13 @@ for x, qq in spheres:
 N = len(O.bodies)
 orig = list(range(N))[::-1] if REVERSE else list(range(N))  # id -> index in the unreversed scene
 slip = AnisoBondSlip(volumeFactor=vf, label="slip", neighbourDistance=0 if OFF else -1)
+# the energy is sampled before AnisoBondSlip (energy_runner): the slip engine books a swap's
+# energy change (reformDissip) at once, while the stored energy changes with the next law step,
+# so a sample taken after it would be off by the swaps of its own step; the pair scan runs after it
+energy_runner = PyRunner(command="probe_energy()", iterPeriod=1, label="energy_runner")
 runner = PyRunner(command="probe()", iterPeriod=1, label="runner")
-O.engines = ys.engines(detection=DET, extra=[slip, runner])
-runner.dead = True
+O.engines = ys.engines(detection=DET, extra=[energy_runner, slip, runner])
+runner.dead = energy_runner.dead = True
 O.dt = 1e-12
 nb0 = ys.bond_now()
 dt = ys.set_critical_dt(FRACTION)
@@ -95,8 +99,13 @@ def bonded_pairs():
     return {tuple(sorted((orig[i.id1], orig[i.id2]))): i for i in O.interactions if i.isReal and i.phys.bonded}
 
 
-def probe():
+def probe_energy():
     work.step()
+    if (O.iter - state["start"]) % 250 == 0 or O.iter == state["start"] + STEPS - 1:
+        state["energy"] = energy_sample(K, work.W)
+
+
+def probe():
     # force continuity of new bonds: the pair's normal force (along the branch) in the step the
     # bond first acts (this runner runs after AnisoBondSlip, so a bond formed in step n acts
     # first in step n+1) against the pair's force before it, relative to the median bond force
@@ -129,7 +138,7 @@ def probe():
         nbonds = sum(1 for v in cur.values() if v[2])
         state["rows"].append({"iter": O.iter, "strain": float(O.cell.trsf[0, 1]), "bonds": nbonds, "Zb": 2.0 * nbonds / N,
                               "Zg": 2.0 * geometric_pairs(x) / N, "new": slip.newBondCount, "released": slip.releasedCount,
-                              "reformed": slip.reformedCount, **energy_sample(K, work.W, x=x), "tau": float(utils.getStress()[0, 1]),
+                              "reformed": slip.reformedCount, **state["energy"], "tau": float(utils.getStress()[0, 1]),
                               "fmed": float(np.median([v[1] for v in cur.values() if v[2]]))})
 
 
@@ -138,7 +147,7 @@ O.trackEnergy = True
 O.cell.velGrad = Matrix3(*L.flatten())
 O.step()
 state["start"] = O.iter
-runner.dead = False
+runner.dead = energy_runner.dead = False
 it0 = O.iter
 O.run(STEPS, True)
 assert O.iter == it0 + STEPS, (O.iter, it0)  # O.wait() may return without raising (YADE quirk)
