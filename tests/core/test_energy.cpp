@@ -311,7 +311,7 @@ TEST(Energy, BreakWithOverlappingFacesHandsItsEnergyToTheContact)
 	Quat             Db = Quat::Identity();
 	FailureState     st;
 	BondEnergyMemory mem;
-	Vec3             fPrev = Vec3::Zero(), tPrev = Vec3::Zero(), tPrevA = Vec3::Zero();
+	Vec3             fPrev = Vec3::Zero(), tPrev = Vec3::Zero();
 	double           W = 0, Dbend = 0, released = 0, naive = 0, Dfric = 0, E = 0;
 	int              broke = -1;
 	for (int n = 1; n <= N; ++n) {
@@ -320,7 +320,7 @@ TEST(Energy, BreakWithOverlappingFacesHandsItsEnergyToTheContact)
 		const Vec3 w = n <= N1 ? Vec3::Zero() : Vec3(0, 0.05 * thy / dt, 0);
 		xb += v * dt;
 		if (w.norm() > 0) Db = (Quat(Eigen::AngleAxisd(w.norm() * dt, w.normalized())) * Db).normalized();
-		Vec3 f, tB, tA;
+		Vec3 f, tB;
 		if (broke < 0) {
 			BondResponse r;
 			evaluate(b, Vec3::Zero(), xb, Quat::Identity(), Db, r);
@@ -330,7 +330,7 @@ TEST(Energy, BreakWithOverlappingFacesHandsItsEnergyToTheContact)
 			const BondEnergyStep e = bondEnergyStep(b, r, Vec3::Zero(), st.plasticRot - psiP0, mode != BondMode::Intact, n, mem);
 			Dbend += e.bending;
 			if (mode == BondMode::Intact) {
-				f = r.force, tA = r.torqueA, tB = r.torqueB, E = e.elastic;
+				f = r.force, tB = r.torqueB, E = e.elastic;
 			} else {
 				broke = n;
 				released += e.breakage;
@@ -342,12 +342,12 @@ TEST(Energy, BreakWithOverlappingFacesHandsItsEnergyToTheContact)
 			EXPECT_TRUE(c.touching) << n;
 			if (n == broke) released -= contactTakeover(c, dt);
 			Dfric += c.friction;
-			f = c.force, tA = c.torqueA, tB = c.torqueB, E = c.elastic;
+			f = c.force, tB = c.torqueB, E = c.elastic;
 		}
 		// work done on the pair by the agent that moves b (a is held): minus the trapezoid of
 		// the pair's forces on b
 		W -= 0.5 * ((fPrev + f).dot(v) + (tPrev + tB).dot(w)) * dt;
-		fPrev = f, tPrev = tB, tPrevA = tA;
+		fPrev = f, tPrev = tB;
 	}
 	ASSERT_GT(broke, N1 + 5);
 	ASSERT_GT(Dbend, 0);
