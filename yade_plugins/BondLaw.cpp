@@ -1,12 +1,25 @@
 // The bond law (YADE adapter; the physics is crystal_bond::evaluate, failureStep, contactStep).
 #include "BondRegistry.hpp"
-#include "BondLoop.hpp"
 #include "CubicCrystal.hpp"
 
 #include <core/Scene.hpp>
 #include <pkg/common/Sphere.hpp>
 
 namespace yade {
+
+// The law's two halves (Law2::go below runs one or the other). They were split for a lean bond
+// path (AnisoBondLoop, issue 11 item 2) that ran the same code outside the InteractionLoop;
+// it was measured slower than this path and removed (docs/performance.md, "Lean bond path").
+namespace aniso_bond {
+	// One step of a formed bond by the law (its scene, energy indices): the response into r,
+	// the phys' forces, failure and energy updated; false when the bond broke in this step
+	// (then no bond force; the pair is a contact from now on). Applies no force: the caller
+	// adds -r.force, r.force, r.torqueA, r.torqueB to bodies 1 and 2.
+	static bool lawBondStep(Law2_ScGeom6D_AnisoBondPhys_AnisoBond& law, Interaction* I, AnisoBondPhys* phys, crystal_bond::BondResponse& r);
+	// The contact law of an unbonded or broken pair with the overlap penetrationDepth
+	// (r1 + r2 - distance, as ScGeom's); adds its forces; false when apart (to be erased).
+	static bool lawContactStep(Law2_ScGeom6D_AnisoBondPhys_AnisoBond& law, Interaction* I, AnisoBondPhys* phys, Real penetrationDepth);
+} // namespace aniso_bond
 
 YADE_PLUGIN((Law2_ScGeom6D_AnisoBondPhys_AnisoBond));
 

@@ -9,7 +9,7 @@ import numpy as np
 from yade import (O, Vector3, Quaternion, utils, ForceResetter, InsertionSortCollider, Bo1_Sphere_Aabb, InteractionLoop,
                   Ig2_Sphere_Sphere_ScGeom6D, NewtonIntegrator, CubicCrystalMat,
                   Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys,
-                  Law2_ScGeom6D_AnisoBondPhys_AnisoBond, AnisoBondGuard, AnisoBondLoop)
+                  Law2_ScGeom6D_AnisoBondPhys_AnisoBond, AnisoBondGuard)
 
 def axis_to_z(hkl):
     """Quaternion (crystal -> global) that turns the crystal direction hkl onto global z: the
@@ -28,21 +28,17 @@ def material(C11, C12, C44, formulation="imposed", density=8400.0, **kw):
     return CubicCrystalMat(C11=C11, C12=C12, C44=C44, formulation=formulation, density=density, **kw)
 
 
-def engines(detection=1.0, damping=0.0, bond_new=False, radius_factor=1.0, extra=(), lean=False):
-    """ForceResetter, collider, [AnisoBondLoop,] InteractionLoop (ScGeom6D + our Ip2/Law2),
+def engines(detection=1.0, damping=0.0, bond_new=False, radius_factor=1.0, extra=()):
+    """ForceResetter, collider, InteractionLoop (ScGeom6D + our Ip2/Law2),
     extra engines (e.g. AnisoBondVolumetric), guard, Newton.
 
     detection: interaction detection factor (>1 bonds spheres that are not quite touching).
     The guard comes after the extra engines so that its NaN check and time-step bound see
     their forces and stiffness (it refuses to run before an AnisoBondVolumetric).
-    lean: add the lean bond path (AnisoBondLoop, docs/usage.md "Lean bond path") right before
-    the InteractionLoop: formed bonds are computed directly, without ScGeom6D and dispatch;
-    the same results to round-off (tests/test_yade_lean.py).
     """
     return [
         ForceResetter(),
         InsertionSortCollider([Bo1_Sphere_Aabb(aabbEnlargeFactor=detection, label="bo1")], label="collider"),
-        *([AnisoBondLoop()] if lean else []),  # no label: a global reference would keep it alive (see docs)
         InteractionLoop(
             [Ig2_Sphere_Sphere_ScGeom6D(interactionDetectionFactor=detection, label="ig2")],
             [Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys(bondOnNewContacts=bond_new, radiusFactor=radius_factor, label="ip2")],
