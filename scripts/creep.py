@@ -41,9 +41,11 @@ ap.add_argument("--max-strain-increment", type=float, default=4e-5,
                 help="creep clock: largest creep slip of a bond per cycle (error against it: docs/validation.md)")
 ap.add_argument("--target-rate", type=float, help="minimum creep rate [1/s] of a [001] single crystal at 600 C / 160 MPa "
                 "to calibrate the bond rate constant on (default: [creep.target_600C_160MPa], not certified)")
-ap.add_argument("--tensile-strength", type=float, default=270.0,
-                help="bond tensile strength [MPa]; 270 gives a [001] specimen strength of about 740 MPa, near the "
-                     "room-temperature Rm of [tensile.nimonic75_rt_datasheet] (an upper bound at 600 C)")
+ap.add_argument("--tensile-strength", type=float, default=None,
+                help="bond tensile strength [MPa]; default single crystal 270, which gives a [001] specimen strength of "
+                     "about 740 MPa, near the room-temperature Rm of [tensile.nimonic75_rt_datasheet] (an upper bound at "
+                     "600 C); polycrystal (--grains): calibration/params/creep_polycrystal.json, 659 MPa, which gives the "
+                     "500-sphere polycrystal a specimen strength of 585 MPa, the 600 C Rm band centre (docs/validation.md)")
 ap.add_argument("--out", default=os.path.join(ROOT, "results", "creep.json"))
 ap.add_argument("--plot", default=None, help="PNG path (default: beside --out)")
 ap.add_argument("--no-plot", action="store_true")
@@ -64,10 +66,13 @@ what = (f"along [{args.axis}], {4 * args.cells ** 3} spheres" if args.grains is 
 print(f"creep: {args.stress:g} MPa ({args.mode}) at {T:.2f} K {what}; "
       f"law n = {law['m'] * law['p'] / (law['m'] + law['p']):g}, Q = {law['Q'] / 1e3:g} kJ/mol, "
       f"gamma0Dot = {law['gamma0Dot']:.4g} 1/s", flush=True)
+strength = (creep.default_tensile_strength(polycrystal=args.grains is not None) if args.tensile_strength is None
+            else args.tensile_strength * 1e6)
+print(f"bond tensile strength {strength / 1e6:.0f} MPa", flush=True)
 try:
     res = creep.run_creep(stress=args.stress * 1e6, law=law, axis=axis, cells=args.cells, mode=args.mode, hours=args.hours,
                           max_strain=args.max_strain or None, max_strain_increment=args.max_strain_increment,
-                          tensile_strength=args.tensile_strength * 1e6, grains=args.grains, n=args.n, seed=args.seed)
+                          tensile_strength=strength, grains=args.grains, n=args.n, seed=args.seed)
 except ValueError as e:
     sys.exit(f"creep.py: {e}")
 
@@ -84,6 +89,8 @@ print(f"  (of the mean inelastic strain: {res['inelastic']['min_rate_per_s']:.3e
 print(f"end of primary creep    {hours(res['end_of_primary_s'])} at {res['end_of_primary_strain'] * 100:.2f} % strain")
 print(f"time to 2 % strain      {hours(res['time_to_2pct_s'])}")
 print(f"time to 4 % strain      {hours(res['time_to_4pct_s'])}")
+print(f"bonds broken            {res['bonds_broken']} of {res['bonds_curve'][0]}" + (
+      f", the first at {res['first_break_s'] / 3600:.0f} h" if res['first_break_s'] is not None else ""))
 print(f"{res['cycles']} creep cycles, {res['creep_time_s'] / 3600:.0f} h of creep in {res['wall_s']:.0f} s of wall time; "
       f"specimen tensile strength {res['tensile_strength_specimen_Pa'] / 1e6:.0f} MPa")
 os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)

@@ -42,6 +42,25 @@ def default_law(T=None, target_rate=None, axis=(0, 0, 1), polycrystal=False):
     return law
 
 
+SINGLE_CRYSTAL_TENSILE_STRENGTH = 270e6  # Pa: a [001] lattice specimen strength of 741 MPa, near the RT Rm (docs/validation.md)
+
+
+def default_tensile_strength(polycrystal=False):
+    """Bond tensile strength [Pa] of the creep virtual test. Single crystal: 270 MPa. Polycrystal:
+    the value in POLY_CALIBRATION ('tensile_strength_Pa'), chosen so that the polycrystal's own
+    specimen strength (first bond to break, elastic estimate) is the 600 C Rm of
+    [tensile.nimonic75_600C] (band centre): the bond-level strength does not transfer from the
+    lattice to a random packing, whose most loaded bond carries 1.13 x the applied stress against
+    the lattice's 0.36 x (docs/validation.md "Polycrystal creep: which bonds break")."""
+    import json
+    import os
+    if not polycrystal:
+        return SINGLE_CRYSTAL_TENSILE_STRENGTH
+    path = os.path.join(reference.REPO_ROOT, POLY_CALIBRATION)
+    data = json.load(open(path)) if os.path.exists(path) else {}
+    return float(data.get("tensile_strength_Pa", SINGLE_CRYSTAL_TENSILE_STRENGTH))
+
+
 def polycrystal_factor():
     """gamma0Dot of the polycrystal over that of the single crystal (1 without a calibration)."""
     import json
@@ -181,7 +200,7 @@ def build_single_crystal(cells=3, axis=(0, 0, 1), constants=(221e9, 145e9, 102e9
 
 
 def build_polycrystal(n=500, grains=30, seed=1, law=None, contact=None, radius=1e-3, tensile_strength=270e6, gap=0.05,
-                      max_strain_increment=4e-5, damping=0.3, material="ni_600C"):
+                      max_strain_increment=4e-5, damping=0.3, material="ni_600C", gb_rule="series", gb_strength=1.0):
     """Periodic polycrystal: a random packing of n spheres (crystal_dem.packing, seed) cut into
     `grains` periodic Voronoi grains with uniform orientations (crystal_dem.polycrystal, as
     scripts/tensile.py --grains), the calibrated contact constants of `material`
@@ -210,7 +229,7 @@ def build_polycrystal(n=500, grains=30, seed=1, law=None, contact=None, radius=1
         contact["C11"], contact["C12"], contact["C44"], contact.get("formulation", "imposed"),
         aspectN=contact.get("aspectN", 1.0), aspectS=contact.get("aspectS", 1.0),
         bendingFactor=contact.get("bendingFactor", 1.0), twistingFactor=contact.get("twistingFactor", 1.0),
-        tensileStrength=tensile_strength))
+        tensileStrength=tensile_strength, grainBoundaryRule=gb_rule, grainBoundaryStrength=gb_strength))
     for x, r, q in zip(pos, radii, pc.quats):
         b = utils.sphere(tuple(x), r, material=mat)
         b.state.ori = Quaternion(*map(float, q))
@@ -277,13 +296,18 @@ class StressServo:
 
 def run_creep(stress=160e6, law=None, axis=(0, 0, 1), cells=3, mode="engineering", hours=1000.0, max_strain=None,
               max_strain_increment=4e-5, equil_blocks=8, block=10, servo_tol=1e-5, tensile_strength=270e6, max_cycles=200000,
-              progress=lambda msg: print(msg, flush=True), progress_every=10.0, grains=None, n=500, seed=1, save_at=None):
+              progress=lambda msg: print(msg, flush=True), progress_every=10.0, grains=None, n=500, seed=1, save_at=None,
+              gb_rule="series", gb_strength=1.0, on_cycle=None):
     """Constant uniaxial stress along z on a single crystal (crystal axis `axis` along z, 4
     cells^3 spheres) or, with `grains`, on a polycrystal of n spheres in that many Voronoi
     grains (build_polycrystal, seed), lateral and shear stresses zero, for `hours` of creep
     time (or until `max_strain` creep strain). mode: 'engineering' (the force on the initial
     section is constant) or 'true' (the Cauchy stress is constant). Returns a dict with the
-    curve and its analysis. save_at: (cycle, path): O.save the scene after that creep cycle."""
+    curve and its analysis. save_at: (cycle, path): O.save the scene after that creep cycle.
+    gb_rule, gb_strength: the
+    polycrystal's grain-boundary rule and strength factor (CubicCrystalMat.grainBoundaryRule,
+    grainBoundaryStrength). on_cycle(creep, times, strains): called once after the elastic
+    loading (times == [0]) and after every creep cycle (diagnostics, calibration/creep_breakage.py)."""
     from yade import O
     from . import yadescene as ys
     if mode not in ("engineering", "true"):
@@ -298,7 +322,8 @@ def run_creep(stress=160e6, law=None, axis=(0, 0, 1), cells=3, mode="engineering
                                          max_strain_increment=max_strain_increment)
     else:
         creep, vf, vol, grain_stats = build_polycrystal(n, grains, seed, law=law, tensile_strength=tensile_strength,
-                                                        max_strain_increment=max_strain_increment)
+                                                        max_strain_increment=max_strain_increment, gb_rule=gb_rule,
+                                                        gb_strength=gb_strength)
     h0 = np.array([[O.cell.hSize[i, j] for j in range(3)] for i in range(3)])
     A0 = h0[0, 0] * h0[1, 1]
     servo = StressServo(modulus=150e9, block=block, volumetric=vol)
@@ -332,8 +357,11 @@ def run_creep(stress=160e6, law=None, axis=(0, 0, 1), cells=3, mode="engineering
     # 2. creep: one creep step, then the dynamics re-equilibrate at the load
     t_end = hours * 3600.0
     ts, es, dts, serr, epl = [0.0], [0.0], [], [], [0.0]
+    nbonds = [len(ys.bonds())]
     wall0 = last = time.time()
     V0 = float(np.linalg.det(h0))
+    if on_cycle is not None:
+        on_cycle(creep, ts, es)
     while creep.creepTime < t_end and creep.cycles < max_cycles:
         # the particles' Love-Weber volumes follow the cell's volume (elastic dilatation under
         # load: +2.3e-4 at 160 MPa, which a fixed volume would turn into +1e-3 on the rate)
@@ -346,6 +374,9 @@ def run_creep(stress=160e6, law=None, axis=(0, 0, 1), cells=3, mode="engineering
         dts.append(creep.lastDt)
         serr.append(err / stress)
         epl.append(epl[-1] + float(de[2, 2]))
+        nbonds.append(len(ys.bonds()))
+        if on_cycle is not None:
+            on_cycle(creep, ts, es)
         if save_at is not None and creep.cycles == save_at[0]:
             O.save(save_at[1])
         if not math.isfinite(es[-1]):
@@ -369,9 +400,10 @@ def run_creep(stress=160e6, law=None, axis=(0, 0, 1), cells=3, mode="engineering
                T_K=law["T"], law=law, cycles=int(creep.cycles), creep_time_s=float(creep.creepTime), wall_s=wall,
                elastic_strain=float(eps0), tensile_strength_specimen_Pa=float(strength),
                servo_error_max=float(max(serr)), servo_error_mean=float(np.mean(serr)),
-               max_strain_increment=max_strain_increment, final_strain=float(es[-1]),
+               max_strain_increment=max_strain_increment, final_strain=float(es[-1]), bonds_broken=int(nb0 - len(ys.bonds())),
                closed_form_min_rate_per_s=steady_rate_single_crystal(law, stress, axis) if mode == "true" and grains is None else None,
-               curve=(ts, es), inelastic_curve=epl)
+               curve=(ts, es), inelastic_curve=epl, bonds_curve=nbonds,
+               first_break_s=next((t for t, nb in zip(ts, nbonds) if nb < nbonds[0]), None))
     return res
 
 
