@@ -171,6 +171,13 @@ if args.plot and n is not None:
     c = np.mean(np.log(rs) - n * np.log(ss))
     a1.loglog(xs, np.exp(c) * xs ** n, "b-", label=f"fit: n = {n:.3f} +- {n_se or float('nan'):.1g} (standard error)")
     a1.loglog(xs, np.exp(np.mean(np.log(rs) - 5 * np.log(ss))) * xs ** 5, "r--", label="n = 5 ([creep.norton])")
+    # other points of the file at this temperature: not in the fit (held out), drawn apart
+    ho = [(p["stress_MPa"], p["min_rate"]) for p in res["points"].values() if p["T_K"] == args.T and p["stress_MPa"] not in S]
+    if ho:
+        hs, hr = zip(*ho)
+        a1.loglog(hs, hr, "gs", mfc="none", ms=9, label="held out (not in the fit)")
+        xs = np.linspace(ss.min() * 0.95, max(ss.max(), max(hs)) * 1.05, 50)
+        a1.loglog(xs, np.exp(c) * xs ** n, "b:", lw=1)
     a1.set_xlabel("true stress [MPa]")
     a1.set_ylabel("minimum creep rate [1/s]")
     a1.legend()
