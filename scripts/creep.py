@@ -9,6 +9,9 @@
 # the default: docs/validation.md "Creep", polycrystal). The bond creep law is
 # crystal_dem.creep.default_law(): n = 5 and Q = 276 kJ/mol ([creep.norton]) with the rate
 # constant calibrated to --target-rate (default: [creep.target_600C_160MPa], NOT certified).
+# Bond tensile strength (--tensile-strength): 270 MPa on the single crystal; the polycrystal's own
+# 659 MPa from calibration/params/creep_polycrystal.json (its specimen strength at the 600 C Rm
+# band centre: docs/validation.md "Polycrystal creep: which bonds break").
 # Prints the minimum creep rate, the end of primary creep and the times to 2 % and 4 % strain;
 # writes the JSON and a plot of strain and strain rate against time.
 import argparse
