@@ -18,7 +18,9 @@ namespace aniso_bond {
 	static bool lawBondStep(Law2_ScGeom6D_AnisoBondPhys_AnisoBond& law, Interaction* I, AnisoBondPhys* phys, crystal_bond::BondResponse& r);
 	// The contact law of an unbonded or broken pair with the overlap penetrationDepth
 	// (r1 + r2 - distance, as ScGeom's); adds its forces; false when apart (to be erased).
-	static bool lawContactStep(Law2_ScGeom6D_AnisoBondPhys_AnisoBond& law, Interaction* I, AnisoBondPhys* phys, Real penetrationDepth);
+	// justBroke: the pair was a bond at the start of this step (its energy hand-over to the
+	// contact is booked by crystal_bond::contactTakeover, energy.hpp).
+	static bool lawContactStep(Law2_ScGeom6D_AnisoBondPhys_AnisoBond& law, Interaction* I, AnisoBondPhys* phys, Real penetrationDepth, bool justBroke = false);
 } // namespace aniso_bond
 
 YADE_PLUGIN((Law2_ScGeom6D_AnisoBondPhys_AnisoBond));
