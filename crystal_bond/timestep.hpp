@@ -282,6 +282,23 @@ LanczosResult lanczosLargest(std::vector<double> q, double n, Apply&& apply, Dot
 	return res;
 }
 
+// The factor on the undamped limit 2/omega_max for an integrator with YADE-style
+// non-viscous local damping (a_i *= 1 - damping sign(a_i (v_i + a_i dt/2)), per component).
+// In the fastest mode near the limit the positions alternate sign every step and a_i always
+// opposes v_i + a_i dt/2, so every acceleration is scaled by 1 + damping: the mode sees
+// omega^2 (1 + damping) and the leapfrog limit becomes 2/(omega_max sqrt(1 + damping))
+// (docs/theory.md, 'Critical time step', Damping; measured by bisection in
+// tests/yade/case_timestep_lanczos.py). Slower modes are scaled by at most as much.
+inline double dampedStepFactor(double damping)
+{
+	if (!(damping >= 0 && damping < 1)) {
+		std::ostringstream msg;
+		msg << "damping must be in [0, 1) (got " << damping << ")";
+		throw std::invalid_argument(msg.str());
+	}
+	return 1.0 / std::sqrt(1.0 + damping);
+}
+
 struct TimeStepEstimate {
 	double omega2     = 0;        // theta, the Lanczos estimate of omega_max^2 (a lower bound)
 	double limitDt    = INFINITY; // 2/sqrt(theta): the stable step is below it (strictly)

@@ -142,6 +142,7 @@ inline const AnisoBondPhys* formedBond(const shared_ptr<Interaction>& I)
 	return (phys && phys->bonded) ? phys : nullptr;
 }
 
+
 // The Love-Weber stress of the particles, sigma_i = (1/V_i) sum over i's bonds of 1/2 D_b
 // (crystal_bond/bond_slip.hpp), which AnisoBondSlip and AnisoBondCreep resolve on the slip
 // systems. 1/V_i of every body, V_i = volumeFactor 4/3 pi r_i^3 (0 for non-spheres):
@@ -311,19 +312,21 @@ class AnisoBondGuard : public GlobalEngine {
 	void                boundInputs(std::vector<double>& in) const;
 	void                checkEngineOrder() const;
 	void                lanczosEstimate(const std::vector<double>& ism, const std::vector<double>& isI); // sets lanczos*
+	Real                integratorDamping() const; // the NewtonIntegrators' largest damping
 
 public:
 	void action() override;
 	void postLoad(AnisoBondGuard&); // validates timeStepPolicy, estimate, safetyFactor
 	Real computeCriticalDt();
 	// clang-format off
-	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(AnisoBondGuard,GlobalEngine,"Serial checks for anisotropic bond scenes; put it after the :yref:`InteractionLoop` and after :yref:`AnisoBondVolumetric` (it refuses to run before it). (1) Raises, as a Python exception, any error met while forming bonds inside the parallel interaction loop (non-positive-definite stiffness, NaN orientation). (2) Computes the critical time step of the bonded system whenever anything it depends on changes (bonds, masses, inertias, fixed bodies, the volumetric engines and their parameters), and refuses every step with O.dt above it (policy 'error'), or warns ('warn'). Two estimates (:yref:`estimate<AnisoBondGuard.estimate>`): 'gershgorin' (default), a rigorous Gershgorin upper bound of the largest eigenfrequency (translations and rotations, volumetric term included), measured 2.5-3.0x below the stability limit; 'lanczos', the largest eigenfrequency itself by Lanczos on the mass-normalised stiffness (crystal_bond/timestep.hpp), reported with a safety factor: criticalDt = max(gershgorinDt, safetyFactor * lanczosDt). A moving bonded body with zero or negative mass or inertia is an error. (3) Every nanCheckPeriod steps, raises if a force or torque is not finite.",
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(AnisoBondGuard,GlobalEngine,"Serial checks for anisotropic bond scenes; put it after the :yref:`InteractionLoop` and after :yref:`AnisoBondVolumetric` (it refuses to run before it). (1) Raises, as a Python exception, any error met while forming bonds inside the parallel interaction loop (non-positive-definite stiffness, NaN orientation). (2) Computes the critical time step of the bonded system whenever anything it depends on changes (bonds, masses, inertias, fixed bodies, the volumetric engines and their parameters), and refuses every step with O.dt above it (policy 'error'), or warns ('warn'). Two estimates (:yref:`estimate<AnisoBondGuard.estimate>`): 'gershgorin' (default), a rigorous Gershgorin upper bound of the largest eigenfrequency (translations and rotations, volumetric term included), measured 2.5-3.0x below the stability limit; 'lanczos', the largest eigenfrequency itself by Lanczos on the mass-normalised stiffness (crystal_bond/timestep.hpp), reported with a safety factor: criticalDt = max(gershgorinDt, safetyFactor * lanczosDt). Both are divided by sqrt(1 + damping) of the NewtonIntegrator (its local damping scales accelerations by up to 1 + damping). A moving bonded body with zero or negative mass or inertia is an error. (3) Every nanCheckPeriod steps, raises if a force or torque is not finite.",
 		((Real,criticalDt,-1,Attr::readonly,"critical time step of the bonded system [s] from the chosen estimate: 2/omega_max with omega_max from the Gershgorin bound ('gershgorin'), or max(gershgorinDt, safetyFactor * lanczosDt) ('lanczos'); -1 before the first check"))
-		((Real,gershgorinDt,-1,Attr::readonly,"2/omega_bound from the Gershgorin bound [s] (rigorous: below the stability limit), computed with either estimate; -1 before the first check"))
-		((Real,lanczosDt,-1,Attr::readonly,"2/sqrt(theta) [s], theta the Lanczos estimate of omega_max^2 (a Rayleigh quotient, so the stable step is below this value): the estimated stability limit; -1 unless estimate='lanczos' (the default pays nothing for it)"))
+		((Real,gershgorinDt,-1,Attr::readonly,"2/(omega_bound sqrt(1 + damping)) from the Gershgorin bound [s] (rigorous: below the stability limit), computed with either estimate; -1 before the first check"))
+		((Real,lanczosDt,-1,Attr::readonly,"2/sqrt(theta (1 + damping)) [s], theta the Lanczos estimate of omega_max^2 (a Rayleigh quotient, so the stable step is below this value): the estimated stability limit; -1 unless estimate='lanczos' ('gershgorin' pays nothing for it)"))
 		((long,lanczosIterations,0,Attr::readonly,"Hessian-vector products of the last Lanczos estimate (each costs about one pass of 12x12 products over the bonds)"))
 		((Real,lanczosResidual,0,Attr::readonly,"relative residual |H s - theta s|/theta of the top Ritz pair of the last Lanczos estimate (an eigenvalue lies within it)"))
 		((long,bondCount,0,Attr::readonly,"number of bonds at the last check"))
+		((Real,damping,0,Attr::readonly,"the largest NewtonIntegrator.damping at the last check: YADE's local damping scales accelerations by up to 1 + damping, so gershgorinDt and lanczosDt (hence criticalDt) are divided by sqrt(1 + damping) (docs/theory.md, 'Critical time step'); a change of the damping triggers a recomputation"))
 		((string,timeStepPolicy,"error",Attr::triggerPostLoad,"what to do when O.dt > criticalDt: 'error' (raise, every step), 'warn' (log once per change), 'off'; anything else is a ValueError"))
 		((string,estimate,"gershgorin",Attr::triggerPostLoad,"'gershgorin' (rigorous bound) or 'lanczos' (largest eigenfrequency by Lanczos, safe with probability 1 - 1e-6 over start vectors for the linearised system; docs/theory.md, 'Critical time step'); anything else is a ValueError"))
 		((Real,safetyFactor,0.96,Attr::triggerPostLoad,"'lanczos': criticalDt = safetyFactor * lanczosDt (at least gershgorinDt); in (0, 1), ValueError otherwise. It sets the Lanczos iterations: theta >= safetyFactor^2 omega_max^2 with probability 1 - 1e-6"))

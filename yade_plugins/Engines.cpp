@@ -9,6 +9,7 @@
 #include <core/Scene.hpp>
 #include <pkg/common/Sphere.hpp>
 #include <pkg/dem/Ig2_Sphere_Sphere_ScGeom.hpp>
+#include <pkg/dem/NewtonIntegrator.hpp>
 
 #include <algorithm>
 #include <cstdint>
@@ -113,7 +114,16 @@ void AnisoBondVolumetric::action()
 		scene->forces.addForce(s.id, -sum);
 		virial[k] = w;
 	}
-	if (!error.empty()) throw std::runtime_error("AnisoBondVolumetric: " + error);
+	if (!error.empty()) {
+		// The forces added above sit in YADE's per-thread buffers, which ForceResetter does not
+		// clear (reset() zeroes only the summed array; sync() zeroes the buffers). Unsynced, they
+		// would be added to the next step after the exception, e.g. after the user restores the
+		// state and runs again: that made every trial after a first blow-up blow up at once in the
+		// time-step bisection (docs/theory.md, 'Critical time step'). Sum them now, so the next
+		// ForceResetter drops them.
+		scene->forces.sync();
+		throw std::runtime_error("AnisoBondVolumetric: " + error);
+	}
 	Matrix3r W = Matrix3r::Zero();
 	Real     E = 0;
 	for (size_t k = 0; k < sites.size(); ++k) {
@@ -465,11 +475,17 @@ Real AnisoBondGuard::computeCriticalDt()
 	for (const auto& e : scene->engines)
 		if (auto* vol = dynamic_cast<AnisoBondVolumetric*>(e.get())) vol->addFrequencyBound(rows, ism);
 	const double w2 = rows.empty() ? 0.0 : *std::max_element(rows.begin(), rows.end());
-	gershgorinDt    = crystal_bond::criticalTimeStepFromBound(w2);
-	criticalDt      = gershgorinDt;
-	bondCount       = count;
+	// YADE's non-viscous local damping scales each acceleration component by 1 -+ damping; in
+	// the fastest (period-2) mode it is always 1 + damping, so the damped leapfrog's limit is
+	// 2/(omega_max sqrt(1 + damping)) (docs/theory.md, 'Damping'): both estimates include it
+	damping          = integratorDamping();
+	const Real slow  = crystal_bond::dampedStepFactor(damping);
+	gershgorinDt     = slow * crystal_bond::criticalTimeStepFromBound(w2);
+	criticalDt       = gershgorinDt;
+	bondCount        = count;
 	if (estimate == "lanczos") {
 		lanczosEstimate(ism, isI);
+		lanczosDt *= slow;
 		// both are safe; the Gershgorin one is rigorous, so never report less than it
 		criticalDt = std::max(gershgorinDt, safetyFactor * lanczosDt);
 	} else {
@@ -533,6 +549,24 @@ void AnisoBondGuard::lanczosEstimate(const std::vector<double>& ism, const std::
 	lanczosResidual   = est.residual;
 }
 
+// The largest non-viscous damping of the active NewtonIntegrators (0 without one); a
+// damping outside [0, 1) is refused: 1 - damping <= 0 turns accelerations around.
+Real AnisoBondGuard::integratorDamping() const
+{
+	Real d = 0;
+	for (const auto& e : scene->engines)
+		if (const auto* n = dynamic_cast<const NewtonIntegrator*>(e.get())) {
+			if (n->dead) continue;
+			if (!(n->damping >= 0 && n->damping < 1)) {
+				std::ostringstream msg;
+				msg << "NewtonIntegrator.damping must be in [0, 1) for the critical time step (got " << n->damping << ")";
+				throw std::invalid_argument(msg.str());
+			}
+			d = std::max(d, n->damping);
+		}
+	return d;
+}
+
 // Everything the bound depends on besides the bonds themselves (their generation is
 // compared separately): volumetric engines with their parameters, and the bodies' masses,
 // inertias and fixedness.
@@ -546,6 +580,9 @@ void AnisoBondGuard::boundInputs(std::vector<double>& in) const
 			in.push_back(vol->volumeFactor);
 		}
 	in.push_back(-1); // separator
+	for (const auto& e : scene->engines) // the integrators' damping (it scales the step)
+		if (const auto* n = dynamic_cast<const NewtonIntegrator*>(e.get())) in.push_back(n->dead ? -1.0 : static_cast<double>(n->damping));
+	in.push_back(-1);
 	for (const auto& b : *scene->bodies) {
 		if (!b) continue;
 		in.push_back(b->isDynamic() ? b->state->mass : 0.0);
@@ -567,17 +604,28 @@ void AnisoBondGuard::checkEngineOrder() const
 
 void AnisoBondGuard::action()
 {
+	// Every error raised here leaves the forces of this step in YADE's per-thread buffers,
+	// which the next ForceResetter does not clear; they would be added to the next step (a
+	// refused step followed by a run at a smaller O.dt would apply this step's forces twice).
+	// sync() sums and clears the buffers, so the next step starts from zero.
+	auto fail = [this](const std::string& msg) {
+		scene->forces.sync();
+		throw std::runtime_error(msg);
+	};
 	const std::vector<std::string> errors = aniso_bond::takeErrors();
-	if (!errors.empty())
-		throw std::runtime_error(std::to_string(errors.size()) + " bond(s) could not be formed; first: " + errors.front());
-	checkEngineOrder();
+	if (!errors.empty()) fail(std::to_string(errors.size()) + " bond(s) could not be formed; first: " + errors.front());
+	try {
+		checkEngineOrder();
+	} catch (const std::runtime_error& e) {
+		fail(e.what());
+	}
 	const long gen = aniso_bond::bondGeneration();
 	boundInputs(scratchInputs);
 	if (gen != checkedGeneration || scratchInputs != checkedInputs) {
 		try {
 			computeCriticalDt();
 		} catch (const std::invalid_argument& e) {
-			throw std::runtime_error(std::string("AnisoBondGuard: ") + e.what());
+			fail(std::string("AnisoBondGuard: ") + e.what());
 		}
 		checkedGeneration = gen;
 		checkedInputs.swap(scratchInputs);
@@ -588,7 +636,7 @@ void AnisoBondGuard::action()
 		std::ostringstream msg;
 		msg << "time step O.dt=" << scene->dt << " s exceeds the critical time step " << criticalDt << " s of the " << bondCount
 		    << " anisotropic bonds (ratio " << scene->dt / criticalDt << "); the explicit integration would be unstable";
-		if (timeStepPolicy == "error") throw std::runtime_error(msg.str());
+		if (timeStepPolicy == "error") fail(msg.str());
 		if (warnedDt != scene->dt) LOG_WARN(msg.str());
 		warnedDt = scene->dt;
 	}
@@ -602,7 +650,7 @@ void AnisoBondGuard::action()
 				std::ostringstream msg;
 				msg << "non-finite force, torque or position on body #" << b->id << " at step " << scene->iter << " (O.dt=" << scene->dt
 				    << ", criticalDt=" << criticalDt << ")";
-				throw std::runtime_error(msg.str());
+				fail(msg.str()); // (already synced above)
 			}
 		}
 	}

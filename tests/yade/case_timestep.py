@@ -10,17 +10,7 @@ import numpy as np
 from common import *
 from yade import PyRunner
 
-C11 = 221e9
 out = {}
-
-
-def state():
-    return [(Vector3(b.state.pos), Quaternion(b.state.ori), Vector3(b.state.vel), Vector3(b.state.angVel)) for b in O.bodies]
-
-
-def restore(s):
-    for b, (x, q, v, w) in zip(O.bodies, s):
-        b.state.pos, b.state.ori, b.state.vel, b.state.angVel = x, q, v, w
 
 
 def total_energy():
@@ -87,22 +77,14 @@ def blows_up(f, s0, crit, steps=3000):
 
 
 for A in (0.5, 8.0):
-    C44 = 120e9 if A > 1 else 40e9
-    C12 = C11 - 2 * C44 / A
     rng = np.random.default_rng(int(A * 10))
-    O.reset()
-    mat = O.materials.append(ys.material(C11, C12, C44))
     q = random_quat(rng)
-    for p in fcc_cluster(2 * np.sqrt(2) * R, cells=1):  # the lattice turned with the crystal
-        b = utils.sphere(tuple(qmat(q) @ p), R, material=mat)
-        b.state.ori = q
-        O.bodies.append(b)
-    O.engines = ys.engines(detection=1.01)
-    O.dt = 1e-12
-    nb = ys.bond_now()
+    pts = rotated_fcc(q)  # the lattice turned with the crystal
+    nb = bonded_cluster(A, pts, [q] * len(pts))
     z = measured_zener(qmat(q))
     out[f"A{A}_bonds"] = nb
     out[f"A{A}_zener_min"], out[f"A{A}_zener_max"] = float(z.min()), float(z.max())
+    ys.guard().estimate = "gershgorin"  # this case measures the bound's margin
     crit = ys.guard().computeCriticalDt()
     out[f"A{A}_crit"] = crit
     wmax, asym = hessian_omega_max()

@@ -79,3 +79,42 @@ def fcc_cluster(a0, cells=1):
                     if np.all(p <= cells + 1e-9):
                         pts.append(p * a0)
     return np.unique(np.round(np.array(pts), 12), axis=0)
+
+
+# --- state snapshots and free bonded clusters (time-step cases: case_timestep*.py) ---
+def state():
+    """Copies of every body's position, orientation, velocity and angular velocity."""
+    return [(Vector3(b.state.pos), Quaternion(b.state.ori), Vector3(b.state.vel), Vector3(b.state.angVel)) for b in O.bodies]
+
+
+def restore(s):
+    """Put back a state() snapshot (the bonds, their formation state and O.iter are kept)."""
+    for b, (x, q, v, w) in zip(O.bodies, s):
+        b.state.pos, b.state.ori, b.state.vel, b.state.angVel = x, q, v, w
+
+
+def zener_constants(A, C11=221e9):
+    """(C11, C12, C44) of a cubic crystal of Zener ratio A = 2 C44/(C11 - C12): C44 = 120 GPa
+    for A > 1, 40 GPa otherwise (the hard-anisotropy clusters of the time-step cases)."""
+    C44 = 120e9 if A > 1 else 40e9
+    return C11, C11 - 2 * C44 / A, C44
+
+
+def rotated_fcc(q, cells=1):
+    """FCC block of nearest neighbours 2R (fcc_cluster), turned with the crystal orientation q."""
+    return [qmat(q) @ p for p in fcc_cluster(2 * np.sqrt(2) * R, cells=cells)]
+
+
+def bonded_cluster(A, positions, quats, extra=()):
+    """O.reset(), then a free cluster of spheres of radius R at positions with orientations
+    quats, of the Zener-A material, engines ys.engines(detection=1.01, extra=extra),
+    O.dt = 1e-12 and all touching pairs bonded; returns the number of bonds."""
+    O.reset()
+    mat = O.materials.append(ys.material(*zener_constants(A)))
+    for p, q in zip(positions, quats):
+        b = utils.sphere(tuple(p), R, material=mat)
+        b.state.ori = q
+        O.bodies.append(b)
+    O.engines = ys.engines(detection=1.01, extra=list(extra))
+    O.dt = 1e-12
+    return ys.bond_now()
