@@ -123,11 +123,14 @@ boost::python::list AnisoBondCreep::bondStates() const
 
 void AnisoBondCreep::gatherBonds()
 {
+	// in canonical order (sortedFormedBonds, CubicCrystal.hpp; as AnisoBondSlip): the particles'
+	// stress sums and the mean strain do not depend on the interaction container's history, so
+	// O.save / O.load continues bit for bit
 	bonds.clear();
-	for (const auto& I : *scene->interactions) {
-		const AnisoBondPhys* ph = formedBond(I);
-		if (!ph) continue;
-		const auto a = I->getId1(), b = I->getId2();
+	for (const FormedBondRef& f : sortedFormedBonds(scene)) {
+		const shared_ptr<Interaction>& I  = f.I;
+		const AnisoBondPhys*           ph = f.phys;
+		const auto                     a = I->getId1(), b = I->getId2();
 		if (!ph->plastic)
 			throw std::runtime_error("AnisoBondCreep: bond #" + std::to_string(a) + "+#" + std::to_string(b)
 			                         + " is an elastic-only AnisoBondPhys; creep moves the bonds' plasticDisp, which only AnisoPlasticBondPhys "
@@ -141,11 +144,6 @@ void AnisoBondCreep::gatherBonds()
 		// unordered_map keeps its elements in place when it grows: the pointer stays valid
 		bonds.push_back({ I, static_cast<AnisoPlasticBondPhys*>(const_cast<AnisoBondPhys*>(ph)), &it->second });
 	}
-	// canonical order (as AnisoBondSlip): the particles' stress sums and the mean strain do
-	// not depend on the interaction container's history, so O.save / O.load continues bit for bit
-	std::sort(bonds.begin(), bonds.end(), [](const BondRef& x, const BondRef& y) {
-		return std::make_pair(x.I->getId1(), x.I->getId2()) < std::make_pair(y.I->getId1(), y.I->getId2());
-	});
 	builtGeneration = aniso_bond::bondGeneration();
 }
 

@@ -143,6 +143,43 @@ inline const AnisoBondPhys* formedBond(const shared_ptr<Interaction>& I)
 }
 
 
+// --- sorted formed bonds (one walk of the interaction container per bond generation) ---
+// AnisoBondSlip, AnisoBondCreep and AnisoBondGuard's Lanczos pass each need the scene's formed
+// bonds in a canonical order, (id1, id2): sums over bonds then do not depend on the
+// container's history (erase moves the last interaction into the hole; O.load rebuilds it),
+// so a saved and reloaded run continues bit for bit. The list is built once per bond
+// generation (aniso_bond::bondGeneration: bonds formed, broken, re-formed) and per interaction
+// container (held weakly: a new scene, O.reset or O.load gets a new container, and an expired
+// one never compares equal), and shared by all of them. Serial engines only (not thread-safe).
+namespace aniso_bond {
+	long bondGeneration(); // BondRegistry.hpp
+}
+struct FormedBondRef {
+	shared_ptr<Interaction> I;    // keeps the interaction alive while cached
+	AnisoBondPhys*          phys; // its formed bond (formedBond(I))
+};
+inline const std::vector<FormedBondRef>& sortedFormedBonds(const Scene* scene)
+{
+	struct Cache {
+		boost::weak_ptr<InteractionContainer> container;
+		long                                generation = -1;
+		std::vector<FormedBondRef>          bonds;
+	};
+	static Cache c;
+	const long gen = aniso_bond::bondGeneration();
+	if (c.generation == gen && c.container.lock() == scene->interactions) return c.bonds;
+	c.bonds.clear();
+	for (const auto& I : *scene->interactions)
+		if (const AnisoBondPhys* phys = formedBond(I)) c.bonds.push_back({ I, const_cast<AnisoBondPhys*>(phys) });
+	std::sort(c.bonds.begin(), c.bonds.end(), [](const FormedBondRef& x, const FormedBondRef& y) {
+		return std::make_pair(x.I->getId1(), x.I->getId2()) < std::make_pair(y.I->getId1(), y.I->getId2());
+	});
+	c.container  = scene->interactions;
+	c.generation = gen;
+	return c.bonds;
+}
+// --- end sorted formed bonds ---
+
 // The Love-Weber stress of the particles, sigma_i = (1/V_i) sum over i's bonds of 1/2 D_b
 // (crystal_bond/bond_slip.hpp), which AnisoBondSlip and AnisoBondCreep resolve on the slip
 // systems. 1/V_i of every body, V_i = volumeFactor 4/3 pi r_i^3 (0 for non-spheres):

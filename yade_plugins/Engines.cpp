@@ -182,19 +182,13 @@ std::vector<Real> inverseParticleVolumes(const Scene* scene, Real volumeFactor)
 
 void AnisoBondSlip::gatherBonds()
 {
+	// in canonical order (sortedFormedBonds, CubicCrystal.hpp): the particles' stress sums do
+	// not depend on the interaction container's history, so O.save / O.load continues bit for bit
 	bonds.clear();
-	for (const auto& I : *scene->interactions) {
-		const AnisoBondPhys* phys = formedBond(I);
-		if (!phys) continue;
-		auto*                 p  = const_cast<AnisoBondPhys*>(phys);
-		AnisoPlasticBondPhys* pp = phys->plastic ? static_cast<AnisoPlasticBondPhys*>(p) : nullptr;
-		bonds.push_back({ I, p, (pp && pp->tauC > 0) ? pp : nullptr });
+	for (const FormedBondRef& f : sortedFormedBonds(scene)) {
+		AnisoPlasticBondPhys* pp = f.phys->plastic ? static_cast<AnisoPlasticBondPhys*>(f.phys) : nullptr;
+		bonds.push_back({ f.I, f.phys, (pp && pp->tauC > 0) ? pp : nullptr });
 	}
-	// canonical order (see AnisoBondVolumetric::build): the particles' stress sums do not
-	// depend on the interaction container's history, so O.save / O.load continues bit for bit
-	std::sort(bonds.begin(), bonds.end(), [](const BondRef& x, const BondRef& y) {
-		return std::make_pair(x.I->getId1(), x.I->getId2()) < std::make_pair(y.I->getId1(), y.I->getId2());
-	});
 	builtGeneration = aniso_bond::bondGeneration();
 }
 
@@ -510,14 +504,11 @@ void AnisoBondGuard::lanczosEstimate(const std::vector<double>& ism, const std::
 			sys.invSqrtMass[6 * i + k]     = ism[i];
 			sys.invSqrtMass[6 * i + 3 + k] = isI[i];
 		}
-	std::vector<std::pair<Interaction*, const AnisoBondPhys*>> formed;
-	for (const auto& I : *scene->interactions)
-		if (const AnisoBondPhys* phys = formedBond(I)) formed.push_back({ I.get(), phys });
-	std::sort(formed.begin(), formed.end(), [](const auto& x, const auto& y) {
-		return std::make_pair(x.first->getId1(), x.first->getId2()) < std::make_pair(y.first->getId1(), y.first->getId2());
-	});
+	const std::vector<FormedBondRef>& formed = sortedFormedBonds(scene); // shared with AnisoBondSlip / AnisoBondCreep
 	sys.bonds.reserve(formed.size());
-	for (const auto& [I, phys] : formed) {
+	for (const FormedBondRef& f : formed) {
+		const Interaction* const   I    = f.I.get();
+		const AnisoBondPhys* const phys = f.phys;
 		crystal_bond::FrequencyBond fb;
 		fb.stiffness = phys->stiffness;
 		fb.armA      = phys->armA;
