@@ -142,7 +142,6 @@ inline const AnisoBondPhys* formedBond(const shared_ptr<Interaction>& I)
 	return (phys && phys->bonded) ? phys : nullptr;
 }
 
-
 // --- sorted formed bonds (one walk of the interaction container per bond generation) ---
 // AnisoBondSlip, AnisoBondCreep and AnisoBondGuard's Lanczos pass each need the scene's formed
 // bonds in a canonical order, (id1, id2): sums over bonds then do not depend on the
@@ -344,7 +343,7 @@ class AnisoBondGuard : public GlobalEngine {
 	long                checkedGeneration = -1;
 	std::vector<double> checkedInputs, scratchInputs;
 	Real                warnedDt = -1; // 'warn' policy: warn once per (dt, bound) pair
-	std::string         validPolicy = "error", validEstimate = "gershgorin";
+	std::string         validPolicy = "error", validEstimate = "lanczos";
 	Real                validSafety = 0.96;
 	void                boundInputs(std::vector<double>& in) const;
 	void                checkEngineOrder() const;
@@ -356,7 +355,7 @@ public:
 	void postLoad(AnisoBondGuard&); // validates timeStepPolicy, estimate, safetyFactor
 	Real computeCriticalDt();
 	// clang-format off
-	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(AnisoBondGuard,GlobalEngine,"Serial checks for anisotropic bond scenes; put it after the :yref:`InteractionLoop` and after :yref:`AnisoBondVolumetric` (it refuses to run before it). (1) Raises, as a Python exception, any error met while forming bonds inside the parallel interaction loop (non-positive-definite stiffness, NaN orientation). (2) Computes the critical time step of the bonded system whenever anything it depends on changes (bonds, masses, inertias, fixed bodies, the volumetric engines and their parameters), and refuses every step with O.dt above it (policy 'error'), or warns ('warn'). Two estimates (:yref:`estimate<AnisoBondGuard.estimate>`): 'gershgorin' (default), a rigorous Gershgorin upper bound of the largest eigenfrequency (translations and rotations, volumetric term included), measured 2.5-3.0x below the stability limit; 'lanczos', the largest eigenfrequency itself by Lanczos on the mass-normalised stiffness (crystal_bond/timestep.hpp), reported with a safety factor: criticalDt = max(gershgorinDt, safetyFactor * lanczosDt). Both are divided by sqrt(1 + damping) of the NewtonIntegrator (its local damping scales accelerations by up to 1 + damping). A moving bonded body with zero or negative mass or inertia is an error. (3) Every nanCheckPeriod steps, raises if a force or torque is not finite.",
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(AnisoBondGuard,GlobalEngine,"Serial checks for anisotropic bond scenes; put it after the :yref:`InteractionLoop` and after :yref:`AnisoBondVolumetric` (it refuses to run before it). (1) Raises, as a Python exception, any error met while forming bonds inside the parallel interaction loop (non-positive-definite stiffness, NaN orientation). (2) Computes the critical time step of the bonded system whenever anything it depends on changes (bonds, masses, inertias, fixed bodies, the volumetric engines and their parameters), and refuses every step with O.dt above it (policy 'error'), or warns ('warn'). Two estimates (:yref:`estimate<AnisoBondGuard.estimate>`): 'lanczos' (default), the largest eigenfrequency itself by Lanczos on the mass-normalised stiffness (crystal_bond/timestep.hpp, volumetric term included), reported with a safety factor: criticalDt = max(gershgorinDt, safetyFactor * lanczosDt); 'gershgorin', a rigorous Gershgorin upper bound of the largest eigenfrequency (translations and rotations, volumetric term included), measured 2.5-3.0x below the stability limit. Both are divided by sqrt(1 + damping) of the NewtonIntegrator (its local damping scales accelerations by up to 1 + damping). A moving bonded body with zero or negative mass or inertia is an error. (3) Every nanCheckPeriod steps, raises if a force or torque is not finite.",
 		((Real,criticalDt,-1,Attr::readonly,"critical time step of the bonded system [s] from the chosen estimate: 2/omega_max with omega_max from the Gershgorin bound ('gershgorin'), or max(gershgorinDt, safetyFactor * lanczosDt) ('lanczos'); -1 before the first check"))
 		((Real,gershgorinDt,-1,Attr::readonly,"2/(omega_bound sqrt(1 + damping)) from the Gershgorin bound [s] (rigorous: below the stability limit), computed with either estimate; -1 before the first check"))
 		((Real,lanczosDt,-1,Attr::readonly,"2/sqrt(theta (1 + damping)) [s], theta the Lanczos estimate of omega_max^2 (a Rayleigh quotient, so the stable step is below this value): the estimated stability limit; -1 unless estimate='lanczos' ('gershgorin' pays nothing for it)"))
@@ -365,7 +364,7 @@ public:
 		((long,bondCount,0,Attr::readonly,"number of bonds at the last check"))
 		((Real,damping,0,Attr::readonly,"the largest NewtonIntegrator.damping at the last check: YADE's local damping scales accelerations by up to 1 + damping, so gershgorinDt and lanczosDt (hence criticalDt) are divided by sqrt(1 + damping) (docs/theory.md, 'Critical time step'); a change of the damping triggers a recomputation"))
 		((string,timeStepPolicy,"error",Attr::triggerPostLoad,"what to do when O.dt > criticalDt: 'error' (raise, every step), 'warn' (log once per change), 'off'; anything else is a ValueError"))
-		((string,estimate,"gershgorin",Attr::triggerPostLoad,"'gershgorin' (rigorous bound) or 'lanczos' (largest eigenfrequency by Lanczos, safe with probability 1 - 1e-6 over start vectors for the linearised system; docs/theory.md, 'Critical time step'); anything else is a ValueError"))
+		((string,estimate,"lanczos",Attr::triggerPostLoad,"'lanczos' (default: the largest eigenfrequency by Lanczos, safe with probability 1 - 1e-6 over start vectors for the linearised system, 2.5-2.9x the bound's step; docs/theory.md, 'Critical time step') or 'gershgorin' (the rigorous bound; cheaper to recompute, for scenes whose bonds break every few steps); anything else is a ValueError"))
 		((Real,safetyFactor,0.96,Attr::triggerPostLoad,"'lanczos': criticalDt = safetyFactor * lanczosDt (at least gershgorinDt); in (0, 1), ValueError otherwise. It sets the Lanczos iterations: theta >= safetyFactor^2 omega_max^2 with probability 1 - 1e-6"))
 		((int,nanCheckPeriod,100,,"check forces and torques for NaN/inf every this many steps (0 = never)"))
 		,

@@ -55,6 +55,9 @@ sig_max = float(sig.max())
 strength = 1.02 * sig_max  # 2 % above the most loaded bonds
 nb = build(strength)
 sig0 = np.array([traction(i) for i in ys.bonds()])
+# bonds break every few steps here, and each break recomputes the estimate: the Gershgorin
+# bound (docs/theory.md, 'Critical time step'), which the tolerances below were measured at
+ys.guard().estimate = "gershgorin"
 ys.set_critical_dt(FRACTION)
 dt = O.dt
 kn = max(i.phys.kn for i in O.interactions if i.isReal)  # contact stiffness kn = (A/L) C11*, the same for all pairs

@@ -38,6 +38,10 @@ def pull(hkl, reverse=False, constants=NI600, tag=""):
     O.engines = ys.engines(detection=1.01, extra=[slip])
     O.dt = 1e-12
     nb = ys.bond_now()
+    # the step this case's bars were measured at (the Gershgorin bound): with the Lanczos
+    # default (2.2-2.9x larger, so a slower strain rate per step) 596 of the 648 bonds slip in
+    # the last step instead of all of them
+    ys.guard().estimate = "gershgorin"
     ys.set_critical_dt(0.5)
     rate = STRAIN / (STEPS * O.dt)
     curve = []
