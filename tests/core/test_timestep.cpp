@@ -374,3 +374,19 @@ TEST(TimeStep, BadOptionsAreErrors)
 	const TimeStepEstimate e = estimateCriticalTimeStep(sys);
 	EXPECT_TRUE(std::isinf(e.dt));
 }
+
+// The damping factor of the guard (docs/theory.md, 'Critical time step', Damping): the
+// undamped limit times 1/sqrt(1 + damping); damping outside [0, 1) is refused with the reason.
+TEST(TimeStep, DampedStepFactor)
+{
+	EXPECT_EQ(dampedStepFactor(0.0), 1.0);
+	for (double d : { 0.2, 0.4, 0.8 }) EXPECT_NEAR(dampedStepFactor(d) * std::sqrt(1.0 + d), 1.0, 1e-15) << d;
+	for (double d : { -0.1, 1.0, 2.0, std::nan("") }) {
+		try {
+			dampedStepFactor(d);
+			ADD_FAILURE() << "no error for damping " << d;
+		} catch (const std::invalid_argument& e) {
+			EXPECT_NE(std::string(e.what()).find("[0, 1)"), std::string::npos) << e.what();
+		}
+	}
+}
