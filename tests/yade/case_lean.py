@@ -47,6 +47,9 @@ def build(plastic, lean):
     O.engines = ys.engines(detection=1.01, extra=extra, lean=lean)
     O.dt = 1e-12
     ys.bond_now()
+    # the step the bars below were measured at (the Gershgorin bound); the failure scene breaks
+    # and re-forms bonds every few steps, where the bound is the cheaper estimate (docs/theory.md)
+    ys.guard().estimate = "gershgorin"
     ys.set_critical_dt(0.5)
     for b in O.bodies:  # rotations and relative motion from the first step
         b.state.vel = Vector3(*(1e-3 * rng.normal(size=3)))

@@ -52,6 +52,9 @@ O.engines = ys.engines(detection=DET, extra=[slip, runner])
 runner.dead = True
 O.dt = 1e-12
 nb0 = ys.bond_now()
+# the step the bars below were measured at (the Gershgorin bound: the new bonds' first-step
+# force jump is K v dt); bonds re-form every few steps, where the bound is the cheaper estimate
+ys.guard().estimate = "gershgorin"
 dt = ys.set_critical_dt(FRACTION)
 rate = STRAIN / (FULL * dt)
 L = np.zeros((3, 3))
