@@ -33,6 +33,9 @@
 #include "reform.hpp"
 #include "slip.hpp"
 
+#include <memory>
+#include <vector>
+
 namespace crystal_bond {
 
 // the evolving slip state of a bond
@@ -80,6 +83,34 @@ inline Mat6 rotatedCubicVoigt(const CubicConstants& c, const Mat3& Q)
 	return M * voigt(c) * M.transpose();
 }
 
+// The 12 FCC systems in the crystal frame with the crystal's moduli: the same for every
+// one-grain bond of a crystal, so prepared once per thread and crystal (SlipBasis, slip.hpp:
+// Cholesky factor, transformed systems, cached face operators of the active sets met). A
+// few crystals (materials) are kept; more than that and the oldest is rebuilt when needed.
+inline SlipBasis& crystalSlipBasis(const CubicConstants& crystal)
+{
+	struct Entry {
+		CubicConstants             c;
+		std::unique_ptr<SlipBasis> basis;
+	};
+	thread_local std::vector<Entry> cache;
+	thread_local size_t             next = 0;
+	for (Entry& e : cache)
+		if (e.c.C11 == crystal.C11 && e.c.C12 == crystal.C12 && e.c.C44 == crystal.C44) return *e.basis;
+	SlipSet s;
+	s.addFcc(Mat3::Identity());
+	Entry e{ crystal, std::make_unique<SlipBasis>(s, voigt(crystal)) };
+	constexpr size_t kCrystals = 8;
+	if (cache.size() < kCrystals) {
+		cache.push_back(std::move(e));
+		return *cache.back().basis;
+	}
+	Entry& slot = cache[next];
+	next        = (next + 1) % kCrystals;
+	slot        = std::move(e);
+	return *slot.basis;
+}
+
 // The slip step of a bond as both engines run it. sigmaRef: local stress in the bond's
 // reference frame; Qa, Qb: orientations (crystal -> reference frame) of the two grains at
 // formation; crystal: the crystal's C11, C12, C44 (local moduli of the return mapping).
@@ -93,20 +124,10 @@ inline SlipProjection bondSlipStep(SlipBondState& st, const Mat3& sigmaRef, cons
                                    const Hardening& h, const Vec3& l0)
 {
 	if ((Qa - Qb).norm() <= 1e-12) {
-		static const SlipSet kCrystal = [] {
-			SlipSet s;
-			s.addFcc(Mat3::Identity());
-			return s;
-		}();
-		thread_local CubicConstants   cached{ 0, 0, 0 };
-		thread_local Eigen::LLT<Mat6> C;
-		if (cached.C11 != crystal.C11 || cached.C12 != crystal.C12 || cached.C44 != crystal.C44) {
-			C.compute(voigt(crystal));
-			cached = crystal;
-		}
-		const SlipProjection r = slipReturn(stressToVoigt(Qa.transpose() * sigmaRef * Qa), C, kCrystal, h, st.Gamma);
+		SlipBasis&           basis = crystalSlipBasis(crystal);
+		const SlipProjection r     = slipReturn(stressToVoigt(Qa.transpose() * sigmaRef * Qa), basis, h, st.Gamma);
 		if (!r.elastic) {
-			const Mat3 B = plasticDistortion(r, kCrystal); // crystal frame
+			const Mat3 B = plasticDistortion(r, basis.set); // crystal frame
 			st.plasticDisp += Qa * (0.5 * (B + B.transpose())) * (Qa.transpose() * l0);
 			st.Gamma += r.dGammaSum;
 		}

@@ -30,6 +30,10 @@
 #include "slip_systems.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/QR>
+
+#include <cstdint>
+#include <unordered_map>
 
 namespace crystal_bond {
 
@@ -156,6 +160,57 @@ namespace detail {
 		}
 	}
 
+	// Operators of the equality-constrained projection onto one set of faces, for a fixed list
+	// of systems a_j (the crystal-frame systems of a one-grain bond, the same for every bond of
+	// a crystal): the faces sgn_i a_i . y = 1 (i in the set) of the point closest to yt are
+	// reached by y = yt - N mu, mu = G^+ (N^T yt - 1), G = N^T N, N = [sgn_i a_i]. G^+ is the
+	// minimum-norm (pseudo-)inverse of the complete orthogonal decomposition, so degenerate sets
+	// (8 systems of rank 5 under <001> tension) get the minimum-norm multipliers, as before.
+	// mu = M yt - g with M = G^+ N^T and g = G^+ 1 depends only on the set and its signs, so it is
+	// factorised once and kept (per thread, in the caller's cache): a slipping crystal visits a
+	// few tens of sets, step after step, and the k x k factorisation that was a quarter of a
+	// slipping YADE step (perf, docs/performance.md) becomes 2 x 6k multiply-adds.
+	class FaceOperators {
+	public:
+		struct Op {
+			int                                        m = 0;
+			Eigen::Matrix<double, SlipSet::kMax, 6>    M;
+			Eigen::Matrix<double, SlipSet::kMax, 1>    g;
+		};
+		static constexpr size_t kMaxEntries = 4096; // about 5 MB per thread at most; cleared beyond
+		// idx[0..m): systems in the set (increasing), sgn: their signs (indexed by system)
+		const Op& get(const int* idx, int m, const double* sgn, const std::array<Vec6, SlipSet::kMax>& a)
+		{
+			uint64_t key = 0;
+			for (int i = 0; i < m; ++i) key |= (uint64_t(1) << idx[i]) | (uint64_t(sgn[idx[i]] < 0) << (32 + idx[i]));
+			auto it = ops_.find(key);
+			if (it != ops_.end()) return it->second;
+			if (ops_.size() >= kMaxEntries) ops_.clear();
+			Op&                                                        op = ops_[key];
+			Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, SlipSet::kMax> N(6, m);
+			for (int i = 0; i < m; ++i) N.col(i) = sgn[idx[i]] * a[idx[i]];
+			op.m = m;
+			op.M.setZero();
+			op.g.setZero();
+			if (m == 1) {
+				const double q = N.col(0).squaredNorm();
+				op.M.row(0)    = N.col(0).transpose() / q;
+				op.g[0]        = 1 / q;
+			} else {
+				using MatK = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, SlipSet::kMax, SlipSet::kMax>;
+				const MatK G  = N.transpose() * N;
+				const MatK Gp = G.completeOrthogonalDecomposition().pseudoInverse();
+				op.M.topRows(m) = Gp * N.transpose();
+				op.g.head(m)    = Gp.rowwise().sum();
+			}
+			return op;
+		}
+		size_t size() const { return ops_.size(); }
+
+	private:
+		std::unordered_map<uint64_t, Op> ops_;
+	};
+
 	// Fast path of the projection: guess the active set, solve the equality-constrained
 	// projection onto those faces, and accept the point only if it satisfies every
 	// optimality (Kuhn-Tucker) condition of the full problem: non-negative multipliers, all
@@ -167,34 +222,42 @@ namespace detail {
 	// (8 systems under <001>, 6 under <111>), i.e. for most steps of a slipping crystal;
 	// when no guess passes, the caller runs the full Lawson-Hanson solver. Degenerate sets
 	// (8 systems of rank 5) are solved for the minimum-norm multipliers (complete orthogonal
-	// decomposition), a valid choice of slips.
+	// decomposition), a valid choice of slips. ops: the cached face operators of this list of
+	// systems (FaceOperators), or null to factorise each set here (systems of one bond only).
 	inline bool projectGuessed(const Vec6& yTr, const std::array<Vec6, SlipSet::kMax>& a, int n, double t, Vec6& y,
-	                           std::array<double, SlipSet::kMax>& lambdaSigned, int& nActive)
+	                           std::array<double, SlipSet::kMax>& lambdaSigned, int& nActive, FaceOperators* ops = nullptr)
 	{
 		using VecK = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, SlipSet::kMax, 1>;
 		const Vec6 yt = yTr / t; // units of the strength: faces at sgn a . y = 1
-		double     sgn[SlipSet::kMax];
+		double     sgn[SlipSet::kMax], tau[SlipSet::kMax];
 		bool       in[SlipSet::kMax];
 		int        k = 0;
 		for (int j = 0; j < n; ++j) {
 			const double tj = a[j].dot(yt);
 			sgn[j]          = tj > 0 ? 1.0 : -1.0;
 			in[j]           = std::abs(tj) > 1;
+			tau[j]          = tj;
 			k += in[j];
 		}
 		for (int attempt = 0; attempt < 4 && k > 0; ++attempt) {
 			int idx[SlipSet::kMax], m = 0;
 			for (int j = 0; j < n; ++j)
 				if (in[j]) idx[m++] = j;
-			Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, SlipSet::kMax> N(6, m);
-			for (int i = 0; i < m; ++i) N.col(i) = sgn[idx[i]] * a[idx[i]];
-			const VecK rhs = N.transpose() * yt - VecK::Ones(m);
-			VecK       mu(m);
-			if (m == 1)
-				mu[0] = rhs[0] / N.col(0).squaredNorm();
-			else {
-				const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, SlipSet::kMax, SlipSet::kMax> G = N.transpose() * N;
-				mu = G.completeOrthogonalDecomposition().solve(rhs);
+			VecK mu(m);
+			if (ops) {
+				const FaceOperators::Op& op = ops->get(idx, m, sgn, a);
+				for (int i = 0; i < m; ++i) mu[i] = op.M.row(i).dot(yt) - op.g[i];
+			} else {
+				Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, SlipSet::kMax> N(6, m);
+				for (int i = 0; i < m; ++i) N.col(i) = sgn[idx[i]] * a[idx[i]];
+				VecK rhs(m);
+				for (int i = 0; i < m; ++i) rhs[i] = sgn[idx[i]] * tau[idx[i]] - 1;
+				if (m == 1)
+					mu[0] = rhs[0] / N.col(0).squaredNorm();
+				else {
+					const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, SlipSet::kMax, SlipSet::kMax> G = N.transpose() * N;
+					mu = G.completeOrthogonalDecomposition().solve(rhs);
+				}
 			}
 			const double muMax = mu.cwiseAbs().maxCoeff();
 			if (!(muMax > 0)) return false;
@@ -203,9 +266,10 @@ namespace detail {
 					if (mu[i] < -1e-12 * muMax) in[idx[i]] = false, --k;
 				continue;
 			}
-			const Vec6 yh = yt - N * mu;
-			int        worst = -1;
-			double     over  = 1 + 1e-11;
+			Vec6 yh = yt;
+			for (int i = 0; i < m; ++i) yh -= (sgn[idx[i]] * mu[i]) * a[idx[i]];
+			int    worst = -1;
+			double over  = 1 + 1e-11;
 			for (int j = 0; j < n; ++j) {
 				const double tj = std::abs(a[j].dot(yh));
 				if (!in[j] && tj > over) over = tj, worst = j;
@@ -216,7 +280,7 @@ namespace detail {
 				continue;
 			}
 			for (int i = 0; i < m; ++i)
-				if (std::abs(N.col(i).dot(yh) - 1) > 1e-11) return false; // faces not all reachable
+				if (std::abs(sgn[idx[i]] * a[idx[i]].dot(yh) - 1) > 1e-11) return false; // faces not all reachable
 			y = t * yh;
 			lambdaSigned.fill(0);
 			nActive = 0;
@@ -247,31 +311,102 @@ inline bool belowAnySchmidLimit(const Mat3& sigma, double tauC)
 	return 0.5 * dev2 <= tauC * tauC * (1 - 1e-12);
 }
 
+namespace detail {
+	// the projection at a fixed strength, given the Cholesky factor L of the moduli (C = L L^T)
+	// and the transformed systems a_j = L^T p_j; ops: their cached face operators or null
+	inline SlipProjection projectSchmidPrepared(const Vec6& sigmaTrial, const SlipSet& set, const Mat6& L, const std::array<Vec6, SlipSet::kMax>& a,
+	                                            double tauC, FaceOperators* ops)
+	{
+		SlipProjection out;
+		out.tauC   = tauC;
+		out.stress = sigmaTrial;
+		double tmax = 0;
+		for (int j = 0; j < set.n; ++j) tmax = std::max(tmax, std::abs(set.p[j].dot(sigmaTrial)));
+		if (tmax <= tauC) return out; // elastic
+		const Vec6 yTr = L.triangularView<Eigen::Lower>().solve(sigmaTrial);
+		Vec6       y;
+		int        iters = 0;
+		if (!projectGuessed(yTr, a, set.n, tauC, y, out.dGamma, out.active, ops))
+			projectPolytope(yTr, a, set.n, tauC, y, out.dGamma, out.active, iters);
+		out.iterations = iters;
+		out.stress     = L * y;
+		out.elastic    = false;
+		out.dGammaSum  = 0;
+		for (int j = 0; j < set.n; ++j) out.dGammaSum += std::abs(out.dGamma[j]);
+		return out;
+	}
+} // namespace detail
+
 // Return mapping at a fixed strength tauC > 0. C: local elastic moduli (Voigt, engineering
 // shear strains, same frame as the systems), symmetric positive definite.
 inline SlipProjection projectSchmid(const Vec6& sigmaTrial, const Eigen::LLT<Mat6>& C, const SlipSet& set, double tauC)
 {
-	SlipProjection out;
-	out.tauC   = tauC;
-	out.stress = sigmaTrial;
-	double tmax = 0;
-	for (int j = 0; j < set.n; ++j) tmax = std::max(tmax, std::abs(set.p[j].dot(sigmaTrial)));
-	if (tmax <= tauC) return out; // elastic
-	const Mat6                         L = C.matrixL();
-	std::array<Vec6, SlipSet::kMax>    a;
+	const Mat6                      L = C.matrixL();
+	std::array<Vec6, SlipSet::kMax> a;
 	for (int j = 0; j < set.n; ++j) a[j] = L.transpose() * set.p[j];
-	const Vec6 yTr = L.triangularView<Eigen::Lower>().solve(sigmaTrial);
-	Vec6       y;
-	int        iters = 0;
-	if (!detail::projectGuessed(yTr, a, set.n, tauC, y, out.dGamma, out.active))
-		detail::projectPolytope(yTr, a, set.n, tauC, y, out.dGamma, out.active, iters);
-	out.iterations = iters;
-	out.stress     = L * y;
-	out.elastic    = false;
-	out.dGammaSum  = 0;
-	for (int j = 0; j < set.n; ++j) out.dGammaSum += std::abs(out.dGamma[j]);
-	return out;
+	return detail::projectSchmidPrepared(sigmaTrial, set, L, a, tauC, nullptr);
 }
+
+// A list of slip systems with its local moduli, prepared once for all the bonds that share them
+// (every one-grain bond of a crystal, solved in the crystal frame: bond_slip.hpp): the Cholesky
+// factor, the transformed systems and the cache of face operators (detail::FaceOperators) of the
+// active sets met so far. The projection is the same as projectSchmid's with the same systems
+// and moduli (to round-off: the cached operators are the same minimum-norm solution). Not
+// thread-safe: one per thread.
+struct SlipBasis {
+	SlipSet                         set;
+	Eigen::LLT<Mat6>                C;
+	Mat6                            L;
+	std::array<Vec6, SlipSet::kMax> a;
+	detail::FaceOperators           ops;
+	SlipBasis(const SlipSet& s, const Mat6& moduli) : set(s), C(moduli), L(C.matrixL())
+	{
+		if (C.info() != Eigen::Success) throw std::invalid_argument("SlipBasis: local moduli not positive definite");
+		for (int j = 0; j < set.n; ++j) a[j] = L.transpose() * set.p[j];
+	}
+};
+
+inline SlipProjection projectSchmid(const Vec6& sigmaTrial, SlipBasis& b, double tauC)
+{
+	return detail::projectSchmidPrepared(sigmaTrial, b.set, b.L, b.a, tauC, &b.ops);
+}
+
+namespace detail {
+	// Return mapping with implicit isotropic hardening over a projection at fixed strength,
+	// project(t) (see slipReturn below)
+	template <class Project>
+	SlipProjection slipReturnWith(Project&& project, const Hardening& h, double Gamma0)
+	{
+		const double   t0 = h.tauC(Gamma0);
+		SlipProjection lo = project(t0);
+		if (lo.elastic || h.law == HardeningLaw::Perfect || h.h0 == 0) return lo;
+		double         tLo = t0, gLo = h.tauC(Gamma0 + lo.dGammaSum) - t0;
+		if (gLo <= 1e-14 * t0) return lo;
+		double         tHi = t0 + gLo;
+		SlipProjection hi  = project(tHi);
+		double         gHi = h.tauC(Gamma0 + hi.dGammaSum) - tHi;
+		int            iters = lo.iterations + hi.iterations, side = 0;
+		for (int k = 0; k < 100; ++k) {
+			if (std::abs(gHi) <= 1e-13 * tHi || hi.elastic) break;
+			const double   t   = (tLo * gHi - tHi * gLo) / (gHi - gLo);
+			SlipProjection mid = project(t);
+			iters += mid.iterations;
+			const double g = h.tauC(Gamma0 + mid.dGammaSum) - t;
+			if (g > 0) { // root above t
+				tLo = t, gLo = g;
+				if (side == -1) gHi *= 0.5; // Illinois: keep the stale end from stalling
+				side = -1;
+			} else {
+				tHi = t, gHi = g, hi = mid;
+				if (side == 1) gLo *= 0.5;
+				side = 1;
+			}
+			if (std::abs(tHi - tLo) <= 1e-14 * tHi) break;
+		}
+		hi.iterations = iters;
+		return hi;
+	}
+} // namespace detail
 
 // Return mapping with implicit isotropic hardening: tau_c at the end of the step is
 // tau_c(Gamma0 + sum |delta gamma|). The strength t solves g(t) = tauC(Gamma0 + slip(t)) - t
@@ -279,34 +414,16 @@ inline SlipProjection projectSchmid(const Vec6& sigmaTrial, const Eigen::LLT<Mat
 // [tauC(Gamma0), tauC(Gamma0 + slip at tauC(Gamma0))]: Illinois regula falsi on it.
 inline SlipProjection slipReturn(const Vec6& sigmaTrial, const Eigen::LLT<Mat6>& C, const SlipSet& set, const Hardening& h, double Gamma0)
 {
-	const double   t0 = h.tauC(Gamma0);
-	SlipProjection lo = projectSchmid(sigmaTrial, C, set, t0);
-	if (lo.elastic || h.law == HardeningLaw::Perfect || h.h0 == 0) return lo;
-	double         tLo = t0, gLo = h.tauC(Gamma0 + lo.dGammaSum) - t0;
-	if (gLo <= 1e-14 * t0) return lo;
-	double         tHi = t0 + gLo;
-	SlipProjection hi  = projectSchmid(sigmaTrial, C, set, tHi);
-	double         gHi = h.tauC(Gamma0 + hi.dGammaSum) - tHi;
-	int            iters = lo.iterations + hi.iterations, side = 0;
-	for (int k = 0; k < 100; ++k) {
-		if (std::abs(gHi) <= 1e-13 * tHi || hi.elastic) break;
-		const double   t   = (tLo * gHi - tHi * gLo) / (gHi - gLo);
-		SlipProjection mid = projectSchmid(sigmaTrial, C, set, t);
-		iters += mid.iterations;
-		const double g = h.tauC(Gamma0 + mid.dGammaSum) - t;
-		if (g > 0) { // root above t
-			tLo = t, gLo = g;
-			if (side == -1) gHi *= 0.5; // Illinois: keep the stale end from stalling
-			side = -1;
-		} else {
-			tHi = t, gHi = g, hi = mid;
-			if (side == 1) gLo *= 0.5;
-			side = 1;
-		}
-		if (std::abs(tHi - tLo) <= 1e-14 * tHi) break;
-	}
-	hi.iterations = iters;
-	return hi;
+	const Mat6                      L = C.matrixL();
+	std::array<Vec6, SlipSet::kMax> a;
+	for (int j = 0; j < set.n; ++j) a[j] = L.transpose() * set.p[j];
+	return detail::slipReturnWith([&](double t) { return detail::projectSchmidPrepared(sigmaTrial, set, L, a, t, nullptr); }, h, Gamma0);
+}
+
+// the same with a prepared basis (cached face operators)
+inline SlipProjection slipReturn(const Vec6& sigmaTrial, SlipBasis& b, const Hardening& h, double Gamma0)
+{
+	return detail::slipReturnWith([&](double t) { return projectSchmid(sigmaTrial, b, t); }, h, Gamma0);
 }
 
 // The plastic distortion increment sum_a delta gamma_a s_a (x) m_a of a projection: applied

@@ -13,7 +13,8 @@
   * YADE on the same scene (scripts/bench_fcc_yade.py), 1 and 2 OpenMP threads (--no-yade: skip).
     /usr/bin/python3 scripts/bench_liggghts.py [--cells 12] [--steps 300] [--repeat 3] [--np 1,2]
   * --ab OLD_LMP: instead, A/B of two builds of aniso_bond (OLD_LMP against the current
-    build), interleaved the same way: the ratio new / old of the pair time.
+    build), interleaved the same way: the ratio new / old of the pair time (with --slip: every
+    slip case with both binaries, ratios to the elastic law per build and new / old per case).
 """
 import argparse
 import json
@@ -36,7 +37,11 @@ env = dict(os.environ, CRYSTAL_DEM_NO_BUILD="1")
 
 
 def slip_bench():
+    """--slip: per round, every case back to back (and, with --ab OLD_LMP, each case also with the
+    old binary), so every run of a round sees the same machine load; the ratios slip / elastic
+    are taken within each round (median and range over the rounds), as well as the best times."""
     import tempfile
+    import numpy as np
     sys_path = os.path.join(ROOT, "scripts")
     import sys
     sys.path.insert(0, sys_path)
@@ -45,24 +50,50 @@ def slip_bench():
     bonds = 6 * 4 * cells ** 3
     cases = {"elastic": dict(tau0="0"), "slip": dict(tau0="100e6"),
              "slip+failure": dict(tau0="100e6", matextra="tensileStrength 1e12 bendingStrength 1e12 twistingStrength 1e12")}
-    best = {k: 1e30 for k in cases}
-    for _ in range(a.repeat):
-        for k, v in cases.items():  # interleaved: every case sees the same machine load
+    builds = {"new": None} if not a.ab else {"new": None, "old": a.ab}
+    runs = [(bld, k) for k in cases for bld in builds]
+    best = {r: 1e30 for r in runs}
+    rounds = []
+    for rnd in range(a.repeat):
+        t_round = {}
+        for bld, k in (runs if rnd % 2 == 0 else runs[::-1]):  # interleaved: every case sees the same machine load
+            v = cases[k]
             d = tempfile.mkdtemp(prefix="bench-slip-")
             cc.bond_dump_include(d, slip=float(v["tau0"]) > 0, failure="matextra" in v)
             args = sum((["-var", key, val] for key, val in v.items()), [])
-            out = subprocess.run([os.path.join(ROOT, "scripts", "liggghts"), "-in", os.path.join(ROOT, "scripts", "liggghts_decks", "slip_box.in"),
-                                  "-var", "cells", str(cells), "-var", "steps", str(steps), "-var", "strain", "0.004", "-var", "out", "b.json"] + args,
-                                 capture_output=True, text=True, env=env, cwd=d, stdin=subprocess.DEVNULL).stdout
+            deck = ["-in", os.path.join(ROOT, "scripts", "liggghts_decks", "slip_box.in"),
+                    "-var", "cells", str(cells), "-var", "steps", str(steps), "-var", "strain", "0.004", "-var", "out", "b.json"] + args
+            cmd = [os.path.join(ROOT, "scripts", "liggghts")] if builds[bld] is None else [builds[bld]]
+            out = subprocess.run(cmd + deck, capture_output=True, text=True, env=env, cwd=d, stdin=subprocess.DEVNULL).stdout
             # the deck runs in blocks of "run N pre no post no" (no per-block pair timing): the
             # loop times of all blocks (pair + neighbour + communication + the servo, the same in every case)
             t = sum(float(x) for x in re.findall(r"^Loop time of ([0-9.eE+-]+)", out, re.M))
-            best[k] = min(best[k], t)
-    res = {k: 1e9 * t / (steps * bonds) for k, t in best.items()}
-    for k, ns in res.items():
-        print(f"LIGGGHTS {k:14s} loop time {ns:8.1f} ns per bond-step   x{ns / res['elastic']:.2f} the elastic law")
+            if not t > 0:
+                raise SystemExit(f"no loop time from {cmd[0]} ({k}): {out[-2000:]}")
+            t_round[(bld, k)] = t
+            best[(bld, k)] = min(best[(bld, k)], t)
+        rounds.append(t_round)
+        print(f"  round {rnd + 1}/{a.repeat}: " + "  ".join(f"{b_}/{k} {1e9 * t / (steps * bonds):.0f}" for (b_, k), t in t_round.items()) + " ns/bond-step", flush=True)
+    res = dict(cells=cells, steps=steps, bonds=bonds, repeat=a.repeat, ab=a.ab)
+    for bld in builds:
+        ns = {k: 1e9 * best[(bld, k)] / (steps * bonds) for k in cases}
+        res[f"{bld}_best_ns_per_bond_step"] = ns
+        for k in cases:
+            if k == "elastic":
+                continue
+            r = sorted(t[(bld, k)] / t[(bld, "elastic")] for t in rounds)
+            res[f"{bld}_ratio_{k}"] = dict(median=float(np.median(r)), min=r[0], max=r[-1], all=r)
+            print(f"LIGGGHTS {bld} {k:14s} best {ns[k]:8.1f} ns per bond-step (elastic {ns['elastic']:.1f}); "
+                  f"x{np.median(r):.2f} [{r[0]:.2f}-{r[-1]:.2f}] the elastic law, per round")
+    if a.ab:
+        for k in cases:
+            r = sorted(t[("new", k)] / t[("old", k)] for t in rounds)
+            res[f"new_over_old_{k}"] = dict(median=float(np.median(r)), min=r[0], max=r[-1])
+            print(f"A/B {k:14s} new / old loop time x{np.median(r):.3f} [{r[0]:.3f}-{r[-1]:.3f}]")
+    # the figures of the first version of this benchmark: best ns per bond-step of the current build
+    res["slip_ns_per_bond_step"] = res["new_best_ns_per_bond_step"]
     os.makedirs(os.path.dirname(a.out), exist_ok=True)
-    json.dump(dict(slip_ns_per_bond_step=res, cells=cells, steps=steps, bonds=bonds, repeat=a.repeat), open(a.out.replace(".json", "_slip.json"), "w"), indent=1)
+    json.dump(res, open(a.out.replace(".json", "_slip.json"), "w"), indent=1)
 
 
 if a.slip:

@@ -347,3 +347,63 @@ TEST(SlipReturn, DeviatorScreenIsARigorousBound)
 	}
 	EXPECT_GT(sharpest, 0.9);
 }
+
+// The prepared basis of one-grain bonds (slip.hpp SlipBasis: crystal-frame systems, moduli
+// factorised once, face operators of each active set cached) must give the projection of the
+// uncached path and of the full Lawson-Hanson solver, also on the second visit of a set (from
+// the cache). (How often a slipping crystal meets a new set, which is what makes the cache
+// pay, is a benchmark figure: docs/performance.md.)
+TEST(SlipReturn, CachedFaceOperatorsGiveTheFullSolversProjection)
+{
+	std::mt19937                     g(21);
+	std::normal_distribution<double> N;
+	for (double C44 : { 102e9, 400e9 }) {
+		const Mat6             Cv = cubicVoigt(221e9, 145e9, C44);
+		const Eigen::LLT<Mat6> C(Cv);
+		SlipSet                set;
+		set.addFcc(Mat3::Identity());
+		SlipBasis basis(set, Cv);
+		double    dFull = 0, dUncached = 0;
+		int       plastic = 0;
+		for (int t = 0; t < 400; ++t) {
+			Vec6 tr;
+			if (t % 2 == 0) { // uniaxial, near a high-symmetry axis or anywhere, 1-3x past yield
+				const Vec3 ax[4] = { Vec3(0, 0, 1), Vec3(1, 1, 1), Vec3(1, 2, 3), Vec3(N(g), N(g), N(g)) };
+				const Vec3 d     = ax[(t / 2) % 4].normalized();
+				tr = uniaxial(d, kTau0 / maxSchmidFactor(d) * (1.01 + 2.0 * (t % 7) / 6.0));
+			} else {
+				for (int i = 0; i < 6; ++i) tr[i] = N(g);
+				tr *= kTau0 * std::pow(10.0, (t % 5) - 1.0);
+			}
+			const SlipProjection r1 = projectSchmid(tr, basis, kTau0);
+			const SlipProjection r2 = projectSchmid(tr, basis, kTau0); // from the cache
+			const SlipProjection ru = projectSchmid(tr, C, set, kTau0);
+			ASSERT_EQ(r1.elastic, ru.elastic);
+			for (int i = 0; i < 6; ++i) ASSERT_EQ(r1.stress[i], r2.stress[i]) << "a cached operator gave other bits";
+			if (r1.elastic) continue;
+			++plastic;
+			// the full solver's stress (KKT point of the whole problem)
+			const Mat6                        L   = C.matrixL();
+			const Vec6                        yTr = L.triangularView<Eigen::Lower>().solve(tr);
+			Vec6                              yF;
+			std::array<double, SlipSet::kMax> lF{};
+			int                               nF = 0, it = 0;
+			detail::projectPolytope(yTr, basis.a, set.n, kTau0, yF, lF, nF, it);
+			const double scale = (tr - L * yF).norm();
+			dFull     = std::max(dFull, (r1.stress - L * yF).norm() / scale);
+			dUncached = std::max(dUncached, (r1.stress - ru.stress).norm() / scale);
+			Vec6 e1 = Vec6::Zero(), eF = Vec6::Zero();
+			for (int j = 0; j < set.n; ++j) e1 += r1.dGamma[j] * set.p[j], eF += lF[j] * set.p[j];
+			EXPECT_LT((e1 - eF).norm(), 1e-10 * eF.norm()) << "plastic strain differs, trial " << t;
+		}
+		std::printf("C44 %.0f GPa: %d plastic trials, %zu cached face sets; stress vs full solver %.2e, vs uncached %.2e (of the relaxation)\n",
+		            C44 / 1e9, plastic, basis.ops.size(), dFull, dUncached);
+		// measured 2026-12-15: 4.5e-14 against the full solver, 4.4e-14 against the uncached
+		// path (of the relaxation |trial - stress|), for C44 102 and 400 GPa; 241 and 398 sets
+		// cached for these 400 trials (random stresses up to 1000x the strength visit many)
+		EXPECT_GT(plastic, 300);
+		EXPECT_LT(dFull, 1e-12);
+		EXPECT_LT(dUncached, 1e-12);
+		EXPECT_LE(basis.ops.size(), detail::FaceOperators::kMaxEntries);
+	}
+}
