@@ -10,6 +10,9 @@
 #include <pkg/common/Sphere.hpp>
 #include <pkg/dem/Ig2_Sphere_Sphere_ScGeom.hpp>
 
+#ifdef YADE_OPENMP
+#include <omp.h>
+#endif
 #include <algorithm>
 #include <cstdint>
 #include <sstream>
@@ -195,8 +198,39 @@ void AnisoBondSlip::action()
 	std::vector<Matrix3r>    sig(scene->bodies->size(), Matrix3r::Zero());
 	const std::vector<Real>  invV = inverseParticleVolumes(scene, volumeFactor);
 	std::vector<std::pair<Interaction*, AnisoPlasticBondPhys*>> slipping;
-	for (const BondRef& br : bonds)
-		addBondDipole(sig, invV, *br.I, *br.phys, bondBranch(scene, *br.I));
+	int threads = 1;
+#ifdef YADE_OPENMP
+	threads = omp_get_max_threads();
+#endif
+	if (threads == 1 || bonds.size() < 1024) {
+		for (const BondRef& br : bonds)
+			addBondDipole(sig, invV, *br.I, *br.phys, bondBranch(scene, *br.I));
+	} else {
+		// The same sums in parallel, bit for bit: each bond's dipole first (independent), then
+		// each particle adds its bonds' dipoles in the order of the bond list, i.e. the very
+		// additions, in the same order, that the serial pass above makes into sig[i], so the
+		// stresses do not depend on the thread count. The particles' bond lists (counting sort
+		// of the list's incidences) are rebuilt every step: O(bonds), much less than the pass.
+		const long            nb = bonds.size();
+		const long            nBodies = sig.size();
+		std::vector<Matrix3r> dip(nb);
+		std::vector<long>     start(nBodies + 1, 0), inc(2 * nb);
+		for (const BondRef& br : bonds) ++start[br.I->getId1() + 1], ++start[br.I->getId2() + 1];
+		for (long i = 0; i < nBodies; ++i) start[i + 1] += start[i];
+		{
+			std::vector<long> fill(start.begin(), start.end() - 1);
+			for (long k = 0; k < nb; ++k) inc[fill[bonds[k].I->getId1()]++] = k, inc[fill[bonds[k].I->getId2()]++] = k;
+		}
+#ifdef YADE_OPENMP
+#pragma omp parallel for schedule(static)
+#endif
+		for (long k = 0; k < nb; ++k) dip[k] = crystal_bond::bondDipole(bonds[k].phys->normalForce + bonds[k].phys->shearForce, bondBranch(scene, *bonds[k].I));
+#ifdef YADE_OPENMP
+#pragma omp parallel for schedule(static)
+#endif
+		for (long i = 0; i < nBodies; ++i)
+			for (long c = start[i]; c < start[i + 1]; ++c) sig[i] += 0.5 * invV[i] * dip[inc[c]];
+	}
 	// bonds that may slip: those whose local stress passes the frame-free screen (slip.hpp,
 	// belowAnySchmidLimit); the others are elastic this step whatever their orientation
 	for (const BondRef& br : bonds) {
