@@ -81,13 +81,17 @@ if a.mode == "hardening":
             return ts - (ts - t0) * math.exp(-h0 * g / (ts - t0))
         return t0 + h0 * g if p.get("hardening") == "linear" else t0
     e_all, s_all, se_all = np.array(cur["e_eng"]), np.array(cur["sigma_true"]), np.array(cur["s_eng"])
-    print(f"{'e_eng':>7s} {'sigma_true':>10s} {'s_eng':>7s} {'Gamma_mean':>10s} {'tau MPa':>8s} {'M':>6s} {'re-formed':>9s} {'coord':>6s}")
-    for e, g, rf, co in zip(c["e_eng"], c["gamma_mean"], c["reformed"], c["coordination"]):
+    print(f"{'e_eng':>7s} {'sigma_true':>10s} {'s_eng':>7s} {'Gamma_mean':>10s} {'tau MPa':>8s} {'M':>6s} {'re-formed':>9s} {'coord':>6s}"
+          f" {'intact':>6s} {'new':>5s} {'released':>8s}")
+    nb = c.get("new_bonds", [0] * len(c["e_eng"]))  # new-neighbour counts (JSONs of 2026-12-15 and later)
+    rl = c.get("released", [0] * len(c["e_eng"]))
+    for e, g, rf, co, ni, nn, nr in zip(c["e_eng"], c["gamma_mean"], c["reformed"], c["coordination"], c["intact"], nb, rl):
         st = float(np.interp(e, e_all, s_all))
         r = dict(e_eng=e, sigma_true=st / 1e6, s_eng=float(np.interp(e, e_all, se_all)) / 1e6, gamma_mean=g, tau=tau(g) / 1e6, M=st / tau(g),
-                 reformed=rf, coordination=co)
+                 reformed=rf, coordination=co, intact=ni, new_bonds=nn, released=nr)
         rows.append(r)
-        print(f"{e:7.4f} {r['sigma_true']:10.1f} {r['s_eng']:7.1f} {g:10.4f} {r['tau']:8.1f} {r['M']:6.3f} {rf:9d} {co:6.2f}")
+        print(f"{e:7.4f} {r['sigma_true']:10.1f} {r['s_eng']:7.1f} {g:10.4f} {r['tau']:8.1f} {r['M']:6.3f} {rf:9d} {co:6.2f}"
+              f" {ni:6d} {nn:5d} {nr:8d}")
     summary = dict(Rm=d["Rm"] / 1e6, Rm_at_end=d["Rm_at_end"], uniform_elongation=d["uniform_elongation"])
 elif a.mode == "rate":
     for ds in sorted((float(x) for x in a.dstrains.split(",")), reverse=True):
@@ -118,6 +122,7 @@ else:
               f"({r['steps']} steps, {r['wall_s']:.0f} s)")
     for k, v in summary.items():
         print(f"{k}: mean {v['mean']:.1f}, sd {v['sd']:.2f} ({100*v['sd']/v['mean']:.2f} %), range {v['min']:.1f}-{v['max']:.1f}")
-out = os.path.join(ROOT, "results", f"tensile_study-{a.mode}.json")
+out = os.path.join(ROOT, "results", f"tensile_study-{a.mode}.json" if a.mode != "hardening" else
+                   f"tensile_study-hardening-{os.path.splitext(os.path.basename(a.json))[0]}.json")
 json.dump(dict(args=vars(a), rows=rows, summary=summary, date=time.strftime("%Y-%m-%d %H:%M")), open(out, "w"), indent=1)
 print(f"wrote {os.path.relpath(out, ROOT)}")

@@ -2,7 +2,7 @@
 #   scripts/yade scripts/tensile.py [--material ni_600C|ni_rt] [--axis 001|011|111|123|h,k,l]
 #        [--orientation w,x,y,z] [--grains N|spheres] [--specimen lattice|packing] [--cells 3] [--n 1000]
 #        [--seed S] [--plastic FILE] [--tau0 MPa] [--hardening perfect|linear|voce] [--h0 MPa] [--tauSat MPa]
-#        [--reform F] [--tensile-strength MPa] [--strain 0.45] [--dstrain 2e-6] [--damping 0.2]
+#        [--reform F] [--neighbours D] [--tensile-strength MPa] [--strain 0.45] [--dstrain 2e-6] [--damping 0.2]
 #        [--vtk DIR] [--out results/tensile.json] [--no-plot]
 # Library and procedure: python/crystal_dem/tensile.py; usage: docs/usage.md ("Tensile virtual test").
 import argparse
@@ -38,6 +38,10 @@ ap.add_argument("--hardening", choices=["perfect", "linear", "voce"])
 ap.add_argument("--h0", type=float, help="initial hardening modulus [MPa]")
 ap.add_argument("--tauSat", type=float, help="Voce saturation stress [MPa]")
 ap.add_argument("--reform", type=float, help="re-forming distance, fraction of the bond radius (0 = never)")
+ap.add_argument("--neighbours", type=float, default=0.0,
+                help="bonds between new neighbours when bonds re-form (AnisoBondSlip.neighbourDistance, issue 8): "
+                     "-1 = within the detection factor the first bonds were formed with, F > 0 = within F (r1+r2), "
+                     "0 = off (default; docs/validation.md 'Rm with new neighbours')")
 ap.add_argument("--tensile-strength", type=float, help="bond tensile strength [MPa] (0 = never breaks)")
 ap.add_argument("--gb-rule", choices=["dominant", "hill", "voigt", "series"],
                 help="grain-boundary rule of the bonds between grains (default: the contact file's, else dominant; "
@@ -52,7 +56,32 @@ ap.add_argument("--damping", type=float, default=0.2, help="NewtonIntegrator loc
 ap.add_argument("--vtk", help="directory for VTK snapshots (spheres and bonds) at a few strains, for ParaView")
 ap.add_argument("--out", default=os.path.join(ROOT, "results", "tensile.json"))
 ap.add_argument("--no-plot", action="store_true")
+ap.add_argument("--replot", metavar="JSON", help="only redraw the plot of an earlier run's JSON (to the PNG beside --out)")
 args = ap.parse_args(argv)
+
+
+def reference_bands(material, grains):
+    """{quantity: (low, high)} of the tensile reference for the plot (polycrystals only)."""
+    if grains is None:
+        return {}
+    r = reference.load()["tensile"]
+    if material == "ni_rt":
+        c = r["nimonic75_rt_bcr661"]
+        return {k: (c[k] - u, c[k] + u) for k, u in (("Rp02", c["Rp02_unc"]), ("Rp05", c["Rp05_unc"]), ("Rm", 0.05 * c["Rm"]))}
+    if material == "ni_600C":
+        c = r["nimonic75_600C"]
+        return {"Rp02": tuple(c["Rp02_range"]), "Rm": tuple(c["Rm_range"])}
+    return {}
+
+
+if args.replot:
+    d = json.load(open(args.replot))
+    png = os.path.splitext(args.out if "--out" in argv else args.replot)[0] + ".png"
+    tensile.plot(d["curve"], d, png, title=f"{d['material']}, {d['orientation']}, {d['n']} spheres"
+                 + (f", new neighbours {d['neighbour_distance']:g}" if d.get("neighbour_distance") else ""),
+                 ref=reference_bands(d["material"], (d.get("polycrystal") or {}).get("grains")))
+    print(f"wrote {png}")
+    sys.exit(0)
 
 
 def fail(msg):
@@ -171,7 +200,8 @@ print(f"plastic parameters ({psource}): " + ", ".join(
     else f"{k}={v}" for k, v in plastic.items()))
 try:
     spec = tensile.Specimen(crystal, plastic, kind=kind, axis=axis, cells=args.cells, n=args.n, seed=args.seed,
-                            contact=contact, orientations=orientations, damping=args.damping, gb_rule=args.gb_rule)
+                            contact=contact, orientations=orientations, damping=args.damping, gb_rule=args.gb_rule,
+                            neighbour_distance=args.neighbours)
 except ValueError as e:
     fail(e.args[0])
 rec = tensile.run_tension(spec, strain=args.strain, dstrain=args.dstrain, vtk_dir=args.vtk,
@@ -179,7 +209,7 @@ rec = tensile.run_tension(spec, strain=args.strain, dstrain=args.dstrain, vtk_di
 res = tensile.analyse(rec)
 
 # reference values
-ref_plot = {}
+ref_plot = reference_bands(args.material, args.grains)
 ref = reference.load()["tensile"]
 lines = []
 if args.material == "ni_rt" and args.grains is not None:
@@ -190,7 +220,6 @@ if args.material == "ni_rt" and args.grains is not None:
         lines.append(f"  {k:5s} {('%.1f' % (v / 1e6)) if v else '  n/a':>8s} MPa   BCR-661 {t:.0f} +/- {unc:.0f} MPa"
                      + (f"   error {100 * (v / 1e6 / t - 1):+.1f} %" if v else "")
                      + ("   (Rm not reached: the maximum is the last point)" if k == "Rm" and res["Rm_at_end"] else ""))
-        ref_plot[k] = (t - unc, t + unc)
 elif args.material == "ni_600C" and args.grains is not None:
     c = ref["nimonic75_600C"]
     for k, rng in (("Rp02", c["Rp02_range"]), ("Rm", c["Rm_range"])):
@@ -201,7 +230,6 @@ elif args.material == "ni_600C" and args.grains is not None:
             verdict += " (Rm not reached: the maximum is the last point; run to larger strain)"
         lines.append(f"  {k:5s} {('%.1f' % (v / 1e6)) if v else '  n/a':>8s} MPa   600 C band {rng[0]:.0f}-{rng[1]:.0f} MPa "
                      f"(estimate): {verdict}")
-        ref_plot[k] = tuple(rng)
 print(f"\nresult ({spec.orientation_kind}, {spec.n} spheres, {rec['steps']} steps, {rec['wall_s']:.0f} s"
       + (f", grain-boundary rule {spec.gb_rule}" if args.grains is not None else "") + "):")
 print(f"  E     {res['E'] / 1e9:8.1f} GPa")
@@ -219,7 +247,8 @@ if lines:
 out = dict(material=args.material, crystal=crystal.tolist(), specimen=kind, orientation=spec.orientation_kind,
            axis=list(axis) if args.grains is None else None, polycrystal=poly, n=spec.n, bonds=spec.nbonds0,
            cells=args.cells if kind == "lattice" else None, seed=args.seed, plastic=plastic, plastic_source=psource,
-           contact=contact, grain_boundary_rule=spec.gb_rule, damping=args.damping, dt=spec.dt, **res, curve={k: v for k, v in rec.items()
+           contact=contact, grain_boundary_rule=spec.gb_rule, damping=args.damping, dt=spec.dt,
+           dt_estimate=spec.dt_estimate, neighbour_distance=spec.neighbour_distance, **res, curve={k: v for k, v in rec.items()
                                                                             if isinstance(v, (list, dict))},
            failed=rec["failed"], steps=rec["steps"], wall_s=rec["wall_s"], rate=rec["rate"], dstrain=rec["dstrain"],
            schmid_factor=tensile.schmid_factor(axis) if args.grains is None else None)
@@ -228,5 +257,6 @@ json.dump(out, open(args.out, "w"), indent=1)
 print(f"wrote {args.out}")
 if not args.no_plot:
     png = os.path.splitext(args.out)[0] + ".png"
-    tensile.plot(rec, res, png, title=f"{args.material}, {spec.orientation_kind}, {spec.n} spheres", ref=ref_plot)
+    tensile.plot(rec, res, png, title=f"{args.material}, {spec.orientation_kind}, {spec.n} spheres"
+                 + (f", new neighbours {spec.neighbour_distance:g}" if spec.neighbour_distance else ""), ref=ref_plot)
     print(f"wrote {png}")

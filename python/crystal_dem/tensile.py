@@ -94,6 +94,10 @@ def check_plastic(p):
     return p
 
 
+def self_reforms(p):
+    return p.get("reformDistance", 0) > 0
+
+
 def _m3(a):
     return Matrix3(*[float(v) for v in np.asarray(a).ravel()])
 
@@ -118,8 +122,14 @@ class Specimen:
     """
 
     def __init__(self, crystal, plastic, kind="lattice", axis=(0, 0, 1), cells=3, n=1000, seed=1, contact=None,
-                 orientations=None, gap=0.05, damping=0.2, radius=1e-3, dt_fraction=0.5, gb_rule=None, log=print):
+                 orientations=None, gap=0.05, damping=0.2, radius=1e-3, dt_fraction=0.5, gb_rule=None,
+                 neighbour_distance=0.0, log=print):
         self.log = log
+        if not math.isfinite(neighbour_distance):
+            raise ValueError(f"neighbour distance {neighbour_distance}: must be finite (-1: the detection factor, 0: off)")
+        if neighbour_distance != 0 and not self_reforms(plastic):
+            raise ValueError("new neighbours (neighbour distance != 0) act only when bonds re-form: give a re-forming "
+                             "distance > 0 (--reform) as well")
         self.kind = kind
         self.gb_rule = None  # a lattice is one crystal: no boundary bonds
         self.crystal = tuple(float(c) for c in crystal)
@@ -172,7 +182,11 @@ class Specimen:
                                  "(docs/theory.md, 'Re-forming'); use --reform 0, or contact parameters without lambdaV")
         else:
             raise ValueError(f"specimen kind '{kind}': lattice or packing")
-        self.slip = AnisoBondSlip(volumeFactor=1 / self.solid_fraction, label="slip")
+        # new neighbours (issue 8 item 3, docs/theory.md "New neighbours"): -1 = the detection
+        # factor the first bonds were formed within, 0 = off (each pair bonded for ever)
+        self.neighbour_distance = float(neighbour_distance)
+        self.slip = AnisoBondSlip(volumeFactor=1 / self.solid_fraction, label="slip",
+                                  neighbourDistance=self.neighbour_distance)
         extra = [self.slip]
         self.vol = None
         if lambdaV > 0:
@@ -186,8 +200,13 @@ class Specimen:
         self.V0 = O.cell.volume
         self.l0 = O.cell.hSize[2, 2]
         self.damping = damping
+        # which critical-step estimate the guard used ('gershgorin' or 'lanczos', docs/performance.md):
+        # the number of steps per strain follows it, and the runs of docs/validation.md name it
+        self.dt_estimate = str(getattr(ys.guard(), "estimate", "gershgorin"))
         log(f"specimen: {self.orientation_kind}, {kind}, {self.n} spheres, {self.nbonds0} bonds "
-            f"(coordination {2 * self.nbonds0 / self.n:.2f}), dt {self.dt:.3e} s ({dt_fraction} x critical)")
+            f"(coordination {2 * self.nbonds0 / self.n:.2f}), dt {self.dt:.3e} s ({dt_fraction} x critical, "
+            f"{self.dt_estimate} estimate)" + (f", new neighbours on (neighbourDistance {self.neighbour_distance:g})"
+                                               if self.neighbour_distance != 0 else ""))
 
     def stress(self):
         """Cauchy stress (tension positive): YADE's utils.getStress (the Love-Weber sum over
@@ -202,9 +221,10 @@ class Specimen:
 
     def bond_counts(self):
         """intact bonds, bonds broken so far, bonds that slipped in the last step, mean
-        accumulated slip of the intact bonds. Broken = bonds formed at the start minus intact
-        ones (a broken bond's interaction is dropped once its pieces separate, and no new
-        bonds form during the test, re-forming keeps the count)."""
+        accumulated slip of the intact bonds. Broken = bonds formed at the start, plus bonds
+        formed between new neighbours, minus bonds released by them, minus intact ones (a
+        broken bond's interaction is dropped once its pieces separate; re-forming keeps the
+        count)."""
         intact = slipping = 0
         gsum = 0.0
         for i in O.interactions:
@@ -216,7 +236,8 @@ class Specimen:
                 if ph.slipping:
                     slipping += 1
                 gsum += ph.slipGamma
-        return intact, self.nbonds0 - intact, slipping, gsum / max(intact, 1)
+        formed = self.nbonds0 + int(self.slip.newBondCount) - int(self.slip.releasedCount)
+        return intact, formed - intact, slipping, gsum / max(intact, 1)
 
 
 def run_tension(spec, strain=0.45, dstrain=2e-6, block=10, record_every=None, progress_every=30.0, vtk_dir=None,
@@ -239,7 +260,8 @@ def run_tension(spec, strain=0.45, dstrain=2e-6, block=10, record_every=None, pr
     state = dict(integral=np.zeros((3, 3)), calls=0)
     rec = {k: [] for k in ("step", "eps_true", "sigma_true", "e_eng", "s_eng", "lateral", "slipping", "reformed")}
     # bond counts need a Python loop over the interactions (slow): every count_every records
-    counts = {k: [] for k in ("e_eng", "intact", "broken", "slipping", "reformed", "gamma_mean", "coordination")}
+    counts = {k: [] for k in ("e_eng", "intact", "broken", "slipping", "reformed", "gamma_mean", "coordination",
+                              "new_bonds", "released")}
     rec["counts"] = counts
     count_every = max(1, int(count_every))
     t0 = time.time()
@@ -267,7 +289,7 @@ def run_tension(spec, strain=0.45, dstrain=2e-6, block=10, record_every=None, pr
         if nrec % count_every == 0 or final:
             intact, broken, slipping, gmean = spec.bond_counts()
             for k, v in zip(counts, (lam - 1, intact, broken, slipping, int(spec.slip.reformedCount), gmean,
-                                     2 * intact / spec.n)):
+                                     2 * intact / spec.n, int(spec.slip.newBondCount), int(spec.slip.releasedCount))):
                 counts[k].append(v)
         intact, broken = counts["intact"][-1], counts["broken"][-1]
         slipping = int(spec.slip.slippingCount)
@@ -280,7 +302,9 @@ def run_tension(spec, strain=0.45, dstrain=2e-6, block=10, record_every=None, pr
             done = (e_true) / eps_end
             left = (now - t0) * (1 - done) / max(done, 1e-9)
             log(f"  strain {lam - 1:7.4f}  stress {s_eng / 1e6:8.1f} MPa (true {sig / 1e6:8.1f})  bonds {intact} intact, "
-                f"{broken} broken, {slipping} slipping, {int(spec.slip.reformedCount)} re-formed  "
+                f"{broken} broken, {slipping} slipping, {int(spec.slip.reformedCount)} re-formed"
+                + (f", {int(spec.slip.newBondCount)} new, {int(spec.slip.releasedCount)} released"
+                   if spec.neighbour_distance != 0 else "") + "  "
                 f"coordination {2 * intact / spec.n:.2f}  [{100 * done:.0f} %, {now - t0:.0f} s, ~{left:.0f} s left]",
                 flush=True)
         # a snapshot at the first record past each strain (0.2 % of it early, so the last
@@ -419,6 +443,9 @@ def plot(rec, res, png, title="", ref=None):
     ax2.plot(ec, c["broken"], label="broken")
     ax2.plot(100 * e, rec["slipping"], label="slipping (last step)")
     ax2.plot(100 * e, rec["reformed"], label="re-formings (cumulative)")
+    if any(c.get("new_bonds", [])) or any(c.get("released", [])):
+        ax2.plot(ec, c["new_bonds"], label="new-neighbour bonds (cumulative)")
+        ax2.plot(ec, c["released"], label="released bonds (cumulative)")
     ax2.set_xlabel("engineering strain (%)")
     ax2.set_ylabel("bonds")
     ax3 = ax2.twinx()
