@@ -4,6 +4,7 @@ against the strain rate (quasi-static convergence) and over packing/grain seeds.
     /usr/bin/python3 calibration/tensile_study.py rate  --dstrains 3.2e-5,1.6e-5,8e-6,4e-6,2e-6 [--strain 0.008]
     /usr/bin/python3 calibration/tensile_study.py seeds --seeds 1,2,3,4,5 --dstrain 8e-6 [--strain 0.01]
     /usr/bin/python3 calibration/tensile_study.py hardening --json results/tensile.json   # large-strain run: who hardens
+    /usr/bin/python3 calibration/tensile_study.py curves --jsons a.json,b.json --labels A,B --png fig.png   # overlay runs
 
 'hardening' splits the true stress of a large-strain run into the bonds' Voce resolved
 shear strength at their mean accumulated slip, tau(Gamma_mean), and the aggregate factor
@@ -29,7 +30,10 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ap = argparse.ArgumentParser()
-ap.add_argument("mode", choices=["rate", "seeds", "hardening"])
+ap.add_argument("mode", choices=["rate", "seeds", "hardening", "curves"])
+ap.add_argument("--jsons", help="curves: comma-separated scripts/tensile.py JSONs")
+ap.add_argument("--labels", help="curves: comma-separated labels")
+ap.add_argument("--png", help="curves: figure to write")
 ap.add_argument("--json", help="hardening: a scripts/tensile.py JSON to analyse (no run)")
 ap.add_argument("--material", default="ni_rt")
 ap.add_argument("--n", type=int, default=500)
@@ -70,7 +74,33 @@ def run(seed, dstrain):
 
 
 rows = []
-if a.mode == "hardening":
+if a.mode == "curves":
+    # engineering curves, coordination and the aggregate factor M of several large-strain runs
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    files = a.jsons.split(",")
+    labels = a.labels.split(",") if a.labels else files
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 4))
+    for f, lab in zip(files, labels):
+        d = json.load(open(f))
+        c = d["curve"]
+        ln, = ax.plot(100 * np.array(c["e_eng"]), np.array(c["s_eng"]) / 1e6, label=f"{lab}: Rm {d['Rm'] / 1e6:.0f} MPa")
+        ax.plot(100 * d["uniform_elongation"], d["Rm"] / 1e6, "^", color=ln.get_color())
+        ax2.plot(100 * np.array(c["counts"]["e_eng"]), c["counts"]["coordination"], color=ln.get_color(), label=lab)
+        rows.append(dict(file=f, label=lab, Rm=d["Rm"] / 1e6, uniform_elongation=d["uniform_elongation"]))
+    ax.axhspan(0.95 * 750, 1.05 * 750, alpha=0.15, color="C3", label="BCR-661 Rm 750 +/- 5 %")
+    ax.set_xlabel("engineering strain (%)")
+    ax.set_ylabel("engineering stress (MPa)")
+    ax.legend(fontsize=7)
+    ax2.set_xlabel("engineering strain (%)")
+    ax2.set_ylabel("bonded coordination number")
+    ax2.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(a.png, dpi=110)
+    print(f"wrote {a.png}")
+    summary = {}
+elif a.mode == "hardening":
     import math
     d = json.load(open(a.json))
     p, c, cur = d["plastic"], d["curve"]["counts"], d["curve"]
