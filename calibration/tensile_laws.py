@@ -124,9 +124,9 @@ def compare(fa, fb, png=None):
             p = d["plastic"]
             desc = (f"tau0 {p['tau0'] / 1e6:.1f}, h0 {p.get('h0', 0) / 1e6:.0f}"
                     + (f", tauSat {p['tauSat'] / 1e6:.0f} MPa" if p.get("hardening") == "voce" else " MPa"))
-            ax.plot(100 * e, s, st, label=f"{lab} ({desc}), engineering")
-            ax.plot(100 * et, stt, st, lw=0.8, label=f"{lab}, true")
-            ax.plot(100 * d["uniform_elongation"], d["Rm"] / 1e6, "^", color=ax.lines[-2].get_color())
+            ln, = ax.plot(100 * e, s, st, label=f"{lab} ({desc}), engineering")
+            ax.plot(100 * et, stt, st, lw=0.8, color=ln.get_color(), alpha=0.6, label=f"{lab}, true")
+            ax.plot(100 * d["uniform_elongation"], d["Rm"] / 1e6, "^", color=ln.get_color())
         ax.set_xlabel("strain (%)")
         ax.set_ylabel("stress (MPa)")
         ax.legend(fontsize=7)
