@@ -4,6 +4,7 @@ against the strain rate (quasi-static convergence) and over packing/grain seeds.
     /usr/bin/python3 calibration/tensile_study.py rate  --dstrains 3.2e-5,1.6e-5,8e-6,4e-6,2e-6 [--strain 0.008]
     /usr/bin/python3 calibration/tensile_study.py seeds --seeds 1,2,3,4,5 --dstrain 8e-6 [--strain 0.01]
     /usr/bin/python3 calibration/tensile_study.py hardening --json results/tensile.json   # large-strain run: who hardens
+    /usr/bin/python3 calibration/tensile_study.py curves --jsons a.json,b.json --labels A,B --png fig.png   # overlay runs
 
 'hardening' splits the true stress of a large-strain run into the bonds' Voce resolved
 shear strength at their mean accumulated slip, tau(Gamma_mean), and the aggregate factor
@@ -29,7 +30,10 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ap = argparse.ArgumentParser()
-ap.add_argument("mode", choices=["rate", "seeds", "hardening"])
+ap.add_argument("mode", choices=["rate", "seeds", "hardening", "curves"])
+ap.add_argument("--jsons", help="curves: comma-separated scripts/tensile.py JSONs")
+ap.add_argument("--labels", help="curves: comma-separated labels")
+ap.add_argument("--png", help="curves: figure to write")
 ap.add_argument("--json", help="hardening: a scripts/tensile.py JSON to analyse (no run)")
 ap.add_argument("--material", default="ni_rt")
 ap.add_argument("--n", type=int, default=500)
@@ -70,7 +74,33 @@ def run(seed, dstrain):
 
 
 rows = []
-if a.mode == "hardening":
+if a.mode == "curves":
+    # engineering curves, coordination and the aggregate factor M of several large-strain runs
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    files = a.jsons.split(",")
+    labels = a.labels.split(",") if a.labels else files
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 4))
+    for f, lab in zip(files, labels):
+        d = json.load(open(f))
+        c = d["curve"]
+        ln, = ax.plot(100 * np.array(c["e_eng"]), np.array(c["s_eng"]) / 1e6, label=f"{lab}: Rm {d['Rm'] / 1e6:.0f} MPa")
+        ax.plot(100 * d["uniform_elongation"], d["Rm"] / 1e6, "^", color=ln.get_color())
+        ax2.plot(100 * np.array(c["counts"]["e_eng"]), c["counts"]["coordination"], color=ln.get_color(), label=lab)
+        rows.append(dict(file=f, label=lab, Rm=d["Rm"] / 1e6, uniform_elongation=d["uniform_elongation"]))
+    ax.axhspan(0.95 * 750, 1.05 * 750, alpha=0.15, color="C3", label="BCR-661 Rm 750 +/- 5 %")
+    ax.set_xlabel("engineering strain (%)")
+    ax.set_ylabel("engineering stress (MPa)")
+    ax.legend(fontsize=7)
+    ax2.set_xlabel("engineering strain (%)")
+    ax2.set_ylabel("bonded coordination number")
+    ax2.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(a.png, dpi=110)
+    print(f"wrote {a.png}")
+    summary = {}
+elif a.mode == "hardening":
     import math
     d = json.load(open(a.json))
     p, c, cur = d["plastic"], d["curve"]["counts"], d["curve"]
@@ -81,13 +111,17 @@ if a.mode == "hardening":
             return ts - (ts - t0) * math.exp(-h0 * g / (ts - t0))
         return t0 + h0 * g if p.get("hardening") == "linear" else t0
     e_all, s_all, se_all = np.array(cur["e_eng"]), np.array(cur["sigma_true"]), np.array(cur["s_eng"])
-    print(f"{'e_eng':>7s} {'sigma_true':>10s} {'s_eng':>7s} {'Gamma_mean':>10s} {'tau MPa':>8s} {'M':>6s} {'re-formed':>9s} {'coord':>6s}")
-    for e, g, rf, co in zip(c["e_eng"], c["gamma_mean"], c["reformed"], c["coordination"]):
+    print(f"{'e_eng':>7s} {'sigma_true':>10s} {'s_eng':>7s} {'Gamma_mean':>10s} {'tau MPa':>8s} {'M':>6s} {'re-formed':>9s} {'coord':>6s}"
+          f" {'intact':>6s} {'new':>5s} {'released':>8s}")
+    nb = c.get("new_bonds", [0] * len(c["e_eng"]))  # new-neighbour counts (JSONs of 2026-12-15 and later)
+    rl = c.get("released", [0] * len(c["e_eng"]))
+    for e, g, rf, co, ni, nn, nr in zip(c["e_eng"], c["gamma_mean"], c["reformed"], c["coordination"], c["intact"], nb, rl):
         st = float(np.interp(e, e_all, s_all))
         r = dict(e_eng=e, sigma_true=st / 1e6, s_eng=float(np.interp(e, e_all, se_all)) / 1e6, gamma_mean=g, tau=tau(g) / 1e6, M=st / tau(g),
-                 reformed=rf, coordination=co)
+                 reformed=rf, coordination=co, intact=ni, new_bonds=nn, released=nr)
         rows.append(r)
-        print(f"{e:7.4f} {r['sigma_true']:10.1f} {r['s_eng']:7.1f} {g:10.4f} {r['tau']:8.1f} {r['M']:6.3f} {rf:9d} {co:6.2f}")
+        print(f"{e:7.4f} {r['sigma_true']:10.1f} {r['s_eng']:7.1f} {g:10.4f} {r['tau']:8.1f} {r['M']:6.3f} {rf:9d} {co:6.2f}"
+              f" {ni:6d} {nn:5d} {nr:8d}")
     summary = dict(Rm=d["Rm"] / 1e6, Rm_at_end=d["Rm_at_end"], uniform_elongation=d["uniform_elongation"])
 elif a.mode == "rate":
     for ds in sorted((float(x) for x in a.dstrains.split(",")), reverse=True):
@@ -118,6 +152,7 @@ else:
               f"({r['steps']} steps, {r['wall_s']:.0f} s)")
     for k, v in summary.items():
         print(f"{k}: mean {v['mean']:.1f}, sd {v['sd']:.2f} ({100*v['sd']/v['mean']:.2f} %), range {v['min']:.1f}-{v['max']:.1f}")
-out = os.path.join(ROOT, "results", f"tensile_study-{a.mode}.json")
+out = os.path.join(ROOT, "results", f"tensile_study-{a.mode}.json" if a.mode != "hardening" else
+                   f"tensile_study-hardening-{os.path.splitext(os.path.basename(a.json))[0]}.json")
 json.dump(dict(args=vars(a), rows=rows, summary=summary, date=time.strftime("%Y-%m-%d %H:%M")), open(out, "w"), indent=1)
 print(f"wrote {os.path.relpath(out, ROOT)}")
