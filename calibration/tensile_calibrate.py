@@ -24,13 +24,12 @@ import argparse
 import hashlib
 import json
 import os
-import subprocess
 import sys
-import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "python"))
 from crystal_dem import reference  # noqa: E402
+from crystal_dem.sweeps import run_tensile_cached  # noqa: E402
 
 ap = argparse.ArgumentParser()
 ap.add_argument("--material", default="ni_rt", choices=["ni_rt", "ni_600C"])
@@ -72,19 +71,11 @@ def run(tau0, h0):
         key.update(grains=args.grains, gb_rule=args.gb_rule, dstrain=args.dstrain)
     name = hashlib.sha1(json.dumps(key, sort_keys=True).encode()).hexdigest()[:12]
     out = os.path.join(CACHE, f"{args.material}-{name}.json")
-    if not os.path.exists(out):
-        cmd = [os.path.join(ROOT, "scripts", "yade"), "-j1", os.path.join(ROOT, "scripts", "tensile.py"),
-               "--material", args.material, "--grains", args.grains, "--n", str(args.n), "--seed", str(args.seed),
-               "--gb-rule", args.gb_rule, "--dstrain", str(args.dstrain),
-               "--tau0", f"{tau0:.3f}", "--hardening", "voce", "--h0", f"{h0:.3f}", "--tauSat", f"{args.tauSat}",
-               "--reform", "0", "--strain", str(args.strain), "--out", out]
-        print("running", " ".join(cmd[2:]), flush=True)
-        t0 = time.time()
-        p = subprocess.run(cmd, capture_output=True, text=True, stdin=subprocess.DEVNULL)
-        if p.returncode != 0 or not os.path.exists(out):
-            sys.exit(f"run failed:\n{p.stdout[-2000:]}\n{p.stderr[-2000:]}")
-        print(f"  {time.time() - t0:.0f} s", flush=True)
-    d = json.load(open(out))
+    opts = ["--material", args.material, "--grains", args.grains, "--n", str(args.n), "--seed", str(args.seed),
+            "--gb-rule", args.gb_rule, "--dstrain", str(args.dstrain),
+            "--tau0", f"{tau0:.3f}", "--hardening", "voce", "--h0", f"{h0:.3f}", "--tauSat", f"{args.tauSat}",
+            "--reform", "0", "--strain", str(args.strain)]
+    d = run_tensile_cached(opts, out)
     return dict(tau0=tau0, h0=h0, Rp02=d["Rp02"] / 1e6, Rp05=d["Rp05"] / 1e6, E=d["E"] / 1e9, wall_s=d["wall_s"],
                 file=os.path.relpath(out, ROOT))
 

@@ -24,13 +24,14 @@ import argparse
 import hashlib
 import json
 import os
-import subprocess
 import sys
 import time
 
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "python"))
+from crystal_dem.sweeps import run_tensile_cached  # noqa: E402
 ap = argparse.ArgumentParser()
 ap.add_argument("mode", choices=["calibrate", "compare"])
 ap.add_argument("files", nargs="*", help="compare: reference JSON, other JSON")
@@ -62,15 +63,7 @@ def run(base, tau0, h):
     opts = base + ["--hardening", "linear", "--tau0", f"{tau0:.3f}", "--h0", f"{h:.3f}"]
     name = hashlib.sha1(" ".join(opts).encode()).hexdigest()[:12]
     out = os.path.join(CACHE, f"linear-{name}.json")
-    if not os.path.exists(out):
-        cmd = [os.path.join(ROOT, "scripts", "yade"), "-j1", os.path.join(ROOT, "scripts", "tensile.py")] + opts + ["--out", out]
-        print("running", " ".join(opts), flush=True)
-        t0 = time.time()
-        p = subprocess.run(cmd, capture_output=True, text=True, stdin=subprocess.DEVNULL)
-        if p.returncode != 0 or not os.path.exists(out):
-            sys.exit(f"run failed:\n{p.stdout[-3000:]}\n{p.stderr[-3000:]}")
-        print(f"  {time.time() - t0:.0f} s wall", flush=True)
-    d = json.load(open(out))
+    d = run_tensile_cached(opts, out)
     return dict(tau0=tau0, h=h, Rp02=d["Rp02"] / 1e6, Rm=d["Rm"] / 1e6, Rm_at_end=d["Rm_at_end"],
                 uniform_elongation=d["uniform_elongation"], gamma_end=d["curve"]["counts"]["gamma_mean"][-1],
                 e_end=d["curve"]["e_eng"][-1], wall_s=d["wall_s"], file=os.path.relpath(out, ROOT))

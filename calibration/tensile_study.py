@@ -22,13 +22,14 @@ import argparse
 import hashlib
 import json
 import os
-import subprocess
 import sys
 import time
 
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "python"))
+from crystal_dem.sweeps import run_tensile_cached  # noqa: E402
 ap = argparse.ArgumentParser()
 ap.add_argument("mode", choices=["rate", "seeds", "hardening", "curves"])
 ap.add_argument("--jsons", help="curves: comma-separated scripts/tensile.py JSONs")
@@ -57,16 +58,7 @@ def run(seed, dstrain):
     pkey = hashlib.sha1(open(pfile, "rb").read()).hexdigest()[:8] if os.path.exists(pfile) else ""
     name = hashlib.sha1((" ".join(opts) + pkey).encode()).hexdigest()[:12]
     out = os.path.join(CACHE, f"{a.material}-{name}.json")
-    if not os.path.exists(out):
-        cmd = [os.path.join(ROOT, "scripts", "yade"), "-j1", os.path.join(ROOT, "scripts", "tensile.py")] + opts + [
-            "--out", out, "--no-plot"]
-        print("running", " ".join(opts), flush=True)
-        t0 = time.time()
-        p = subprocess.run(cmd, capture_output=True, text=True, stdin=subprocess.DEVNULL)
-        if p.returncode != 0 or not os.path.exists(out):
-            sys.exit(f"run failed:\n{p.stdout[-3000:]}\n{p.stderr[-3000:]}")
-        print(f"  {time.time() - t0:.0f} s wall", flush=True)
-    d = json.load(open(out))
+    d = run_tensile_cached(opts, out, extra=["--no-plot"])
     return dict(seed=seed, dstrain=dstrain, rate=d["rate"], steps=d["steps"], wall_s=d["wall_s"], E=d["E"] / 1e9,
                 Rp02=(d["Rp02"] or float("nan")) / 1e6, Rp05=(d["Rp05"] or float("nan")) / 1e6, Rm=d["Rm"] / 1e6,
                 Rm_at_end=d["Rm_at_end"], uniform_elongation=d["uniform_elongation"], file=os.path.relpath(out, ROOT),

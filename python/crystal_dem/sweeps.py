@@ -35,6 +35,22 @@ def run_point(job):
     return json.load(open(out))
 
 
+def run_tensile_cached(opts, out, extra=()):
+    """One `scripts/yade -j1 scripts/tensile.py OPTS --out OUT` run of a calibration or study
+    script, skipped when OUT exists (so a study resumes); exits with the run's output tail when
+    it fails. Returns the run's JSON."""
+    if not os.path.exists(out):
+        cmd = [os.path.join(ROOT, "scripts", "yade"), "-j1", os.path.join(ROOT, "scripts", "tensile.py")] + list(opts) + [
+            "--out", out] + list(extra)
+        print("running", " ".join(opts), flush=True)
+        t0 = time.time()
+        p = subprocess.run(cmd, capture_output=True, text=True, stdin=subprocess.DEVNULL)
+        if p.returncode != 0 or not os.path.exists(out):
+            raise SystemExit(f"run failed:\n{p.stdout[-3000:]}\n{p.stderr[-3000:]}")
+        print(f"  {time.time() - t0:.0f} s wall", flush=True)
+    return json.load(open(out))
+
+
 def key(d):
     return hashlib.sha1(json.dumps(d, sort_keys=True).encode()).hexdigest()[:12]
 
