@@ -892,6 +892,7 @@ def rve_yade_side():
     """Runs inside YADE: crystal_dem.rve.RVE with the calibrated parameters, affine responses."""
     sys.path.insert(0, os.path.join(ROOT, "python"))
     from crystal_dem.rve import RVE
+    from crystal_dem import yadescene as ys
     from yade import O
     d = json.load(open(os.environ["CROSSCHECK_RVE_IN"]))
     amp = d["amp"]
@@ -899,6 +900,12 @@ def rve_yade_side():
     res = dict(C={}, energy={}, bonds={}, dt_crit={}, sites={})
     for ori in d["oris"]:
         rve = RVE(d["params"], n=d["n"], seed=d["seed"], orientation=RVE_ORIS[ori][0])
+        # LIGGGHTS' check_timestep is the undamped Gershgorin bound; YADE's guard now defaults to
+        # the Lanczos estimate and divides both by sqrt(1 + damping) (docs/theory.md, "Critical
+        # time step"), so compare its Gershgorin bound with the damping factor taken out (read before the
+        # bodies are made static below: a scene without moving bodies has no critical step)
+        g = ys.guard()
+        res["dt_crit"][ori] = float(g.gershgorinDt * (1.0 + g.damping) ** 0.5)
         # no motion in the evaluation step: RVE.apply's step would move the (unbalanced) affine
         # state by a dt^2 / m before the stress is read (2e-3 of the stress); LIGGGHTS' run 0
         # moves nothing
@@ -914,7 +921,6 @@ def rve_yade_side():
             res["energy"][f"{ori}-{RVE_MODES[k]}"] = float(rve.vol.energy) if rve.vol is not None else 0.0
         res["C"][ori] = C.tolist()
         res["bonds"][ori] = int(rve.nbonds)
-        res["dt_crit"][ori] = float(rve.dt / 0.9)
         res["sites"][ori] = int(rve.vol.siteCount) if rve.vol is not None else 0
     json.dump(res, open(os.environ["CROSSCHECK_OUT"], "w"))
 
