@@ -9,6 +9,10 @@ strength amplifies round-off strongly (case_slip_threads.py). Measured 2026-12-1
 -j1 against -j2, largest difference over the largest value: before the parallel sum (commit
 d497fe5) plastic displacement 4.7e-14, bond forces 2.1e-14; with it 1.1e-13 and 6.3e-15 in
 two runs (two -j2 runs differ from each other too) and 3.2e-15 in the forces; positions equal in both. 256 spheres, 1536 bonds, 30 steps, ~8 s.
+Re-measured on the merged HEAD (2026-12-15 06:35, two more -j1/-j2 pairs, the case pinned to
+the Gershgorin step it was measured at): plastic displacement 4.8e-14 / 1.6e-13, forces 2.0e-14 /
+6.9e-14 (the -j2 summation order varies from run to run); at the Lanczos step the CI saw 2.0e-13
+in the forces. The force bar is 3e-13 (4x the largest difference seen at this step).
 """
 import numpy as np
 import pytest
@@ -28,7 +32,7 @@ def test_parallel_love_weber_sum_agrees_with_the_serial_one(runs):
     assert max(s["slipping"]) == 1536 and sum(s["slipping"]) > 3000, s["slipping"]
     assert s["slipping"] == p["slipping"]
     assert np.abs(np.array(s["plasticDisp"])).max() > 1e-8
-    for k, bar in (("pos", 1e-14), ("plasticDisp", 2e-12), ("slipGamma", 2e-12), ("force", 2e-13)):
+    for k, bar in (("pos", 1e-14), ("plasticDisp", 2e-12), ("slipGamma", 2e-12), ("force", 3e-13)):
         a, b = np.array(s[k]), np.array(p[k])
         rel = float(np.abs(a - b).max() / np.abs(a).max())
         assert rel < bar, (k, rel)

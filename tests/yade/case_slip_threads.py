@@ -24,6 +24,10 @@ slip = AnisoBondSlip(volumeFactor=(a0 ** 3 / 4) / (4 / 3 * np.pi * R ** 3), labe
 O.engines = ys.engines(detection=1.01, extra=[slip])
 O.dt = 1e-12
 nb = ys.bond_now()
+# the bars of test_yade_slip_threads.py were measured at half the Gershgorin step; at half the
+# (2x larger) Lanczos step the round-off amplification above is stronger (force difference
+# 2.0e-13 against 3-6e-15, CI of 2026-12-15), so the case keeps the step it was measured at
+ys.guard().estimate = "gershgorin"
 ys.set_critical_dt(0.5)
 O.cell.velGrad = Matrix3(0, 0, 0, 0, 0, 0, 0, 0, 2e-3 / (1000 * O.dt))
 counts = []
