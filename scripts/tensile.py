@@ -97,6 +97,10 @@ if args.strain <= 0 or not math.isfinite(args.strain):
     fail(f"--strain {args.strain}: must be > 0")
 if not 0 < args.dstrain < 1e-3:
     fail(f"--dstrain {args.dstrain}: must be in (0, 1e-3)")
+if args.n < 8:
+    fail(f"--n {args.n}: a packing needs at least 8 spheres")
+if args.cells < 1:
+    fail(f"--cells {args.cells}: must be >= 1")
 
 # plastic parameters: file, then options
 pfile = args.plastic or os.path.join(ROOT, "calibration", "params", f"{args.material}_plastic.json")
