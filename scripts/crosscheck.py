@@ -953,13 +953,20 @@ def rve_dynamic(work, nproc=1, n=1000, seed=1, steps=300, vol=True, gap=0.05, dr
     return dict(atoms=atoms[np.argsort(atoms[:, 0])], loop=loops[1] / steps, box=box, stdout=pr.stdout, ke=ke)
 
 
-RVE_RESTARTED = """read_restart rve.restart
-newton       off
+# What a continuation deck states again after read_restart, shared by the restart decks below:
+# the settings of the deck that wrote the file (neighbour settings are not kept in a restart
+# file, and a different newton or communicate setting would spoil the exact continuation), and
+# the fix property/atom of the crystal orientations, which takes its per-atom values back from
+# the file only when declared again under the same name.
+RESTART_SETTINGS = """newton       off
 communicate  single vel yes
 neighbor     1e-4 bin
 neigh_modify delay 0
 fix ori all property/atom crystalOrientation vector yes yes no 1 0 0 0
-fix mat all crystal/material type 1 C11 {C11} C12 {C12} C44 {C44} formulation imposed
+"""
+
+
+RVE_RESTARTED = "read_restart rve.restart\n" + RESTART_SETTINGS + """fix mat all crystal/material type 1 C11 {C11} C12 {C12} C44 {C44} formulation imposed
 pair_style   gran model off tangential off cohesion aniso_bond bond_step 0 bond_distance_factor {bf} contact_distance_factor 1.2
 pair_coeff   * *
 fix          vol all aniso_bond/volumetric lambdaV {lv} volume_factor {vf}
@@ -1158,13 +1165,7 @@ def creep_liggghts_result(work, stdout):
     return dict(atoms=atoms[np.argsort(atoms[:, 0])], bonds=bonds, curve=curve, stdout=stdout)
 
 
-CREEP_RESTARTED = """read_restart creep.restart
-newton       off
-communicate  single vel yes
-neighbor     1e-4 bin
-neigh_modify delay 0
-fix ori all property/atom crystalOrientation vector yes yes no 1 0 0 0
-{mat}
+CREEP_RESTARTED = "read_restart creep.restart\n" + RESTART_SETTINGS + """{mat}
 pair_style   gran model off tangential off cohesion aniso_bond bond_step 0 bond_distance_factor {bf} contact_distance_factor 1.2
 pair_coeff   * *
 timestep     {dt}
