@@ -265,16 +265,13 @@ public:
 	}
 
 	// creep clock (fix aniso_bond/creep, issue 10): the fix reads and writes the bonds' Slip and
-	// Creep blocks in this model's history. Creep together with the failure state (breakage,
-	// contacts, re-forming) is not supported yet: refused.
+	// Creep blocks in this model's history. Together with failure parameters the fix steps the
+	// intact bonds only (flag kBonded); what it refuses (re-forming) it checks itself.
 	void attachCreep()
 	{
 		if (fixMat_->anyCreep() && !creepLayout_)
 			error->all(FLERR, "cohesion model aniso_bond: fix crystal/material has creep parameters but was defined after the pair_style "
 			                  "line: define it before pair_style (the model then keeps the creep state)");
-		if (creepLayout_ && failureLayout_)
-			error->all(FLERR, "cohesion model aniso_bond: creep parameters together with failure parameters (strengths, reformDistance) "
-			                  "are not supported in LIGGGHTS yet");
 		FixAnisoBondCreep* fc = static_cast<FixAnisoBondCreep*>(modify->find_fix_style("aniso_bond/creep", 0));
 		if (fc && creepLayout_) fc->attach(histOffset_, creepAt_);
 	}

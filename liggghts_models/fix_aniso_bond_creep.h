@@ -18,9 +18,11 @@
                            the end of the time steps that are multiples of N
        maxStrainIncrement  4e-5; growth 2; dtMax 1e6 s (YADE's defaults and names)
        volumeFactor        V_i = v 4/3 pi r_i^3 in the particles' Love-Weber stress (1)
-     f_ID: the creep time [s]; f_ID[1..7]: creep time [s], last dt_creep [s], creep steps done,
+     f_ID: the creep time [s]; f_ID[1..8]: creep time [s], last dt_creep [s], creep steps done,
      largest creep-slip rate of a bond at the last step [1/s], mean accumulated creep slip,
-     mean slip resistance [Pa], creeping bonds (each counted once)
+     mean slip resistance [Pa], creeping (intact) bonds at the last step (each counted once),
+     creepDissip [J]: the work the creep steps dissipated (cumulative, only with compute
+     aniso_bond/energy; 0 without it)
    Restart: the creep time, the last step and the count are written to restart files (repeat
    the fix line with the same ID after read_restart); the bonds' creep state is in their
    contact history (Creep block of crystal_bond/state.hpp).
@@ -37,10 +39,28 @@
    4. each bond: crystal_bond::creepBondStep (slip and dashpot into d_p, state into the
       Creep block). With newton off a bond across two processors (or across the periodic
       boundary of one) has a history copy per side; each is advanced with identical inputs.
+   Failure together with creep (strengths in fix crystal/material): only intact bonds (history
+   flag 1) creep and enter the Love-Weber stresses, as YADE's AnisoBondCreep walks only the
+   formed bonds. A bond breaks in the pair's force pass (crystal_bond::failureStep), which both
+   history copies of a newton-off pair run with identical inputs, so both copies (and every
+   processor) drop it at the same step; a bond that broke in the step of a creep step is not
+   stepped (the pair runs before end_of_step). The broken bond's creep state stays frozen in
+   its history. 
+   Energy (compute aniso_bond/energy defined): a creep step moves d_p between the force of step
+   n (old d_p) and that of step n+1 (new d_p); as any plastic increment (crystal_bond/energy.hpp)
+   it dissipates dd . (f_n + f_n+1)/2 (reference-frame forces), booked at post_force of step
+   n+1, when the new d_p has taken effect in the forces (so the books at step n, with the old
+   d_p in the stored energy, hold none of it). A bond that broke in step n+1 is booked
+   dd . f_n / 2 only: the rest is in its breakage release, which energy.hpp measures from the
+   plastic state the pair knew, the new one. (Should both atoms of a bond leave this processor
+   at the neighbour rebuild of step n+1, it is booked the same way: first order for that bond.)
+   creepDissip is f_ID[8]; the balance is then
+   external work = stored + kinetic + c_E dissipation + f_ID[8].
    Refused: no aniso_bond pair style, no type with creep parameters, fix crystal/material after
    the pair style, creeping types with different laws (one law per scene, as YADE's), a bond
-   between a creeping and a non-creeping type, failure parameters
-   together with creep (not supported yet), bad clock parameters. */
+   between a creeping and a non-creeping type, re-forming (reformDistance > 0) on a creeping
+   type (not supported yet: a re-formed bond rewrites d_p, whose creep part the Creep block
+   keeps), bad clock parameters. */
 
 #ifdef FIX_CLASS
 
@@ -52,6 +72,7 @@ FixStyle(aniso_bond/creep,FixAnisoBondCreep)
 #define LMP_FIX_ANISO_BOND_CREEP_H
 
 #include <crystal_bond/creep_record.hpp>
+#include <crystal_bond/energy.hpp>
 #include <crystal_bond/history.hpp>
 #include <crystal_bond/state.hpp>
 
@@ -106,14 +127,14 @@ public:
 		restart_global = 1;
 		scalar_flag    = 1;
 		vector_flag    = 1;
-		size_vector    = 7;
+		size_vector    = 8;
 		global_freq    = 1;
 		extscalar      = 0;
 		extvector      = 0;
 		comm_forward   = 6;
 	}
 
-	int setmask() { return FixConst::END_OF_STEP; }
+	int setmask() { return FixConst::END_OF_STEP | FixConst::POST_FORCE; }
 
 	// the aniso_bond model attaches at every init (connectToProperties) with the offsets of its
 	// history: the adapter's slots at histOffset (flag, step, then the Force and Slip blocks of
@@ -142,16 +163,76 @@ public:
 				                  "law for the scene (as YADE's AnisoBondCreep): give every creeping type the same T Tref Q gamma0Dot m s0 h r0 p tauN tauS");
 		}
 		if (modify->find_fix_style("aniso_bond/creep", 1)) error->all(FLERR, "define only one fix aniso_bond/creep");
+		for (int t = 1; t <= mat_->ntypes(); ++t)
+			if (mat_->creeps(t) && mat_->has(t) && mat_->reformDistance(t) > 0)
+				error->all(FLERR, "fix aniso_bond/creep: re-forming bonds (reformDistance > 0) together with creep is not supported in "
+				                  "LIGGGHTS yet (a re-formed bond rewrites d_p, whose creep part the Creep block keeps); breakage "
+				                  "(tensileStrength, bendingStrength, twistingStrength, rotationLimit) is");
+		// creep dissipation only when the energy compute exists (a scene without it pays nothing)
+		tallyEnergy_ = modify->find_compute_style_strict("aniso_bond/energy", 0) != nullptr;
+		pendingStep_ = -1;
+		pending_.clear();
 	}
 
 	void end_of_step() { cycle(); }
+
+	// the last creep step's dissipation dd . (f_n + f_n+1) / 2, with the forces the pair has just
+	// computed at step n+1 (the new d_p); bonds that broke in this pass are not intact any more
+	// and are booked dd . f_n / 2, the rest being in their breakage release (collective)
+	void post_force(int)
+	{
+		if (!tallyEnergy_ || pendingStep_ < 0 || update->ntimestep != pendingStep_ + 1) return;
+		using namespace crystal_bond;
+		namespace cbh = crystal_bond::history;
+		PairGran*  pg   = static_cast<PairGran*>(force->pair);
+		NeighList* list = pg->list;
+		NeighList* hl   = pg->listgranhistory;
+		const int  nlocal = atom->nlocal;
+		const int* tag  = atom->tag;
+		double**   x    = atom->x;
+		double     mine = 0, all = 0;
+		const auto less = [](const Pending& p, const Pending& q) { return p.ta != q.ta ? p.ta < q.ta : p.tb < q.tb; };
+		if (list && hl) {
+			const int dnum = pg->dnum();
+			for (int ii = 0; ii < list->inum; ++ii) {
+				const int i    = list->ilist[ii];
+				double*   hall = hl->firstdouble[i];
+				if (!hall) continue;
+				for (int jj = 0; jj < list->numneigh[i]; ++jj) {
+					double* h = hall + static_cast<size_t>(jj) * dnum + histOffset_;
+					if (h[0] != 1.0) continue; // intact bonds only
+					const int j = list->firstneigh[i][jj] & NEIGHMASK;
+					const int a = tag[i] < tag[j] ? i : j, b = tag[i] < tag[j] ? j : i;
+					// the bonds whose lower-tag atom was owned here at the creep step, whichever copy
+					// of them is here now (a may have moved to another processor since); each once
+					const Pending key{ tag[a], tag[b], Vec3::Zero(), Vec3::Zero(), false };
+					const auto    it = std::lower_bound(pending_.begin(), pending_.end(), key, less);
+					if (it == pending_.end() || it->ta != key.ta || it->tb != key.tb || it->booked) continue;
+					it->booked = true;
+					BondRecord& r = scratch_;
+					cbh::unpackGroup<cbh::Force>(h + 2, r);
+					cbh::unpackGroup<cbh::Slip>(h + 2, r);
+					BondResponse out;
+					evaluate(r, vec(x[a]), vec(x[b]), r.rotA, r.rotB, out);
+					mine += plasticWork(it->dd, it->fr, referenceForce(out));
+				}
+			}
+		}
+		for (const Pending& q : pending_)
+			if (!q.booked) mine += 0.5 * q.dd.dot(q.fr); // broke in this step
+		MPI_Allreduce(&mine, &all, 1, MPI_DOUBLE, MPI_SUM, world);
+		creepDissip_ += all;
+		pendingStep_ = -1;
+		pending_.clear();
+	}
 
 	double compute_scalar() { return state_.creepTime; }
 
 	double compute_vector(int k)
 	{
-		const double v[7] = { state_.creepTime, state_.lastDt, static_cast<double>(state_.cycles), maxRate_, meanGamma_, meanS_, static_cast<double>(bondCount_) };
-		return k >= 0 && k < 7 ? v[k] : 0.0;
+		const double v[8] = { state_.creepTime, state_.lastDt, static_cast<double>(state_.cycles), maxRate_, meanGamma_, meanS_, static_cast<double>(bondCount_),
+			                  creepDissip_ };
+		return k >= 0 && k < 8 ? v[k] : 0.0;
 	}
 
 	void write_restart(FILE* fp)
@@ -229,6 +310,7 @@ public:
 					bd.e = out.relDisp;
 					bd.l = vec(x[b]) - vec(x[a]);
 					bd.R = midRotation(r.rotA, r.rotB).toRotationMatrix();
+					bd.fr = referenceForce(out); // f_n of energy.hpp (reference frame)
 					const Mat3 D = bondDipole(out.force, bd.l);
 					for (const int k : { a, b }) {
 						if (k >= nlocal) continue;
@@ -265,12 +347,15 @@ public:
 		}
 		// 4. advance every bond (each history copy: identical inputs on every processor)
 		double sums[3] = { 0, 0, 0 }, sumsAll[3] = { 0, 0, 0 }; // bonds counted once, Gamma, s
+		if (tallyEnergy_) pending_.clear();
 		for (CreepBond& bd : bonds_) {
+			Vec3 dd = Vec3::Zero();
 			try {
-				creepBondStep(bd.r, bd.sl, bd.R, bd.l, bd.e, c, dt);
+				dd = creepBondStep(bd.r, bd.sl, bd.R, bd.l, bd.e, c, dt);
 			} catch (const std::exception& e) {
 				fail(tag[bd.a], tag[bd.b], e.what());
 			}
+			if (tallyEnergy_ && bd.a < nlocal) pending_.push_back({ tag[bd.a], tag[bd.b], dd, bd.fr, false }); // booked at the next post_force
 			cbh::detail::put(bd.r.plasticDisp, bd.h + 2 + cbh::offset::plasticDisp);
 			cbh::packGroupAt<cbh::Creep>(bd.r, bd.h + creepAt_);
 			if (bd.a < nlocal) { // the owner of the lower-tag atom counts the bond
@@ -280,6 +365,12 @@ public:
 			}
 		}
 		MPI_Allreduce(sums, sumsAll, 3, MPI_DOUBLE, MPI_SUM, world);
+		if (tallyEnergy_) {
+			std::sort(pending_.begin(), pending_.end(), [](const Pending& p, const Pending& q) {
+				return p.ta != q.ta ? p.ta < q.ta : p.tb < q.tb;
+			});
+			pendingStep_ = update->ntimestep;
+		}
 		state_.record(dt);
 		maxRate_   = all[0];
 		bondCount_ = static_cast<bigint>(sumsAll[0]);
@@ -294,7 +385,18 @@ private:
 		crystal_bond::BondRecord      r;
 		crystal_bond::Vec3            e, l; // elastic displacement (reference frame), current branch
 		crystal_bond::Mat3            R, sl; // mid-rotation, local stress
+		crystal_bond::Vec3            fr;    // reference-frame force now (energy.hpp's f_n)
 	};
+	struct Pending { // a creep increment whose dissipation waits for the force of the next step
+		int                ta, tb; // tags, ta < tb
+		crystal_bond::Vec3 dd, fr;  // the increment of d_p, the reference-frame force before it
+		bool               booked;
+	};
+	bool                      tallyEnergy_ = false; // compute aniso_bond/energy exists
+	double                    creepDissip_ = 0;     // cumulative [J], all processors
+	bigint                    pendingStep_ = -1;    // step of the creep step whose second half is pending
+	std::vector<Pending>      pending_;             // sorted by tags; bonds owned here
+	crystal_bond::BondRecord  scratch_;
 	struct Contribution {
 		int    atom, partner; // local index, partner's tag
 		double s[6];          // xx yy zz yz xz xy

@@ -596,10 +596,14 @@ def main(argv=None):
                     "RVE, C11 C12 C44 LIGGGHTS vs YADE, np 2 vs np 1")
     ap.add_argument("--creep", action="store_true", help="only the creep check (issue 10): a single bond and a small block under "
                     "constant load with the creep clock, YADE vs LIGGGHTS, np 2 vs np 1")
+    ap.add_argument("--creep-failure", action="store_true", help="only the creep-with-failure check (issue 10 item 5): the block under "
+                    "constant load with creep and a tensile strength creep brings bonds to, YADE vs LIGGGHTS, np 2 vs np 1")
     a = ap.parse_args(argv)
     work = a.workdir or tempfile.mkdtemp(prefix="crosscheck-")
     if a.creep:
         return creep_main(work, yade=not a.no_yade and yade_available(), json_out=a.json)[0]
+    if a.creep_failure:
+        return creep_fail_main(work, yade=not a.no_yade and yade_available(), json_out=a.json)[0]
     if a.rve:
         return rve_main(work, yade=not a.no_yade and yade_available(), json_out=a.json)
     mat = dict(NI600, formulation=a.formulation)
@@ -1086,9 +1090,10 @@ def creep_v0(p, tag, F, dt=CREEP_DT, gamma=CREEP_GAMMA):
     return dt * F / (2 * m - dt * gamma)
 
 
-def creep_history_layout():
-    """history_layout of a creeping scene: Force, Slip (d_p, grains), Creep blocks."""
-    L = history_layout(slip=True, failure=False)
+def creep_history_layout(failure=False):
+    """history_layout of a creeping scene: Force, Slip (d_p, grains), [Failure,] Creep blocks
+    (failure: some material has a strength; the Failure block sits before the Creep block)."""
+    L = history_layout(slip=True, failure=failure)
     k = L["_size"]
     for name, n, group in state_table():
         if group == "Creep":
@@ -1118,14 +1123,19 @@ def creep_thermo(stdout):
     return [c for k, c in enumerate(out) if k + 1 == len(out) or out[k + 1][0] != c[0]]
 
 
-def creep_liggghts(work, scene, nproc=1, cycles=30, law=None, clock=None, restart_at=None, steps=None):
+def creep_liggghts(work, scene, nproc=1, cycles=30, law=None, clock=None, restart_at=None, steps=None, mat_extra=None, energy=False):
     """LIGGGHTS run of a creep scene (packing.in): the curve from thermo, final atoms and bonds.
     restart_at: also write creep.restart after that many cycles (the run goes on in the same
-    process); steps: run this many steps (default cycles * cycleSteps)."""
+    process); steps: run this many steps (default cycles * cycleSteps). mat_extra: more
+    fix crystal/material keywords (failure: strengths, friction); with a strength the bonds'
+    flags are also dumped at every creep step (brk.dump: which bonds broke by which creep step).
+    energy: compute aniso_bond/energy before the pair style, its values and f_creep[8] printed
+    every step to energy.txt (creep_energy_print)."""
     p, fixed, loads = scene
     law, clock = dict(law or CREEP_LAW), dict(CREEP_CLOCK, **(clock or {}))
     N = int(clock["cycleSteps"])
-    mat = dict(NI600, **law)
+    mat = dict(NI600, **law, **(mat_extra or {}))
+    failure = layout_of(mat)[1]
     top = sorted(loads)
     F = loads[top[0]]
     assert all(v == F for v in loads.values())
@@ -1135,13 +1145,19 @@ def creep_liggghts(work, scene, nproc=1, cycles=30, law=None, clock=None, restar
     extra += ["fix creep all aniso_bond/creep " + " ".join(f"{k} {v}" for k, v in clock.items()) + f" volumeFactor {SLIP_VF!r}",
               "variable ztop equal xcm(top,z)", "thermo_style custom step f_creep[1] f_creep[3] v_ztop", f"thermo {N}",
               "thermo_modify format float %.17g"]
+    if failure:  # tags and flag of every pair at every creep step (and at the start of the run)
+        extra += [f"dump brk all local {N} brk.dump c_bonds[1] c_bonds[2] c_bonds[10]"]
+    if energy:
+        extra += creep_energy_print()
     total = steps if steps is not None else cycles * N
     if restart_at:
         extra += [f"run {restart_at * N}", "write_restart creep.restart"]
         total -= restart_at * N
     os.makedirs(work, exist_ok=True)
     write_liggghts_inputs(p, mat, work, extra=extra)
-    n = 9 + creep_history_layout()["_size"]
+    if energy:  # the compute before the pair style (orient.in is included before it)
+        open(os.path.join(work, "orient.in"), "a").write("\ncompute E all aniso_bond/energy\n")
+    n = 9 + creep_history_layout(failure)["_size"]
     cols = " ".join(f"c_bonds[{k}]" for k in range(1, n + 1))
     open(os.path.join(work, "bonddump.in"), "w").write(f'write_dump all local ${{bname}} {cols} modify format "{" ".join(["%.17g"] * n)}"\n')
     cmd = [os.path.join(ROOT, "scripts", "liggghts"), "-np", str(nproc), "-in", DECK, "-var", "scene", "scene.in", "-var", "orient", "orient.in",
@@ -1150,19 +1166,52 @@ def creep_liggghts(work, scene, nproc=1, cycles=30, law=None, clock=None, restar
     pr = subprocess.run(cmd, cwd=work, capture_output=True, text=True, errors="replace", timeout=1800, stdin=subprocess.DEVNULL)
     if pr.returncode != 0 or not os.path.exists(os.path.join(work, "out.bonds")):
         raise RuntimeError(f"LIGGGHTS failed (rc={pr.returncode}) in {work}:\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
-    return creep_liggghts_result(work, pr.stdout)
+    return creep_liggghts_result(work, pr.stdout, failure=failure, N=N)
 
 
-def creep_liggghts_result(work, stdout):
+def creep_liggghts_result(work, stdout, failure=False, N=None):
     atoms = read_dump(os.path.join(work, "out.atoms"))
-    L = creep_history_layout()
+    L = creep_history_layout(failure)
     bonds = {}
     for k, v in canonical_bonds(read_dump(os.path.join(work, "out.bonds"))).items():
         h = v["hist"]
+        if h[0] == 0:  # an unbonded touching pair (a contact of a failure scene)
+            continue
         bonds[k] = dict(flag=h[0], force=v["force"], dp=h[L["plasticDisp"]], creepDisp=h[L["creepDisp"]], viscousDisp=h[L["viscousDisp"]],
                         s=h[L["creepS"]][0], gamma=h[L["creepGamma"]][0])
+        if failure:
+            bonds[k]["mode"] = h[L["failureMode"]][0]
     curve = creep_thermo(stdout)
-    return dict(atoms=atoms[np.argsort(atoms[:, 0])], bonds=bonds, curve=curve, stdout=stdout)
+    out = dict(atoms=atoms[np.argsort(atoms[:, 0])], bonds=bonds, curve=curve, stdout=stdout)
+    if failure and os.path.exists(os.path.join(work, "brk.dump")):
+        out["intact"] = creep_intact_by_cycle(os.path.join(work, "brk.dump"), N)
+    if os.path.exists(os.path.join(work, "energy.txt")):
+        out["energy"] = np.loadtxt(os.path.join(work, "energy.txt"), comments="#", ndmin=2)
+    return out
+
+
+def creep_intact_by_cycle(path, N):
+    """{creep step j: sorted intact bonds (a, b)} from brk.dump (dump local every N steps of
+    tags and flag; j = step / N; under MPI a pair across processors is listed by both)."""
+    out, step, rows, mode = {}, None, [], None
+    def flush():
+        if step is not None and step % N == 0:
+            out[step // N] = sorted({(min(int(a), int(b)), max(int(a), int(b))) for a, b, f in rows if f == 1.0})
+    for line in open(path):
+        if line.startswith("ITEM: TIMESTEP"):
+            flush()
+            step, rows, mode = None, [], "step"
+        elif line.startswith("ITEM: ENTRIES"):
+            mode = "rows"
+        elif line.startswith("ITEM:"):
+            mode = None
+        elif mode == "step":
+            step, mode = int(line), None
+        elif mode == "rows" and line.strip():
+            a, b, f = line.split()
+            rows.append((float(a), float(b), float(f)))
+    flush()
+    return out
 
 
 CREEP_RESTARTED = "read_restart creep.restart\n" + RESTART_SETTINGS + """{mat}
@@ -1185,34 +1234,37 @@ include      bonddump.in
 """
 
 
-def creep_restart(work, scene, nproc=1, cycles=20, restart_at=10):
+def creep_restart(work, scene, nproc=1, cycles=20, restart_at=10, clock=None, mat_extra=None):
     """The block run for `cycles` creep cycles with write_restart after `restart_at` (one
-    process), and its continuation from the file in a new process. Returns (uninterrupted, restarted)."""
+    process), and its continuation from the file in a new process. Returns (uninterrupted, restarted).
+    clock, mat_extra: as creep_liggghts (a failure scene restarts with its broken bonds)."""
     p, fixed, loads = scene
-    a = creep_liggghts(os.path.join(work, "full"), scene, nproc, cycles=cycles, restart_at=restart_at)
+    a = creep_liggghts(os.path.join(work, "full"), scene, nproc, cycles=cycles, restart_at=restart_at, clock=clock, mat_extra=mat_extra)
+    clock = dict(CREEP_CLOCK, **(clock or {}))
     d = os.path.join(work, "restarted")
     os.makedirs(d, exist_ok=True)
     os.replace(os.path.join(work, "full", "creep.restart"), os.path.join(d, "creep.restart"))
     os.replace(os.path.join(work, "full", "bonddump.in"), os.path.join(d, "bonddump.in"))
-    N = int(CREEP_CLOCK["cycleSteps"])
-    mat = dict(NI600, **CREEP_LAW)
+    N = int(clock["cycleSteps"])
+    mat = dict(NI600, **CREEP_LAW, **(mat_extra or {}))
     deck = CREEP_RESTARTED.format(mat="fix mat all crystal/material type 1 " + " ".join(f"{k} {v}" for k, v in mat.items()), bf=p["factor"], dt=repr(CREEP_DT),
-                                  gamma=g(CREEP_GAMMA), F=g(next(iter(loads.values()))), clock=" ".join(f"{k} {v}" for k, v in CREEP_CLOCK.items()),
+                                  gamma=g(CREEP_GAMMA), F=g(next(iter(loads.values()))), clock=" ".join(f"{k} {v}" for k, v in clock.items()),
                                   vf=repr(SLIP_VF), N=N, steps=(cycles - restart_at) * N)
     open(os.path.join(d, "in"), "w").write(deck)
     pr = subprocess.run([os.path.join(ROOT, "scripts", "liggghts"), "-np", str(nproc), "-in", "in", "-log", "log.liggghts"], cwd=d,
                         capture_output=True, text=True, errors="replace", timeout=900, stdin=subprocess.DEVNULL)
     if pr.returncode != 0 or not os.path.exists(os.path.join(d, "out.bonds")):
         raise RuntimeError(f"LIGGGHTS failed (rc={pr.returncode}) in {d}:\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
-    return a, creep_liggghts_result(d, pr.stdout)
+    return a, creep_liggghts_result(d, pr.stdout, failure=layout_of(mat)[1], N=N)
 
 
-def creep_yade(work, scene, cycles=30, law=None, clock=None, timeout=1800):
-    """The same scene in YADE (creep_yade_side inside scripts/yade)."""
+def creep_yade(work, scene, cycles=30, law=None, clock=None, timeout=1800, mat_extra=None):
+    """The same scene in YADE (creep_yade_side inside scripts/yade). mat_extra: material
+    keywords (strengths, friction; default a tensile strength no bond reaches)."""
     p, fixed, loads = scene
     os.makedirs(work, exist_ok=True)
     inp, out = os.path.join(work, "yade_in.json"), os.path.join(work, "yade_out.json")
-    json.dump(dict(packing=p, mat=NI600, law=dict(law or CREEP_LAW), clock=dict(CREEP_CLOCK, **(clock or {})), fixed=fixed,
+    json.dump(dict(packing=p, mat=NI600, mat_extra=mat_extra, law=dict(law or CREEP_LAW), clock=dict(CREEP_CLOCK, **(clock or {})), fixed=fixed,
                    loads={str(k): v for k, v in loads.items()}, cycles=cycles, dt=CREEP_DT, gamma=CREEP_GAMMA, volume_factor=SLIP_VF),
               open(inp, "w"))
     env = dict(os.environ, CROSSCHECK_CREEP_IN=inp, CROSSCHECK_OUT=out, CRYSTAL_DEM_NO_BUILD="1")
@@ -1222,7 +1274,8 @@ def creep_yade(work, scene, cycles=30, law=None, clock=None, timeout=1800):
         raise RuntimeError(f"YADE failed (rc={pr.returncode}):\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
     r = json.load(open(out))
     bonds = {(a, b): dict(dp=np.array(dp), force=np.array(f)) for a, b, dp, f in r["bonds"]}
-    return dict(curve=[tuple(c) for c in r["curve"]], bonds=bonds, meanGamma=r["meanGamma"], meanS=r["meanS"], bondCount=r["bondCount"])
+    return dict(curve=[tuple(c) for c in r["curve"]], bonds=bonds, meanGamma=r["meanGamma"], meanS=r["meanS"], bondCount=r["bondCount"],
+                intact={int(j): sorted(tuple(b) for b in v) for j, v in r.get("intact", {}).items()}, tension=r.get("tension", []))
 
 
 def creep_yade_side():
@@ -1234,7 +1287,8 @@ def creep_yade_side():
     d = json.load(open(os.environ["CROSSCHECK_CREEP_IN"]))
     p, mat, law, clock = d["packing"], d["mat"], d["law"], d["clock"]
     O.reset()
-    m = O.materials.append(ys.material(mat["C11"], mat["C12"], mat["C44"], density=p["density"], tensileStrength=1e13))
+    extra = {k: (float(v) if k != "hardening" else v) for k, v in (d.get("mat_extra") or dict(tensileStrength=1e13)).items()}
+    m = O.materials.append(ys.material(mat["C11"], mat["C12"], mat["C44"], density=p["density"], **extra))
     held = set(t - 1 for t in d["fixed"])
     ids = O.bodies.append([utils.sphere(tuple(x), r, material=m, fixed=(i in held)) for i, (x, r) in enumerate(zip(p["pos"], p["radius"]))])
     for i, q in zip(ids, p["ori"]):
@@ -1249,6 +1303,13 @@ def creep_yade_side():
     top = sorted(loads)
     gamma = float(d["gamma"])
     curve, seen = [], [0]
+    intact, tension = {}, []  # intact bonds (1-based tags) at each creep step; largest normal traction of a bond
+
+    def record():
+        bs = list(ys.bonds())
+        intact[creep.cycles] = sorted([min(I.id1, I.id2) + 1, max(I.id1, I.id2) + 1] for I in bs)
+        sn = [-(I.phys.normalForce.dot((O.bodies[I.id2].state.pos - O.bodies[I.id1].state.pos).normalized())) / I.phys.area for I in bs]
+        tension.append(max(sn) if sn else 0.0)
 
     def step():  # before Newton: the drag sees the half-step velocity that moved the positions
         for i in free:
@@ -1259,6 +1320,8 @@ def creep_yade_side():
         if creep.cycles != seen[0]:  # a creep step was taken in this iteration: positions are those of its equilibrium
             seen[0] = creep.cycles
             curve.append((O.iter, creep.creepTime, creep.cycles, sum(O.bodies[i].state.pos[2] for i in top) / len(top)))
+            if d.get("mat_extra"):
+                record()
 
     builtins._crosscheck_creep_step = step
     O.engines = O.engines[:3] + [creep, PyRunner(iterPeriod=1, initRun=True, command="_crosscheck_creep_step()")] + O.engines[3:]
@@ -1277,8 +1340,8 @@ def creep_yade_side():
         if a > b:
             a, b, dp, f = b, a, -dp, -f
         bonds.append([a + 1, b + 1, dp.tolist(), f.tolist()])
-    json.dump(dict(curve=curve, bonds=bonds, meanGamma=creep.meanGamma, meanS=creep.meanS, bondCount=creep.bondCount),
-              open(os.environ["CROSSCHECK_OUT"], "w"))
+    json.dump(dict(curve=curve, bonds=bonds, meanGamma=creep.meanGamma, meanS=creep.meanS, bondCount=creep.bondCount, intact=intact,
+                   tension=tension), open(os.environ["CROSSCHECK_OUT"], "w"))
 
 
 def creep_curve_diff(A, B):
@@ -1354,6 +1417,177 @@ def creep_main(work, yade=True, cycles=30, json_out=None):
     if json_out:
         json.dump(dict(ok=bool(ok), rows=rows), open(json_out, "w"), indent=1)
     return (0 if ok else 1), out, rows
+
+
+# ----------------------------------------------------------------------------- creep with failure (issue 10, item 5)
+# Creep together with breakage: the block of creep_block_scene under its constant load with the
+# creep law AND a tensile strength that creep brings bonds to. Under the load the most loaded
+# bond's normal traction is 109.5 MPa after settling; creep redistributes the load within the
+# statically indeterminate block and raises it by about 1 MPa per creep step once
+# maxStrainIncrement is 2e-4 (YADE, 2026-12-15), so with a strength of 120 MPa the first bonds
+# break in tension at creep step 22 (about 330 h of creep), and the load they shed breaks more
+# (108 -> 84 intact bonds by creep step 27), after which the block carries the load on the
+# rest. Broken bonds become frictional contacts (friction 0.4) in both engines; they are not
+# creep-stepped and leave the Love-Weber stresses (YADE: AnisoBondCreep walks the formed bonds;
+# LIGGGHTS: fix aniso_bond/creep the history flag 1).
+CREEP_FAIL_MAT = dict(tensileStrength=120e6, friction=0.4)
+CREEP_FAIL_CLOCK = dict(maxStrainIncrement=2e-4)
+CREEP_FAIL_CYCLES = 36
+CREEP_FAIL_TOL = {
+    # Measured 2026-12-15 (identical on every run: both engines are deterministic for a given
+    # layout), relative as in creep_main. YADE vs LIGGGHTS: creep displacement to the first
+    # break 8.7e-13, creep time 8.9e-13; whole run (breaks included) 4.3e-14 and 3.1e-13; per-bond
+    # d_p of the intact bonds 4.4e-13 (the issue asks 1e-8 up to the first break). -np 2 vs -np 1:
+    # displacement 6.5e-14, time 6.6e-13, d_p 3.6e-13, creepDisp 3.7e-13, viscousDisp 1.05e-12
+    # (the smallest quantity), s 4.9e-14, Gamma 3.4e-13, intact bond forces 1.8e-12, atom forces
+    # 6.0e-12 of the largest bond force (the issue asks 1e-10). Restart at creep step 25 of 30:
+    # displacement 6.0e-14, time 1.9e-16, d_p 3.3e-15, viscousDisp 3.2e-13. The tolerances sit
+    # 8-20x above the largest of each group (summation orders differ between the engines, the
+    # layouts and a restart's neighbour lists; another compiler moves them by that much).
+    "yade": 2e-11,
+    "np": 5e-11,
+    "restart": 5e-12,
+}
+
+
+def creep_fail_scene():
+    return creep_block_scene()
+
+
+def creep_breaks(intact, bonds):
+    """{bond: the first creep step at which it is no longer intact} from {creep step: intact
+    bonds} (creep steps 1, 2, ...); bonds that never broke are left out."""
+    out = {}
+    for j in sorted(k for k in intact if k > 0):
+        alive = set(map(tuple, intact[j]))
+        for b in bonds:
+            if b not in alive and b not in out:
+                out[b] = j
+    return out
+
+
+def creep_fail_main(work, yade=True, cycles=CREEP_FAIL_CYCLES, json_out=None):
+    """Prints the creep-with-failure cross-check; returns (rc, runs, rows)."""
+    rows, ok = [], True
+
+    def check(name, value, tol, extra=""):
+        nonlocal ok
+        passed = value <= tol
+        ok &= passed
+        rows.append(dict(name=name, value=value, tol=tol, result="ok" if passed else "FAIL", extra=extra))
+
+    scene = creep_fail_scene()
+    p = scene[0]
+    allb = [tuple(b) for b in p["bonds"]]
+    kw = dict(cycles=cycles, clock=CREEP_FAIL_CLOCK, mat_extra=CREEP_FAIL_MAT)
+    L1 = creep_liggghts(os.path.join(work, "fail-np1"), scene, 1, **kw)
+    out = dict(L1=L1, scene=scene)
+    b1 = creep_breaks(L1["intact"], allb)
+    first = min(b1.values()) if b1 else None
+    check("creep+failure: bonds broke during creep (LIGGGHTS)", 0.0 if b1 and first > 1 else 1.0, 0,
+          f"{len(b1)} of {len(allb)} broke, the first at creep step {first}")
+    c1 = [c for c in L1["curve"] if c[2] > 0]
+    if yade:
+        Y = creep_yade(os.path.join(work, "fail-yade"), scene, **kw)
+        out["Y"] = Y
+        by = creep_breaks(Y["intact"], allb)
+        cy = [c for c in Y["curve"] if c[2] > 0]
+        pre = creep_curve_diff([c for c in c1 if c[2] <= (first or cycles)], [c for c in cy if c[2] <= (first or cycles)])
+        check("creep+failure: creep displacement YADE vs LIGGGHTS to 1st break", pre["disp"], CREEP_FAIL_TOL["yade"],
+              f"{pre['n']} creep steps to {pre.get('creep_time', 0) / 3600:.4g} h, creep displacement {pre['max_disp']:.4e} m")
+        check("creep+failure: creep time YADE vs LIGGGHTS to 1st break", pre["time"], CREEP_FAIL_TOL["yade"])
+        whole = creep_curve_diff(c1, cy)
+        check("creep+failure: creep displacement YADE vs LIGGGHTS, whole run", whole["disp"], CREEP_FAIL_TOL["yade"],
+              f"{whole['n']} creep steps to {whole.get('creep_time', 0) / 3600:.4g} h, creep displacement {whole['max_disp']:.4e} m")
+        check("creep+failure: creep time YADE vs LIGGGHTS, whole run", whole["time"], CREEP_FAIL_TOL["yade"])
+        diff = sorted(set(b1.items()) ^ set(by.items()))
+        check("creep+failure: bonds broken at a different creep step YADE / LIGGGHTS", float(len(diff)), 0, f"{len(by)} broke in YADE")
+        intactL = {k: v for k, v in L1["bonds"].items() if v["flag"] == 1}
+        # (d_p, not the force: LIGGGHTS' bond dump re-evaluates the bonds after the last creep
+        # step, with its new d_p; YADE's phys holds the force of its last law step, before it)
+        e, ol, oy = creep_bond_diff(intactL, Y["bonds"], ("dp",))
+        check("creep+failure: per-bond d_p of the intact bonds YADE vs LIGGGHTS", e["dp"], CREEP_FAIL_TOL["yade"], f"only L {ol}, only Y {oy}")
+        check("creep+failure: same intact bonds YADE / LIGGGHTS", float(ol + oy), 0, f"{len(intactL)} intact")
+    L2 = creep_liggghts(os.path.join(work, "fail-np2"), scene, 2, **kw)
+    out["L2"] = L2
+    b2 = creep_breaks(L2["intact"], allb)
+    xm = 0.5 * (p["box"][0][0] + p["box"][0][1])
+    side = np.asarray(p["pos"])[:, 0] >= xm
+    cross = sum(1 for ta, tb in allb if side[ta - 1] != side[tb - 1])
+    crossb = sum(1 for ta, tb in b1 if side[ta - 1] != side[tb - 1])
+    dc = creep_curve_diff(c1, [c for c in L2["curve"] if c[2] > 0])
+    check("creep+failure: creep displacement np2 vs np1", dc["disp"], CREEP_FAIL_TOL["np"],
+          f"{cross} of {len(allb)} bonds across the processors, {crossb} of them broke")
+    check("creep+failure: creep time np2 vs np1", dc["time"], CREEP_FAIL_TOL["np"])
+    check("creep+failure: bonds broken at a different creep step np2 / np1", float(len(set(b1.items()) ^ set(b2.items()))), 0)
+    e, o1, o2 = creep_bond_diff(L1["bonds"], L2["bonds"], ("dp", "creepDisp", "viscousDisp", "s", "gamma"))
+    for k, v in e.items():
+        check(f"creep+failure: per-bond {k} np2 vs np1", v, CREEP_FAIL_TOL["np"])
+    # every bond is in the final dump once, intact or broken (flag 2/3, mode tension), on both layouts
+    lost = 0
+    for L in (L1, L2):
+        fl = {k: v["flag"] for k, v in L["bonds"].items()}
+        lost += sum(1 for b in allb if b not in fl) + sum(1 for b in fl if b not in set(allb))
+        lost += sum(1 for b in allb if b in fl and (fl[b] == 1) != (b not in b1))
+    # a pair across the processors has a history copy on each side (newton off), and compute
+    # pair/gran/local lists one of them; had the other copy broken at another step (or not at
+    # all), one of its two atoms would carry a bond force the other does not: the atoms' forces
+    # at the end, np 2 against np 1, relative to the largest bond force (the atoms' net forces
+    # are the small dynamic remainders of the bond forces, 0.1-1 N against 55 N)
+    fa, fb = L1["atoms"][:, 8:11], L2["atoms"][:, 8:11]
+    fmax = max(np.linalg.norm(v["force"]) for v in L1["bonds"].values())
+    check("creep+failure: per-atom force np2 vs np1", float(np.max(np.linalg.norm(fa - fb, axis=1)) / fmax), CREEP_FAIL_TOL["np"],
+          f"of the largest bond force {fmax:.4g} N")
+    e, o1, o2 = creep_bond_diff({k: v for k, v in L1["bonds"].items() if v["flag"] == 1}, L2["bonds"], ("force",))
+    check("creep+failure: per-bond force of the intact bonds np2 vs np1", e["force"], CREEP_FAIL_TOL["np"])
+    check("creep+failure: bonds lost, duplicated or in another state np1/np2", float(lost), 0,
+          f"{sum(1 for v in L1['bonds'].values() if v['flag'] == 1)} intact + {sum(1 for v in L1['bonds'].values() if v['flag'] != 1)} broken")
+    for r in rows:
+        print(f"{r['name']:66s} {r['value']:11.3e} {r['tol']:8.0e}  {r['result']:6s} {r['extra']}")
+    if json_out:
+        json.dump(dict(ok=bool(ok), rows=rows), open(json_out, "w"), indent=1)
+    return (0 if ok else 1), out, rows
+
+
+def creep_energy_print(every=1):
+    """disp.in lines: every `every` steps, step, compute E's nine values, kinetic energies, sum
+    |f|^2/m and |t|^2/I (the time-centred kinetic energy of velocity Verlet), the creep fix's
+    creepDissip (f_creep[8]) and creep steps (f_creep[3]) to energy.txt."""
+    v = ["variable s equal step", "compute ke all ke", "compute er all erotate/sphere",
+         "compute pa all property/atom radius tqx tqy tqz",
+         "variable fm atom (fx*fx+fy*fy+fz*fz)/mass", "variable tm atom (c_pa[2]*c_pa[2]+c_pa[3]*c_pa[3]+c_pa[4]*c_pa[4])/(0.4*mass*c_pa[1]*c_pa[1])",
+         "compute fs all reduce sum v_fm v_tm", "variable k equal c_ke", "variable r equal c_er",
+         "variable f2 equal c_fs[1]", "variable t2 equal c_fs[2]", "variable cd equal f_creep[8]", "variable cn equal f_creep[3]"]
+    v += [f"variable e{k} equal c_E[{k}]" for k in range(1, 10)]
+    cols = " ".join(["${s}"] + [f"${{e{k}}}" for k in range(1, 10)] + ["${k}", "${r}", "${f2}", "${t2}", "${cd}", "${cn}"])
+    return v + [f'fix pr all print {every} "{cols}" file energy.txt screen no']
+
+
+def creep_energy_free(work, nproc=1, steps=3000, rate=10000.0, cycle=1, max_strain=1e-5, mat_extra=None):
+    """A free block (creep_block_scene's 32 atoms, nothing held, no load, no drag) started with
+    an axial velocity field rate * (z - z_c) that stretches it past the tensile strength (the
+    tension wave breaks bonds within the first 15 steps), the creep clock every `cycle` steps
+    (1: every break happens in the step after a creep step), compute aniso_bond/energy: returns
+    the energy table (creep_energy_print's columns) and the counts of the run."""
+    p = creep_block_scene()[0]
+    x = np.asarray(p["pos"])
+    vel = np.zeros_like(x)
+    vel[:, 2] = rate * (x[:, 2] - x[:, 2].mean())
+    mat = dict(NI600, **CREEP_LAW, **(mat_extra or CREEP_FAIL_MAT))
+    extra = ["fix creep all aniso_bond/creep cycleSteps %d maxStrainIncrement %r volumeFactor %r" % (cycle, max_strain, SLIP_VF)] + creep_energy_print()
+    os.makedirs(work, exist_ok=True)
+    r = run_liggghts(p, mat, work, nproc, steps=steps, dt=CREEP_DT, vel=vel, extra=extra,
+                     edit_scene=lambda t: t if "create_box" in t else t + "\ncompute E all aniso_bond/energy\n")
+    e = np.loadtxt(os.path.join(work, "energy.txt"), comments="#", ndmin=2)
+    return dict(energy=e, counts=counts_line(r["stdout"]), stdout=r["stdout"])
+
+
+def creep_energy_residual(e, dt=CREEP_DT):
+    """(stored + time-centred kinetic + dissipated + creepDissip) minus its start, per step, and
+    the dissipated total (the scale): columns of creep_energy_print."""
+    K = e[:, 10] + e[:, 11] - dt * dt / 8 * (e[:, 12] + e[:, 13])
+    total = K + e[:, 1:10].sum(axis=1) + e[:, 14]
+    return total - total[0], float(e[-1, 4:10].sum() + e[-1, 14])
 
 
 if __name__ == "__main__":

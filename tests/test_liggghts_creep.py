@@ -89,13 +89,13 @@ def test_restart_in_the_middle_of_creep_continues(tmp_path):
     ({"Q": -1.0}, "activation energy Q must be finite and >= 0"),
     ({"gamma0Dot": -1e-10}, "rate constant gamma0Dot must be finite and >= 0"),
     ({"gamma0Dot": 0.0, "tauN": 0.0, "tauS": 0.0}, "do nothing"),
-    ({"tensileStrength": 340e6}, "together with failure parameters .* not supported in LIGGGHTS yet"),
+    ({"tau0": 100e6, "tensileStrength": 340e6, "reformDistance": 0.004}, "re-forming bonds .reformDistance > 0. together with creep is not supported in LIGGGHTS yet"),
 ])
 def test_bad_creep_parameters_are_refused(tmp_path, edit, message):
     p, fixed, loads = cc.creep_bond_scene()
     mat = dict(cc.NI600, **dict(cc.CREEP_LAW, **edit))
-    with pytest.raises(RuntimeError, match=message):
-        cc.run_liggghts(p, mat, str(tmp_path), 1)
+    with pytest.raises(RuntimeError, match=message):  # (the clock checks re-forming at its init)
+        cc.run_liggghts(p, mat, str(tmp_path), 1, extra=["fix creep all aniso_bond/creep"])
 
 
 @pytest.mark.parametrize("creep", [False, True])
@@ -110,3 +110,110 @@ def test_history_size_with_and_without_creep(tmp_path, creep):
     cc.run_liggghts(p, mat, str(tmp_path / "ok"), 1, extra=[f"write_dump all local probe.dump c_bonds[{9 + n}]"])
     with pytest.raises(RuntimeError, match="out-of-range|out of range"):
         cc.run_liggghts(p, mat, str(tmp_path / "bad"), 1, extra=[f"write_dump all local probe.dump c_bonds[{9 + n + 1}]"])
+
+
+# ----------------------------------------------------------------------------- creep with failure
+# The block under its constant load with the creep law AND a tensile strength (crosscheck.py
+# CREEP_FAIL_MAT, 120 MPa, friction 0.4) that creep brings bonds to: YADE vs LIGGGHTS, -np 2 vs
+# -np 1, a restart after the first breaks, and the energy balance of a free block that creeps
+# and breaks (docs/liggghts.md, "Creep with failure").
+
+@pytest.fixture(scope="module")
+def fail_runs(tmp_path_factory):
+    d = tmp_path_factory.mktemp("creepfail")
+    rc, out, rows = cc.creep_fail_main(str(d), yade=cc.yade_available())
+    return dict(rc=rc, out=out, by={r["name"]: r for r in rows})
+
+
+def _breaks(run, scene):
+    return cc.creep_breaks(run["intact"], [tuple(b) for b in scene[0]["bonds"]])
+
+
+def test_creep_breaks_bonds_and_the_broken_ones_stop_creeping(fail_runs):
+    out = fail_runs["out"]
+    L1, scene = out["L1"], out["scene"]
+    br = _breaks(L1, scene)
+    # creep, not the loading, brings the bonds to their strength: none broke at the first creep
+    # steps; a cascade follows (measured: the first 2 at creep step 23, 24 of 108 by step 28)
+    assert min(br.values()) >= 15 and len(br) >= 10, br
+    assert max(br.values()) < cc.CREEP_FAIL_CYCLES - 3, br  # the block then holds: no break in the last creep steps
+    intact = {k: v for k, v in L1["bonds"].items() if v["flag"] == 1}
+    broken = {k: v for k, v in L1["bonds"].items() if v["flag"] != 1}
+    assert set(broken) == set(br) and all(v["mode"] == 1 for v in broken.values())  # tension
+    # the creep fix counts the intact bonds only: f_creep[7] of the last step would be len(intact);
+    # a broken bond's creep state is frozen at its break while the intact ones go on creeping
+    g_broken = max(v["gamma"] for v in broken.values())
+    assert np.median([v["gamma"] for v in intact.values()]) > g_broken, (g_broken,)
+
+
+def test_yade_and_liggghts_creep_and_break_alike(fail_runs):
+    by = _yade(fail_runs)
+    tol = cc.CREEP_FAIL_TOL["yade"]  # measured values beside it (the bar is 1e-8)
+    pre = by["creep+failure: creep displacement YADE vs LIGGGHTS to 1st break"]
+    assert pre["value"] <= tol and int(pre["extra"].split()[0]) >= 15, pre  # measured 8.7e-13 over 23 creep steps
+    assert by["creep+failure: creep time YADE vs LIGGGHTS to 1st break"]["value"] <= tol
+    # the same bonds break at the same creep step in both engines
+    assert by["creep+failure: bonds broken at a different creep step YADE / LIGGGHTS"]["value"] == 0
+    assert by["creep+failure: same intact bonds YADE / LIGGGHTS"]["value"] == 0
+    whole = by["creep+failure: creep displacement YADE vs LIGGGHTS, whole run"]
+    assert whole["value"] <= tol, whole  # measured 4.3e-14 over the whole run, breaks included
+    assert by["creep+failure: creep time YADE vs LIGGGHTS, whole run"]["value"] <= tol
+    assert by["creep+failure: per-bond d_p of the intact bonds YADE vs LIGGGHTS"]["value"] <= tol
+
+
+def test_np2_equals_np1_with_breakage(fail_runs):
+    by, NP_BAR = fail_runs["by"], cc.CREEP_FAIL_TOL["np"]  # measured 6.5e-14 .. 6.0e-12 (crosscheck.py)
+    r = by["creep+failure: creep displacement np2 vs np1"]
+    assert r["value"] <= NP_BAR and int(r["extra"].split()[0]) > 0, r
+    assert int(r["extra"].split(",")[1].split()[0]) > 0, r  # bonds across the processors broke
+    for k in ("creep time", "per-bond dp", "per-bond creepDisp", "per-bond viscousDisp", "per-bond s", "per-bond gamma",
+              "per-bond force of the intact bonds"):
+        assert by[f"creep+failure: {k} np2 vs np1"]["value"] <= NP_BAR, by[f"creep+failure: {k} np2 vs np1"]
+    assert by["creep+failure: bonds broken at a different creep step np2 / np1"]["value"] == 0
+    assert by["creep+failure: bonds lost, duplicated or in another state np1/np2"]["value"] == 0
+    # both history copies of the broken cross-processor bonds broke at the same step: else the
+    # forces on their two atoms would differ from np 1 at O(1)
+    assert by["creep+failure: per-atom force np2 vs np1"]["value"] <= NP_BAR, by["creep+failure: per-atom force np2 vs np1"]
+
+
+def test_restart_with_broken_bonds_continues(tmp_path):
+    scene = cc.creep_fail_scene()
+    n, at = 30, 25  # breaks at creep steps 23-28: 5 before the restart, 19 after
+    a, b = cc.creep_restart(str(tmp_path), scene, 1, cycles=n, restart_at=at, clock=cc.CREEP_FAIL_CLOCK, mat_extra=cc.CREEP_FAIL_MAT)
+    allb = [tuple(x) for x in scene[0]["bonds"]]
+    ba = cc.creep_breaks(a["intact"], allb)
+    assert sum(1 for j in ba.values() if j <= at) > 0 and sum(1 for j in ba.values() if j > at) > 0, ba  # breaks before and after
+    ca = [r for r in a["curve"] if r[2] > 0]
+    cb = [r for r in b["curve"] if r[2] > at]
+    assert [r[2] for r in cb] == list(range(at + 1, n + 1)), cb
+    d = cc.creep_curve_diff(ca, ca[:at] + cb)
+    tol = cc.CREEP_FAIL_TOL["restart"]
+    # not bit for bit (the restart rebuilds the neighbour lists, which changes the force
+    # summation order): measured displacement 6.0e-14, time 1.9e-16
+    assert d["time"] <= tol and d["disp"] <= tol, d
+    assert {k: v["flag"] == 1 for k, v in a["bonds"].items()} == {k: v["flag"] == 1 for k, v in b["bonds"].items()}
+    e, o1, o2 = cc.creep_bond_diff(a["bonds"], b["bonds"], ("dp", "creepDisp", "viscousDisp", "s", "gamma"))
+    assert o1 == o2 == 0 and max(e.values()) <= tol, e  # measured d_p 3.3e-15, viscousDisp 3.2e-13
+
+
+@pytest.mark.parametrize("rate, bar", [(20000.0, 1e-6), (10000.0, 2e-4)])
+def test_energy_closes_with_creep_and_breakage(tmp_path, rate, bar):
+    # A free block stretched by an initial velocity field: the tension wave breaks bonds within
+    # 15 steps, the creep clock steps every step (so every break comes in the step after a creep
+    # step: the case where the fix books only dd . f_n / 2), compute aniso_bond/energy.
+    # stored + time-centred kinetic + dissipated + creepDissip (f_creep[8]) is conserved.
+    # Measured 2026-12-15: rate 20000 1/s, 72 breaks, creep 1.7 % of the dissipated energy:
+    # worst residual 1.1e-7 of it; rate 10000 1/s, 57 breaks, creep 30 %, friction 0.8 % (broken
+    # faces touch and slide): 2.7e-5, the leapfrog's error where contacts switch on between
+    # steps (as in test_liggghts_energy; it falls with dt). Without creepDissip the residual is
+    # the whole creep share (1.7e-2 and 0.30): the test can fail.
+    r = cc.creep_energy_free(str(tmp_path), rate=rate)
+    e = r["energy"]
+    intact, seen, broke, reformed = r["counts"]
+    assert broke > 40 and e[-1, 15] == 3000, (r["counts"], e[-1, 15])  # breaks, a creep step every step
+    res, D = cc.creep_energy_residual(e)
+    share = e[-1, 14] / D
+    assert share > 0.01, share  # creep dissipated a real part
+    worst = float(np.max(np.abs(res))) / D
+    assert worst < bar, worst
+    assert float(np.max(np.abs(res - (e[:, 14] - e[0, 14])))) / D > 0.5 * share  # the creep term is needed
