@@ -20,6 +20,8 @@ all np1/np2 resp. YADE tolerances. Prints a table; exits non-zero when a toleran
 calibrated Ni 600 C RVE, affine C11 C12 C44 LIGGGHTS vs YADE, np 2 vs np 1). --creep: only the
 creep check of issue 10 (a single bond and a small block under constant load with the creep
 clock: creep displacement against creep time and per-bond d_p, YADE vs LIGGGHTS, np 2 vs np 1).
+--creep-failure: only the creep-with-breakage check (issue 10 item 5: the block with a tensile
+strength creep brings bonds to; the same bonds break at the same creep step in both engines).
 
     scripts/crosscheck.py [--cells 3] [--no-yade] [--no-dynamic] [--json out.json]
 Run inside YADE (internal): CROSSCHECK_IN=in.json CROSSCHECK_OUT=out.json scripts/yade crosscheck.py

@@ -2,7 +2,11 @@
 through fix crystal/material (the law per type) and fix aniso_bond/creep (the creep clock),
 against YADE's AnisoBondCreep on the same scenes (scripts/crosscheck.py, creep_*): a single
 bond and a small two-grain block under constant load, creep displacement against creep time
-cycle by cycle; -np 2 against -np 1 on the block; a restart in the middle of creep; bad input."""
+cycle by cycle; -np 2 against -np 1 on the block; a restart in the middle of creep; bad input.
+Creep with failure (issue 10 item 5): the block with a tensile strength that creep brings bonds
+to (crosscheck.py creep_fail_*): YADE vs LIGGGHTS up to the first break and the same bonds
+breaking at the same creep step, -np 2 vs -np 1, a restart with broken bonds, and the energy
+balance with creepDissip (f_creep[8]) of a free block that creeps and breaks."""
 import importlib.util
 import os
 
