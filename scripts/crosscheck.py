@@ -605,7 +605,11 @@ def main(argv=None):
     if a.creep:
         return creep_main(work, yade=not a.no_yade and yade_available(), json_out=a.json)[0]
     if a.creep_failure:
-        return creep_fail_main(work, yade=not a.no_yade and yade_available(), json_out=a.json)[0]
+        y = not a.no_yade and yade_available()
+        r1 = creep_fail_main(work, yade=y, json_out=a.json)[0]
+        r2 = creep_fail_main(work, yade=y, mat_extra=CREEP_SLIP_FAIL_MAT, label="creep+slip+failure", tag="slipfail",
+                             json_out=a.json and a.json.replace(".json", "-slip.json"))[0]
+        return r1 or r2
     if a.rve:
         return rve_main(work, yade=not a.no_yade and yade_available(), json_out=a.json)
     mat = dict(NI600, formulation=a.formulation)
@@ -1164,7 +1168,8 @@ def creep_liggghts(work, scene, nproc=1, cycles=30, law=None, clock=None, restar
     open(os.path.join(work, "bonddump.in"), "w").write(f'write_dump all local ${{bname}} {cols} modify format "{" ".join(["%.17g"] * n)}"\n')
     cmd = [os.path.join(ROOT, "scripts", "liggghts"), "-np", str(nproc), "-in", DECK, "-var", "scene", "scene.in", "-var", "orient", "orient.in",
            "-var", "disp", "disp.in", "-var", "out", "out", "-var", "steps", str(total), "-var", "dt", repr(CREEP_DT),
-           "-var", "bondopts", f"bond_distance_factor {p['factor']} contact_distance_factor 1.2", "-log", "log.liggghts"]
+           "-var", "bondopts", f"bond_distance_factor {p['factor']} contact_distance_factor 1.2" + (f" volume_factor {SLIP_VF!r}" if float(mat.get("tau0", 0)) > 0 else ""),
+           "-log", "log.liggghts"]
     pr = subprocess.run(cmd, cwd=work, capture_output=True, text=True, errors="replace", timeout=1800, stdin=subprocess.DEVNULL)
     if pr.returncode != 0 or not os.path.exists(os.path.join(work, "out.bonds")):
         raise RuntimeError(f"LIGGGHTS failed (rc={pr.returncode}) in {work}:\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
@@ -1181,6 +1186,7 @@ def creep_liggghts_result(work, stdout, failure=False, N=None):
             continue
         bonds[k] = dict(flag=h[0], force=v["force"], dp=h[L["plasticDisp"]], creepDisp=h[L["creepDisp"]], viscousDisp=h[L["viscousDisp"]],
                         s=h[L["creepS"]][0], gamma=h[L["creepGamma"]][0])
+        bonds[k]["slipGamma"] = h[L["slipGamma"]][0]  # rate-independent slip (0 without tau0)
         if failure:
             bonds[k]["mode"] = h[L["failureMode"]][0]
     curve = creep_thermo(stdout)
@@ -1295,7 +1301,11 @@ def creep_yade_side():
     ids = O.bodies.append([utils.sphere(tuple(x), r, material=m, fixed=(i in held)) for i, (x, r) in enumerate(zip(p["pos"], p["radius"]))])
     for i, q in zip(ids, p["ori"]):
         O.bodies[i].state.ori = Quaternion(*q)
-    O.engines = ys.engines(detection=p["factor"])
+    if float(extra.get("tau0", 0)) > 0:  # rate-independent slip too: AnisoBondSlip (after the clock, inserted below)
+        from yade import AnisoBondSlip
+        O.engines = ys.engines(detection=p["factor"], extra=[AnisoBondSlip(volumeFactor=float(d["volume_factor"]))])
+    else:
+        O.engines = ys.engines(detection=p["factor"])
     O.dt = d["dt"]
     ys.bond_now()
     creep = AnisoBondCreep(cycleSteps=int(clock["cycleSteps"]), maxStrainIncrement=float(clock["maxStrainIncrement"]),
@@ -1306,6 +1316,19 @@ def creep_yade_side():
     gamma = float(d["gamma"])
     curve, seen = [], [0]
     intact, tension = {}, []  # intact bonds (1-based tags) at each creep step; largest normal traction of a bond
+
+    final = []  # the bonds at the last creep step, before that iteration's AnisoBondSlip (if any)
+
+    def bond_rows():
+        rows = []
+        for I in ys.bonds():
+            a, b = I.id1, I.id2
+            dp = np.array(I.phys.plasticDisp)
+            f = np.array(I.phys.normalForce + I.phys.shearForce)
+            if a > b:
+                a, b, dp, f = b, a, -dp, -f
+            rows.append([a + 1, b + 1, dp.tolist(), f.tolist()])
+        return rows
 
     def record():
         bs = list(ys.bonds())
@@ -1324,6 +1347,10 @@ def creep_yade_side():
             curve.append((O.iter, creep.creepTime, creep.cycles, sum(O.bodies[i].state.pos[2] for i in top) / len(top)))
             if d.get("mat_extra"):
                 record()
+            if creep.cycles == int(d["cycles"]):
+                # LIGGGHTS' d_p at the end of its last step: its slip of that step is applied at the
+                # start of the next (not run); YADE's AnisoBondSlip follows in this iteration
+                final[:] = bond_rows()
 
     builtins._crosscheck_creep_step = step
     O.engines = O.engines[:3] + [creep, PyRunner(iterPeriod=1, initRun=True, command="_crosscheck_creep_step()")] + O.engines[3:]
@@ -1334,14 +1361,7 @@ def creep_yade_side():
     O.run(n, True)
     if O.iter < n:
         raise RuntimeError(f"YADE stopped at iteration {O.iter} of {n}")
-    bonds = []
-    for I in ys.bonds():
-        a, b = I.id1, I.id2
-        dp = np.array(I.phys.plasticDisp)
-        f = np.array(I.phys.normalForce + I.phys.shearForce)
-        if a > b:
-            a, b, dp, f = b, a, -dp, -f
-        bonds.append([a + 1, b + 1, dp.tolist(), f.tolist()])
+    bonds = final if final else bond_rows()
     json.dump(dict(curve=curve, bonds=bonds, meanGamma=creep.meanGamma, meanS=creep.meanS, bondCount=creep.bondCount, intact=intact,
                    tension=tension), open(os.environ["CROSSCHECK_OUT"], "w"))
 
@@ -1435,6 +1455,11 @@ def creep_main(work, yade=True, cycles=30, json_out=None):
 CREEP_FAIL_MAT = dict(tensileStrength=120e6, friction=0.4)
 CREEP_FAIL_CLOCK = dict(maxStrainIncrement=2e-4)
 CREEP_FAIL_CYCLES = 36
+# Creep together with rate-independent slip (tau0 > 0, linear hardening) and breakage: the same
+# block and strength, tau0 40 MPa (101 of the 108 bonds slip within 12 creep steps), YADE with
+# AnisoBondSlip after AnisoBondCreep (LIGGGHTS' order: the pair's slip step at the start of a
+# step, the clock at its end). Slip loads the bonds differently: 26 break, at creep steps 4-17.
+CREEP_SLIP_FAIL_MAT = dict(tau0=40e6, hardening="linear", h0=2e9, **CREEP_FAIL_MAT)
 CREEP_FAIL_TOL = {
     # Measured 2026-12-15 (identical on every run: both engines are deterministic for a given
     # layout), relative as in creep_main. YADE vs LIGGGHTS: creep displacement to the first
@@ -1468,8 +1493,9 @@ def creep_breaks(intact, bonds):
     return out
 
 
-def creep_fail_main(work, yade=True, cycles=CREEP_FAIL_CYCLES, json_out=None):
-    """Prints the creep-with-failure cross-check; returns (rc, runs, rows)."""
+def creep_fail_main(work, yade=True, cycles=CREEP_FAIL_CYCLES, json_out=None, mat_extra=None, label="creep+failure", tag="fail"):
+    """Prints the creep-with-failure cross-check of one material (mat_extra, default
+    CREEP_FAIL_MAT; check names start with label, run directories with tag); returns (rc, runs, rows)."""
     rows, ok = [], True
 
     def check(name, value, tol, extra=""):
@@ -1481,36 +1507,36 @@ def creep_fail_main(work, yade=True, cycles=CREEP_FAIL_CYCLES, json_out=None):
     scene = creep_fail_scene()
     p = scene[0]
     allb = [tuple(b) for b in p["bonds"]]
-    kw = dict(cycles=cycles, clock=CREEP_FAIL_CLOCK, mat_extra=CREEP_FAIL_MAT)
-    L1 = creep_liggghts(os.path.join(work, "fail-np1"), scene, 1, **kw)
+    kw = dict(cycles=cycles, clock=CREEP_FAIL_CLOCK, mat_extra=mat_extra or CREEP_FAIL_MAT)
+    L1 = creep_liggghts(os.path.join(work, f"{tag}-np1"), scene, 1, **kw)
     out = dict(L1=L1, scene=scene)
     b1 = creep_breaks(L1["intact"], allb)
     first = min(b1.values()) if b1 else None
-    check("creep+failure: bonds broke during creep (LIGGGHTS)", 0.0 if b1 and first > 1 else 1.0, 0,
+    check(f"{label}: bonds broke during creep (LIGGGHTS)", 0.0 if b1 and first > 1 else 1.0, 0,
           f"{len(b1)} of {len(allb)} broke, the first at creep step {first}")
     c1 = [c for c in L1["curve"] if c[2] > 0]
     if yade:
-        Y = creep_yade(os.path.join(work, "fail-yade"), scene, **kw)
+        Y = creep_yade(os.path.join(work, f"{tag}-yade"), scene, **kw)
         out["Y"] = Y
         by = creep_breaks(Y["intact"], allb)
         cy = [c for c in Y["curve"] if c[2] > 0]
         pre = creep_curve_diff([c for c in c1 if c[2] <= (first or cycles)], [c for c in cy if c[2] <= (first or cycles)])
-        check("creep+failure: creep displacement YADE vs LIGGGHTS to 1st break", pre["disp"], CREEP_FAIL_TOL["yade"],
+        check(f"{label}: creep displacement YADE vs LIGGGHTS to 1st break", pre["disp"], CREEP_FAIL_TOL["yade"],
               f"{pre['n']} creep steps to {pre.get('creep_time', 0) / 3600:.4g} h, creep displacement {pre['max_disp']:.4e} m")
-        check("creep+failure: creep time YADE vs LIGGGHTS to 1st break", pre["time"], CREEP_FAIL_TOL["yade"])
+        check(f"{label}: creep time YADE vs LIGGGHTS to 1st break", pre["time"], CREEP_FAIL_TOL["yade"])
         whole = creep_curve_diff(c1, cy)
-        check("creep+failure: creep displacement YADE vs LIGGGHTS, whole run", whole["disp"], CREEP_FAIL_TOL["yade"],
+        check(f"{label}: creep displacement YADE vs LIGGGHTS, whole run", whole["disp"], CREEP_FAIL_TOL["yade"],
               f"{whole['n']} creep steps to {whole.get('creep_time', 0) / 3600:.4g} h, creep displacement {whole['max_disp']:.4e} m")
-        check("creep+failure: creep time YADE vs LIGGGHTS, whole run", whole["time"], CREEP_FAIL_TOL["yade"])
+        check(f"{label}: creep time YADE vs LIGGGHTS, whole run", whole["time"], CREEP_FAIL_TOL["yade"])
         diff = sorted(set(b1.items()) ^ set(by.items()))
-        check("creep+failure: bonds broken at a different creep step YADE / LIGGGHTS", float(len(diff)), 0, f"{len(by)} broke in YADE")
+        check(f"{label}: bonds broken at a different creep step YADE / LIGGGHTS", float(len(diff)), 0, f"{len(by)} broke in YADE")
         intactL = {k: v for k, v in L1["bonds"].items() if v["flag"] == 1}
         # (d_p, not the force: LIGGGHTS' bond dump re-evaluates the bonds after the last creep
         # step, with its new d_p; YADE's phys holds the force of its last law step, before it)
         e, ol, oy = creep_bond_diff(intactL, Y["bonds"], ("dp",))
-        check("creep+failure: per-bond d_p of the intact bonds YADE vs LIGGGHTS", e["dp"], CREEP_FAIL_TOL["yade"], f"only L {ol}, only Y {oy}")
-        check("creep+failure: same intact bonds YADE / LIGGGHTS", float(ol + oy), 0, f"{len(intactL)} intact")
-    L2 = creep_liggghts(os.path.join(work, "fail-np2"), scene, 2, **kw)
+        check(f"{label}: per-bond d_p of the intact bonds YADE vs LIGGGHTS", e["dp"], CREEP_FAIL_TOL["yade"], f"only L {ol}, only Y {oy}")
+        check(f"{label}: same intact bonds YADE / LIGGGHTS", float(ol + oy), 0, f"{len(intactL)} intact")
+    L2 = creep_liggghts(os.path.join(work, f"{tag}-np2"), scene, 2, **kw)
     out["L2"] = L2
     b2 = creep_breaks(L2["intact"], allb)
     xm = 0.5 * (p["box"][0][0] + p["box"][0][1])
@@ -1518,13 +1544,13 @@ def creep_fail_main(work, yade=True, cycles=CREEP_FAIL_CYCLES, json_out=None):
     cross = sum(1 for ta, tb in allb if side[ta - 1] != side[tb - 1])
     crossb = sum(1 for ta, tb in b1 if side[ta - 1] != side[tb - 1])
     dc = creep_curve_diff(c1, [c for c in L2["curve"] if c[2] > 0])
-    check("creep+failure: creep displacement np2 vs np1", dc["disp"], CREEP_FAIL_TOL["np"],
+    check(f"{label}: creep displacement np2 vs np1", dc["disp"], CREEP_FAIL_TOL["np"],
           f"{cross} of {len(allb)} bonds across the processors, {crossb} of them broke")
-    check("creep+failure: creep time np2 vs np1", dc["time"], CREEP_FAIL_TOL["np"])
-    check("creep+failure: bonds broken at a different creep step np2 / np1", float(len(set(b1.items()) ^ set(b2.items()))), 0)
+    check(f"{label}: creep time np2 vs np1", dc["time"], CREEP_FAIL_TOL["np"])
+    check(f"{label}: bonds broken at a different creep step np2 / np1", float(len(set(b1.items()) ^ set(b2.items()))), 0)
     e, o1, o2 = creep_bond_diff(L1["bonds"], L2["bonds"], ("dp", "creepDisp", "viscousDisp", "s", "gamma"))
     for k, v in e.items():
-        check(f"creep+failure: per-bond {k} np2 vs np1", v, CREEP_FAIL_TOL["np"])
+        check(f"{label}: per-bond {k} np2 vs np1", v, CREEP_FAIL_TOL["np"])
     # every bond is in the final dump once, intact or broken (flag 2/3, mode tension), on both layouts
     lost = 0
     for L in (L1, L2):
@@ -1538,11 +1564,11 @@ def creep_fail_main(work, yade=True, cycles=CREEP_FAIL_CYCLES, json_out=None):
     # are the small dynamic remainders of the bond forces, 0.1-1 N against 55 N)
     fa, fb = L1["atoms"][:, 8:11], L2["atoms"][:, 8:11]
     fmax = max(np.linalg.norm(v["force"]) for v in L1["bonds"].values())
-    check("creep+failure: per-atom force np2 vs np1", float(np.max(np.linalg.norm(fa - fb, axis=1)) / fmax), CREEP_FAIL_TOL["np"],
+    check(f"{label}: per-atom force np2 vs np1", float(np.max(np.linalg.norm(fa - fb, axis=1)) / fmax), CREEP_FAIL_TOL["np"],
           f"of the largest bond force {fmax:.4g} N")
     e, o1, o2 = creep_bond_diff({k: v for k, v in L1["bonds"].items() if v["flag"] == 1}, L2["bonds"], ("force",))
-    check("creep+failure: per-bond force of the intact bonds np2 vs np1", e["force"], CREEP_FAIL_TOL["np"])
-    check("creep+failure: bonds lost, duplicated or in another state np1/np2", float(lost), 0,
+    check(f"{label}: per-bond force of the intact bonds np2 vs np1", e["force"], CREEP_FAIL_TOL["np"])
+    check(f"{label}: bonds lost, duplicated or in another state np1/np2", float(lost), 0,
           f"{sum(1 for v in L1['bonds'].values() if v['flag'] == 1)} intact + {sum(1 for v in L1['bonds'].values() if v['flag'] != 1)} broken")
     for r in rows:
         print(f"{r['name']:66s} {r['value']:11.3e} {r['tol']:8.0e}  {r['result']:6s} {r['extra']}")

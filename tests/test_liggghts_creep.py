@@ -221,3 +221,28 @@ def test_energy_closes_with_creep_and_breakage(tmp_path, rate, bar):
     worst = float(np.max(np.abs(res))) / D
     assert worst < bar, worst
     assert float(np.max(np.abs(res - (e[:, 14] - e[0, 14])))) / D > 0.5 * share  # the creep term is needed
+
+
+@pytest.fixture(scope="module")
+def slip_fail_runs(tmp_path_factory):
+    d = tmp_path_factory.mktemp("creepslipfail")
+    rc, out, rows = cc.creep_fail_main(str(d), yade=cc.yade_available(), mat_extra=cc.CREEP_SLIP_FAIL_MAT, label="creep+slip+failure",
+                                       tag="slipfail")
+    return dict(rc=rc, out=out, by={r["name"]: r for r in rows})
+
+
+def test_creep_with_slip_and_breakage_in_both_engines(slip_fail_runs):
+    # issue 10 item 5 with rate-independent slip (tau0 40 MPa, linear hardening) as well: the
+    # creep slip and the Schmid slip both move d_p; bonds slip, creep and break
+    out, by = slip_fail_runs["out"], slip_fail_runs["by"]
+    bonds = out["L1"]["bonds"]
+    assert sum(v["slipGamma"] > 0 for v in bonds.values()) > 80, "slip is active"  # measured: 101 of 108 within 12 creep steps
+    br = _breaks(out["L1"], out["scene"])
+    assert len(br) >= 10 and min(br.values()) > 1, br  # measured 26, at creep steps 4-17
+    # every check of the cross-check within its tolerance (measured: YADE vs LIGGGHTS 5.7e-13
+    # to the first break, 2.1e-14 whole run, d_p 1.2e-12; np2 vs np1 at most 7.2e-12), the same
+    # bonds broken at the same creep step in YADE, -np 1 and -np 2, none lost
+    names = [n for n in by if "YADE" not in n] if not cc.yade_available() else list(by)
+    assert len(names) >= 18 if cc.yade_available() else len(names) >= 10
+    for n in names:
+        assert by[n]["value"] <= by[n]["tol"], by[n]
