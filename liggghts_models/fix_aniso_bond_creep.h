@@ -45,7 +45,7 @@
    history copies of a newton-off pair run with identical inputs, so both copies (and every
    processor) drop it at the same step; a bond that broke in the step of a creep step is not
    stepped (the pair runs before end_of_step). The broken bond's creep state stays frozen in
-   its history. 
+   its history.
    Energy (compute aniso_bond/energy defined): a creep step moves d_p between the force of step
    n (old d_p) and that of step n+1 (new d_p); as any plastic increment (crystal_bond/energy.hpp)
    it dissipates dd . (f_n + f_n+1)/2 (reference-frame forces), booked at post_force of step

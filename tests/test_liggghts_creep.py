@@ -246,3 +246,15 @@ def test_creep_with_slip_and_breakage_in_both_engines(slip_fail_runs):
     assert len(names) >= 18 if cc.yade_available() else len(names) >= 10
     for n in names:
         assert by[n]["value"] <= by[n]["tol"], by[n]
+
+
+def test_creep_energy_np2_equals_np1(tmp_path):
+    # each bond's creep dissipation is booked once, by the owner of its lower-tag atom, also for
+    # the bonds across the processors and those that break: measured 1.2e-14 of the largest
+    # energy at any step (creepDissip 3.9e-14 of its total), the same counts
+    a, b = (cc.creep_energy_free(str(tmp_path / f"np{n}"), n) for n in (1, 2))
+    assert a["counts"] == b["counts"] and a["counts"][2] > 40, (a["counts"], b["counts"])
+    ea, eb = a["energy"], b["energy"]
+    assert ea.shape == eb.shape
+    diff = float(np.max(np.abs(ea[:, 1:15] - eb[:, 1:15])) / np.max(np.abs(ea[:, 1:15])))
+    assert diff < 1e-12, diff
