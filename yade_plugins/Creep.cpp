@@ -151,6 +151,7 @@ void AnisoBondCreep::action()
 {
 	if (cycleSteps < 1) throw std::invalid_argument("AnisoBondCreep.cycleSteps must be >= 1 (got " + std::to_string(cycleSteps) + ")");
 	if (lastCycleIter < 0) lastCycleIter = scene->iter; // the first creep step after the first cycleSteps steps
+	if (pendingIter >= 0) bookPendingCreep();
 	if (scene->iter - lastCycleIter < cycleSteps) return;
 	cycle();
 	lastCycleIter = scene->iter;
@@ -168,7 +169,30 @@ void AnisoBondCreep::advance(long n)
 			br.phys->shearForce  = r.shearForce;
 		}
 		cycle();
+		// a static scene: no law step follows, so no second half to book (the law books no
+		// stored energy in advance() either); the energy balance is for dynamic runs
+		pending.clear();
+		pendingIter = -1;
 	}
+}
+
+void AnisoBondCreep::bookPendingCreep()
+{
+	// the law of this step has run with the new d_p: its force is f_n+1 (energyMemory). A bond that
+	// broke in this step is booked dd . f_n / 2: the rest is in its breakage release, which
+	// energy.hpp measures from the plastic state the law knew, the new one. A stale pending step
+	// (the engine not called in the next step) falls back to first order, dd . f_n.
+	Real       D     = 0;
+	const bool fresh = (scene->iter == pendingIter + 1);
+	for (const PendingCreep& q : pending) {
+		if (!q.phys) continue; // a bond whose step raised (the engine raised too)
+		if (!fresh) D += q.dd.dot(q.fr);
+		else if (q.phys->bonded && q.phys->energyMemory.step == scene->iter) D += crystal_bond::plasticWork(q.dd, q.fr, q.phys->energyMemory.force);
+		else D += 0.5 * q.dd.dot(q.fr);
+	}
+	if (scene->trackEnergy) scene->energy->add(D, "creepDissip", creepIx, /*reset*/ false);
+	pending.clear();
+	pendingIter = -1;
 }
 
 void AnisoBondCreep::cycle()
@@ -231,6 +255,13 @@ void AnisoBondCreep::cycle()
 	}
 	// 3. advance every bond (independent: each writes only its own phys and state)
 	std::vector<Matrix3r> dl(N);
+	// energy: the law ran in this step, so each bond's energyMemory holds its force f_n
+	const bool track = scene->trackEnergy;
+	if (pendingIter >= 0) bookPendingCreep(); // cycle() called twice in one step (scripts)
+	if (track) {
+		pending.assign(N, PendingCreep{});
+		pendingIter = scene->iter;
+	}
 #ifdef YADE_OPENMP
 #pragma omp parallel for schedule(static)
 #endif
@@ -244,6 +275,7 @@ void AnisoBondCreep::cycle()
 			const Vector3r dd = crystal_bond::creepBondStep(*br.st, c, c.slips() ? sr[k] : Z3, Qa, Qb, Rm[k].transpose() * l[k], br.phys->stiffness,
 			                                                br.phys->normal0, c.viscous() ? e[k] : Z, dt);
 			br.phys->plasticDisp += dd;
+			if (track) pending[k] = PendingCreep{ br.I, br.phys, dd, br.phys->energyMemory.force };
 			dl[k] = crystal_bond::CreepMeanStrain::dyad(Rm[k] * dd, l[k]);
 		} catch (const std::exception& ex) {
 #ifdef YADE_OPENMP

@@ -43,6 +43,20 @@ class AnisoBondCreep : public GlobalEngine {
 	void                                                       gatherBonds();
 	crystal_bond::CreepLaw                                     law() const;
 	crystal_bond::CreepClock                                   clock() const;
+	// Energy (O.trackEnergy): a creep step at step n moves d_p between the law's force of step n
+	// (old d_p) and that of step n+1 (new d_p); like any plastic increment (crystal_bond/energy.hpp)
+	// it dissipates dd . (f_n + f_n+1) / 2, booked as "creepDissip" in the engine's call of step
+	// n+1, after the law has applied the new d_p. The same rule as LIGGGHTS' fix aniso_bond/creep.
+	struct PendingCreep {
+		shared_ptr<Interaction> I;
+		AnisoPlasticBondPhys*   phys;
+		Vector3r                dd; // creep increment of d_p (reference frame)
+		Vector3r                fr; // the law's reference-frame force of step n
+	};
+	std::vector<PendingCreep> pending;
+	long                      pendingIter = -1; // step of the creep step whose dissipation is pending
+	int                       creepIx     = -1; // O.energy index of "creepDissip"
+	void                      bookPendingCreep();
 
 public:
 	void action() override;
