@@ -74,6 +74,7 @@ COHESION_MODEL(COHESION_ANISO_BOND,aniso_bond,20)
 #include <crystal_bond/energy.hpp>
 #include <crystal_bond/failure.hpp>
 #include <crystal_bond/history.hpp>
+#include <crystal_bond/reform.hpp>
 #include <crystal_bond/state.hpp>
 
 #include "atom.h"
@@ -88,6 +89,7 @@ COHESION_MODEL(COHESION_ANISO_BOND,aniso_bond,20)
 #include "fix_crystal_material.h"
 #include "fix_property_atom.h"
 #include "modify.h"
+#include "neigh_list.h"
 #include "neighbor.h"
 #include "force.h"
 #include "pair_gran.h"
@@ -99,6 +101,7 @@ COHESION_MODEL(COHESION_ANISO_BOND,aniso_bond,20)
 #include <cstdio>
 #include <cstring>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 namespace LIGGGHTS {
@@ -172,6 +175,7 @@ public:
 		settings.registerDoubleSetting("radius_factor", radiusFactor_, 1.0);
 		settings.registerYesNo("check_timestep", checkTimestep_, true);
 		settings.registerDoubleSetting("volume_factor", volumeFactor_, 1.0);
+		settings.registerDoubleSetting("neighbour_distance", neighbourDistance_, 0.0); // new neighbours (block at the end)
 	}
 
 	// Slip (a fix crystal/material type with tau0 > 0, defined before the pair style): the
@@ -208,6 +212,7 @@ public:
 		failureActive_ = failureLayout_;
 		lean_          = !slipLayout_ && !failureLayout_;
 		slipActive_ = mat && mat->anySlip();
+		neighboursPostSettings(); // new neighbours (block at the end)
 		if (!slipActive_) return;
 		fixStress_ = static_cast<FixPropertyAtom*>(modify->find_fix_property("anisoBondStress", "property/atom", "vector", 6, 0, "aniso_bond", false));
 		if (!fixStress_) {
@@ -262,6 +267,7 @@ public:
 		attachVolumetric();
 		attachCreep();
 		attachEnergy();
+		attachNeighbours(); // new neighbours (block at the end)
 	}
 
 	// creep clock (fix aniso_bond/creep, issue 10): the fix reads and writes the bonds' Slip and
@@ -355,6 +361,7 @@ public:
 				invV_[k]       = 1.0 / (volumeFactor_ * 4.0 / 3.0 * M_PI * r * r * r);
 			}
 		}
+		if (nbOn_ && !isWall_) neighbourPass(); // new neighbours (block at the end)
 	}
 
 	// a pair and its periodic image must not both be within the neighbour cutoff, or the
@@ -794,6 +801,7 @@ private:
 		double**      x = atom->x;
 
 		if (h[kFlag] != kBonded) {
+			if (h[kFlag] == kReleased) return releasedContact(sd, h, a, b, iIsA, i_forces, j_forces, false); // new neighbours
 			const double rf = bondDistance_ * sd.radsum;
 			if (h[kFlag] != kUnbonded || !formingNow_ || sd.rsq > rf * rf) { // never across a crack
 				if (failureActive_) return contactForce(sd, h, a, b, iIsA, i_forces, j_forces);
@@ -832,6 +840,7 @@ private:
 
 		if (energyMemory_) loadMemory(h);
 		dDp_.setZero();
+		if (nbPass_) takePendingSlip(h); // new neighbours: this bond's slip step ran in neighbourPass
 		BondRecord& bs = scratch_; // reused: constructing a BondState per bond costs ~7 % of the pair time
 		// the fixed force fields (BondState + layout slot) into bs, the rotations into locals:
 		// the elastic path reads nothing else (measured: unpacking the rotations through the
@@ -885,6 +894,8 @@ private:
 			fail(tag[a], tag[b], what);
 		}
 
+		if (nbOn_ && timePass_ && h[failAt_ + offsetOf(history::offset::failureMode)] == -1) // new neighbours: released
+			return releaseBond(sd, h, bs, a, b, iIsA, Da, Db, i_forces, j_forces);
 		BondResponse out;
 		if (lean_) {
 			evaluateForces(ForceView(h + kCore), vec(x[a]), vec(x[b]), Da, Db, out); // the same template, no copy
@@ -931,6 +942,350 @@ private:
 		if (a < atom->nlocal) { ++nBreaksRunLocal_; ++nBreaksSinceBound_; }
 		return true;
 	}
+
+	// --- New neighbours (issue 8, item 3) -------------------------------------------------
+	// The rule of crystal_bond/reform.hpp, as YADE's AnisoBondSlip applies it (docs/theory.md
+	// "New neighbours", docs/liggghts.md "New neighbours"): a particle that re-forms one of its
+	// bonds in a step updates its neighbourhood: its bonds beyond the bonding distance are
+	// released (no crack), its unbonded pairs within it are bonded (never across a crack),
+	// stress-free in shear with the contact's normal force (neighbourBondStart), Gamma the mean
+	// of the particles' bonds (inheritedSlip). Setting: pair_style ... neighbour_distance f
+	// (YADE's AnisoBondSlip.neighbourDistance: 0 off, the default; < 0 the formation factor
+	// bond_distance_factor; > 0 a factor on ri + rj).
+	// Sequence: YADE decides after the forces of step n (AnisoBondSlip), at the geometry of step
+	// n; here the slip step of step n runs at the start of pass n+1 (see reformBond). So when the
+	// rule is on, the start of each time pass (neighbourPass, end of beginPass) first runs, for
+	// every bond of the neighbour list, what bondForce would run at its start (slip step,
+	// re-forming, rotation update), which tells every local atom whether it re-formed a bond;
+	// the flags, the atoms' slip sums and current crystal orientations go to the ghosts (forward
+	// communication), and every processor applies the rule to its list entries at the geometry
+	// of step n, x - dt v. Both processors that hold a pair across their boundary (newton off)
+	// take the same decision from the same inputs. Then the pass computes the forces: a bond
+	// released in this pass leaves as a break would (its mid-step energy to reformDissip, then
+	// a contact with the bond's stiffness while its faces touch: pair flag kReleased), a new bond
+	// acts from this pass on, as YADE's from step n+1. Steps in which no particle re-formed cost
+	// one MPI_Allreduce; a deck without neighbour_distance runs none of this.
+	static constexpr double kReleased = 4; // released by the rule, faces touching since: contact with the bond's stiffness; may bond again
+	double           neighbourDistance_ = 0;     // the setting
+	bool             nbOn_              = false; // the rule is on (neighbour_distance != 0)
+	bool             nbPass_            = false; // neighbourPass ran the bonds' slip steps in this pass
+	double           nbFactor_          = 0;     // bonding distance factor
+	FixPropertyAtom* fixNb_             = nullptr; // per atom: re-formed flag, # slipping bonds, sum Gamma, crystal orientation w x y z
+	std::unordered_map<const double*, crystal_bond::Vec3> nbPending_; // d_p change of this pass per bond (energy bookkeeping)
+	bigint           nbReleasedRun_ = 0, nbNewRun_ = 0, nbUpdatesRun_ = 0; // this run, counted by the owner of a
+	struct NbSlip { int atom, partner; double gamma; };
+	std::vector<NbSlip> nbSlip_;
+
+	void neighboursPostSettings()
+	{
+		nbOn_ = neighbourDistance_ != 0;
+		if (!nbOn_) return;
+		fixNb_ = static_cast<FixPropertyAtom*>(modify->find_fix_property("anisoBondNeighbours", "property/atom", "vector", 7, 0, "aniso_bond", false));
+		if (!fixNb_) {
+			const char* fixarg[15] = { "aniso_bond_neighbours", "all", "property/atom", "anisoBondNeighbours", "vector", "yes", "yes", "no",
+			                           "0", "0", "0", "1", "0", "0", "0" };
+			fixNb_ = modify->add_fix_property_atom(15, const_cast<char**>(fixarg), "aniso_bond");
+		}
+	}
+
+	void attachNeighbours()
+	{
+		try {
+			crystal_bond::validateNeighbourDistance(neighbourDistance_, "cohesion model aniso_bond");
+		} catch (const std::invalid_argument& e) {
+			error->all(FLERR, e.what());
+		}
+		if (!nbOn_) return;
+		bool reforms = false;
+		for (int t = 1; t <= atom->ntypes; ++t) reforms |= fixMat_->has(t) && fixMat_->reformDistance(t) > 0;
+		if (!reforms || !failureLayout_ || !slipLayout_)
+			error->all(FLERR, "cohesion model aniso_bond: neighbour_distance needs re-forming bonds (a fix crystal/material type with tau0 > 0 "
+			                  "and reformDistance > 0, defined before pair_style): a particle updates its neighbourhood when it re-forms a bond");
+		nbFactor_ = neighbourDistance_ < 0 ? bondDistance_ : neighbourDistance_;
+		if (!(contactDistance_ > nbFactor_))
+			error->all(FLERR, "cohesion model aniso_bond: neighbour_distance must be below contact_distance_factor (the pairs within the "
+			                  "bonding distance must be in the neighbour lists)");
+		fixNb_ = static_cast<FixPropertyAtom*>(modify->find_fix_property("anisoBondNeighbours", "property/atom", "vector", 7, 0, "cohesion model aniso_bond"));
+	}
+
+	void takePendingSlip(const double* h)
+	{
+		const auto it = nbPending_.find(h);
+		if (it != nbPending_.end()) dDp_ = it->second;
+	}
+
+	bool reformsType(int t) const { return fixMat_->has(t) && fixMat_->reformDistance(t) > 0; }
+
+	// at the end of beginPass (collective: every processor calls it in every pass)
+	void neighbourPass()
+	{
+		using namespace crystal_bond;
+		nbPass_ = false;
+		if (update->setupflag) nbReleasedRun_ = nbNewRun_ = nbUpdatesRun_ = 0;
+		double**  nb = fixNb_->array_atom;
+		const int nlocal = atom->nlocal, nall = nlocal + atom->nghost;
+		if (formingNow_) { // bonds form now with the crystal orientations: the atoms' orientations start from them
+			double** q = fixOri_->array_atom;
+			for (int k = 0; k < nall; ++k) {
+				if (!fixMat_->has(atom->type[k])) continue;
+				try {
+					history::packQuat(checkedOrientation(Quat(q[k][0], q[k][1], q[k][2], q[k][3]), "crystalOrientation"), nb[k] + 3);
+				} catch (const std::invalid_argument& e) {
+					fail(atom->tag[k], atom->tag[k], e.what());
+				}
+			}
+			return;
+		}
+		if (!slipPass_) return;
+		nbPass_ = true;
+		nbPending_.clear();
+		PairGran*  pg   = static_cast<PairGran*>(force->pair);
+		NeighList* list = pg->list;
+		NeighList* hl   = pg->listgranhistory;
+		const int  dnum = pg->dnum();
+		const int* tag  = atom->tag;
+		double**   x    = atom->x;
+		double*    rad  = atom->radius;
+		const double cd2 = neighbor->contactDistanceFactor * neighbor->contactDistanceFactor;
+		const double now = static_cast<double>(update->ntimestep);
+		for (int k = 0; k < nall; ++k) nb[k][0] = 0;
+		// visit every list entry that the pass will evaluate (within the contact distance)
+		auto each = [&](auto&& fn) {
+			if (!list || !hl) return;
+			for (int ii = 0; ii < list->inum; ++ii) {
+				const int i    = list->ilist[ii];
+				double*   hall = hl->firstdouble[i];
+				if (!hall) continue;
+				const int* jl = list->firstneigh[i];
+				for (int jj = 0; jj < list->numneigh[i]; ++jj) {
+					const int    j  = jl[jj] & NEIGHMASK;
+					const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
+					const double rs = rad[i] + rad[j];
+					if (!(dx * dx + dy * dy + dz * dz < cd2 * rs * rs)) continue;
+					const bool iIsA = tag[i] < tag[j];
+					fn(hall + static_cast<size_t>(jj) * dnum + histOffset_, iIsA ? i : j, iIsA ? j : i);
+				}
+			}
+		};
+		// 1. what bondForce runs at its start, for every bond: slip step, re-forming, rotations
+		bigint reformed = 0;
+		each([&](double* h, int a, int b) {
+			if (h[kFlag] != kBonded || !(now > h[kStep])) return;
+			BondRecord& bs     = scratch_;
+			const double layout = h[kCore + history::offset::layout];
+			if (layout != kLayoutVersion) failLayout(tag[a], tag[b], layout);
+			history::unpackGroup<history::Force, history::Fixed>(h + kCore, bs);
+			history::detail::get(h + kCore + history::offset::plasticDisp, bs.plasticDisp);
+			history::unpackGroupAt<history::Failure>(h + failAt_, bs);
+			Quat Da = history::unpackQuat(h + kCore + history::kRotA), Db = history::unpackQuat(h + kCore + history::kRotB);
+			if (energyMemory_) loadMemory(h);
+			dDp_.setZero();
+			if (h[kCore + history::offset::tau0] > 0) {
+				const Vec3 dp0 = bs.plasticDisp;
+				slip(h, bs, a, b, Da, Db);
+				if (energyC_) dDp_ = bs.plasticDisp - dp0;
+				if (bs.reformDistance > 0 && needsReform(bs)) {
+					reformBond(h, bs, a, b, Da, Db);
+					if (a < nlocal) nb[a][0] = 1;
+					if (b < nlocal) nb[b][0] = 1;
+					++reformed;
+				}
+			}
+			if (now == h[kStep] + 1 && now == incStep_) {
+				Da = advanced(a, Da);
+				Db = advanced(b, Db);
+			} else {
+				const double dt = update->dt * (now - h[kStep]);
+				Da = history::advanceRotation(Da, vec(atom->omega[a]), dt);
+				Db = history::advanceRotation(Db, vec(atom->omega[b]), dt);
+			}
+			history::packQuat(Da, h + kCore + history::kRotA);
+			history::packQuat(Db, h + kCore + history::kRotB);
+			h[kStep] = now;
+			if (energyMemory_) { // reformBond may have carried the memory over to the new bond
+				double* hm = h + energyAt_;
+				for (int k = 0; k < 3; ++k) { hm[k] = mem_.force[k]; hm[3 + k] = mem_.moment[k]; }
+				hm[6] = static_cast<double>(mem_.step);
+			}
+			if (energyC_) nbPending_[h] = dDp_;
+		});
+		bigint any = 0;
+		MPI_Allreduce(&reformed, &any, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+		if (any > 0) updateNeighbourhoods(each);
+		// 2. the atoms' crystal orientations to this step (for new bonds of the next step), with
+		// the increments the bonds' rotations got
+		for (int k = 0; k < nlocal; ++k) {
+			const Quat Q = history::advanceRotation(history::unpackQuat(nb[k] + 3), history::unpackQuat(&inc_[4 * static_cast<size_t>(k)]));
+			history::packQuat(Q, nb[k] + 3);
+		}
+		if (update->ntimestep == update->laststep) reportNeighbours();
+	}
+
+	template <class Each>
+	void updateNeighbourhoods(Each& each)
+	{
+		using namespace crystal_bond;
+		double**  nb = fixNb_->array_atom;
+		const int nlocal = atom->nlocal;
+		const int* type = atom->type;
+		const int* tag  = atom->tag;
+		double**   x    = atom->x;
+		double**   v    = atom->v;
+		double*    rad  = atom->radius;
+		const double dt  = update->dt;
+		const double now = static_cast<double>(update->ntimestep);
+		// the local atoms' slip sums (bonds with tau0 > 0, after this step's slip and re-forming,
+		// before any new bond), added in partner-tag order: the same bits under any layout
+		nbSlip_.clear();
+		each([&](double* h, int a, int b) {
+			if (h[kFlag] != kBonded || !(h[kCore + history::offset::tau0] > 0)) return;
+			const double gm = h[kCore + history::offset::slipGamma];
+			if (a < nlocal) nbSlip_.push_back({ a, tag[b], gm });
+			if (b < nlocal) nbSlip_.push_back({ b, tag[a], gm });
+		});
+		std::sort(nbSlip_.begin(), nbSlip_.end(), [](const NbSlip& p, const NbSlip& q) { return p.atom != q.atom ? p.atom < q.atom : p.partner < q.partner; });
+		for (int k = 0; k < nlocal; ++k) nb[k][1] = nb[k][2] = 0;
+		for (const NbSlip& e : nbSlip_) { nb[e.atom][1] += 1; nb[e.atom][2] += e.gamma; }
+		for (int k = 0; k < nlocal; ++k) nbUpdatesRun_ += nb[k][0] != 0;
+		fixNb_->do_forward_comm(); // flags, slip sums and orientations of the ghosts (collective)
+		each([&](double* h, int a, int b) {
+			if (nb[a][0] == 0 && nb[b][0] == 0) return;
+			if (!reformsType(type[a]) || !reformsType(type[b])) return;
+			const Vec3   xa = vec(x[a]) - dt * vec(v[a]), xb = vec(x[b]) - dt * vec(v[b]); // step n (see reformBond)
+			const Vec3   l  = xb - xa;
+			const double L  = l.norm(), ra = rad[a], rb = rad[b];
+			const bool   within = withinBondingDistance(L, ra, rb, nbFactor_);
+			double* const hf   = h + failAt_;
+			const double  flag = h[kFlag];
+			if (flag == kBonded) {
+				double& mode = hf[offsetOf(history::offset::failureMode)];
+				if (!within && mode == 0) {
+					mode = -1; // released in this pass (releaseBond)
+					if (a < nlocal) ++nbReleasedRun_;
+				}
+				return;
+			}
+			if (!within || (flag != kUnbonded && flag != kReleased)) return; // never across a crack
+			// what the pair's contact applied in step n (zero with a gap) and stores
+			Vec3   F = Vec3::Zero();
+			double E = 0;
+			const double delta = ra + rb - L;
+			const double mu    = std::min(fixMat_->friction(type[a]), fixMat_->friction(type[b]));
+			if (delta > 0 && L > 0) {
+				ContactParams cp;
+				if (flag == kReleased) {
+					BondRecord& old = scratch_;
+					history::unpackGroup<history::Force, history::Fixed>(h + kCore, old);
+					cp = brokenBondContactParams(old, mu);
+				} else {
+					const BondMaterial &ma = fixMat_->material(type[a]), &mb = fixMat_->material(type[b]);
+					cp = pairContactParams(ma.C.C11, ma.C.C44, mb.C.C11, mb.C.C44, ra, rb, radiusFactor_, mu);
+				}
+				const int  o = offsetOf(history::offset::contactShear);
+				const Vec3 shear(hf[o], hf[o + 1], hf[o + 2]);
+				const double Fn = cp.kn * delta;
+				F = Fn * (l / L) + shear;
+				E = contactSpringEnergy(cp, Fn, shear);
+			}
+			BondRecord r;
+			try {
+				BondGeometryOptions opt;
+				opt.radiusFactor = radiusFactor_;
+				const Quat Qa = history::unpackQuat(nb[a] + 3), Qb = history::unpackQuat(nb[b] + 3);
+				r = formBond<BondRecord>(fixMat_->material(type[a]), fixMat_->material(type[b]), xa, xb, ra, rb, Qa, Qb, opt);
+				setSlipParameters(r, fixMat_->hardening(type[a]), fixMat_->hardening(type[b]), fixMat_->crystalConstants(type[a]),
+				                  fixMat_->crystalConstants(type[b]), checkedOrientation(Qa, "a"), checkedOrientation(Qb, "b"));
+				setFailureParameters(r, fixMat_->failure(type[a]), fixMat_->failure(type[b]), fixMat_->reformDistance(type[a]),
+				                     fixMat_->reformDistance(type[b]));
+			} catch (const std::invalid_argument& e) {
+				fail(tag[a], tag[b], (std::string("new neighbour: ") + e.what()).c_str());
+			}
+			const NeighbourBondStart st = neighbourBondStart(r, F, E);
+			r.plasticDisp = r.plasticDisp0 = st.plasticDisp;
+			r.slipGamma   = r.tau0 > 0 ? inheritedSlip(static_cast<int>(nb[a][1]), nb[a][2], static_cast<int>(nb[b][1]), nb[b][2]) : 0.0;
+			// the new bond acts from this pass on: its rotations advance to this step now (and it
+			// has no slip step in this pass: YADE's new bond slips first after its first force)
+			r.rotA = advanced(a, Quat::Identity());
+			r.rotB = advanced(b, Quat::Identity());
+			history::packGroup<history::Force>(r, h + kCore);
+			history::packGroup<history::Slip>(r, h + kCore);
+			history::packGroupAt<history::Failure>(r, h + failAt_);
+			h[kFlag] = kBonded;
+			h[kStep] = now;
+			if (energyMemory_) { // the force the pair applied in step n, in the bond's convention (reform.hpp)
+				double* hm = h + energyAt_;
+				for (int k = 0; k < 3; ++k) { hm[k] = st.memoryForce[k]; hm[3 + k] = 0; }
+				hm[6] = now - 1;
+			}
+			if (energyC_) {
+				nbPending_[h] = st.slipIncrement;
+				if (a < nlocal) energyC_->local[ComputeAnisoBondEnergy::Reform] += st.swapEnergy;
+			}
+			if (a < nlocal) { ++nbNewRun_; --nBreaksSinceBound_; } // one more bond for the bound pass' count
+		});
+	}
+
+	// a bond the rule released in this pass: it leaves as a break would, without a crack (its
+	// mid-step energy booked as reformDissip, YADE's law), then the contact of its faces
+	bool releaseBond(SurfacesCloseData& sd, double* h, crystal_bond::BondRecord& bs, int a, int b, bool iIsA, const crystal_bond::Quat& Da,
+	                 const crystal_bond::Quat& Db, ForceData& i_forces, ForceData& j_forces)
+	{
+		using namespace crystal_bond;
+		typedef ComputeAnisoBondEnergy EC;
+		double** x = atom->x;
+		if (energyC_) {
+			BondResponse out;
+			evaluate(bs, vec(x[a]), vec(x[b]), Da, Db, out);
+			double* t = energyC_->local;
+			const double br = t[EC::Breakage];
+			tallyBond(h, bs, out, Vec3::Zero(), true, a);
+			t[EC::Reform] += t[EC::Breakage] - br;
+			t[EC::Breakage] = br;
+		}
+		double* const hf = h + failAt_;
+		hf[offsetOf(history::offset::failureMode)] = 0;
+		const int o = offsetOf(history::offset::contactShear);
+		hf[o] = hf[o + 1] = hf[o + 2] = 0;
+		h[kFlag] = kReleased;
+		if (a < atom->nlocal) {
+			++nBreaksSinceBound_;
+			if (boundPass_) --nBondsLocal_; // counted above in this pass
+		}
+		return releasedContact(sd, h, a, b, iIsA, i_forces, j_forces, true);
+	}
+
+	// the contact of a released pair: that of a broken bond whose faces touch since (the bond's
+	// stiffness; contactForce with kBroken), booked as reformDissip instead of breakage, no
+	// crack: once apart it is an unbonded pair again (YADE drops the interaction)
+	bool releasedContact(SurfacesCloseData& sd, double* h, int a, int b, bool iIsA, ForceData& i_forces, ForceData& j_forces, bool justReleased)
+	{
+		typedef ComputeAnisoBondEnergy EC;
+		double* t = energyC_ ? energyC_->local : nullptr;
+		const double br   = t ? t[EC::Breakage] : 0;
+		const bigint seen = nBrokenSeenLocal_;
+		h[kFlag] = kBroken;
+		const bool r = contactForce(sd, h, a, b, iIsA, i_forces, j_forces, justReleased);
+		h[kFlag] = h[kFlag] == kBrokenOpen ? kUnbonded : kReleased;
+		nBrokenSeenLocal_ = seen; // not a broken pair
+		if (t) {
+			t[EC::Reform] += t[EC::Breakage] - br;
+			t[EC::Breakage] = br;
+		}
+		return r;
+	}
+
+	void reportNeighbours()
+	{
+		bigint mine[3] = { nbReleasedRun_, nbNewRun_, nbUpdatesRun_ }, all[3] = { 0, 0, 0 };
+		MPI_Allreduce(mine, all, 3, MPI_LMP_BIGINT, MPI_SUM, world);
+		if (comm->me != 0) return;
+		char msg[300];
+		snprintf(msg, sizeof(msg), "aniso_bond: step %lld: new neighbours: %lld bonds released and %lld new bonds formed during this run "
+		         "(%lld neighbourhood updates)\n", (long long)update->ntimestep, (long long)all[0], (long long)all[1], (long long)all[2]);
+		if (screen) fputs(msg, screen);
+		if (logfile) fputs(msg, logfile);
+	}
+	// --- end new neighbours ---
 };
 
 } // namespace ContactModels

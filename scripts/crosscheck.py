@@ -1356,8 +1356,250 @@ def creep_main(work, yade=True, cycles=30, json_out=None):
     return (0 if ok else 1), out, rows
 
 
+# ----------------------------------------------------------------------------- new neighbours
+# Issue 8, item 3 (crystal_bond/reform.hpp; YADE AnisoBondSlip.neighbourDistance, LIGGGHTS
+# pair_style ... neighbour_distance): a particle that re-forms a bond updates its neighbourhood
+# (bonds beyond the bonding distance released, unbonded pairs within it bonded). LIGGGHTS cannot
+# shear a periodic cell with bonds (docs/liggghts.md, "Limits"), so the scene is
+# case_reform_neighbours' material on a free-standing cluster moved along a prescribed simple
+# shear (the same path in both engines, so bonds, releases and new bonds can be compared one to
+# one). Everything here is self-contained: neighbours_path, the two engines' runs, comparisons.
+NEIGH_MAT = dict(NI600, tau0=60e6, hardening="linear", h0=2e9, reformDistance=0.02)
+NEIGH_DET = 1.05   # bonding distance factor, as case_reform_neighbours (YADE: detection factor)
+NEIGH_CDF = 1.6    # LIGGGHTS contact_distance_factor: stretched bonds of particles that do not re-form stay bonded
+NEIGH_EVERY = 25   # checkpoint period [steps]
+ENERGY_NAMES = ["bondElastic", "contactElastic", "volumetricElastic", "slipDissip", "bendingDissip", "twistingDissip",
+                "breakageRelease", "frictionDissip", "reformDissip"]
+
+
+def neighbours_path(cells=3, steps=800, dt=1e-9, compression=0.4, shear=0.2, seed=11, drift=0.35):
+    """The two-grain FCC cluster of fcc_packing (108 atoms), positions perturbed by 2 % of R
+    before bonding within NEIGH_DET (r_a + r_b) (as case_reform_neighbours), moved at constant
+    prescribed velocities v = G (x0 - x_c) / T over the path time T = steps dt: compression
+    along z (G_zz = -compression) with lateral expansion (G_xx = G_yy = compression / 2) and a
+    simple shear G_xy = shear; spins omega_z = -shear / (2 T), the rotation of that shear (so
+    the crystals turn and new bonds see turned grains); and a drift along x of `drift` of the
+    cluster width (atoms cross the processor boundary). Why compression: FCC second neighbours
+    (1.41 (r_a + r_b) apart) come within the bonding distance only near 30 % compression along
+    a direction close to <100> (measured from the positions: none under simple shear alone up to
+    gamma = 0.6), while the lateral stretch pulls bonds past it."""
+    p = fcc_packing(cells=cells, periodic=False, seed=seed, factor=NEIGH_DET)
+    rng = np.random.default_rng(seed)
+    R = p["radius"][0]
+    x = np.asarray(p["pos"]) + 0.02 * R * rng.normal(size=(len(p["pos"]), 3))
+    p["pos"] = x.tolist()
+    p["bonds"] = bond_list(p)
+    width = x[:, 0].max() - x[:, 0].min()
+    p["box"] = [[lo - 6e-3, hi + 6e-3] for lo, hi in p["box"]]
+    T = steps * dt
+    G = np.array([[0.5 * compression, shear, 0.0], [0.0, 0.5 * compression, 0.0], [0.0, 0.0, -compression]])
+    vel = (x - x.mean(axis=0)) @ G.T / T
+    vel[:, 0] += drift * width / T
+    omega = np.zeros_like(x)
+    omega[:, 2] = -0.5 * shear / T
+    return p, vel, omega, steps, dt
+
+
+def neighbour_counts(stdout):
+    """per-run (released, new) of the new-neighbour report lines, and per-run re-formings."""
+    import re
+    nb = [tuple(int(c) for c in m) for m in re.findall(r"new neighbours: (\d+) bonds released and (\d+) new bonds formed", stdout)]
+    rf = [int(m) for m in re.findall(r"bonds broke and (\d+) re-formed during this run", stdout)]
+    return nb, rf
+
+
+def neighbours_liggghts(work, nproc=1, path=None, neighbour=-1, every=NEIGH_EVERY, energy=True, restart_at=None, extra_env=None):
+    """LIGGGHTS along neighbours_path: bonds dumped every `every` steps (nb.<step>.bonds), the
+    compute's nine energies and the power of the bond forces on the moving atoms every step
+    (energy.txt: step, E1..E9, sum f.v + t.omega). restart_at: write_restart nb.restart there."""
+    p, vel, omega, steps, dt = path or neighbours_path()
+    extra = ["unfix integr", "fix integr all nve/noforce"]  # x += dt v; v, omega as set; forces stay readable
+    if energy:
+        extra += ["variable s equal step", "compute pa all property/atom omegax omegay omegaz tqx tqy tqz",
+                  "variable pw atom fx*vx+fy*vy+fz*vz+c_pa[1]*c_pa[4]+c_pa[2]*c_pa[5]+c_pa[3]*c_pa[6]",
+                  "compute P all reduce sum v_pw", "variable pp equal c_P"]
+        extra += [f"variable e{k} equal c_E[{k}]" for k in range(1, 10)]
+        cols = " ".join(["${s}"] + [f"${{e{k}}}" for k in range(1, 10)] + ["${pp}"])
+        extra += [f'fix pr all print 1 "{cols}" file energy.txt screen no']
+    for c in range(every, steps + 1, every):
+        extra += [f"run {every}", f"variable bname string nb.{c}.bonds", "include bonddump.in"]
+        if restart_at == c:
+            extra.append("write_restart nb.restart")
+    bondopts = (f"bond_distance_factor {NEIGH_DET} contact_distance_factor {NEIGH_CDF} volume_factor {SLIP_VF!r}"
+                + (f" neighbour_distance {neighbour}" if neighbour else ""))
+    add = (lambda t: t if "create_box" in t else t + "\ncompute E all aniso_bond/energy\n") if energy else None
+    r = run_liggghts(p, NEIGH_MAT, work, nproc, steps=0, dt=dt, vel=vel, omega=omega, bondopts=bondopts, extra=extra,
+                     edit_scene=add, extra_env=extra_env)
+    r["checkpoints"] = {c: neighbour_bonds(canonical_bonds(read_dump(os.path.join(work, f"nb.{c}.bonds"))))
+                        for c in range(every, steps + 1, every)}
+    r["counts"] = neighbour_counts(r["stdout"])
+    if energy:
+        a = np.loadtxt(os.path.join(work, "energy.txt"), comments="#", ndmin=2)
+        r["energy"] = dict(step=a[:, 0].astype(int), E={n: a[:, 1 + k] for k, n in enumerate(ENERGY_NAMES)}, power=a[:, 10])
+    r["bondopts"], r["path"] = bondopts, (p, vel, omega, steps, dt)
+    return r
+
+
+def neighbour_bonds(rows):
+    """{(a, b): force, dp, gamma, reforms} of the intact bonds (flag 1) of a LIGGGHTS bond dump."""
+    L = history_layout(True, True)
+    return {k: dict(force=v["force"], dp=v["hist"][L["plasticDisp"]], gamma=v["hist"][L["slipGamma"]][0],
+                    reforms=int(v["hist"][L["reformCount"]][0])) for k, v in rows.items() if v["hist"][0] == 1}
+
+
+NEIGH_RESTARTED = "processors   * 1 1\nread_restart nb.restart\n" + RESTART_SETTINGS + """fix mat all crystal/material {kw}
+pair_style   gran model off tangential off cohesion aniso_bond bond_step 0 {bondopts}
+pair_coeff   * *
+compute      bonds all pair/gran/local id force torque history
+fix          integr all nve/noforce
+timestep     {dt!r}
+{runs}
+"""
+
+
+def neighbours_restart(work, nproc=1, restart_at=300, path=None):
+    """(uninterrupted np 1, continued from write_restart at restart_at on nproc processes): the
+    checkpoints after restart_at of both (no energy compute: its tallies are not in restart files)."""
+    p, vel, omega, steps, dt = path = path or neighbours_path()
+    A = neighbours_liggghts(os.path.join(work, "A"), 1, path=path, energy=False, restart_at=restart_at)
+    d = os.path.join(work, f"B{nproc}")
+    os.makedirs(d, exist_ok=True)
+    with open(os.path.join(work, "A", "nb.restart"), "rb") as f:
+        open(os.path.join(d, "nb.restart"), "wb").write(f.read())
+    open(os.path.join(d, "bonddump.in"), "w").write(open(os.path.join(work, "A", "bonddump.in")).read())
+    kw = "type 1 " + " ".join(f"{k} {v}" for k, v in NEIGH_MAT.items())
+    runs = "\n".join(f"run {NEIGH_EVERY}\nvariable bname string nb.{c}.bonds\ninclude bonddump.in"
+                     for c in range(restart_at + NEIGH_EVERY, steps + 1, NEIGH_EVERY))
+    open(os.path.join(d, "in"), "w").write(NEIGH_RESTARTED.format(kw=kw, bondopts=A["bondopts"], dt=dt, runs=runs))
+    pr = subprocess.run([os.path.join(ROOT, "scripts", "liggghts"), "-np", str(nproc), "-in", "in", "-log", "log.liggghts"], cwd=d,
+                        capture_output=True, text=True, errors="replace", timeout=900, stdin=subprocess.DEVNULL)
+    if pr.returncode != 0:
+        raise RuntimeError(f"LIGGGHTS failed (rc={pr.returncode}) in {d}:\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
+    B = dict(stdout=pr.stdout, counts=neighbour_counts(pr.stdout),
+             checkpoints={c: neighbour_bonds(canonical_bonds(read_dump(os.path.join(d, f"nb.{c}.bonds"))))
+                          for c in range(restart_at + NEIGH_EVERY, steps + 1, NEIGH_EVERY)})
+    return A, B
+
+
+def neighbours_yade(work, path=None, neighbour=-1, every=NEIGH_EVERY, timeout=1800):
+    """YADE along the same path (fixed bodies at the prescribed velocities and spins,
+    AnisoBondSlip with neighbourDistance): the bonds at the same checkpoints, the counts, and
+    O.energy with the power of the bond forces every step (YADE's iteration m+1 computes the
+    forces of LIGGGHTS' step m: it moves after its forces)."""
+    p, vel, omega, steps, dt = path or neighbours_path()
+    os.makedirs(work, exist_ok=True)
+    inp, out = os.path.join(work, "yade_in.json"), os.path.join(work, "yade_out.json")
+    json.dump(dict(packing=p, mat=NEIGH_MAT, vel=np.asarray(vel).tolist(), omega=np.asarray(omega).tolist(), steps=steps, dt=dt,
+                   every=every, neighbour=neighbour, volume_factor=SLIP_VF), open(inp, "w"))
+    env = dict(os.environ, CROSSCHECK_NEIGHBOURS_IN=inp, CROSSCHECK_OUT=out, CRYSTAL_DEM_NO_BUILD="1")
+    pr = subprocess.run([os.path.join(ROOT, "scripts", "yade"), "-j1", os.path.abspath(__file__)], cwd=work,
+                        capture_output=True, text=True, errors="replace", timeout=timeout, env=env, stdin=subprocess.DEVNULL)
+    if pr.returncode != 0 or not os.path.exists(out):
+        raise RuntimeError(f"YADE failed (rc={pr.returncode}):\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
+    r = json.load(open(out))
+    cps = {}
+    for c, rows in r["checkpoints"].items():
+        cps[int(c)] = {(a, b): dict(force=np.array(f), dp=np.array(dp), gamma=gm, reforms=rc) for a, b, f, dp, gm, rc in rows}
+    e = r["energy"]
+    return dict(checkpoints=cps, counts=r["counts"], energy=dict(step=np.array(e["step"]), power=np.array(e["power"]),
+                                                                  E={n: np.array(e["E"].get(n, [0.0] * len(e["step"]))) for n in ENERGY_NAMES}))
+
+
+def neighbours_yade_side():
+    """Runs inside YADE (CROSSCHECK_NEIGHBOURS_IN): the path of neighbours_yade."""
+    from yade import O, utils, Quaternion, Vector3, PyRunner, AnisoBondSlip
+    sys.path.insert(0, os.path.join(ROOT, "python"))
+    from crystal_dem import yadescene as ys
+    d = json.load(open(os.environ["CROSSCHECK_NEIGHBOURS_IN"]))
+    p, mat = d["packing"], d["mat"]
+    O.reset()
+    extra = {k: float(mat[k]) for k in ("tau0", "h0", "tauSat", "friction") + FAILURE_KEYS if k in mat}
+    m = O.materials.append(ys.material(mat["C11"], mat["C12"], mat["C44"], density=p["density"], hardening=mat["hardening"], **extra))
+    ids = O.bodies.append([utils.sphere(tuple(x), r, material=m, fixed=True) for x, r in zip(p["pos"], p["radius"])])
+    for i, q in zip(ids, p["ori"]):
+        O.bodies[i].state.ori = Quaternion(*q)
+    runner = PyRunner(command="neighbours_probe()", iterPeriod=1, label="nbprobe")
+    slip = AnisoBondSlip(volumeFactor=d["volume_factor"], neighbourDistance=d["neighbour"], label="nbslip")
+    O.engines = ys.engines(detection=p["factor"], extra=[runner, slip])  # the probe: after the forces, before the slip step
+    runner.dead = True
+    O.trackEnergy = True
+    O.dt = 1e-9
+    ys.bond_now()
+    ys.guard().estimate = "gershgorin"  # bonds re-form every few steps; fixed bodies: no bound anyway
+    for i, v, w in zip(ids, d["vel"], d["omega"]):
+        O.bodies[i].state.vel = Vector3(*v)
+        O.bodies[i].state.angVel = Vector3(*w)
+    O.dt = d["dt"]
+    every, steps = d["every"], d["steps"]
+    res = dict(checkpoints={}, counts={}, energy=dict(step=[], power=[], E={n: [] for n in ENERGY_NAMES}))
+
+    def neighbours_probe():
+        s = O.iter - 1  # LIGGGHTS' step whose forces this iteration computed
+        P = sum(O.forces.f(i).dot(O.bodies[i].state.vel) + O.forces.t(i).dot(O.bodies[i].state.angVel) for i in ids)
+        e = res["energy"]
+        e["step"].append(s)
+        e["power"].append(float(P))
+        have = dict(O.energy.items())
+        for n in ENERGY_NAMES:
+            e["E"][n].append(float(have.get(n, 0.0)))
+        if s > 0 and s % every == 0:
+            rows = []
+            for I in O.interactions:
+                if not (I.isReal and I.phys.bonded):
+                    continue
+                a, b = I.id1, I.id2
+                f, dp = np.array(I.phys.normalForce + I.phys.shearForce), np.array(I.phys.plasticDisp)
+                if a > b:
+                    a, b, f, dp = b, a, -f, -dp
+                rows.append([a + 1, b + 1, f.tolist(), dp.tolist(), float(I.phys.slipGamma), int(I.phys.reformCount)])
+            res["checkpoints"][s] = rows
+            res["counts"][s] = [int(slip.newBondCount), int(slip.releasedCount), int(slip.reformedCount)]
+    globals()["neighbours_probe"] = neighbours_probe
+    runner.dead = False
+    O.run(steps + 1, True)
+    if O.iter < steps + 2:
+        raise RuntimeError(f"YADE stopped at iteration {O.iter}")
+    json.dump(res, open(os.environ["CROSSCHECK_OUT"], "w"))
+
+
+def compare_neighbour_checkpoints(A, B, keys=("force", "dp", "gamma")):
+    """Over the common checkpoints: the largest per-bond difference of each key relative to the
+    largest value of A at that checkpoint, the number of bonds in one set only (summed over the
+    checkpoints) and of bonds whose re-forming counts differ."""
+    out = {k: 0.0 for k in keys}
+    only, reforms = 0, 0
+    for c in sorted(set(A) & set(B)):
+        a, b = A[c], B[c]
+        only += len(set(a) ^ set(b))
+        common = sorted(set(a) & set(b))
+        reforms += sum(1 for k in common if a[k]["reforms"] != b[k]["reforms"])
+        for k in keys:
+            va = np.array([np.atleast_1d(a[x][k]) for x in common])
+            vb = np.array([np.atleast_1d(b[x][k]) for x in common])
+            scale = np.max(np.linalg.norm(va, axis=1))
+            if scale > 0:
+                out[k] = max(out[k], float(np.max(np.linalg.norm(va - vb, axis=1)) / scale))
+    return out, only, reforms
+
+
+def energy_balance(e, dt):
+    """(stored + dissipated - W) / W along the path, W the work done on the moving atoms against
+    the bond and contact forces, trapezoidal in the per-step power (forces of step 0 are zero:
+    the bonds formed unstrained there). Returns (steps, relative gap, W, total)."""
+    s, P = e["step"], e["power"]
+    keep = s >= 1
+    s, P = s[keep], P[keep]
+    E = {n: v[keep] for n, v in e["E"].items()}
+    Pfull = np.concatenate([[0.0], P])
+    W = -dt * np.concatenate([[0.0], np.cumsum(0.5 * (Pfull[1:] + Pfull[:-1]))])[1:]
+    total = sum(E[n] for n in ENERGY_NAMES)
+    return s, (total - W) / np.maximum(np.abs(W), 1e-300), W, total
+
+
 if __name__ == "__main__":
-    if os.environ.get("CROSSCHECK_CREEP_IN") and os.environ.get("CROSSCHECK_OUT"):
+    if os.environ.get("CROSSCHECK_NEIGHBOURS_IN") and os.environ.get("CROSSCHECK_OUT"):
+        neighbours_yade_side()
+    elif os.environ.get("CROSSCHECK_CREEP_IN") and os.environ.get("CROSSCHECK_OUT"):
         creep_yade_side()
     elif os.environ.get("CROSSCHECK_RVE_IN") and os.environ.get("CROSSCHECK_OUT"):
         rve_yade_side()
