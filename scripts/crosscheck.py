@@ -1436,7 +1436,7 @@ def neighbours_liggghts(work, nproc=1, path=None, neighbour=-1, every=NEIGH_EVER
     if energy:
         a = np.loadtxt(os.path.join(work, "energy.txt"), comments="#", ndmin=2)
         r["energy"] = dict(step=a[:, 0].astype(int), E={n: a[:, 1 + k] for k, n in enumerate(ENERGY_NAMES)}, power=a[:, 10])
-    r["bondopts"], r["path"] = bondopts, (p, vel, omega, steps, dt)
+    r["bondopts"], r["path"], r["dir"] = bondopts, (p, vel, omega, steps, dt), work
     return r
 
 
@@ -1448,7 +1448,7 @@ def neighbour_bonds(rows):
 
 
 NEIGH_RESTARTED = "processors   * 1 1\nread_restart nb.restart\n" + RESTART_SETTINGS + """fix mat all crystal/material {kw}
-pair_style   gran model off tangential off cohesion aniso_bond bond_step 0 {bondopts}
+{compute}pair_style   gran model off tangential off cohesion aniso_bond bond_step 0 {bondopts}
 pair_coeff   * *
 compute      bonds all pair/gran/local id force torque history
 fix          integr all nve/noforce
@@ -1457,28 +1457,29 @@ timestep     {dt!r}
 """
 
 
-def neighbours_restart(work, nproc=1, restart_at=300, path=None):
-    """(uninterrupted np 1, continued from write_restart at restart_at on nproc processes): the
-    checkpoints after restart_at of both (no energy compute: its tallies are not in restart files)."""
-    p, vel, omega, steps, dt = path = path or neighbours_path()
-    A = neighbours_liggghts(os.path.join(work, "A"), 1, path=path, energy=False, restart_at=restart_at)
-    d = os.path.join(work, f"B{nproc}")
+def neighbours_continue(A, work, nproc=1, restart_at=400):
+    """The continuation of run A (neighbours_liggghts with restart_at) from its write_restart in
+    a fresh process on nproc processes, to the end of the path: its checkpoints and counts. With
+    the energy compute when A had one (the history layout must match; the tallies themselves
+    are not in restart files and start from zero)."""
+    p, vel, omega, steps, dt = A["path"]
+    d = os.path.join(work, f"continued{nproc}")
     os.makedirs(d, exist_ok=True)
-    with open(os.path.join(work, "A", "nb.restart"), "rb") as f:
+    with open(os.path.join(A["dir"], "nb.restart"), "rb") as f:
         open(os.path.join(d, "nb.restart"), "wb").write(f.read())
-    open(os.path.join(d, "bonddump.in"), "w").write(open(os.path.join(work, "A", "bonddump.in")).read())
+    open(os.path.join(d, "bonddump.in"), "w").write(open(os.path.join(A["dir"], "bonddump.in")).read())
     kw = "type 1 " + " ".join(f"{k} {v}" for k, v in NEIGH_MAT.items())
     runs = "\n".join(f"run {NEIGH_EVERY}\nvariable bname string nb.{c}.bonds\ninclude bonddump.in"
                      for c in range(restart_at + NEIGH_EVERY, steps + 1, NEIGH_EVERY))
-    open(os.path.join(d, "in"), "w").write(NEIGH_RESTARTED.format(kw=kw, bondopts=A["bondopts"], dt=dt, runs=runs))
+    compute = "compute      E all aniso_bond/energy\n" if "energy" in A else ""
+    open(os.path.join(d, "in"), "w").write(NEIGH_RESTARTED.format(kw=kw, compute=compute, bondopts=A["bondopts"], dt=dt, runs=runs))
     pr = subprocess.run([os.path.join(ROOT, "scripts", "liggghts"), "-np", str(nproc), "-in", "in", "-log", "log.liggghts"], cwd=d,
                         capture_output=True, text=True, errors="replace", timeout=900, stdin=subprocess.DEVNULL)
     if pr.returncode != 0:
         raise RuntimeError(f"LIGGGHTS failed (rc={pr.returncode}) in {d}:\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
-    B = dict(stdout=pr.stdout, counts=neighbour_counts(pr.stdout),
-             checkpoints={c: neighbour_bonds(canonical_bonds(read_dump(os.path.join(d, f"nb.{c}.bonds"))))
-                          for c in range(restart_at + NEIGH_EVERY, steps + 1, NEIGH_EVERY)})
-    return A, B
+    return dict(stdout=pr.stdout, counts=neighbour_counts(pr.stdout),
+                checkpoints={c: neighbour_bonds(canonical_bonds(read_dump(os.path.join(d, f"nb.{c}.bonds"))))
+                             for c in range(restart_at + NEIGH_EVERY, steps + 1, NEIGH_EVERY)})
 
 
 def neighbours_yade(work, path=None, neighbour=-1, every=NEIGH_EVERY, timeout=1800):
@@ -1501,7 +1502,7 @@ def neighbours_yade(work, path=None, neighbour=-1, every=NEIGH_EVERY, timeout=18
     for c, rows in r["checkpoints"].items():
         cps[int(c)] = {(a, b): dict(force=np.array(f), dp=np.array(dp), gamma=gm, reforms=rc) for a, b, f, dp, gm, rc in rows}
     e = r["energy"]
-    return dict(checkpoints=cps, counts=r["counts"], energy=dict(step=np.array(e["step"]), power=np.array(e["power"]),
+    return dict(checkpoints=cps, counts={int(c): v for c, v in r["counts"].items()}, energy=dict(step=np.array(e["step"]), power=np.array(e["power"]),
                                                                   E={n: np.array(e["E"].get(n, [0.0] * len(e["step"]))) for n in ENERGY_NAMES}))
 
 
