@@ -36,6 +36,10 @@
    (printed by fix crystal/material's post_run).
 
      volume_factor v           slip: V_i = v 4/3 pi r_i^3 in the particles' Love-Weber stress (1)
+     neighbour_distance f      new neighbours (issue 8 item 3; YADE's AnisoBondSlip.neighbourDistance):
+                               a particle that re-forms a bond releases its bonds beyond the
+                               bonding distance and bonds its unbonded pairs within it; 0 off,
+                               < 0 bond_distance_factor, > 0 a factor on ri + rj (0; block at the end)
 
    Per bond, the contact history holds (all symmetric, newton flag 0): the pair flag (0
    unbonded, 1 bonded, 2 broken with faces touching since, 3 broken and opened), the step of
