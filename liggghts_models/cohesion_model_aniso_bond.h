@@ -1115,7 +1115,13 @@ private:
 		});
 		bigint any = 0;
 		MPI_Allreduce(&reformed, &any, 1, MPI_LMP_BIGINT, MPI_SUM, world);
-		if (any > 0) updateNeighbourhoods(each);
+		if (any > 0) {
+			// new bonds: the critical time step from all bonds again, and checked (as YADE's guard
+			// recomputes its bound at every bond change); collective
+			bigint made = updateNeighbourhoods(each), all = 0;
+			MPI_Allreduce(&made, &all, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+			if (all > 0) neighbourBound(each);
+		}
 		// 2. the atoms' crystal orientations to this step (for new bonds of the next step), with
 		// the increments the bonds' rotations got
 		for (int k = 0; k < nlocal; ++k) {
@@ -1125,8 +1131,9 @@ private:
 		if (update->ntimestep == update->laststep) reportNeighbours();
 	}
 
+	// returns the number of new bonds counted here (by the owner of a)
 	template <class Each>
-	void updateNeighbourhoods(Each& each)
+	bigint updateNeighbourhoods(Each& each)
 	{
 		using namespace crystal_bond;
 		double**  nb = fixNb_->array_atom;
@@ -1152,6 +1159,7 @@ private:
 		for (const NbSlip& e : nbSlip_) { nb[e.atom][1] += 1; nb[e.atom][2] += e.gamma; }
 		for (int k = 0; k < nlocal; ++k) nbUpdatesRun_ += nb[k][0] != 0;
 		fixNb_->do_forward_comm(); // flags, slip sums and orientations of the ghosts (collective)
+		bigint made = 0;
 		each([&](double* h, int a, int b) {
 			if (nb[a][0] == 0 && nb[b][0] == 0) return;
 			if (!reformsType(type[a]) || !reformsType(type[b])) return;
@@ -1225,8 +1233,38 @@ private:
 				nbPending_[h] = st.slipIncrement;
 				if (a < nlocal) energyC_->local[ComputeAnisoBondEnergy::Reform] += st.swapEnergy;
 			}
-			if (a < nlocal) { ++nbNewRun_; --nBreaksSinceBound_; } // one more bond for the bound pass' count
+			if (a < nlocal) { ++nbNewRun_; ++made; --nBreaksSinceBound_; } // one more bond for the bound pass' count
 		});
+		return made;
+	}
+
+	// the Gershgorin bound of all bonds (the bound pass' rows, crystal_bond::accumulateFrequencyBound),
+	// with the bonds to be released in this pass still in (on the safe side); then checkTimestep
+	template <class Each>
+	void neighbourBound(Each& each)
+	{
+		using namespace crystal_bond;
+		const int  nlocal = atom->nlocal;
+		const int* tag    = atom->tag;
+		std::vector<double> rows(2 * static_cast<size_t>(nlocal), 0.0);
+		each([&](double* h, int a, int b) {
+			if (h[kFlag] != kBonded) return;
+			BondRecord& bs = scratch_;
+			history::unpackGroup<history::Force, history::Fixed>(h + kCore, bs);
+			history::detail::get(h + kCore + history::offset::plasticDisp, bs.plasticDisp);
+			history::unpackGroupAt<history::Failure>(h + failAt_, bs);
+			double ima, iIa, imb, iIb, rowsA[2] = { 0, 0 }, rowsB[2] = { 0, 0 };
+			inverseRootInertia(a, tag[a], tag[b], ima, iIa);
+			inverseRootInertia(b, tag[a], tag[b], imb, iIb);
+			accumulateFrequencyBound(bs, ima, iIa, imb, iIb, rowsA, rowsB);
+			if (a < nlocal) { rows[2 * a] += rowsA[0]; rows[2 * a + 1] += rowsA[1]; }
+			if (b < nlocal) { rows[2 * b] += rowsB[0]; rows[2 * b + 1] += rowsB[1]; }
+		});
+		double w2 = 0, w2all = 0;
+		for (double r : rows) w2 = std::max(w2, r);
+		MPI_Allreduce(&w2, &w2all, 1, MPI_DOUBLE, MPI_MAX, world);
+		criticalDt_ = criticalTimeStepFromBound(w2all);
+		checkTimestep();
 	}
 
 	// a bond the rule released in this pass: it leaves as a break would, without a crack (its

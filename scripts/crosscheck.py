@@ -20,6 +20,9 @@ all np1/np2 resp. YADE tolerances. Prints a table; exits non-zero when a toleran
 calibrated Ni 600 C RVE, affine C11 C12 C44 LIGGGHTS vs YADE, np 2 vs np 1). --creep: only the
 creep check of issue 10 (a single bond and a small block under constant load with the creep
 clock: creep displacement against creep time and per-bond d_p, YADE vs LIGGGHTS, np 2 vs np 1).
+--neighbours: only the new-neighbour check of issue 8 item 3 (neighbours_path: bonds released
+and formed, per-bond state every 25 steps, YADE vs LIGGGHTS, np 2 vs np 1, restart, reversed
+ids, energy balance; bars NEIGH_TOL).
 
     scripts/crosscheck.py [--cells 3] [--no-yade] [--no-dynamic] [--json out.json]
 Run inside YADE (internal): CROSSCHECK_IN=in.json CROSSCHECK_OUT=out.json scripts/yade crosscheck.py
@@ -596,8 +599,12 @@ def main(argv=None):
                     "RVE, C11 C12 C44 LIGGGHTS vs YADE, np 2 vs np 1")
     ap.add_argument("--creep", action="store_true", help="only the creep check (issue 10): a single bond and a small block under "
                     "constant load with the creep clock, YADE vs LIGGGHTS, np 2 vs np 1")
+    ap.add_argument("--neighbours", action="store_true", help="only the new-neighbour check (issue 8 item 3): neighbours_path, "
+                    "YADE vs LIGGGHTS, np 2 vs np 1, restart, reversed ids, energy balance")
     a = ap.parse_args(argv)
     work = a.workdir or tempfile.mkdtemp(prefix="crosscheck-")
+    if a.neighbours:
+        return neighbours_main(work, yade=not a.no_yade and yade_available(), json_out=a.json)[0]
     if a.creep:
         return creep_main(work, yade=not a.no_yade and yade_available(), json_out=a.json)[0]
     if a.rve:
@@ -1368,6 +1375,19 @@ NEIGH_MAT = dict(NI600, tau0=60e6, hardening="linear", h0=2e9, reformDistance=0.
 NEIGH_DET = 1.05   # bonding distance factor, as case_reform_neighbours (YADE: detection factor)
 NEIGH_CDF = 1.6    # LIGGGHTS contact_distance_factor: stretched bonds of particles that do not re-form stay bonded
 NEIGH_EVERY = 25   # checkpoint period [steps]
+# Bars of the new-neighbour checks (tests/test_liggghts_neighbours.py uses them too), each about
+# 10x the value measured 2026-12-15 (written beside it): the runs are deterministic, the margin
+# covers another compiler's or libm's round-off. The issue asks for 1e-9 (YADE) and 1e-10 (np).
+NEIGH_TOL = {
+    "yade_force": 2e-12, "yade_dp": 2e-12, "yade_gamma": 2e-13,  # measured 1.8e-13, 1.6e-13, 1.4e-14 (contacts: 1.7e-13, 1.1e-13, 1.9e-14)
+    "yade_energy": 1e-11,                                        # each term along the path, of the largest: 1.1e-14
+    "np": 1e-14,                                                 # np 2 vs np 1, restart: 0.0 (bit-identical)
+    "np_energy": 1e-12,                                          # 1.5e-14
+    "swap_force": 3e-13, "swap_dp": 3e-13, "swap_gamma": 1e-13,  # reversed ids: 2.5e-14, 2.9e-14, 7.1e-15
+    "balance": 1e-6,                                             # past step 20, of the work: 5.5e-7 (both engines)
+    "balance_end": 5e-8,                                         # at the end: -1.1e-8
+    "balance_yade": 1e-10,                                       # LIGGGHTS' against YADE's: 3e-15
+}
 ENERGY_NAMES = ["bondElastic", "contactElastic", "volumetricElastic", "slipDissip", "bendingDissip", "twistingDissip",
                 "breakageRelease", "frictionDissip", "reformDissip"]
 
@@ -1595,6 +1615,71 @@ def energy_balance(e, dt):
     W = -dt * np.concatenate([[0.0], np.cumsum(0.5 * (Pfull[1:] + Pfull[:-1]))])[1:]
     total = sum(E[n] for n in ENERGY_NAMES)
     return s, (total - W) / np.maximum(np.abs(W), 1e-300), W, total
+
+
+
+def reversed_path(path):
+    """The same path with the atom ids reversed (every pair's a and b swap), and the map of its
+    checkpoints back to the original ids (force on b and d_p = c_b - c_a change sign)."""
+    p, vel, omega, steps, dt = path
+    n = len(p["pos"])
+    q = dict(p, pos=p["pos"][::-1], ori=p["ori"][::-1], radius=p["radius"][::-1])
+    q["bonds"] = bond_list(q)
+    back = lambda cps: {c: {(n + 1 - b, n + 1 - a): dict(v, force=-v["force"], dp=-v["dp"]) for (a, b), v in bonds.items()}
+                        for c, bonds in cps.items()}
+    return (q, np.asarray(vel)[::-1], np.asarray(omega)[::-1], steps, dt), back
+
+
+def neighbours_main(work, yade=True, json_out=None, restart_at=400):
+    """Prints the new-neighbour cross-check (NEIGH_TOL); non-zero exit when a bar fails."""
+    rows, ok = [], True
+
+    def check(name, value, tol, extra=""):
+        nonlocal ok
+        ok &= bool(value <= tol)
+        rows.append(dict(name=name, value=float(value), tol=tol, result="ok" if value <= tol else "FAIL", extra=extra))
+    A = neighbours_liggghts(os.path.join(work, "np1"), 1, restart_at=restart_at)
+    nb, rf = A["counts"]
+    extra = f"{sum(r for r, _ in nb)} released, {sum(n for _, n in nb)} new, {sum(rf)} re-formings"
+    s, gap, _, _ = energy_balance(A["energy"], A["path"][4])
+    check("balance (stored + dissipated - W) / W", float(np.max(np.abs(gap[s > 20]))), NEIGH_TOL["balance"], extra)
+    check("balance at the end", abs(float(gap[-1])), NEIGH_TOL["balance_end"])
+    scale = max(np.max(np.abs(v)) for v in A["energy"]["E"].values())
+    B = neighbours_liggghts(os.path.join(work, "np2"), 2)
+    err, only, reforms = compare_neighbour_checkpoints(A["checkpoints"], B["checkpoints"])
+    check("np2 vs np1: per-bond force, d_p, Gamma", max(err.values()), NEIGH_TOL["np"], f"{only} bonds in one only, counts equal: {A['counts'] == B['counts']}")
+    check("np2 vs np1: bonds or counts differ", float(only + reforms + (A["counts"] != B["counts"])), 0)
+    check("np2 vs np1: energies", max(np.max(np.abs(A["energy"]["E"][n] - B["energy"]["E"][n])) for n in ENERGY_NAMES) / scale, NEIGH_TOL["np_energy"])
+    C = neighbours_continue(A, work, nproc=2, restart_at=restart_at)
+    err, only, reforms = compare_neighbour_checkpoints({c: v for c, v in A["checkpoints"].items() if c > restart_at}, C["checkpoints"])
+    check(f"restart at {restart_at} (np 2) vs uninterrupted", max(err.values()) + only + reforms, NEIGH_TOL["np"])
+    rpath, back = reversed_path(A["path"])
+    Rv = neighbours_liggghts(os.path.join(work, "reversed"), 1, path=rpath, energy=False)
+    err, only, reforms = compare_neighbour_checkpoints(A["checkpoints"], back(Rv["checkpoints"]))
+    for k in ("force", "dp", "gamma"):
+        check(f"reversed ids: per-bond {k}", err[k] + only + reforms, NEIGH_TOL[f"swap_{k}"])
+    if yade:
+        Y = neighbours_yade(os.path.join(work, "yade"))
+        err, only, reforms = compare_neighbour_checkpoints(A["checkpoints"], Y["checkpoints"])
+        for k in ("force", "dp", "gamma"):
+            check(f"YADE vs LIGGGHTS: per-bond {k}", err[k], NEIGH_TOL[f"yade_{k}"])
+        cum, c = {}, np.zeros(3, int)
+        for k, step in enumerate(sorted(A["checkpoints"])):
+            c += (nb[k][1], nb[k][0], rf[k])
+            cum[step] = c.tolist()
+        same = cum == {st: list(v) for st, v in Y["counts"].items() if st in cum}
+        check("YADE vs LIGGGHTS: bonds or counts differ", float(only + reforms + (not same)), 0, f"{len(A['checkpoints'])} checkpoints")
+        ye = {n: dict(zip(Y["energy"]["step"], Y["energy"]["E"][n])) for n in ENERGY_NAMES}
+        d = max(abs(A["energy"]["E"][n][k] - ye[n][st]) for n in ENERGY_NAMES for k, st in enumerate(A["energy"]["step"]))
+        check("YADE vs LIGGGHTS: energies", d / scale, NEIGH_TOL["yade_energy"])
+        sY, gY, _, _ = energy_balance(Y["energy"], A["path"][4])
+        yg = dict(zip(sY, gY))
+        check("YADE vs LIGGGHTS: balance", max(abs(g - yg[st]) for st, g in zip(s, gap)), NEIGH_TOL["balance_yade"])
+    for r in rows:
+        print(f"{r['name']:48s} {r['value']:11.3e} {r['tol']:8.0e}  {r['result']:6s} {r['extra']}")
+    if json_out:
+        json.dump(dict(ok=bool(ok), rows=rows), open(json_out, "w"), indent=1)
+    return (0 if ok else 1), rows
 
 
 if __name__ == "__main__":

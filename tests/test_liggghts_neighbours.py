@@ -91,24 +91,25 @@ def test_yade_and_liggghts_release_and_form_the_same_bonds(main, tmp_path):
     err, only, reforms = cc.compare_neighbour_checkpoints(main["checkpoints"], Y["checkpoints"])
     assert only == 0 and reforms == 0
     # measured force 1.8e-13, d_p 1.6e-13, Gamma 1.4e-14 (round-off of the two engines' orders
-    # of summation, the same along the whole path); 10x
-    assert err["force"] < 2e-12 and err["dp"] < 2e-12 and err["gamma"] < 2e-13, err
+    # of summation, the same along the whole path); bars 10x (cc.NEIGH_TOL)
+    T = cc.NEIGH_TOL
+    assert err["force"] < T["yade_force"] and err["dp"] < T["yade_dp"] and err["gamma"] < T["yade_gamma"], err
     # energy: each term along the path, and the balance (the same bookkeeping, energy.hpp)
     scale = max(np.max(np.abs(v)) for v in main["energy"]["E"].values())
     for n in cc.ENERGY_NAMES:
         y = dict(zip(Y["energy"]["step"], Y["energy"]["E"][n]))
         L = main["energy"]["E"][n]
         diff = max(abs(L[k] - y[s]) for k, s in enumerate(main["energy"]["step"]))
-        assert diff < 1e-11 * scale, (n, diff / scale)  # measured 1.1e-14 (slipDissip) or less
+        assert diff < T["yade_energy"] * scale, (n, diff / scale)  # measured 1.1e-14 (slipDissip) or less
     sL, gL, _, _ = cc.energy_balance(main["energy"], main["path"][4])
     sY, gY, _, _ = cc.energy_balance(Y["energy"], main["path"][4])
     late = sL > 20
     # measured at most 5.46e-7 of the work (past the first 20 steps, where the work is small),
     # -1.1e-8 at the end, in both engines; YADE's periodic shear (tests/test_yade_reform.py):
     # 8.2e-7 at gamma 0.6. It is the O(increment^2) of the prescribed path's steps.
-    assert np.max(np.abs(gL[late])) < 1e-6 and abs(gL[-1]) < 5e-8
+    assert np.max(np.abs(gL[late])) < T["balance"] and abs(gL[-1]) < T["balance_end"]
     yg = dict(zip(sY, gY))
-    assert max(abs(g - yg[s]) for s, g in zip(sL, gL)) < 1e-10  # measured 3e-15
+    assert max(abs(g - yg[s]) for s, g in zip(sL, gL)) < T["balance_yade"]  # measured 3e-15
 
 
 @needs_yade
@@ -123,7 +124,8 @@ def test_new_bonds_on_touching_contacts_in_both_engines(tmp_path):
     assert cumulative(L) == {c: list(v) for c, v in Y["counts"].items() if c in L["checkpoints"]}
     err, only, reforms = cc.compare_neighbour_checkpoints(L["checkpoints"], Y["checkpoints"])
     assert only == 0 and reforms == 0
-    assert err["force"] < 2e-12 and err["dp"] < 2e-12 and err["gamma"] < 2e-13, err  # measured 1.7e-13, 1.1e-13, 1.9e-14
+    T = cc.NEIGH_TOL  # measured 1.7e-13, 1.1e-13, 1.9e-14
+    assert err["force"] < T["yade_force"] and err["dp"] < T["yade_dp"] and err["gamma"] < T["yade_gamma"], err
     s, gap, _, _ = cc.energy_balance(L["energy"], path[4])
     assert np.max(np.abs(gap[s > 20])) < 1e-5  # measured 5.6e-6 (contacts switch on between steps)
 
@@ -133,10 +135,10 @@ def test_np2_equals_np1_and_no_bond_is_lost(main, tmp_path):
     assert B["counts"] == main["counts"]
     err, only, reforms = cc.compare_neighbour_checkpoints(main["checkpoints"], B["checkpoints"])
     # measured 0.0: every processor that holds a pair takes the same decision from the same inputs
-    assert only == 0 and reforms == 0 and max(err.values()) < 1e-14, err
+    assert only == 0 and reforms == 0 and max(err.values()) < cc.NEIGH_TOL["np"], err
     scale = max(np.max(np.abs(v)) for v in main["energy"]["E"].values())
     diff = max(np.max(np.abs(main["energy"]["E"][n] - B["energy"]["E"][n])) for n in cc.ENERGY_NAMES)
-    assert diff < 1e-12 * scale  # measured 1.5e-14 (the compute sums over processors)
+    assert diff < cc.NEIGH_TOL["np_energy"] * scale  # measured 1.5e-14 (the compute sums over processors)
     # the path moves atoms across the processor boundary (the domain is cut at the middle of x)
     p, vel, omega, steps, dt = main["path"]
     x0 = np.asarray(p["pos"])[:, 0]
@@ -149,7 +151,7 @@ def test_restart_continues_exactly(main, tmp_path):
     A = {c: v for c, v in main["checkpoints"].items() if c > HALF}
     assert set(B["checkpoints"]) == set(A)
     err, only, reforms = cc.compare_neighbour_checkpoints(A, B["checkpoints"])
-    assert only == 0 and reforms == 0 and max(err.values()) < 1e-14, err  # measured 0.0
+    assert only == 0 and reforms == 0 and max(err.values()) < cc.NEIGH_TOL["np"], err  # measured 0.0
     k = len(main["counts"][0]) - len(B["counts"][0])
     assert B["counts"][0] == main["counts"][0][k:] and B["counts"][1] == main["counts"][1][k:]
     assert totals(B)[1] == 72  # every new bond of the path forms after the restart
@@ -158,16 +160,12 @@ def test_restart_continues_exactly(main, tmp_path):
 def test_reversed_ids_give_the_same_bonds(main, tmp_path):
     # issue 8's swap test with re-forming and new neighbours: reverse the atom ids, so the
     # lower-tag atom a of every pair becomes b
-    p, vel, omega, steps, dt = main["path"]
-    n = len(p["pos"])
-    q = dict(p, pos=p["pos"][::-1], ori=p["ori"][::-1], radius=p["radius"][::-1])
-    q["bonds"] = cc.bond_list(q)
-    B = cc.neighbours_liggghts(str(tmp_path / "rev"), 1, path=(q, vel[::-1], omega[::-1], steps, dt), energy=False)
-    back = {c: {(n + 1 - b, n + 1 - a): dict(v, force=-v["force"], dp=-v["dp"]) for (a, b), v in bonds.items()}
-            for c, bonds in B["checkpoints"].items()}
-    err, only, reforms = cc.compare_neighbour_checkpoints(main["checkpoints"], back)
+    path, back = cc.reversed_path(main["path"])
+    B = cc.neighbours_liggghts(str(tmp_path / "rev"), 1, path=path, energy=False)
+    err, only, reforms = cc.compare_neighbour_checkpoints(main["checkpoints"], back(B["checkpoints"]))
     assert only == 0 and reforms == 0 and totals(B) == totals(main)
-    assert err["force"] < 3e-13 and err["dp"] < 3e-13 and err["gamma"] < 1e-13, err  # measured 2.5e-14, 2.9e-14, 7.1e-15
+    T = cc.NEIGH_TOL  # measured 2.5e-14, 2.9e-14, 7.1e-15
+    assert err["force"] < T["swap_force"] and err["dp"] < T["swap_dp"] and err["gamma"] < T["swap_gamma"], err
 
 
 @pytest.mark.parametrize("opt, mat, message", [
