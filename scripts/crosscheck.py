@@ -1386,7 +1386,7 @@ NEIGH_TOL = {
     "swap_force": 3e-13, "swap_dp": 3e-13, "swap_gamma": 1e-13,  # reversed ids: 2.5e-14, 2.9e-14, 7.1e-15
     "balance": 1e-6,                                             # past step 20, of the work: 5.5e-7 (both engines)
     "balance_end": 5e-8,                                         # at the end: -1.1e-8
-    "balance_yade": 1e-10,                                       # LIGGGHTS' against YADE's: 3e-15
+    "balance_yade": 1e-10,                                       # LIGGGHTS' against YADE's: 9.4e-15 (all steps)
 }
 ENERGY_NAMES = ["bondElastic", "contactElastic", "volumetricElastic", "slipDissip", "bendingDissip", "twistingDissip",
                 "breakageRelease", "frictionDissip", "reformDissip"]

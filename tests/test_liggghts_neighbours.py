@@ -25,7 +25,7 @@ Measured 2026-12-15 (shared machine), asserted below with the margins given ther
     forces 2.5e-14, d_p 2.9e-14, Gamma 7.1e-15;
   * energy balance (stored + dissipated against the work on the moving atoms): at most
     5.5e-7 of the work past the first 20 steps, -1.1e-8 at the end, both engines the same to
-    3e-15; the contact path 5.6e-6 (YADE the same).
+    9e-15; the contact path 5.6e-6 (YADE the same).
 """
 import importlib.util
 import os
@@ -109,7 +109,7 @@ def test_yade_and_liggghts_release_and_form_the_same_bonds(main, tmp_path):
     # 8.2e-7 at gamma 0.6. It is the O(increment^2) of the prescribed path's steps.
     assert np.max(np.abs(gL[late])) < T["balance"] and abs(gL[-1]) < T["balance_end"]
     yg = dict(zip(sY, gY))
-    assert max(abs(g - yg[s]) for s, g in zip(sL, gL)) < T["balance_yade"]  # measured 3e-15
+    assert max(abs(g - yg[s]) for s, g in zip(sL, gL)) < T["balance_yade"]  # measured 9.4e-15 (all steps)
 
 
 @needs_yade
