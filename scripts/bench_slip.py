@@ -6,7 +6,9 @@
 #   check   : tau0 far above the stress: AnisoBondSlip runs, every bond stays elastic
 #   active  : tau0 = 1 MPa, strained into the plastic range: most bonds slip every step
 # Printed: median ns per bond-step of each, and the ratios to the elastic scene (median and
-# min-max over the rounds). Figures, not a test.
+# min-max over the rounds), from wall time and from the process' CPU time (on a shared
+# machine the CPU time leaves out the time the process waited for a core; with -j2 it is the
+# sum over both threads, so its ratios still compare the scenes' work). Figures, not a test.
 #     scripts/yade -j1 scripts/bench_slip.py [--rounds 8] [--block 100] [--out file.json]
 import argparse
 import json
@@ -53,23 +55,31 @@ for k, (name, tau0) in enumerate((("elastic", 0), ("check", 1e12), ("active", 1e
     scenes[name] = sc
 
 times = {n: [] for n in scenes}
+cpu = {n: [] for n in scenes}
 slipping = {}
 for r in range(a.rounds):
     for name, sc in scenes.items():
         O.switchToScene(sc)
         O.step()  # untimed: caches after the switch
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for _ in range(a.block):
             O.step()
         times[name].append((time.perf_counter() - t0) / a.block / nbonds[name] * 1e9)
+        cpu[name].append((time.process_time() - c0) / a.block / nbonds[name] * 1e9)
         if name != "elastic":
             slipping[name] = next(e for e in O.engines if isinstance(e, AnisoBondSlip)).slippingCount
-    print(f"round {r + 1}/{a.rounds}: " + ", ".join(f"{n} {times[n][-1]:.0f}" for n in scenes) + " ns/bond-step", flush=True)
+    print(f"round {r + 1}/{a.rounds}: " + ", ".join(f"{n} {times[n][-1]:.0f} (cpu {cpu[n][-1]:.0f})" for n in scenes) + " ns/bond-step", flush=True)
 
-res = {"bonds": nbonds, "slipping_last_step": slipping, "ns_per_bond_step": {n: float(np.median(t)) for n, t in times.items()}}
+with open("/proc/loadavg") as f:
+    load = f.read().split()[:3]
+res = {"bonds": nbonds, "slipping_last_step": slipping, "loadavg_at_end": load,
+       "ns_per_bond_step": {n: float(np.median(t)) for n, t in times.items()},
+       "cpu_ns_per_bond_step": {n: float(np.median(t)) for n, t in cpu.items()}}
 for n in ("check", "active"):
-    rat = np.array(times[n]) / np.array(times["elastic"])
-    res[f"ratio_{n}"] = {"median": float(np.median(rat)), "min": float(rat.min()), "max": float(rat.max())}
+    for key, src in (("ratio", times), ("cpu_ratio", cpu)):
+        rat = np.array(src[n]) / np.array(src["elastic"])
+        res[f"{key}_{n}"] = {"median": float(np.median(rat)), "q25": float(np.percentile(rat, 25)), "q75": float(np.percentile(rat, 75)),
+                             "min": float(rat.min()), "max": float(rat.max())}
 print(json.dumps(res, indent=1))
 if a.out:
     with open(a.out, "w") as f:

@@ -25,6 +25,19 @@ namespace aniso_bond {
 
 YADE_PLUGIN((Law2_ScGeom6D_AnisoBondPhys_AnisoBond));
 
+// The slip engine's hook (CubicCrystal.hpp, AnisoPlasticBondPhys::lawDipole): the Love-Weber
+// dipole of a bond that can slip, from the force just computed and the branch of the bodies
+// just read, the same numbers AnisoBondSlip would compute from them (addBondDipole with
+// bondBranch: the same expressions, so the stresses are bit for bit those of the engine's
+// own pass). Only bonds with tauC > 0: elastic bonds and plastic ones that cannot slip pay nothing.
+static inline void lawSlipDipole(Scene* scene, const Interaction& I, AnisoPlasticBondPhys& pp, const crystal_bond::BondResponse& r)
+{
+	const Matrix3r D = crystal_bond::bondDipole(r.normalForce + r.shearForce, bondBranch(scene, I)); // = phys' forces, set below
+	pp.lawDipole[0] = D(0, 0), pp.lawDipole[1] = D(1, 1), pp.lawDipole[2] = D(2, 2);
+	pp.lawDipole[3] = D(0, 1), pp.lawDipole[4] = D(0, 2), pp.lawDipole[5] = D(1, 2);
+	pp.lawDipoleIter = scene->iter;
+}
+
 bool Law2_ScGeom6D_AnisoBondPhys_AnisoBond::go(shared_ptr<IGeom>& ig, shared_ptr<IPhys>& ip, Interaction* I)
 {
 	auto* phys = static_cast<AnisoBondPhys*>(ip.get());
@@ -94,6 +107,7 @@ bool aniso_bond::lawBondStep(Law2_ScGeom6D_AnisoBondPhys_AnisoBond& law, Interac
 			aniso_bond::bumpBondGeneration();
 			return false;
 		}
+		if (pp->tauC > 0) lawSlipDipole(scene, *I, *pp, r);
 	}
 	phys->normalForce = r.normalForce;
 	phys->shearForce  = r.shearForce;

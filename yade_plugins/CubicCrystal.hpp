@@ -131,6 +131,14 @@ public:
 	crystal_bond::BondEnergyMemory energyMemory;                    // the law's last force and moment, reference frame
 	Vector3r                       slipSinceLaw = Vector3r::Zero(); // d_p change made by AnisoBondSlip since the law's last step
 	// --- end energy bookkeeping ---
+	// --- slip engine hook (AnisoBondSlip, docs/performance.md "YADE slip: the law's dipole") ---
+	// Transient. A bond that can slip (tauC > 0) gets its Love-Weber dipole D_b = -sym(f (x) l)
+	// from the law's own pass, where its force and both bodies' positions are in cache, with the
+	// step it belongs to; AnisoBondSlip sums it instead of visiting the bond's bodies again.
+	// xx, yy, zz, xy, xz, yz (D_b is exactly symmetric: f_i l_j + f_j l_i is commutative).
+	Real lawDipole[6];
+	long lawDipoleIter = -1; // scene->iter of lawDipole; any other value: not this step's
+	// --- end slip engine hook ---
 };
 REGISTER_SERIALIZABLE(AnisoPlasticBondPhys);
 
@@ -313,6 +321,36 @@ class AnisoBondSlip : public GlobalEngine {
 	std::vector<BondRef> bonds;
 	long                 builtGeneration = -1;
 	void                 gatherBonds();
+	// --- per-bond arrays in the list's order (docs/performance.md, "YADE slip: the law's dipole and
+	// per-bond arrays"): the slip loops were memory-bound on the interactions, the phys objects
+	// and both bodies' states; these keep what they read in contiguous arrays, built with the list ---
+	struct BondLine {           // bonds[k]: what the Love-Weber sum reads
+		Body::id_t            id1, id2;
+		const AnisoBondPhys*  phys;
+		const Interaction*    I;
+		AnisoPlasticBondPhys* pp; // can slip (tauC > 0): its law step left the dipole (lawDipole)
+	};
+	struct SlipRecord {         // a bond that can slip: what the slip step reads that changes only
+		Body::id_t            id1, id2; // when the bond forms or re-forms (both bump the generation)
+		AnisoPlasticBondPhys* pp;
+		Interaction*          I;
+		Real                  tauC;     // = pp->tauC (written only here and at formation)
+		bool                  slipping; // = pp->slipping (likewise)
+		Matrix3r              Qa, Qb;   // crystal frames at formation, invOriA0^-1, invOriB0^-1
+		Quaternionr           invOriA0, invOriB0;
+		Vector3r              l0;       // armA - armB
+		Vector3r              plasticDisp0;
+		Real                  reformLimit; // reformDistance * bond radius; 0: never re-forms
+		crystal_bond::CubicConstants cc;
+		crystal_bond::Hardening      h;
+	};
+	std::vector<BondLine>    lines;
+	std::vector<SlipRecord>  records;
+	std::vector<Matrix3r>    sig, dip;        // per particle, per bond (scratch, kept between steps)
+	std::vector<long>        slipList, start, inc;
+	std::vector<char>        reformedAt;
+	std::vector<Quaternionr> oris;            // the bodies' orientations of this step
+	// --- end per-bond arrays ---
 	// new neighbours (issue 8 item 3): release and bond the pairs of particles that re-formed a bond
 	void                 updateNeighbourhoods(std::vector<Body::id_t>& ids);
 

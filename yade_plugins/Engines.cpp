@@ -188,9 +188,35 @@ void AnisoBondSlip::gatherBonds()
 	// in canonical order (sortedFormedBonds, CubicCrystal.hpp): the particles' stress sums do
 	// not depend on the interaction container's history, so O.save / O.load continues bit for bit
 	bonds.clear();
+	lines.clear();
+	records.clear();
+	start.clear(); // the parallel sum's incidence lists, built when first needed
 	for (const FormedBondRef& f : sortedFormedBonds(scene)) {
 		AnisoPlasticBondPhys* pp = f.phys->plastic ? static_cast<AnisoPlasticBondPhys*>(f.phys) : nullptr;
-		bonds.push_back({ f.I, f.phys, (pp && pp->tauC > 0) ? pp : nullptr });
+		if (pp && !(pp->tauC > 0)) pp = nullptr;
+		bonds.push_back({ f.I, f.phys, pp });
+		lines.push_back({ f.I->getId1(), f.I->getId2(), f.phys, f.I.get(), pp });
+		if (!pp) continue;
+		SlipRecord r;
+		r.id1          = f.I->getId1();
+		r.id2          = f.I->getId2();
+		r.pp           = pp;
+		r.I            = f.I.get();
+		r.tauC         = pp->tauC;
+		r.slipping     = pp->slipping;
+		r.Qa           = pp->invOriA0.conjugate().toRotationMatrix();
+		r.Qb           = pp->invOriB0.conjugate().toRotationMatrix();
+		r.invOriA0     = pp->invOriA0;
+		r.invOriB0     = pp->invOriB0;
+		r.l0           = pp->armA - pp->armB;
+		r.plasticDisp0 = pp->plasticDisp0;
+		r.reformLimit  = pp->reformDistance > 0 ? pp->reformDistance * std::sqrt(pp->area / M_PI) : 0;
+		r.cc           = crystal_bond::CubicConstants{ pp->crystalConstants[0], pp->crystalConstants[1], pp->crystalConstants[2] };
+		r.h.law        = static_cast<crystal_bond::HardeningLaw>(pp->hardeningLaw);
+		r.h.tau0       = pp->hardeningParams[0];
+		r.h.h0         = pp->hardeningParams[1];
+		r.h.tauSat     = pp->hardeningParams[2];
+		records.push_back(r);
 	}
 	builtGeneration = aniso_bond::bondGeneration();
 }
@@ -198,37 +224,52 @@ void AnisoBondSlip::gatherBonds()
 void AnisoBondSlip::action()
 {
 	if (builtGeneration != aniso_bond::bondGeneration()) gatherBonds();
-	// 1. Love-Weber stress of every particle from the forces the law computed this step
-	std::vector<Matrix3r>    sig(scene->bodies->size(), Matrix3r::Zero());
-	const std::vector<Real>  invV = inverseParticleVolumes(scene, volumeFactor);
-	std::vector<std::pair<Interaction*, AnisoPlasticBondPhys*>> slipping;
+	// 1. Love-Weber stress of every particle from the forces the law computed this step. A bond
+	// that can slip brings its dipole from the law's own pass (lawDipole, stamped with the step);
+	// any other (elastic, or a bond the law did not step this time) is computed here, the same way.
+	const long nBodies = scene->bodies->size();
+	sig.assign(nBodies, Matrix3r::Zero());
+	const std::vector<Real> invV = inverseParticleVolumes(scene, volumeFactor);
+	const long              iter = scene->iter;
+	auto dipoleOf = [this, iter](const BondLine& b) -> Matrix3r {
+		if (b.pp && b.pp->lawDipoleIter == iter) {
+			const Real* d = b.pp->lawDipole;
+			Matrix3r    D;
+			D << d[0], d[3], d[4], d[3], d[1], d[5], d[4], d[5], d[2];
+			return D;
+		}
+		return crystal_bond::bondDipole(b.phys->normalForce + b.phys->shearForce, bondBranch(scene, *b.I));
+	};
 	int threads = 1;
 #ifdef YADE_OPENMP
 	threads = omp_get_max_threads();
 #endif
-	if (threads == 1 || bonds.size() < 1024) {
-		for (const BondRef& br : bonds)
-			addBondDipole(sig, invV, *br.I, *br.phys, bondBranch(scene, *br.I));
+	if (threads == 1 || lines.size() < 1024) {
+		for (const BondLine& b : lines) {
+			const Matrix3r D = dipoleOf(b);
+			sig[b.id1] += 0.5 * invV[b.id1] * D;
+			sig[b.id2] += 0.5 * invV[b.id2] * D;
+		}
 	} else {
 		// The same sums in parallel, bit for bit: each bond's dipole first (independent), then
 		// each particle adds its bonds' dipoles in the order of the bond list, i.e. the very
 		// additions, in the same order, that the serial pass above makes into sig[i], so the
 		// stresses do not depend on the thread count. The particles' bond lists (counting sort
-		// of the list's incidences) are rebuilt every step: O(bonds), much less than the pass.
-		const long            nb = bonds.size();
-		const long            nBodies = sig.size();
-		std::vector<Matrix3r> dip(nb);
-		std::vector<long>     start(nBodies + 1, 0), inc(2 * nb);
-		for (const BondRef& br : bonds) ++start[br.I->getId1() + 1], ++start[br.I->getId2() + 1];
-		for (long i = 0; i < nBodies; ++i) start[i + 1] += start[i];
-		{
+		// of the list's incidences) depend only on the list: built once per bond generation.
+		const long nb = lines.size();
+		if ((long)start.size() != nBodies + 1) {
+			start.assign(nBodies + 1, 0);
+			inc.resize(2 * nb);
+			for (const BondLine& b : lines) ++start[b.id1 + 1], ++start[b.id2 + 1];
+			for (long i = 0; i < nBodies; ++i) start[i + 1] += start[i];
 			std::vector<long> fill(start.begin(), start.end() - 1);
-			for (long k = 0; k < nb; ++k) inc[fill[bonds[k].I->getId1()]++] = k, inc[fill[bonds[k].I->getId2()]++] = k;
+			for (long k = 0; k < nb; ++k) inc[fill[lines[k].id1]++] = k, inc[fill[lines[k].id2]++] = k;
 		}
+		dip.resize(nb);
 #ifdef YADE_OPENMP
 #pragma omp parallel for schedule(static)
 #endif
-		for (long k = 0; k < nb; ++k) dip[k] = crystal_bond::bondDipole(bonds[k].phys->normalForce + bonds[k].phys->shearForce, bondBranch(scene, *bonds[k].I));
+		for (long k = 0; k < nb; ++k) dip[k] = dipoleOf(lines[k]);
 #ifdef YADE_OPENMP
 #pragma omp parallel for schedule(static)
 #endif
@@ -237,60 +278,60 @@ void AnisoBondSlip::action()
 	}
 	// bonds that may slip: those whose local stress passes the frame-free screen (slip.hpp,
 	// belowAnySchmidLimit); the others are elastic this step whatever their orientation
-	for (const BondRef& br : bonds) {
-		AnisoPlasticBondPhys* pp = br.slipping;
-		if (!pp) continue;
-		if (crystal_bond::belowAnySchmidLimit(0.5 * (sig[br.I->getId1()] + sig[br.I->getId2()]), pp->tauC)) {
-			pp->slipping = false;
+	slipList.clear();
+	for (long k = 0; k < (long)records.size(); ++k) {
+		SlipRecord& rec = records[k];
+		if (crystal_bond::belowAnySchmidLimit(0.5 * (sig[rec.id1] + sig[rec.id2]), rec.tauC)) {
+			if (rec.slipping) rec.pp->slipping = rec.slipping = false;
 			continue;
 		}
-		slipping.push_back({ br.I.get(), pp });
+		slipList.push_back(k);
+	}
+	// the bodies' orientations in one array (one visit per body instead of two per slipping bond)
+	if (!slipList.empty()) {
+		oris.resize(nBodies);
+		for (const auto& b : *scene->bodies)
+			if (b) oris[b->id] = b->state->ori;
 	}
 	// 2. return mapping of each slipping bond in its reference frame
 	long count = 0;
 	bool volumetric = false;
 	for (const auto& e : scene->engines) volumetric |= dynamic_cast<const AnisoBondVolumetric*>(e.get()) != nullptr;
-	// Bonds are independent here (each writes only its own phys; the stresses are read only),
-	// so the loop runs in parallel and gives the same numbers for any thread count. An error
-	// cannot leave the parallel region: the first is kept and raised after it.
+	// Bonds are independent here (each writes only its own phys and record; the stresses are read
+	// only), so the loop runs in parallel and gives the same numbers for any thread count. An
+	// error cannot leave the parallel region: the first is kept and raised after it.
 	std::string error;
 	long        reformed = 0;
 	const bool  trackEnergy = scene->trackEnergy;
-	std::vector<char> reformedAt(slipping.size(), 0); // written by bond k only
+	reformedAt.assign(slipList.size(), 0); // written by bond k only
 #ifdef YADE_OPENMP
 #pragma omp parallel for schedule(dynamic, 64) reduction(+ : count, reformed)
 #endif
-	for (long k = 0; k < (long)slipping.size(); ++k) {
-		Interaction* const          I    = slipping[k].first;
-		AnisoPlasticBondPhys* const phys = slipping[k].second;
+	for (long k = 0; k < (long)slipList.size(); ++k) {
+		SlipRecord&                 rec  = records[slipList[k]];
+		Interaction* const          I    = rec.I;
+		AnisoPlasticBondPhys* const phys = rec.pp;
 		try {
-		const State*     s1 = Body::byId(I->getId1(), scene)->state.get();
-		const State*     s2 = Body::byId(I->getId2(), scene)->state.get();
-		const crystal_bond::Quat R = crystal_bond::midRotation(s1->ori * phys->invOriA0, s2->ori * phys->invOriB0);
+		const crystal_bond::Quat R = crystal_bond::midRotation(oris[rec.id1] * rec.invOriA0, oris[rec.id2] * rec.invOriB0);
 		const Matrix3r   Rm = R.toRotationMatrix();
-		const Matrix3r   sr = Rm.transpose() * (0.5 * (sig[I->getId1()] + sig[I->getId2()])) * Rm;
-		const Matrix3r   Qa = phys->invOriA0.conjugate().toRotationMatrix(), Qb = phys->invOriB0.conjugate().toRotationMatrix();
-		const crystal_bond::CubicConstants cc{ phys->crystalConstants[0], phys->crystalConstants[1], phys->crystalConstants[2] };
-		crystal_bond::Hardening h;
-		h.law    = static_cast<crystal_bond::HardeningLaw>(phys->hardeningLaw);
-		h.tau0   = phys->hardeningParams[0];
-		h.h0     = phys->hardeningParams[1];
-		h.tauSat = phys->hardeningParams[2];
+		const Matrix3r   sr = Rm.transpose() * (0.5 * (sig[rec.id1] + sig[rec.id2])) * Rm;
 		crystal_bond::SlipBondState st{ phys->plasticDisp, phys->slipGamma };
-		const auto r = crystal_bond::bondSlipStep(st, sr, Qa, Qb, cc, h, phys->armA - phys->armB);
+		const auto r = crystal_bond::bondSlipStep(st, sr, rec.Qa, rec.Qb, rec.cc, rec.h, rec.l0);
 		if (trackEnergy) phys->slipSinceLaw += st.plasticDisp - phys->plasticDisp; // charged by the next law step (energy.hpp)
 		phys->plasticDisp = st.plasticDisp;
 		phys->slipGamma   = st.Gamma;
-		phys->tauC        = h.tauC(st.Gamma);
-		phys->slipping    = !r.elastic;
+		phys->tauC = rec.tauC = rec.h.tauC(st.Gamma);
+		phys->slipping = rec.slipping = !r.elastic;
 		count += phys->slipping;
 		// 3. re-form a bond that slipped past its re-forming distance (reform.hpp)
-		if (phys->reformDistance > 0 && (phys->plasticDisp - phys->plasticDisp0).norm() > phys->reformDistance * std::sqrt(phys->area / M_PI)) {
+		if (rec.reformLimit > 0 && (phys->plasticDisp - rec.plasticDisp0).norm() > rec.reformLimit) {
 			if (volumetric)
 				throw std::runtime_error("re-forming bonds (reformDistance > 0) is not supported together with AnisoBondVolumetric yet "
 				                         "(the volumetric sites would lose their reference state)");
 			const shared_ptr<Body>& b1 = Body::byId(I->getId1(), scene);
 			const shared_ptr<Body>& b2 = Body::byId(I->getId2(), scene);
+			const State*            s1 = b1->state.get();
+			const State*            s2 = b2->state.get();
 			Vector3r                x2 = s2->pos;
 			if (scene->isPeriodic) x2 += scene->cell->intrShiftPos(I->cellDist);
 			crystal_bond::BondResponse resp;
@@ -318,7 +359,7 @@ void AnisoBondSlip::action()
 			++phys->reformCount;
 			++reformed;
 			reformedAt[k] = 1;
-			aniso_bond::bumpBondGeneration();
+			aniso_bond::bumpBondGeneration(); // the records of this bond are rebuilt before the next step's use
 		}
 		} catch (const std::exception& e) {
 #ifdef YADE_OPENMP
@@ -334,8 +375,8 @@ void AnisoBondSlip::action()
 	// with re-forming, so a scene without it pays nothing)
 	if (reformed > 0 && neighbourDistance != 0) {
 		std::vector<Body::id_t> ids;
-		for (size_t k = 0; k < slipping.size(); ++k)
-			if (reformedAt[k]) ids.push_back(slipping[k].first->getId1()), ids.push_back(slipping[k].first->getId2());
+		for (size_t k = 0; k < slipList.size(); ++k)
+			if (reformedAt[k]) ids.push_back(records[slipList[k]].id1), ids.push_back(records[slipList[k]].id2);
 		updateNeighbourhoods(ids);
 	}
 }
