@@ -7,7 +7,7 @@
 # outer-fibre bending stress it carried in the cycle before it broke.
 #   scripts/yade calibration/creep_breakage.py [--n 500] [--grains 30] [--seed 1] [--stress 160]
 #        [--hours 1000] [--tensile-strength MPa] (default: the polycrystal default, 659) (1e6: bonds never break; the tractions they reach)
-#        [--gb-rule series|dominant|voigt|hill] [--gb-strength 1] [--every 1] [--out results/creep_breakage.json]
+#        [--gb-rule dominant|series|voigt|hill] [--gb-strength 1] [--every 1] [--out results/creep_breakage.json]
 #   PYTHONPATH=python python3 calibration/creep_breakage.py --calibrate-strength results/creep_breakage.json [--target-MPa 585]
 #        the polycrystal's bond tensile strength from a run's largest bond traction at load, so that
 #        the specimen's first bond breaks at the 600 C Rm of [tensile.nimonic75_600C] (band centre);
@@ -20,7 +20,7 @@ import sys
 
 import numpy as np
 
-from crystal_dem import creep, reference
+from crystal_dem import creep, polycrystal, reference
 
 ROOT = reference.REPO_ROOT
 argv = sys.argv[1:] if sys.argv and sys.argv[0].endswith(".py") else sys.argv
@@ -32,7 +32,8 @@ ap.add_argument("--stress", type=float, default=160.0, help="MPa, engineering")
 ap.add_argument("--hours", type=float, default=1000.0)
 ap.add_argument("--tensile-strength", type=float, default=None, help="default: crystal_dem.creep.default_tensile_strength(polycrystal=True); "
                 "bond tensile strength [MPa]; a large value (1e6) to see the tractions an unbreakable network reaches")
-ap.add_argument("--gb-rule", default="series")
+ap.add_argument("--gb-rule", default=None, help="default: the polycrystal virtual tests' rule (crystal_dem.polycrystal."
+                "VIRTUAL_TEST_GB_RULE, 'dominant', as scripts/creep.py --grains and tensile.py); 'series' before session 5")
 ap.add_argument("--gb-strength", type=float, default=1.0)
 ap.add_argument("--max-strain-increment", type=float, default=4e-5)
 ap.add_argument("--every", type=int, default=1, help="traction statistics every this many cycles (breaks: every cycle)")
@@ -57,6 +58,8 @@ if args.calibrate_strength:
                tensile_strength_from=dict(run=os.path.relpath(os.path.abspath(args.calibrate_strength), ROOT),
                                           max_traction_at_load_MPa=tmax, applied_MPa=run["args"]["stress"],
                                           spheres=run["run"]["spheres"], grains=run["args"]["grains"], seed=run["args"]["seed"],
+                                          grain_boundary_rule=run["run"].get("grain_boundary_rule") or run["args"].get("gb_rule")
+                                          or polycrystal.virtual_test_gb_rule(),
                                           date=datetime.date.today().isoformat()),
                tensile_strength_note="bond tensile strength of the polycrystal creep test: its specimen strength (first bond to "
                                      "break, elastic estimate) at the 600 C Rm band centre of [tensile.nimonic75_600C] (an "
@@ -131,7 +134,8 @@ res = creep.run_creep(stress=args.stress * 1e6, law=law, mode="engineering", hou
                       on_cycle=on_cycle)
 rec["run"] = {k: res[k] for k in ("min_rate_per_s", "min_rate_time_s", "end_of_primary_s", "end_of_primary_strain", "time_to_2pct_s",
                                   "time_to_4pct_s", "cycles", "creep_time_s", "wall_s", "bonds", "spheres", "elastic_strain",
-                                  "tensile_strength_specimen_Pa", "servo_error_max", "servo_error_mean", "final_strain", "grain_stats")}
+                                  "tensile_strength_specimen_Pa", "servo_error_max", "servo_error_mean", "final_strain", "grain_stats",
+                                  "grain_boundary_rule")}
 rec["run"]["curve"] = res["curve"]
 rec["law"] = law
 b = rec["breaks"]

@@ -63,6 +63,7 @@ if args.calibrate_polycrystal:
     out = dict(gamma0_factor=factor, measured_min_rate_per_s=measured, target_min_rate_per_s=target,
                factor_of_the_run=law["gamma0Dot"] / single, run=os.path.relpath(os.path.abspath(args.calibrate_polycrystal), ROOT),
                spheres=run["spheres"], grains=run["grains"], seed=run["seed"], stress_MPa=run["stress_Pa"] / 1e6, mode=run["mode"],
+               grain_boundary_rule=run.get("grain_boundary_rule", "series"), bonds_broken=run.get("bonds_broken"),
                T_K=law["T"], date=datetime.date.today().isoformat(),
                note="in-sample: the factor is fitted to this run's minimum rate; the target rate is NOT certified data")
     path = os.path.join(ROOT, creep.POLY_CALIBRATION)

@@ -5,7 +5,8 @@
 #        [--max-strain-increment 4e-5] [--target-rate 1e-9] [--out results/creep.json] [--plot results/creep.png]
 # Default: the BCR-425 condition, 600 C and 160 MPa ([creep.nimonic75_bcr425]) on a [001]
 # single crystal of 108 spheres; --grains N: a polycrystal of --n spheres in N periodic Voronoi
-# grains (crystal_dem.polycrystal, as scripts/tensile.py --grains; why the single crystal stays
+# grains (crystal_dem.polycrystal, as scripts/tensile.py --grains, with the same grain-boundary
+# rule: polycrystal.VIRTUAL_TEST_GB_RULE, 'dominant'; why the single crystal stays
 # the default: docs/validation.md "Creep", polycrystal). The bond creep law is
 # crystal_dem.creep.default_law(): n = 5 and Q = 276 kJ/mol ([creep.norton]) with the rate
 # constant calibrated to --target-rate (default: [creep.target_600C_160MPa], NOT certified).
@@ -21,7 +22,7 @@ import sys
 
 import numpy as np
 
-from crystal_dem import creep, reference
+from crystal_dem import creep, polycrystal, reference
 
 ROOT = reference.REPO_ROOT
 argv = sys.argv[1:] if sys.argv and sys.argv[0].endswith(".py") else sys.argv
@@ -65,7 +66,8 @@ if args.grains is not None:
 if args.grains is not None and not (args.grains >= 1 and args.n >= 2 * args.grains):
     sys.exit(f"creep.py: --grains {args.grains} --n {args.n}: need grains >= 1 and at least 2 spheres per grain")
 what = (f"along [{args.axis}], {4 * args.cells ** 3} spheres" if args.grains is None
-        else f"polycrystal, {args.n} spheres in {args.grains} grains (seed {args.seed})")
+        else f"polycrystal, {args.n} spheres in {args.grains} grains (seed {args.seed}), grain-boundary rule "
+             f"{polycrystal.VIRTUAL_TEST_GB_RULE} (as tensile.py and elasticity.py)")
 print(f"creep: {args.stress:g} MPa ({args.mode}) at {T:.2f} K {what}; "
       f"law n = {law['m'] * law['p'] / (law['m'] + law['p']):g}, Q = {law['Q'] / 1e3:g} kJ/mol, "
       f"gamma0Dot = {law['gamma0Dot']:.4g} 1/s", flush=True)

@@ -200,13 +200,16 @@ def build_single_crystal(cells=3, axis=(0, 0, 1), constants=(221e9, 145e9, 102e9
 
 
 def build_polycrystal(n=500, grains=30, seed=1, law=None, contact=None, radius=1e-3, tensile_strength=270e6, gap=0.05,
-                      max_strain_increment=4e-5, damping=0.3, material="ni_600C", gb_rule="series", gb_strength=1.0):
+                      max_strain_increment=4e-5, damping=0.3, material="ni_600C", gb_rule=None, gb_strength=1.0):
     """Periodic polycrystal: a random packing of n spheres (crystal_dem.packing, seed) cut into
     `grains` periodic Voronoi grains with uniform orientations (crystal_dem.polycrystal, as
     scripts/tensile.py --grains), the calibrated contact constants of `material`
     (calibration/params/<material>_imposed.json, volumetric term included), bonded, with the
     creep clock; no rate-independent slip (tau0 = 0: at 160 MPa the creep law carries all of the
-    inelastic strain, as on the single crystal). Returns (creep engine, volume factor, volumetric
+    inelastic strain, as on the single crystal). gb_rule: grain-boundary rule of the bonds between
+    grains; None: polycrystal.virtual_test_gb_rule(contact), the rule of the tensile and elasticity
+    polycrystals ('dominant'), so the creep specimen is the same solid (before 15 Dec 2026, session
+    5, it was the material's 'series'). Returns (creep engine, volume factor, volumetric
     engine or None, grain statistics)."""
     import json
     import os
@@ -225,6 +228,7 @@ def build_polycrystal(n=500, grains=30, seed=1, law=None, contact=None, radius=1
     O.reset()
     O.periodic = True
     O.cell.setBox(box, box, box)
+    gb_rule = polycrystal.virtual_test_gb_rule(contact, gb_rule)
     mat = O.materials.append(ys.material(
         contact["C11"], contact["C12"], contact["C44"], contact.get("formulation", "imposed"),
         aspectN=contact.get("aspectN", 1.0), aspectS=contact.get("aspectS", 1.0),
@@ -297,7 +301,7 @@ class StressServo:
 def run_creep(stress=160e6, law=None, axis=(0, 0, 1), cells=3, mode="engineering", hours=1000.0, max_strain=None,
               max_strain_increment=4e-5, equil_blocks=8, block=10, servo_tol=1e-5, tensile_strength=270e6, max_cycles=200000,
               progress=lambda msg: print(msg, flush=True), progress_every=10.0, grains=None, n=500, seed=1, save_at=None,
-              gb_rule="series", gb_strength=1.0, on_cycle=None):
+              gb_rule=None, gb_strength=1.0, on_cycle=None):
     """Constant uniaxial stress along z on a single crystal (crystal axis `axis` along z, 4
     cells^3 spheres) or, with `grains`, on a polycrystal of n spheres in that many Voronoi
     grains (build_polycrystal, seed), lateral and shear stresses zero, for `hours` of creep
@@ -306,7 +310,8 @@ def run_creep(stress=160e6, law=None, axis=(0, 0, 1), cells=3, mode="engineering
     curve and its analysis. save_at: (cycle, path): O.save the scene after that creep cycle.
     gb_rule, gb_strength: the
     polycrystal's grain-boundary rule and strength factor (CubicCrystalMat.grainBoundaryRule,
-    grainBoundaryStrength). on_cycle(creep, times, strains): called once after the elastic
+    grainBoundaryStrength); gb_rule None: the polycrystal virtual tests' rule
+    (polycrystal.VIRTUAL_TEST_GB_RULE, as tensile and elasticity). on_cycle(creep, times, strains): called once after the elastic
     loading (times == [0]) and after every creep cycle (diagnostics, calibration/creep_breakage.py)."""
     from yade import O
     from . import yadescene as ys
@@ -396,6 +401,7 @@ def run_creep(stress=160e6, law=None, axis=(0, 0, 1), cells=3, mode="engineering
     res["inelastic"] = {k: v for k, v in analyse(ts, epl).items() if k != "rate_curve"}
     res.update(stress_Pa=stress, mode=mode, axis=list(axis) if grains is None else None, cells=cells if grains is None else None,
                grains=grains, seed=seed if grains is not None else None, grain_stats=grain_stats,
+               grain_boundary_rule=str(O.materials[0].grainBoundaryRule) if grains is not None else None,
                spheres=len(O.bodies), bonds=creep.bondCount,
                T_K=law["T"], law=law, cycles=int(creep.cycles), creep_time_s=float(creep.creepTime), wall_s=wall,
                elastic_strain=float(eps0), tensile_strength_specimen_Pa=float(strength),

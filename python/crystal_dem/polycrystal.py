@@ -446,3 +446,22 @@ def self_consistent_shear(C11, C12, C44):
     r = np.roots([8.0, 5 * C11 + 4 * C12, -C44 * (7 * C11 - 4 * C12), -C44 * (C11 - C12) * (C11 + 2 * C12)])
     r = r[np.abs(r.imag) < 1e-9 * abs(C11)].real
     return float(r[r > 0].max())
+
+
+# ---------------------------------------------------------------------------------------
+# The grain-boundary rule of the polycrystal virtual tests (elasticity, tensile, creep). One
+# place, so the three tests build the same solid: 'dominant' is the rule that meets the
+# polycrystal elasticity bar (docs/theory.md, "Which rule for a polycrystal"; measured in
+# docs/validation.md, "Polycrystal elasticity"); the material's own default stays 'series'.
+# crystal_dem.tensile.DEFAULT_GB_RULE must equal it (tests/test_creep.py checks it, and that the
+# creep polycrystal's bonds are the tensile specimen's).
+VIRTUAL_TEST_GB_RULE = "dominant"
+
+
+def virtual_test_gb_rule(contact=None, override=None):
+    """Grain-boundary rule of a polycrystal virtual test: `override` if given, else the contact
+    parameter file's 'grainBoundaryRule', else VIRTUAL_TEST_GB_RULE (the same precedence as
+    crystal_dem.tensile.Specimen)."""
+    if override:
+        return override
+    return (contact or {}).get("grainBoundaryRule", VIRTUAL_TEST_GB_RULE)
