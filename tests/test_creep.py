@@ -173,3 +173,35 @@ def test_polycrystal_default_bond_strength_gives_the_600C_tensile_strength(tmp_p
     assert abs(b["specimen_strength_Pa"] / r["target_Pa"] - 1) < 3e-3, r
     assert "would fail at once" in r["above_error"], r
     assert 600e6 < r["bond_strength_Pa"] < 720e6, r  # 659 MPa (calibration/params/creep_polycrystal.json)
+
+
+def test_polycrystal_norton_exponent_and_it_is_the_tensile_solid(tmp_path):
+    # tests/yade/case_creep_poly_norton.py: 150 spheres in 8 Voronoi grains (seed 1), the default
+    # polycrystal law (calibrated rate constant), bonds unbreakable, constant true stress
+    # 130 / 160 / 200 MPa at 600 C, each to 1.2 % creep strain (past the end of primary, 240-1540
+    # h), clock bound 6.4e-4 (the minimum rate does not depend on it: docs/validation.md).
+    r = run_yade("tests/yade/case_creep_poly_norton.py", tmp_path)
+    # the same solid as scripts/tensile.py --grains: one rule for the polycrystal virtual tests,
+    # and bond by bond the same stiffness tensors as tensile.Specimen on the same packing and
+    # grains (measured 0.0: the same code path); on the material's 'series' rule the
+    # grain-boundary bonds differ by 0.59 of the largest stiffness (so the check can fail)
+    s = r["solid"]
+    assert s["rule_creep"] == s["rule_tensile"] == s["rule_tensile_default"] == s["rule_virtual_tests"] == "dominant", s
+    assert s["same_pairs"] and s["bonds_creep"] == s["bonds_tensile"] > 500 and s["gb_bonds"] > 100, s
+    assert s["diff_creep_tensile"] == 0.0, s
+    assert s["diff_series_tensile"] > 0.1, s
+    runs = sorted(r["runs"].values(), key=lambda v: v["stress_MPa"])
+    for v in runs:
+        assert v["bonds_broken"] == 0 and v["grains_with_spheres"] == 8 and v["rule"] == "dominant", v
+        # the minimum is established: the rate changed by -3.1e-3 .. +5.4e-3 over the last tenth
+        # of the run (15 runs: 5 seeds x 3 stresses)
+        assert abs(v["steadiness"]) < 1e-2, v
+    S, R = np.log([v["stress_MPa"] for v in runs]), np.log([v["min_rate"] for v in runs])
+    n = np.polyfit(S, R, 1)[0]
+    # the law's n = m p/(m+p) = 5 carries over to the polycrystal: 5 seeds of this specimen gave
+    # n = 4.967 .. 4.990 (deficit 0.022 +- 0.009, mean +- standard deviation; the 500-sphere
+    # specimen 4.97, docs/validation.md); bar: deficit within mean + 2 standard deviations
+    assert abs(n - 5) < 0.04, (n, runs)
+    # a power law: the local exponents 130-160 and 160-200 MPa agree (measured 0.007 .. 0.014 apart)
+    n1, n2 = (R[1] - R[0]) / (S[1] - S[0]), (R[2] - R[1]) / (S[2] - S[1])
+    assert abs(n1 - n2) < 0.03, (n1, n2)
