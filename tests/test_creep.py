@@ -179,7 +179,8 @@ def test_polycrystal_norton_exponent_and_it_is_the_tensile_solid(tmp_path):
     # tests/yade/case_creep_poly_norton.py: 150 spheres in 8 Voronoi grains (seed 1), the default
     # polycrystal law (calibrated rate constant), bonds unbreakable, constant true stress
     # 130 / 160 / 200 MPa at 600 C, each to 1.2 % creep strain (past the end of primary, 240-1540
-    # h), clock bound 6.4e-4 (the minimum rate does not depend on it: docs/validation.md).
+    # h), clock bound 6.4e-4 (16 x the default, to stay cheap: about 15 s of CPU; at 3.2e-4 the
+    # same seed gives n 4.9778 against 4.9780, so the bound does not enter the bar).
     r = run_yade("tests/yade/case_creep_poly_norton.py", tmp_path)
     # the same solid as scripts/tensile.py --grains: one rule for the polycrystal virtual tests,
     # and bond by bond the same stiffness tensors as tensile.Specimen on the same packing and
@@ -199,8 +200,9 @@ def test_polycrystal_norton_exponent_and_it_is_the_tensile_solid(tmp_path):
     S, R = np.log([v["stress_MPa"] for v in runs]), np.log([v["min_rate"] for v in runs])
     n = np.polyfit(S, R, 1)[0]
     # the law's n = m p/(m+p) = 5 carries over to the polycrystal: 5 seeds of this specimen gave
-    # n = 4.967 .. 4.990 (deficit 0.022 +- 0.009, mean +- standard deviation; the 500-sphere
-    # specimen 4.97, docs/validation.md); bar: deficit within mean + 2 standard deviations
+    # n = 4.967 .. 4.990 (deficit 0.022 +- 0.009, mean +- standard deviation; seed 1, the one run
+    # here, 4.978; the 500-sphere specimen: docs/validation.md); bar: deficit within mean + 2
+    # standard deviations
     assert abs(n - 5) < 0.04, (n, runs)
     # a power law: the local exponents 130-160 and 160-200 MPa agree (measured 0.007 .. 0.014 apart)
     n1, n2 = (R[1] - R[0]) / (S[1] - S[0]), (R[2] - R[1]) / (S[2] - S[1])

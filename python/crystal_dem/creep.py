@@ -355,7 +355,10 @@ def run_creep(stress=160e6, law=None, axis=(0, 0, 1), cells=3, mode="engineering
     servo.run(target, 30, tol=1e-4 * stress)
     tr = max_bond_traction()
     strength = stress * tensile_strength / tr
-    if strength <= stress or len(ys.bonds()) < nb0:
+    if len(ys.bonds()) < nb0:  # the estimate below would then be of the network left after the break
+        raise ValueError(f"the specimen would fail at once: {nb0 - len(ys.bonds())} bonds broke while loading to "
+                         f"{stress / 1e6:.1f} MPa (bond tensile strength {tensile_strength / 1e6:.0f} MPa)")
+    if strength <= stress:
         raise ValueError(f"the specimen would fail at once: stress {stress / 1e6:.1f} MPa is above its tensile strength "
                          f"{strength / 1e6:.1f} MPa")
     eps0 = strain(h0, mode)
