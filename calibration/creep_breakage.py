@@ -6,7 +6,7 @@
 # grain boundary or not, its angle to the load axis, the normal and shear traction and the
 # outer-fibre bending stress it carried in the cycle before it broke.
 #   scripts/yade calibration/creep_breakage.py [--n 500] [--grains 30] [--seed 1] [--stress 160]
-#        [--hours 1000] [--tensile-strength MPa] (default: the polycrystal default, 659) (1e6: bonds never break; the tractions they reach)
+#        [--hours 1000] [--tensile-strength MPa] (default: the polycrystal default, 648) (1e6: bonds never break; the tractions they reach)
 #        [--gb-rule dominant|series|voigt|hill] [--gb-strength 1] [--every 1] [--out results/creep_breakage.json]
 #   PYTHONPATH=python python3 calibration/creep_breakage.py --calibrate-strength results/creep_breakage.json [--target-MPa 585]
 #        the polycrystal's bond tensile strength from a run's largest bond traction at load, so that

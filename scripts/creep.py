@@ -11,7 +11,7 @@
 # crystal_dem.creep.default_law(): n = 5 and Q = 276 kJ/mol ([creep.norton]) with the rate
 # constant calibrated to --target-rate (default: [creep.target_600C_160MPa], NOT certified).
 # Bond tensile strength (--tensile-strength): 270 MPa on the single crystal; the polycrystal's own
-# 659 MPa from calibration/params/creep_polycrystal.json (its specimen strength at the 600 C Rm
+# 648 MPa from calibration/params/creep_polycrystal.json (its specimen strength at the 600 C Rm
 # band centre: docs/validation.md "Polycrystal creep: which bonds break").
 # Prints the minimum creep rate, the end of primary creep and the times to 2 % and 4 % strain;
 # writes the JSON and a plot of strain and strain rate against time.
@@ -48,7 +48,7 @@ ap.add_argument("--target-rate", type=float, help="minimum creep rate [1/s] of a
 ap.add_argument("--tensile-strength", type=float, default=None,
                 help="bond tensile strength [MPa]; default single crystal 270, which gives a [001] specimen strength of "
                      "about 740 MPa, near the room-temperature Rm of [tensile.nimonic75_rt_datasheet] (an upper bound at "
-                     "600 C); polycrystal (--grains): calibration/params/creep_polycrystal.json, 659 MPa, which gives the "
+                     "600 C); polycrystal (--grains): calibration/params/creep_polycrystal.json, 648 MPa, which gives the "
                      "500-sphere polycrystal a specimen strength of 585 MPa, the 600 C Rm band centre (docs/validation.md)")
 ap.add_argument("--out", default=os.path.join(ROOT, "results", "creep.json"))
 ap.add_argument("--plot", default=None, help="PNG path (default: beside --out)")

@@ -162,17 +162,18 @@ def test_polycrystal_creeps_with_the_law_activation_energy(tmp_path):
 def test_polycrystal_default_bond_strength_gives_the_600C_tensile_strength(tmp_path):
     # bond breakage at 160 MPa (docs/validation.md "Polycrystal creep: which bonds break"): the
     # single crystal's 270 MPa bond strength gave the 500-sphere polycrystal a specimen strength
-    # of 240 MPa (its most loaded bond carries 1.127 x the applied stress at load, the lattice's
-    # 0.36 x), so bonds broke from 269 h of a 160 MPa test. The polycrystal's default strength is
-    # calibrated so that its first bond breaks at the 600 C Rm band centre, 585 MPa: loaded 1 %
-    # below it, it holds and reports its strength (measured 584.5 MPa, -0.08 %: the elastic
-    # estimate is not exactly linear in the load); 1 % above it, the test refuses
+    # of 240 MPa (its most loaded bond carries 1.108 x the applied stress at load with the
+    # 'dominant' rule, 1.127 x with 'series', the lattice's 0.36 x), so bonds broke from 269 h of a
+    # 160 MPa test. The polycrystal's default strength is calibrated so that its first bond breaks
+    # at the 600 C Rm band centre, 585 MPa: loaded 1 % below it, it holds and reports its strength
+    # (measured 584.6 MPa, -0.07 %, 'dominant'; 584.5 with 'series': the elastic estimate is not
+    # exactly linear in the load); 1 % above it, bonds break while loading and the test refuses
     r = run_yade("tests/yade/case_creep_poly_strength.py", tmp_path)
     b = r["below"]
     assert b["bonds"] == 2048 and b["bonds_broken"] == 0 and b["cycles"] == 2, r
     assert abs(b["specimen_strength_Pa"] / r["target_Pa"] - 1) < 3e-3, r
     assert "would fail at once" in r["above_error"], r
-    assert 600e6 < r["bond_strength_Pa"] < 720e6, r  # 659 MPa (calibration/params/creep_polycrystal.json)
+    assert 600e6 < r["bond_strength_Pa"] < 720e6, r  # 648 MPa (calibration/params/creep_polycrystal.json; 659 with the series rule)
 
 
 def test_polycrystal_norton_exponent_and_it_is_the_tensile_solid(tmp_path):
