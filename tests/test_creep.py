@@ -192,6 +192,11 @@ def test_polycrystal_norton_exponent_and_it_is_the_tensile_solid(tmp_path):
     assert s["same_pairs"] and s["bonds_creep"] == s["bonds_tensile"] > 500 and s["gb_bonds"] > 100, s
     assert s["diff_creep_tensile"] == 0.0, s
     assert s["diff_series_tensile"] > 0.1, s
+    # a step 4 x the critical one (as after a burst of bond breaks): refused by a plain O.step,
+    # taken by the creep driver at half the critical step, once
+    d = r["dt_refusal"]
+    assert "exceeds the critical time step" in d["plain_step_error"], d
+    assert d["reductions"] == 1 and abs(d["dt_over_critical"] - 0.5) < 1e-12, d
     runs = sorted(r["runs"].values(), key=lambda v: v["stress_MPa"])
     for v in runs:
         assert v["bonds_broken"] == 0 and v["grains_with_spheres"] == 8 and v["rule"] == "dominant", v

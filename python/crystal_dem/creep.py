@@ -276,6 +276,30 @@ class StressServo:
             S = S + np.array([[self.vol.stress[i, j] for j in range(3)] for i in range(3)])
         return S
 
+    dt_fraction = 0.5  # of the guard's critical step, as build_single_crystal / build_polycrystal set it
+    dt_reductions = 0
+
+    def step(self):
+        """One dynamic step. When bonds break, the guard (AnisoBondGuard, timeStepPolicy 'error')
+        recomputes the critical step and refuses a step above it, leaving no force behind
+        (docs/validation.md, issue 11); the creep dynamics only re-equilibrate, so the step is
+        then lowered to dt_fraction of the new critical step and taken again. Without this a
+        polycrystal run stopped at 3.8 % creep strain, 8525 h, 174 bonds broken (critical step
+        1.72e-8 s against O.dt 5.92e-8 s: docs/validation.md, session 5)."""
+        from yade import O
+        try:
+            O.step()
+        except RuntimeError as e:
+            if "exceeds the critical time step" not in str(e):
+                raise
+            from . import yadescene as ys
+            crit = ys.guard().criticalDt
+            if not (0 < crit < O.dt):
+                raise
+            O.dt = self.dt_fraction * crit
+            self.dt_reductions += 1
+            O.step()
+
     def run(self, target_fn, blocks, predictor=None, tol=None):
         from yade import O, Matrix3
         err = math.inf
@@ -289,7 +313,7 @@ class StressServo:
             L = 0.5 * (L + L.T)
             O.cell.velGrad = Matrix3(*L.flatten())
             for _ in range(self.block):  # O.step: O.run(n, True) costs ~40 ms of thread hand-over per call
-                O.step()
+                self.step()
             s = self.stress()
             err = np.abs(s - target_fn()).max()
             if tol is not None and k > 0 and err < tol:
@@ -409,6 +433,7 @@ def run_creep(stress=160e6, law=None, axis=(0, 0, 1), cells=3, mode="engineering
                T_K=law["T"], law=law, cycles=int(creep.cycles), creep_time_s=float(creep.creepTime), wall_s=wall,
                elastic_strain=float(eps0), tensile_strength_specimen_Pa=float(strength),
                servo_error_max=float(max(serr)), servo_error_mean=float(np.mean(serr)),
+               dt_reductions=servo.dt_reductions, dt_final_s=float(O.dt),
                max_strain_increment=max_strain_increment, final_strain=float(es[-1]), bonds_broken=int(nb0 - len(ys.bonds())),
                closed_form_min_rate_per_s=steady_rate_single_crystal(law, stress, axis) if mode == "true" and grains is None else None,
                curve=(ts, es), inelastic_curve=epl, bonds_curve=nbonds,

@@ -7,7 +7,8 @@
 # 2. The same packing and grains built by crystal_dem.creep.build_polycrystal and by
 #    crystal_dem.tensile.Specimen (tensile.py --grains): their bonds' stiffness tensors, bond by
 #    bond, and the grain-boundary rules; the same comparison with the creep specimen built on the
-#    material's 'series' rule shows the check can fail.
+#    material's 'series' rule shows the check can fail. And the creep driver's answer to a step
+#    the guard refuses (StressServo.step, as after a burst of breaks): half the new critical step.
 # Settings can be overridden through the environment (the measurement of the bar's spread,
 # docs/validation.md): CASE_N, CASE_GRAINS, CASE_SEEDS, CASE_STRESSES, CASE_BOUND, CASE_STRAIN, CASE_SOLID.
 import json
@@ -23,7 +24,7 @@ from crystal_dem import yadescene as ys
 N = int(os.environ.get("CASE_N", 150))
 G = int(os.environ.get("CASE_GRAINS", 8))
 SEEDS = [int(s) for s in os.environ.get("CASE_SEEDS", "1").split(",")]
-STRESSES = [float(s) for s in os.environ.get("CASE_STRESSES", "130,160,200").split(",")]
+STRESSES = [float(s) for s in os.environ.get("CASE_STRESSES", "130,160,200").split(",") if s.strip()]
 BOUND = float(os.environ.get("CASE_BOUND", 6.4e-4))
 STRAIN = float(os.environ.get("CASE_STRAIN", 0.012))
 out = dict(n=N, grains=G, seeds=SEEDS, stresses_MPa=STRESSES, bound=BOUND, max_strain=STRAIN, runs={})
@@ -58,6 +59,15 @@ if os.environ.get("CASE_SOLID", "1") == "1":
     creep.build_polycrystal(n, G, seed, law=law, tensile_strength=1e12)
     K_creep, rule_creep = stiffnesses(), str(O.materials[0].grainBoundaryRule)
     gb = {k for k in K_creep if O.interactions[k[0], k[1]].phys.misorientation > np.degrees(1e-6)}
+    # a step above the critical one (as after a burst of bond breaks) is refused by the guard;
+    # the creep driver's step lowers O.dt to half the critical step and goes on
+    crit = ys.guard().computeCriticalDt()
+    O.dt = 4 * crit
+    servo = creep.StressServo(modulus=150e9)
+    servo.step()
+    out["dt_refusal"] = dict(reductions=servo.dt_reductions, dt_over_critical=O.dt / ys.guard().criticalDt)
+    O.dt = 4 * crit
+    out["dt_refusal"]["plain_step_error"] = errtext(O.step)
     creep.build_polycrystal(n, G, seed, law=law, tensile_strength=1e12, gb_rule="series")
     K_series = stiffnesses()
     pos, radii, box = packing.random_packing(n, seed=seed, radius=1e-3)
