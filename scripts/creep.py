@@ -5,12 +5,13 @@
 #        [--max-strain-increment 4e-5] [--target-rate 1e-9] [--out results/creep.json] [--plot results/creep.png]
 # Default: the BCR-425 condition, 600 C and 160 MPa ([creep.nimonic75_bcr425]) on a [001]
 # single crystal of 108 spheres; --grains N: a polycrystal of --n spheres in N periodic Voronoi
-# grains (crystal_dem.polycrystal, as scripts/tensile.py --grains; why the single crystal stays
+# grains (crystal_dem.polycrystal, as scripts/tensile.py --grains, with the same grain-boundary
+# rule: polycrystal.VIRTUAL_TEST_GB_RULE, 'dominant'; why the single crystal stays
 # the default: docs/validation.md "Creep", polycrystal). The bond creep law is
 # crystal_dem.creep.default_law(): n = 5 and Q = 276 kJ/mol ([creep.norton]) with the rate
 # constant calibrated to --target-rate (default: [creep.target_600C_160MPa], NOT certified).
 # Bond tensile strength (--tensile-strength): 270 MPa on the single crystal; the polycrystal's own
-# 659 MPa from calibration/params/creep_polycrystal.json (its specimen strength at the 600 C Rm
+# 648 MPa from calibration/params/creep_polycrystal.json (its specimen strength at the 600 C Rm
 # band centre: docs/validation.md "Polycrystal creep: which bonds break").
 # Prints the minimum creep rate, the end of primary creep and the times to 2 % and 4 % strain;
 # writes the JSON and a plot of strain and strain rate against time.
@@ -21,7 +22,7 @@ import sys
 
 import numpy as np
 
-from crystal_dem import creep, reference
+from crystal_dem import creep, polycrystal, reference
 
 ROOT = reference.REPO_ROOT
 argv = sys.argv[1:] if sys.argv and sys.argv[0].endswith(".py") else sys.argv
@@ -47,7 +48,7 @@ ap.add_argument("--target-rate", type=float, help="minimum creep rate [1/s] of a
 ap.add_argument("--tensile-strength", type=float, default=None,
                 help="bond tensile strength [MPa]; default single crystal 270, which gives a [001] specimen strength of "
                      "about 740 MPa, near the room-temperature Rm of [tensile.nimonic75_rt_datasheet] (an upper bound at "
-                     "600 C); polycrystal (--grains): calibration/params/creep_polycrystal.json, 659 MPa, which gives the "
+                     "600 C); polycrystal (--grains): calibration/params/creep_polycrystal.json, 648 MPa, which gives the "
                      "500-sphere polycrystal a specimen strength of 585 MPa, the 600 C Rm band centre (docs/validation.md)")
 ap.add_argument("--out", default=os.path.join(ROOT, "results", "creep.json"))
 ap.add_argument("--plot", default=None, help="PNG path (default: beside --out)")
@@ -65,7 +66,8 @@ if args.grains is not None:
 if args.grains is not None and not (args.grains >= 1 and args.n >= 2 * args.grains):
     sys.exit(f"creep.py: --grains {args.grains} --n {args.n}: need grains >= 1 and at least 2 spheres per grain")
 what = (f"along [{args.axis}], {4 * args.cells ** 3} spheres" if args.grains is None
-        else f"polycrystal, {args.n} spheres in {args.grains} grains (seed {args.seed})")
+        else f"polycrystal, {args.n} spheres in {args.grains} grains (seed {args.seed}), grain-boundary rule "
+             f"{polycrystal.VIRTUAL_TEST_GB_RULE} (as tensile.py and elasticity.py)")
 print(f"creep: {args.stress:g} MPa ({args.mode}) at {T:.2f} K {what}; "
       f"law n = {law['m'] * law['p'] / (law['m'] + law['p']):g}, Q = {law['Q'] / 1e3:g} kJ/mol, "
       f"gamma0Dot = {law['gamma0Dot']:.4g} 1/s", flush=True)

@@ -200,13 +200,16 @@ def build_single_crystal(cells=3, axis=(0, 0, 1), constants=(221e9, 145e9, 102e9
 
 
 def build_polycrystal(n=500, grains=30, seed=1, law=None, contact=None, radius=1e-3, tensile_strength=270e6, gap=0.05,
-                      max_strain_increment=4e-5, damping=0.3, material="ni_600C", gb_rule="series", gb_strength=1.0):
+                      max_strain_increment=4e-5, damping=0.3, material="ni_600C", gb_rule=None, gb_strength=1.0):
     """Periodic polycrystal: a random packing of n spheres (crystal_dem.packing, seed) cut into
     `grains` periodic Voronoi grains with uniform orientations (crystal_dem.polycrystal, as
     scripts/tensile.py --grains), the calibrated contact constants of `material`
     (calibration/params/<material>_imposed.json, volumetric term included), bonded, with the
     creep clock; no rate-independent slip (tau0 = 0: at 160 MPa the creep law carries all of the
-    inelastic strain, as on the single crystal). Returns (creep engine, volume factor, volumetric
+    inelastic strain, as on the single crystal). gb_rule: grain-boundary rule of the bonds between
+    grains; None: polycrystal.virtual_test_gb_rule(contact), the rule of the tensile and elasticity
+    polycrystals ('dominant'), so the creep specimen is the same solid (before 15 Dec 2026, session
+    5, it was the material's 'series'). Returns (creep engine, volume factor, volumetric
     engine or None, grain statistics)."""
     import json
     import os
@@ -225,6 +228,7 @@ def build_polycrystal(n=500, grains=30, seed=1, law=None, contact=None, radius=1
     O.reset()
     O.periodic = True
     O.cell.setBox(box, box, box)
+    gb_rule = polycrystal.virtual_test_gb_rule(contact, gb_rule)
     mat = O.materials.append(ys.material(
         contact["C11"], contact["C12"], contact["C44"], contact.get("formulation", "imposed"),
         aspectN=contact.get("aspectN", 1.0), aspectS=contact.get("aspectS", 1.0),
@@ -272,6 +276,30 @@ class StressServo:
             S = S + np.array([[self.vol.stress[i, j] for j in range(3)] for i in range(3)])
         return S
 
+    dt_fraction = 0.5  # of the guard's critical step, as build_single_crystal / build_polycrystal set it
+    dt_reductions = 0
+
+    def step(self):
+        """One dynamic step. When bonds break, the guard (AnisoBondGuard, timeStepPolicy 'error')
+        recomputes the critical step and refuses a step above it, leaving no force behind
+        (docs/validation.md, issue 11); the creep dynamics only re-equilibrate, so the step is
+        then lowered to dt_fraction of the new critical step and taken again. Without this a
+        polycrystal run stopped at 3.8 % creep strain, 8525 h, 174 bonds broken (critical step
+        1.72e-8 s against O.dt 5.92e-8 s: docs/validation.md, session 5)."""
+        from yade import O
+        try:
+            O.step()
+        except RuntimeError as e:
+            if "exceeds the critical time step" not in str(e):
+                raise
+            from . import yadescene as ys
+            crit = ys.guard().criticalDt
+            if not (0 < crit < O.dt):
+                raise
+            O.dt = self.dt_fraction * crit
+            self.dt_reductions += 1
+            O.step()
+
     def run(self, target_fn, blocks, predictor=None, tol=None):
         from yade import O, Matrix3
         err = math.inf
@@ -285,7 +313,7 @@ class StressServo:
             L = 0.5 * (L + L.T)
             O.cell.velGrad = Matrix3(*L.flatten())
             for _ in range(self.block):  # O.step: O.run(n, True) costs ~40 ms of thread hand-over per call
-                O.step()
+                self.step()
             s = self.stress()
             err = np.abs(s - target_fn()).max()
             if tol is not None and k > 0 and err < tol:
@@ -297,7 +325,7 @@ class StressServo:
 def run_creep(stress=160e6, law=None, axis=(0, 0, 1), cells=3, mode="engineering", hours=1000.0, max_strain=None,
               max_strain_increment=4e-5, equil_blocks=8, block=10, servo_tol=1e-5, tensile_strength=270e6, max_cycles=200000,
               progress=lambda msg: print(msg, flush=True), progress_every=10.0, grains=None, n=500, seed=1, save_at=None,
-              gb_rule="series", gb_strength=1.0, on_cycle=None):
+              gb_rule=None, gb_strength=1.0, on_cycle=None):
     """Constant uniaxial stress along z on a single crystal (crystal axis `axis` along z, 4
     cells^3 spheres) or, with `grains`, on a polycrystal of n spheres in that many Voronoi
     grains (build_polycrystal, seed), lateral and shear stresses zero, for `hours` of creep
@@ -306,7 +334,8 @@ def run_creep(stress=160e6, law=None, axis=(0, 0, 1), cells=3, mode="engineering
     curve and its analysis. save_at: (cycle, path): O.save the scene after that creep cycle.
     gb_rule, gb_strength: the
     polycrystal's grain-boundary rule and strength factor (CubicCrystalMat.grainBoundaryRule,
-    grainBoundaryStrength). on_cycle(creep, times, strains): called once after the elastic
+    grainBoundaryStrength); gb_rule None: the polycrystal virtual tests' rule
+    (polycrystal.VIRTUAL_TEST_GB_RULE, as tensile and elasticity). on_cycle(creep, times, strains): called once after the elastic
     loading (times == [0]) and after every creep cycle (diagnostics, calibration/creep_breakage.py)."""
     from yade import O
     from . import yadescene as ys
@@ -350,7 +379,10 @@ def run_creep(stress=160e6, law=None, axis=(0, 0, 1), cells=3, mode="engineering
     servo.run(target, 30, tol=1e-4 * stress)
     tr = max_bond_traction()
     strength = stress * tensile_strength / tr
-    if strength <= stress or len(ys.bonds()) < nb0:
+    if len(ys.bonds()) < nb0:  # the estimate below would then be of the network left after the break
+        raise ValueError(f"the specimen would fail at once: {nb0 - len(ys.bonds())} bonds broke while loading to "
+                         f"{stress / 1e6:.1f} MPa (bond tensile strength {tensile_strength / 1e6:.0f} MPa)")
+    if strength <= stress:
         raise ValueError(f"the specimen would fail at once: stress {stress / 1e6:.1f} MPa is above its tensile strength "
                          f"{strength / 1e6:.1f} MPa")
     eps0 = strain(h0, mode)
@@ -396,10 +428,12 @@ def run_creep(stress=160e6, law=None, axis=(0, 0, 1), cells=3, mode="engineering
     res["inelastic"] = {k: v for k, v in analyse(ts, epl).items() if k != "rate_curve"}
     res.update(stress_Pa=stress, mode=mode, axis=list(axis) if grains is None else None, cells=cells if grains is None else None,
                grains=grains, seed=seed if grains is not None else None, grain_stats=grain_stats,
+               grain_boundary_rule=str(O.materials[0].grainBoundaryRule) if grains is not None else None,
                spheres=len(O.bodies), bonds=creep.bondCount,
                T_K=law["T"], law=law, cycles=int(creep.cycles), creep_time_s=float(creep.creepTime), wall_s=wall,
                elastic_strain=float(eps0), tensile_strength_specimen_Pa=float(strength),
                servo_error_max=float(max(serr)), servo_error_mean=float(np.mean(serr)),
+               dt_reductions=servo.dt_reductions, dt_final_s=float(O.dt),
                max_strain_increment=max_strain_increment, final_strain=float(es[-1]), bonds_broken=int(nb0 - len(ys.bonds())),
                closed_form_min_rate_per_s=steady_rate_single_crystal(law, stress, axis) if mode == "true" and grains is None else None,
                curve=(ts, es), inelastic_curve=epl, bonds_curve=nbonds,
