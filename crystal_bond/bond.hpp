@@ -217,37 +217,143 @@ inline Vec3 plasticRotation(const Bond&, long)
 	return Vec3::Zero();
 }
 
-template <bool Full, class Bond>
-CRYSTAL_BOND_FLATTEN void evaluateImpl(const Bond& b, const Vec3& xa, const Vec3& xb, const Quat& Da, const Quat& Db, BondResponse& out)
+// The evaluation below is written on plain doubles (scalar::S3, three named scalars that GCC
+// keeps in registers) instead of Eigen 3-vectors. Why: Eigen (3.3+, EIGEN_UNALIGNED_VECTORIZE)
+// evaluates a 3-vector as one 2-double packet plus one scalar, and in this chain of small
+// expressions each intermediate was stored to the stack as two 8-byte scalars and re-read as a
+// 16-byte packet: a failed store forwarding (perf annotate, LIGGGHTS -O2: 43 % of the
+// evaluation's samples). Every coefficient is computed with the same operations in the same
+// order as Eigen computed the expressions of the previous version, so the results are the same
+// bit for bit (tests/core/test_bond_eval.cpp keeps that version as its reference). Eigen's
+// order depends on whether it vectorises: with packets (LIGGGHTS, the core tests) a 3-term sum
+// is (a0 b0 + a1 b1) + a2 b2, except the last row of a column-major matrix times a vector,
+// a0 + (a1 + a2); without (YADE builds with EIGEN_DONT_VECTORIZE) every 3-term sum is
+// a0 + (a1 + a2) (its reduction splits in halves), and the quaternion product has another
+// association (Eigen's generic one against its SSE one).
+namespace scalar {
+struct S3 {
+	double x, y, z;
+};
+inline S3 operator+(S3 a, S3 b) { return { a.x + b.x, a.y + b.y, a.z + b.z }; }
+inline S3 operator-(S3 a, S3 b) { return { a.x - b.x, a.y - b.y, a.z - b.z }; }
+inline S3 operator-(S3 a) { return { -a.x, -a.y, -a.z }; }
+inline S3 operator*(double s, S3 a) { return { s * a.x, s * a.y, s * a.z }; }
+#ifdef EIGEN_VECTORIZE
+constexpr bool kPackets = true;
+#else
+constexpr bool kPackets = false;
+#endif
+// a0 + a1 + a2 in Eigen's order (see above)
+inline double sum3(double a0, double a1, double a2) { return kPackets ? (a0 + a1) + a2 : a0 + (a1 + a2); }
+inline double dot(S3 a, S3 b) { return sum3(a.x * b.x, a.y * b.y, a.z * b.z); }
+inline S3 cross(S3 a, S3 b) { return { a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x }; }
+template <class V>
+inline S3 s3(const V& v) { return { v(0), v(1), v(2) }; }
+inline Vec3 vec3(S3 a) { return Vec3(a.x, a.y, a.z); }
+// a 3x3 matrix by rows; M v and M^T v
+struct M3 {
+	S3   r0, r1, r2;
+	bool colMajor; // Eigen storage order of the matrix it was read from
+};
+template <class M>
+inline M3 m3(const M& m)
 {
-	const Mat3 R  = midRotationMatrix(Da, Db);
+	return { { m(0, 0), m(0, 1), m(0, 2) }, { m(1, 0), m(1, 1), m(1, 2) }, { m(2, 0), m(2, 1), m(2, 2) }, !(M::Flags & Eigen::RowMajorBit) };
+}
+inline S3 mul(const M3& m, S3 v)
+{
+	const double z = (kPackets && m.colMajor) ? m.r2.x * v.x + (m.r2.y * v.y + m.r2.z * v.z) : dot(m.r2, v);
+	return { dot(m.r0, v), dot(m.r1, v), z };
+}
+inline S3 mulT(const M3& m, S3 v)
+{
+	return { sum3(m.r0.x * v.x, m.r1.x * v.y, m.r2.x * v.z), sum3(m.r0.y * v.x, m.r1.y * v.y, m.r2.y * v.z),
+	         sum3(m.r0.z * v.x, m.r1.z * v.y, m.r2.z * v.z) };
+}
+struct Q4 {
+	double w, x, y, z;
+};
+inline Q4 q4(const Quat& q) { return { q.w(), q.x(), q.y(), q.z() }; }
+// a b* (Eigen's a * b.conjugate())
+inline Q4 mulConj(Q4 a, Q4 b)
+{
+	const double bx = -b.x, by = -b.y, bz = -b.z, bw = b.w;
+	if (kPackets) // Eigen's SSE quat_product
+		return { (a.w * bw - a.y * by) - (a.z * bz + a.x * bx), (a.w * bx + a.y * bz) - (a.z * by - a.x * bw),
+		         (a.w * by + a.y * bw) + (a.z * bx - a.x * bz), (a.w * bz - a.y * bx) + (a.z * bw + a.x * by) };
+	return { a.w * bw - a.x * bx - a.y * by - a.z * bz, a.w * bx + a.x * bw + a.y * bz - a.z * by, a.w * by + a.y * bw + a.z * bx - a.x * bz,
+	         a.w * bz + a.z * bw + a.x * by - a.y * bx };
+}
+// midRotationMatrix
+inline M3 midRotationM3(Q4 a, Q4 b)
+{
+	// the sign of a.coeffs().dot(b.coeffs()) (coefficients x y z w) in Eigen's order
+	const double dq = kPackets ? (a.x * b.x + a.z * b.z) + (a.y * b.y + a.w * b.w) : (a.x * b.x + a.y * b.y) + (a.z * b.z + a.w * b.w);
+	const double s  = (dq >= 0) ? 1.0 : -1.0;
+	const double w = a.w + s * b.w, x = a.x + s * b.x, y = a.y + s * b.y, z = a.z + s * b.z;
+	const double k = 2.0 / (w * w + x * x + y * y + z * z);
+	const double tx = k * x, ty = k * y, tz = k * z;
+	const double twx = tx * w, twy = ty * w, twz = tz * w, txx = tx * x, txy = ty * x, txz = tz * x, tyy = ty * y, tyz = tz * y, tzz = tz * z;
+	return { { 1 - (tyy + tzz), txy - twz, txz + twy }, { txy + twz, 1 - (txx + tzz), tyz - twx }, { txz - twy, tyz + twx, 1 - (txx + tyy) }, true };
+}
+// rotationVector
+inline S3 rotationVectorS3(Q4 q)
+{
+	const double s  = (q.w < 0) ? -1.0 : 1.0;
+	const double w  = s * q.w;
+	const S3     v  = { s * q.x, s * q.y, s * q.z };
+	const double s2 = dot(v, v);
+	const double t2 = s2 / (w * w);
+	if (t2 < 1e-4) return (2.0 / w * (1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0 - t2 / 7.0)))) * v;
+	const double sn = std::sqrt(s2);
+	return (2.0 * std::atan2(sn, w) / sn) * v;
+}
+// rotationIncrement
+inline S3 rotationIncrementS3(Q4 D, S3 v)
+{
+	const S3 u = { D.x, D.y, D.z }, uv = cross(u, v);
+	return 2.0 * (D.w * uv + cross(u, uv));
+}
+} // namespace scalar
+
+template <bool Full, class Bond>
+CRYSTAL_BOND_FLATTEN void evaluateImpl(const Bond& b, const Vec3& xa_, const Vec3& xb_, const Quat& Da_, const Quat& Db_, BondResponse& out)
+{
+	using namespace scalar;
+	const Q4 Da = q4(Da_), Db = q4(Db_);
+	const M3 R  = midRotationM3(Da, Db);
+	const S3 xa = s3(xa_), xb = s3(xb_), armA = s3(b.armA), armB = s3(b.armB), n0 = s3(b.normal0);
 	// d = c_b - c_a written as (l - l0) + (D_b - I) arm_b - (D_a - I) arm_a, so that the
 	// small relative displacement is not the difference of two absolute positions: its
 	// round-off is eps*L instead of eps*|x| (matters far from the origin).
-	const Vec3 ua = rotationIncrement(Da, b.armA), ub = rotationIncrement(Db, b.armB);
-	const Vec3 d  = ((xb - xa) - (b.armA - b.armB)) + (ub - ua);
-	const Vec3 dr = R.transpose() * d - plasticDisplacement(b, 0); // elastic part
-	const Vec3 fr = b.stiffness * dr; // force on a, reference frame
-	out.force     = -(R * fr);
+	const S3 ua = rotationIncrementS3(Da, armA), ub = rotationIncrementS3(Db, armB);
+	const S3 d  = ((xb - xa) - (armA - armB)) + (ub - ua);
+	const S3 dr = mulT(R, d) - s3(plasticDisplacement(b, 0)); // elastic part
+	const S3 fr = mul(m3(b.stiffness), dr);                    // force on a, reference frame
+	const S3 force = -mul(R, fr);
 	// arms of the midpoint c = (c_a + c_b)/2 from each centre, without absolute positions
-	const Vec3 armMidA = b.armA + ua + 0.5 * d, armMidB = b.armB + ub - 0.5 * d;
-	out.contactPoint   = xa + armMidA;
+	const S3 armMidA = (armA + ua) + 0.5 * d, armMidB = (armB + ub) - 0.5 * d;
 
-	const Vec3   psi   = R.transpose() * rotationVector(Db * Da.conjugate());
-	const Vec3   psiE  = psi - plasticRotation(b, 0); // elastic part
-	const double twist = psiE.dot(b.normal0);
-	const Vec3   mr    = b.kTwist * twist * b.normal0 + b.kBend * (psiE - twist * b.normal0); // restoring moment on a
-	out.moment         = -(R * mr);
-	out.torqueA        = armMidA.cross(-out.force) - out.moment;
-	out.torqueB        = armMidB.cross(out.force) + out.moment;
+	const S3     psi   = mulT(R, rotationVectorS3(mulConj(Db, Da)));
+	const S3     psiE  = psi - s3(plasticRotation(b, 0)); // elastic part
+	const double twist = dot(psiE, n0);
+	const S3     mr    = (b.kTwist * twist) * n0 + b.kBend * (psiE - twist * n0); // restoring moment on a
+	const S3     moment = -mul(R, mr);
+	out.force        = vec3(force);
+	out.contactPoint = vec3(xa + armMidA);
+	out.moment       = vec3(moment);
+	out.torqueA      = vec3(cross(armMidA, -force) - moment);
+	out.torqueB      = vec3(cross(armMidB, force) + moment);
 	if constexpr (Full) {
-		out.relDisp     = dr;
-		out.relRot      = psi;
-		out.rotation    = R;
-		out.axis        = R * b.normal0;
-		out.normalForce = out.force.dot(out.axis) * out.axis;
-		out.shearForce  = out.force - out.normalForce;
-		out.energy      = 0.5 * dr.dot(fr) + 0.5 * psiE.dot(mr);
+		const S3 axis   = mul(R, n0);
+		const S3 fn     = dot(force, axis) * axis;
+		out.relDisp     = vec3(dr);
+		out.relRot      = vec3(psi);
+		out.rotation << R.r0.x, R.r0.y, R.r0.z, R.r1.x, R.r1.y, R.r1.z, R.r2.x, R.r2.y, R.r2.z;
+		out.axis        = vec3(axis);
+		out.normalForce = vec3(fn);
+		out.shearForce  = vec3(force - fn);
+		out.energy      = 0.5 * dot(dr, fr) + 0.5 * dot(psiE, mr);
 	}
 }
 

@@ -87,16 +87,14 @@ inline Mat6 rotatedCubicVoigt(const CubicConstants& c, const Mat3& Q)
 // one-grain bond of a crystal, so prepared once per thread and crystal (SlipBasis, slip.hpp:
 // Cholesky factor, transformed systems, cached face operators of the active sets met). A
 // few crystals (materials) are kept; more than that and the oldest is rebuilt when needed.
-inline SlipBasis& crystalSlipBasis(const CubicConstants& crystal)
+struct CrystalSlipBasisEntry {
+	CubicConstants             c;
+	std::unique_ptr<SlipBasis> basis;
+};
+// crystalSlipBasis for a crystal met for the first time (out of line: slip.hpp CRYSTAL_BOND_COLD)
+CRYSTAL_BOND_COLD inline SlipBasis& newCrystalSlipBasis(const CubicConstants& crystal, std::vector<CrystalSlipBasisEntry>& cache, size_t& next)
 {
-	struct Entry {
-		CubicConstants             c;
-		std::unique_ptr<SlipBasis> basis;
-	};
-	thread_local std::vector<Entry> cache;
-	thread_local size_t             next = 0;
-	for (Entry& e : cache)
-		if (e.c.C11 == crystal.C11 && e.c.C12 == crystal.C12 && e.c.C44 == crystal.C44) return *e.basis;
+	typedef CrystalSlipBasisEntry Entry;
 	SlipSet s;
 	s.addFcc(Mat3::Identity());
 	Entry e{ crystal, std::make_unique<SlipBasis>(s, voigt(crystal)) };
@@ -109,6 +107,27 @@ inline SlipBasis& crystalSlipBasis(const CubicConstants& crystal)
 	next        = (next + 1) % kCrystals;
 	slot        = std::move(e);
 	return *slot.basis;
+}
+
+inline SlipBasis& crystalSlipBasis(const CubicConstants& crystal)
+{
+	typedef CrystalSlipBasisEntry Entry;
+	thread_local std::vector<Entry> cache;
+	thread_local size_t             next = 0;
+	for (Entry& e : cache)
+		if (e.c.C11 == crystal.C11 && e.c.C12 == crystal.C12 && e.c.C44 == crystal.C44) return *e.basis;
+	return newCrystalSlipBasis(crystal, cache, next);
+}
+
+// a grain-boundary bond: both grains' 24 systems with the mean of their rotated moduli
+CRYSTAL_BOND_COLD inline SlipProjection grainBoundarySlipStep(SlipBondState& st, const Mat3& sigmaRef, const Mat3& Qa, const Mat3& Qb,
+                                                              const CubicConstants& crystal, const Hardening& h, const Vec3& l0)
+{
+	SlipSet set;
+	set.addFcc(Qa);
+	set.addFcc(Qb);
+	const Eigen::LLT<Mat6> C(0.5 * (rotatedCubicVoigt(crystal, Qa) + rotatedCubicVoigt(crystal, Qb)));
+	return slipStep(st, stressToVoigt(sigmaRef), C, set, h, l0);
 }
 
 // The slip step of a bond as both engines run it. sigmaRef: local stress in the bond's
@@ -133,11 +152,7 @@ inline SlipProjection bondSlipStep(SlipBondState& st, const Mat3& sigmaRef, cons
 		}
 		return r;
 	}
-	SlipSet set;
-	set.addFcc(Qa);
-	set.addFcc(Qb);
-	const Eigen::LLT<Mat6> C(0.5 * (rotatedCubicVoigt(crystal, Qa) + rotatedCubicVoigt(crystal, Qb)));
-	return slipStep(st, stressToVoigt(sigmaRef), C, set, h, l0);
+	return grainBoundarySlipStep(st, sigmaRef, Qa, Qb, crystal, h, l0);
 }
 
 } // namespace crystal_bond

@@ -68,6 +68,15 @@ struct SlipProjection {
 	bool                              elastic    = true;     // trial inside the polyhedron
 };
 
+// Kept out of line where a caller is flattened (the LIGGGHTS slip step, state.hpp slipStep):
+// the rare, large paths (the full active-set solver, a new set's factorisation, a new
+// crystal's basis, grain-boundary bonds), so that the common path inlines without them.
+#if defined(__GNUC__)
+#define CRYSTAL_BOND_COLD __attribute__((noinline, cold))
+#else
+#define CRYSTAL_BOND_COLD
+#endif
+
 namespace detail {
 	// Euclidean projection of yTr onto {y : |a_j . y| <= t, j < n}, t > 0, as a least
 	// distance problem (Lawson and Hanson, Solving Least Squares Problems, ch. 23): with
@@ -78,7 +87,7 @@ namespace detail {
 	// also when the constraints are linearly dependent (the degenerate vertices of the FCC
 	// Schmid polyhedron). Then r = E u - f, z = -r_1..6 / r_7, and the multipliers of the
 	// constraints, lambda = u / (-r_7), are the slip increments (r = sum lambda_i a_i).
-	inline void projectPolytope(const Vec6& yTr, const std::array<Vec6, SlipSet::kMax>& a, int n, double t, Vec6& y,
+	CRYSTAL_BOND_COLD inline void projectPolytope(const Vec6& yTr, const std::array<Vec6, SlipSet::kMax>& a, int n, double t, Vec6& y,
 	                            std::array<double, SlipSet::kMax>& lambdaSigned, int& nActive, int& iterations)
 	{
 		constexpr int kM = 2 * SlipSet::kMax;
@@ -185,6 +194,15 @@ namespace detail {
 			for (int i = 0; i < m; ++i) key |= (uint64_t(1) << idx[i]) | (uint64_t(sgn[idx[i]] < 0) << (32 + idx[i]));
 			auto it = ops_.find(key);
 			if (it != ops_.end()) return it->second;
+			return make(key, idx, m, sgn, a);
+		}
+		size_t size() const { return ops_.size(); }
+
+	private:
+		std::unordered_map<uint64_t, Op> ops_;
+		// a set met for the first time: factorise and keep it
+		CRYSTAL_BOND_COLD const Op& make(uint64_t key, const int* idx, int m, const double* sgn, const std::array<Vec6, SlipSet::kMax>& a)
+		{
 			if (ops_.size() >= kMaxEntries) ops_.clear();
 			Op&                                                        op = ops_[key];
 			Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, SlipSet::kMax> N(6, m);
@@ -205,10 +223,6 @@ namespace detail {
 			}
 			return op;
 		}
-		size_t size() const { return ops_.size(); }
-
-	private:
-		std::unordered_map<uint64_t, Op> ops_;
 	};
 
 	// Fast path of the projection: guess the active set, solve the equality-constrained

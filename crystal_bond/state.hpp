@@ -365,7 +365,10 @@ inline void reform(BondRecord& r, const BondState& nb, const Quat& Qa, const Qua
 // bondSlipStep (bond_slip.hpp, the recipe YADE's AnisoBondSlip runs too) with the grains'
 // orientations at formation, the bond's crystal constants and hardening, branch
 // l0 = armA - armB. Updates plasticDisp and slipGamma.
-inline SlipProjection slipStep(BondRecord& r, const Mat3& sigmaMean, const Mat3& R)
+// Flattened (the LIGGGHTS slip step; its rare paths stay out of line, slip.hpp CRYSTAL_BOND_COLD):
+// at LIGGGHTS' -O2 the small Eigen pieces of the projection were calls (perf: 29 % of a
+// slipping step).
+CRYSTAL_BOND_FLATTEN inline SlipProjection slipStep(BondRecord& r, const Mat3& sigmaMean, const Mat3& R)
 {
 	// far below the strength on every system (frame-free bound, slip.hpp): nothing to do
 	if (belowAnySchmidLimit(sigmaMean, r.hardening().tauC(r.slipGamma))) return SlipProjection{};

@@ -401,16 +401,36 @@ public:
 			// summed per atom in the order of the partners' tags, not in neighbour-list order:
 			// the stress (hence every slip step) is then the same bit for bit whatever the
 			// processor layout or the order a rebuilt list has (after read_restart, np 1 vs 2)
+			// The contributions arrive in neighbour-list order, which changes only when the list
+			// is rebuilt (or a bond forms or breaks): the order in which to add them is kept with
+			// the sequence of (atom, partner) keys it was made for, and made again (sorted) only
+			// when this step's sequence differs from that one (an O(n) comparison per step instead
+			// of a sort of every contribution per step: 14 % of a slipping step, docs/performance.md).
+			// The sums are those of the sorted contributions, as before, bit for bit.
 			slipPass_ = false;
-			std::sort(contrib_.begin(), contrib_.end(), [](const Contribution& x, const Contribution& y) {
-				return x.atom != y.atom ? x.atom < y.atom : x.partner < y.partner;
-			});
+			const size_t n = contrib_.size();
+			bool         same = orderKeys_.size() == n;
+			for (size_t k = 0; same && k < n; ++k) same = orderKeys_[k].atom == contrib_[k].atom && orderKeys_[k].partner == contrib_[k].partner;
+			if (!same) {
+				orderKeys_.resize(n);
+				order_.resize(n);
+				for (size_t k = 0; k < n; ++k) {
+					orderKeys_[k] = { contrib_[k].atom, contrib_[k].partner };
+					order_[k]     = static_cast<int>(k);
+				}
+				std::sort(order_.begin(), order_.end(), [this](int x, int y) {
+					const ContributionKey &kx = orderKeys_[x], &ky = orderKeys_[y];
+					return kx.atom != ky.atom ? kx.atom < ky.atom : kx.partner != ky.partner ? kx.partner < ky.partner : x < y;
+				});
+			}
 			double**  s      = fixStress_->array_atom;
 			const int nlocal = atom->nlocal;
 			for (int k = 0; k < nlocal; ++k)
 				for (int c = 0; c < 6; ++c) s[k][c] = 0;
-			for (const Contribution& x : contrib_)
+			for (const int k : order_) {
+				const Contribution& x = contrib_[k];
 				for (int c = 0; c < 6; ++c) s[x.atom][c] += x.s[c];
+			}
 			contrib_.clear();
 		}
 		if (failureActive_ && timePass_ && update->ntimestep == update->laststep) reportCounts();
@@ -487,6 +507,11 @@ private:
 		double s[6];          // D_b / (2 V_atom), xx yy zz yz xz xy
 	};
 	std::vector<Contribution> contrib_;          // this step's stress contributions to local atoms
+	struct ContributionKey {
+		int atom, partner;
+	};
+	std::vector<ContributionKey> orderKeys_;     // the keys of the contributions order_ was sorted for
+	std::vector<int>             order_;         // contrib_ indices in (atom, partner tag) order
 	std::vector<double> invV_;                   // 1 / V_i of owned + ghost atoms
 	FixPropertyAtom*    fixOri_ = nullptr;
 	FixCrystalMaterial* fixMat_ = nullptr;
@@ -671,13 +696,14 @@ private:
 	static void apply(bool iIsA, const crystal_bond::Vec3& fB, const crystal_bond::Vec3& tA, const crystal_bond::Vec3& tB, ForceData& i_forces,
 	                  ForceData& j_forces)
 	{
-		const crystal_bond::Vec3 fA = -fB;
-		const crystal_bond::Vec3 fI = iIsA ? fA : fB, fJ = iIsA ? fB : fA;
-		const crystal_bond::Vec3 tI = iIsA ? tA : tB, tJ = iIsA ? tB : tA;
+		// scalar by scalar: an Eigen expression here (-fB) read the values the evaluation has just
+		// stored as scalars back as 2-double packets (a failed store forwarding each)
+		const crystal_bond::Vec3 &tI = iIsA ? tA : tB, &tJ = iIsA ? tB : tA;
 		for (int k = 0; k < 3; ++k) {
-			i_forces.delta_F[k] += fI[k];
+			const double f = fB[k];
+			i_forces.delta_F[k] += iIsA ? -f : f;
 			i_forces.delta_torque[k] += tI[k];
-			j_forces.delta_F[k] += fJ[k];
+			j_forces.delta_F[k] += iIsA ? f : -f;
 			j_forces.delta_torque[k] += tJ[k];
 		}
 	}

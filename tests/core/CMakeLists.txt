@@ -21,3 +21,14 @@ gtest_discover_tests(test_creep_clock)
 add_executable(test_timestep test_timestep.cpp)
 target_link_libraries(test_timestep PRIVATE crystal_bond GTest::gtest GTest::gtest_main)
 gtest_discover_tests(test_timestep)
+
+# the scalar bond evaluation (crystal_bond/bond.hpp, issue 11 item 6) against the Eigen
+# expressions it replaced, bit for bit: with Eigen's packets (as LIGGGHTS and the other core
+# tests compile it) and without (as the YADE plugin compiles it: EIGEN_DONT_VECTORIZE)
+add_executable(test_bond_eval test_bond_eval.cpp)
+target_link_libraries(test_bond_eval PRIVATE crystal_bond GTest::gtest GTest::gtest_main)
+gtest_discover_tests(test_bond_eval)
+add_executable(test_bond_eval_novec test_bond_eval.cpp)
+target_compile_definitions(test_bond_eval_novec PRIVATE EIGEN_DONT_VECTORIZE EIGEN_DONT_ALIGN)
+target_link_libraries(test_bond_eval_novec PRIVATE crystal_bond GTest::gtest GTest::gtest_main)
+gtest_discover_tests(test_bond_eval_novec TEST_PREFIX novec.)
