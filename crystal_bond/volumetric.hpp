@@ -15,6 +15,7 @@
 
 #include "cubic.hpp"
 
+#include <stdexcept>
 #include <vector>
 
 namespace crystal_bond {
@@ -107,6 +108,133 @@ inline void volumetricSiteHessianProduct(
 	const Mat3 dP  = coeff * ((Fi * dF).trace() * FiT - std::log(J) * FiT * dF.transpose() * FiT);
 	kvNeighbour.resize(l.size());
 	for (size_t j = 0; j < l.size(); ++j) kvNeighbour[j] = dP * g[j];
+}
+
+// --- Reference state of a site across bond changes (issue 8: re-forming with the term) ---
+// docs/theory.md, "Re-forming with the volumetric term". A site's references l0_j are its own
+// state, keyed by the neighbour (id, periodic shift), not its bonds' formation arms:
+//   * a re-forming keeps the pair, so the neighbour set is the same and the site is kept as it
+//     is: energy and forces are those of the site never re-based, exactly;
+//   * a change of the neighbour set (a bond released, broken or formed between new
+//     neighbours) changes the site so that its deformation gradient F, hence J and the energy,
+//     is continuous at that instant (the forces change: a genuine change of the site):
+//       - the kept neighbours K are re-based through their own gradient, l0'_k = M l0_k with
+//         M = F^-1 F_K, F_K = (sum_K l_k (x) l0_k)(sum_K l0_k (x) l0_k)^-1 the least-squares
+//         gradient of the kept neighbours alone; then F'(l) = F_K(l) F_K(t*)^-1 F(t*), which is
+//         F at t* (M = I when no neighbour leaves);
+//       - a new neighbour gets l0_n = F^-1 l_n (a zero residual: F is still the least-squares
+//         gradient);
+//       - if the kept neighbours do not span 3D, every reference is re-based, l0'_k = F^-1 l_k
+//         (F' = F at t* as well); a set that does not span 3D ends the site;
+//   * a particle that becomes a site (>= 3 spanning bonds) starts at its current vectors
+//     (F = I, no energy).
+// The engines book the energy a change moves (volumetricSwapEnergy) as a swap.
+struct VolumetricKey {
+	long id       = 0;
+	int  shift[3] = { 0, 0, 0 }; // periodic shift of the neighbour relative to the site
+	bool operator<(const VolumetricKey& o) const
+	{
+		if (id != o.id) return id < o.id;
+		for (int d = 0; d < 3; ++d)
+			if (shift[d] != o.shift[d]) return shift[d] < o.shift[d];
+		return false;
+	}
+	bool operator==(const VolumetricKey& o) const { return id == o.id && shift[0] == o.shift[0] && shift[1] == o.shift[1] && shift[2] == o.shift[2]; }
+	bool operator!=(const VolumetricKey& o) const { return !(*this == o); }
+};
+
+// Least-squares deformation gradient F = (sum l_j (x) l0_j) A^-1, A = sum l0_j (x) l0_j, as
+// the site evaluates it (F = sum l_j (x) g_j). False when l0 does not span 3D.
+inline bool leastSquaresGradient(const std::vector<Vec3>& l, const std::vector<Vec3>& l0, Mat3& F)
+{
+	std::vector<Vec3> g;
+	if (!prepareVolumetricSite(l0, g)) return false;
+	F = Mat3::Zero();
+	for (size_t j = 0; j < l.size(); ++j) F += l[j] * g[j].transpose();
+	return true;
+}
+
+enum class VolumetricSiteUpdate {
+	Same,    // neighbour set unchanged: references kept
+	Changed, // neighbour set changed: F continuous, references re-based (rule above)
+	Started, // no site before, a site now (references at the current vectors)
+	Ended,   // a site before, none now (fewer than 3 spanning neighbours)
+	None     // no site before nor after
+};
+
+// The references newL0 of a site whose neighbours change from oldKeys (references oldL0,
+// current vectors lOld; oldKeys empty: no site before) to newKeys (current vectors lNew).
+// Both key lists sorted (operator<), without duplicates. newL0 is empty for Ended and None.
+inline VolumetricSiteUpdate updateVolumetricReference(const std::vector<VolumetricKey>& oldKeys, const std::vector<Vec3>& oldL0, const std::vector<Vec3>& lOld,
+                                                      const std::vector<VolumetricKey>& newKeys, const std::vector<Vec3>& lNew, std::vector<Vec3>& newL0)
+{
+	std::vector<Vec3> g;
+	Mat3              F;
+	if (oldKeys.empty() || !leastSquaresGradient(lOld, oldL0, F)) { // no site before
+		newL0 = lNew;
+		if (prepareVolumetricSite(newL0, g)) return VolumetricSiteUpdate::Started;
+		newL0.clear();
+		return VolumetricSiteUpdate::None;
+	}
+	if (oldKeys == newKeys) {
+		newL0 = oldL0;
+		return VolumetricSiteUpdate::Same;
+	}
+	if (!(F.determinant() > 0)) throw std::runtime_error("volumetric term: particle neighbourhood inverted or degenerate (det F <= 0) at a change of its neighbours");
+	const Mat3 Fi = F.inverse();
+	// kept neighbours: index into the old lists for each new key (-1: new neighbour)
+	std::vector<long> from(newKeys.size(), -1);
+	std::vector<Vec3> lK, l0K;
+	for (size_t i = 0, j = 0; i < oldKeys.size() && j < newKeys.size();) {
+		if (oldKeys[i] < newKeys[j]) ++i;
+		else if (newKeys[j] < oldKeys[i]) ++j;
+		else {
+			from[j] = long(i);
+			lK.push_back(lOld[i]);
+			l0K.push_back(oldL0[i]);
+			++i, ++j;
+		}
+	}
+	newL0.assign(newKeys.size(), Vec3::Zero());
+	Mat3 FK;
+	if (lK.size() == oldKeys.size()) { // only new neighbours: the old references stay as they are
+		for (size_t j = 0; j < newKeys.size(); ++j) newL0[j] = from[j] >= 0 ? oldL0[from[j]] : Vec3(Fi * lNew[j]);
+	} else if (leastSquaresGradient(lK, l0K, FK)) {
+		const Mat3 M = Fi * FK;
+		for (size_t j = 0; j < newKeys.size(); ++j) newL0[j] = from[j] >= 0 ? Vec3(M * oldL0[from[j]]) : Vec3(Fi * lNew[j]);
+	} else {
+		for (size_t j = 0; j < newKeys.size(); ++j) newL0[j] = Fi * lNew[j];
+	}
+	if (prepareVolumetricSite(newL0, g)) return VolumetricSiteUpdate::Changed;
+	newL0.clear();
+	return VolumetricSiteUpdate::Ended;
+}
+
+// The energy a change of a site books as dissipated (like a bond swap, docs/theory.md). The
+// change is made between two force evaluations of the leapfrog: the old site applied its forces
+// at the previous positions, the new one applies its forces from the current positions on. With
+// E_old, f_old and E_new, f_new both sites' energies and forces on the neighbours at the current
+// vectors, and dl the change of each vector since the previous evaluation,
+//     D = E_old - E_new + 1/2 sum_old f_old . dl - 1/2 sum_new f_new . dl
+// makes the trapezoid work of the applied forces equal to the change of the stored energy plus D
+// to the trapezoid's own order (the site changes at mid-step). gOld / gNew empty: no site.
+// dlOld / dlNew empty: no previous evaluation known (after a load): the force terms are left out.
+inline double volumetricSwapEnergy(double coeff, const std::vector<Vec3>& gOld, const std::vector<Vec3>& lOld, const std::vector<Vec3>& dlOld,
+                                   const std::vector<Vec3>& gNew, const std::vector<Vec3>& lNew, const std::vector<Vec3>& dlNew)
+{
+	double            D = 0;
+	std::vector<Vec3> f;
+	if (!gOld.empty()) {
+		D += evaluateVolumetricSite(lOld, gOld, coeff, f).energy;
+		if (dlOld.size() == f.size())
+			for (size_t j = 0; j < f.size(); ++j) D += 0.5 * f[j].dot(dlOld[j]);
+	}
+	if (!gNew.empty()) {
+		D -= evaluateVolumetricSite(lNew, gNew, coeff, f).energy;
+		if (dlNew.size() == f.size())
+			for (size_t j = 0; j < f.size(); ++j) D -= 0.5 * f[j].dot(dlNew[j]);
+	}
+	return D;
 }
 
 } // namespace crystal_bond

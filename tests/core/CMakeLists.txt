@@ -21,3 +21,8 @@ gtest_discover_tests(test_creep_clock)
 add_executable(test_timestep test_timestep.cpp)
 target_link_libraries(test_timestep PRIVATE crystal_bond GTest::gtest GTest::gtest_main)
 gtest_discover_tests(test_timestep)
+
+# the volumetric term's sites across bond changes (issue 8: re-forming with the term)
+add_executable(test_volumetric_reform test_volumetric_reform.cpp)
+target_link_libraries(test_volumetric_reform PRIVATE crystal_bond GTest::gtest GTest::gtest_main)
+gtest_discover_tests(test_volumetric_reform)
