@@ -2,7 +2,7 @@
 #   scripts/yade scripts/tensile.py [--material ni_600C|ni_rt] [--axis 001|011|111|123|h,k,l]
 #        [--orientation w,x,y,z] [--grains N|spheres] [--specimen lattice|packing] [--cells 3] [--n 1000]
 #        [--seed S] [--plastic FILE] [--tau0 MPa] [--hardening perfect|linear|voce] [--h0 MPa] [--tauSat MPa]
-#        [--reform F] [--neighbours D] [--tensile-strength MPa] [--strain 0.45] [--dstrain 2e-6] [--damping 0.2]
+#        [--reform F] [--neighbours D] [--no-volumetric] [--tensile-strength MPa] [--strain 0.45] [--dstrain 2e-6] [--damping 0.2]
 #        [--vtk DIR] [--out results/tensile.json] [--no-plot]
 # Library and procedure: python/crystal_dem/tensile.py; usage: docs/usage.md ("Tensile virtual test").
 import argparse
@@ -42,6 +42,11 @@ ap.add_argument("--neighbours", type=float, default=0.0,
                 help="bonds between new neighbours when bonds re-form (AnisoBondSlip.neighbourDistance, issue 8): "
                      "-1 = within the detection factor the first bonds were formed with, F > 0 = within F (r1+r2), "
                      "0 = off (default; docs/validation.md 'Rm with new neighbours')")
+ap.add_argument("--dt-estimate", choices=["lanczos", "gershgorin"],
+                help="critical-step estimate of the guard (default: the guard's, lanczos since 2026-12-15; the Rm runs "
+                     "of docs/validation.md before that used gershgorin, and re-forming runs recompute it every step)")
+ap.add_argument("--no-volumetric", action="store_true",
+                help="packing: leave the volumetric term out (lambdaV = 0), as re-forming runs did before 2026-12-15")
 ap.add_argument("--tensile-strength", type=float, help="bond tensile strength [MPa] (0 = never breaks)")
 ap.add_argument("--gb-rule", choices=["dominant", "hill", "voigt", "series"],
                 help="grain-boundary rule of the bonds between grains (default: the contact file's, else dominant; "
@@ -145,9 +150,13 @@ if kind == "packing":
     if not os.path.exists(cfile):
         fail(f"no contact parameters {cfile}: run calibration/calibrate.py --material {args.material}")
     contact = json.load(open(cfile))
-    if plastic.get("reformDistance", 0) > 0 and contact.get("lambdaV", 0) > 0:
-        print(f"note: re-forming is not combinable with the volumetric term yet; running without lambdaV "
-              f"({contact['lambdaV'] / 1e9:.1f} GPa): C12 and the bulk modulus come out low (docs/validation.md)")
+    # re-forming and the volumetric term together since 2026-12-15 (issue 8: the sites keep their
+    # own references, docs/theory.md "Re-forming with the volumetric term"); before, re-forming
+    # ran without the term, which --no-volumetric still gives (the Rm runs of docs/validation.md
+    # made before that date)
+    if args.no_volumetric and contact.get("lambdaV", 0) > 0:
+        print(f"note: --no-volumetric: running without the volumetric term (lambdaV {contact['lambdaV'] / 1e9:.1f} GPa "
+              f"in {os.path.relpath(cfile, ROOT)}): C12 and the bulk modulus come out low (docs/validation.md)")
         contact = dict(contact, lambdaV=0.0)
 
 from yade import Quaternion  # noqa: E402
@@ -205,7 +214,7 @@ print(f"plastic parameters ({psource}): " + ", ".join(
 try:
     spec = tensile.Specimen(crystal, plastic, kind=kind, axis=axis, cells=args.cells, n=args.n, seed=args.seed,
                             contact=contact, orientations=orientations, damping=args.damping, gb_rule=args.gb_rule,
-                            neighbour_distance=args.neighbours)
+                            neighbour_distance=args.neighbours, dt_estimate=args.dt_estimate)
 except ValueError as e:
     fail(e.args[0])
 rec = tensile.run_tension(spec, strain=args.strain, dstrain=args.dstrain, vtk_dir=args.vtk,

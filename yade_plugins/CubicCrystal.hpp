@@ -267,37 +267,59 @@ class AnisoBondVolumetric : public GlobalEngine {
 	struct Neighbour {
 		Body::id_t id;
 		Vector3i   cellDist; // shift of the neighbour relative to this body
+		bool       operator==(const Neighbour& o) const { return id == o.id && cellDist == o.cellDist; }
 	};
 	struct Site {
 		Body::id_t                              id;
 		Real                                    coeff; // lambdaV * V_i
-		std::vector<Neighbour>                  nb;
+		std::vector<Neighbour>                  nb;    // sorted by (id, cellDist)
+		std::vector<crystal_bond::Vec3>         l0;    // the site's own references (kept across re-formings, issue 8)
 		std::vector<crystal_bond::Vec3>         g;     // A^-1 l0_j
 	};
 	std::vector<Site> sites;
 	long              builtGeneration = -1;
-	void              build();
+	// the sites for the current bonds: from the formation arms the first time, then by the rule
+	// of crystal_bond::updateVolumetricReference (docs/theory.md, "Re-forming with the volumetric
+	// term"); commit: replace the engine's sites and book the energy of the changes
+	void              build(bool commit = true);
+	std::vector<Site> scratchSites;                // the guard's view of the sites between two steps (not committed)
+	const std::vector<Site>& currentSites();
+	// positions and cell at the last evaluation (trackEnergy only): the vectors' change for the swap energy
+	std::vector<Vector3r> prevPos;
+	Matrix3r              prevHSize = Matrix3r::Identity();
+	long                  prevIter  = -1;
 
 public:
 	void action() override;
-	void postLoad(AnisoBondVolumetric&); // validates lambdaV and volumeFactor, rebuilds the sites
+	void postLoad(AnisoBondVolumetric&); // validates lambdaV and volumeFactor, rebuilds the sites; after O.load, restores their references
+	void preSave(AnisoBondVolumetric&);  // the sites' references into the saved arrays
+	void postSave(AnisoBondVolumetric&);
+	void resetReferences() { sites.clear(); referencesBuilt = false; builtGeneration = -1; }
 	// adds this term's stiffness to the guard's per-body Gershgorin rows (2 per body)
 	void addFrequencyBound(std::vector<double>& rows, const std::vector<double>& ism);
 	// appends this term's sites at the current positions, for the guard's Lanczos estimate
 	void addFrequencySites(std::vector<crystal_bond::FrequencySite>& sites);
 	// clang-format off
-	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(AnisoBondVolumetric,GlobalEngine,"Many-body volumetric term: each bonded particle i stores E_i = 1/2 lambdaV V_i (ln J_i)^2, J_i the determinant of the least-squares deformation gradient of its bond vectors (engine-neutral core: crystal_bond/volumetric.hpp). Under affine strain it adds lambdaV (sum V_i / V) to C11 and C12 and nothing to C44, which is how the model reaches nickel's positive Cauchy pressure C12 - C44 that pairwise bonds cannot give. Objective, momentum-conserving, periodic-cell aware. Put it in the engine list after the InteractionLoop and before :yref:`AnisoBondGuard` (the guard refuses the other order, since its NaN check must see these forces), only in scenes that need it. Neighbour lists are rebuilt whenever bonds are formed.",
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(AnisoBondVolumetric,GlobalEngine,"Many-body volumetric term: each bonded particle i stores E_i = 1/2 lambdaV V_i (ln J_i)^2, J_i the determinant of the least-squares deformation gradient of its bond vectors (engine-neutral core: crystal_bond/volumetric.hpp). Under affine strain it adds lambdaV (sum V_i / V) to C11 and C12 and nothing to C44, which is how the model reaches nickel's positive Cauchy pressure C12 - C44 that pairwise bonds cannot give. Objective, momentum-conserving, periodic-cell aware. Put it in the engine list after the InteractionLoop and before :yref:`AnisoBondGuard` (the guard refuses the other order, since its NaN check must see these forces), only in scenes that need it. Each site keeps its own reference vectors, keyed by neighbour id and periodic shift, taken from the bonds' formation arms when the term first sees the bonds: a re-formed bond keeps its pair, so its sites are unchanged (the term is the one never re-based); a change of a particle's neighbour set (a bond broken, released or formed between new neighbours) re-bases its site so that its deformation gradient and energy are continuous, and books the energy the change moves as reformDissip (docs/theory.md, 'Re-forming with the volumetric term'). The references are written by O.save.",
 		((Real,lambdaV,0,Attr::triggerPostLoad,"volumetric modulus lambda_v [Pa] (finite, >= 0: a negative value would destabilise the crystal and make the time-step bound unsafe; ValueError)"))
 		((Real,volumeFactor,1.0,Attr::triggerPostLoad,"V_i = volumeFactor * 4/3 pi r_i^3 (use 1/solid fraction so that sum V_i = cell volume; finite, > 0)"))
 		((long,siteCount,0,Attr::readonly,"particles carrying the term (those with >= 3 non-coplanar bonds)"))
 		((Matrix3r,stress,Matrix3r::Zero(),Attr::readonly,"contribution of the term to the Cauchy stress (tension positive) in a periodic cell [Pa], updated every step"))
 		((Real,energy,0,Attr::readonly,"energy stored in the term [J], updated every step"))
+		((long,siteChangeCount,0,Attr::readonly,"sites whose neighbour set changed (re-based, started or ended) since the engine was created; re-formings keep the sites and do not count"))
+		((Real,swapEnergy,0,Attr::readonly,"energy booked as reformDissip by the sites' changes since the engine was created [J] (O.trackEnergy only)"))
+		((bool,referencesBuilt,false,Attr::hidden,"the sites' references exist (taken from the formation arms at the first build); saved"))
+		((std::vector<int>,savedSites,std::vector<int>(),Attr::hidden,"O.save only: (body id, neighbour count) of each site"))
+		((std::vector<int>,savedNeighbours,std::vector<int>(),Attr::hidden,"O.save only: (id, cellDist) of each site's neighbours"))
+		((std::vector<Vector3r>,savedL0,std::vector<Vector3r>(),Attr::hidden,"O.save only: each site's reference vectors"))
 		,
 		,
+		.def("resetReferences",&AnisoBondVolumetric::resetReferences,"Forget the sites' references: the next step takes them from the bonds' formation arms again (for a scene whose bonds were all formed anew).")
 	);
 	// clang-format on
 	DECLARE_LOGGER;
 	int energyIx = -1; // O.energy index of "volumetricElastic" (O.trackEnergy)
+	int reformIx = -1; // O.energy index of "reformDissip" (a site's change of neighbours)
 };
 REGISTER_SERIALIZABLE(AnisoBondVolumetric);
 

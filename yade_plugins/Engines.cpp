@@ -31,28 +31,88 @@ void AnisoBondVolumetric::postLoad(AnisoBondVolumetric&)
 {
 	crystal_bond::validateVolumetric(lambdaV, volumeFactor, "AnisoBondVolumetric");
 	builtGeneration = -1; // the site coefficients lambdaV V_i change
+	// O.load: the sites' references come back from the saved arrays (preSave); the arrays are
+	// emptied then, so that a later attribute change (which also calls postLoad) keeps the state
+	if (!savedSites.empty()) {
+		size_t nNb = 0;
+		for (size_t k = 1; k < savedSites.size(); k += 2) nNb += size_t(savedSites[k]);
+		if (savedSites.size() % 2 || savedNeighbours.size() != 4 * nNb || savedL0.size() != nNb)
+			throw std::runtime_error("AnisoBondVolumetric: the saved site references are inconsistent (" + std::to_string(savedSites.size()) + " site entries, "
+			                         + std::to_string(savedNeighbours.size()) + " neighbour entries, " + std::to_string(savedL0.size()) + " vectors)");
+		sites.clear();
+		size_t c = 0;
+		for (size_t k = 0; k < savedSites.size(); k += 2) {
+			Site s;
+			s.id    = savedSites[k];
+			s.coeff = 0;
+			for (int j = 0; j < savedSites[k + 1]; ++j, ++c) {
+				s.nb.push_back({ savedNeighbours[4 * c], Vector3i(savedNeighbours[4 * c + 1], savedNeighbours[4 * c + 2], savedNeighbours[4 * c + 3]) });
+				s.l0.push_back(savedL0[c]);
+			}
+			sites.push_back(std::move(s)); // g from l0 at the next build (the same arithmetic as before the save)
+		}
+		referencesBuilt = true;
+		prevPos.clear();
+		savedSites.clear();
+		savedNeighbours.clear();
+		savedL0.clear();
+	}
 }
 
-void AnisoBondVolumetric::build()
+void AnisoBondVolumetric::preSave(AnisoBondVolumetric&)
+{
+	savedSites.clear();
+	savedNeighbours.clear();
+	savedL0.clear();
+	for (const Site& s : sites) {
+		savedSites.push_back(s.id);
+		savedSites.push_back(int(s.nb.size()));
+		for (size_t j = 0; j < s.nb.size(); ++j) {
+			savedNeighbours.push_back(s.nb[j].id);
+			for (int d = 0; d < 3; ++d) savedNeighbours.push_back(s.nb[j].cellDist[d]);
+			savedL0.push_back(s.l0[j]);
+		}
+	}
+}
+
+void AnisoBondVolumetric::postSave(AnisoBondVolumetric&)
+{
+	savedSites.clear();
+	savedNeighbours.clear();
+	savedL0.clear();
+}
+
+namespace {
+	std::vector<crystal_bond::VolumetricKey> volumetricKeys(const std::vector<Body::id_t>& ids, const std::vector<Vector3i>& shifts)
+	{
+		std::vector<crystal_bond::VolumetricKey> k(ids.size());
+		for (size_t j = 0; j < ids.size(); ++j) {
+			k[j].id = ids[j];
+			for (int d = 0; d < 3; ++d) k[j].shift[d] = shifts[j][d];
+		}
+		return k;
+	}
+}
+
+void AnisoBondVolumetric::build(bool commit)
 {
 	crystal_bond::validateVolumetric(lambdaV, volumeFactor, "AnisoBondVolumetric");
 	const size_t                                 n = scene->bodies->size();
 	std::vector<std::vector<Neighbour>>          nb(n);
-	std::vector<std::vector<crystal_bond::Vec3>> l0(n);
-	for (const auto& I : *scene->interactions) {
-		const AnisoBondPhys* phys = formedBond(I);
-		if (!phys) continue;
-		const auto         a = I->getId1(), b = I->getId2();
-		const Vector3r     l = phys->armA - phys->armB; // x_b - x_a at formation
-		nb[a].push_back({ b, I->cellDist });
-		l0[a].push_back(l);
-		nb[b].push_back({ a, -I->cellDist });
-		l0[b].push_back(-l);
+	std::vector<std::vector<crystal_bond::Vec3>> arm(n);
+	bool                                         anyBond = false;
+	for (const FormedBondRef& f : sortedFormedBonds(scene)) {
+		const auto     a = f.I->getId1(), b = f.I->getId2();
+		const Vector3r l = f.phys->armA - f.phys->armB; // x_b - x_a at formation
+		nb[a].push_back({ b, f.I->cellDist });
+		arm[a].push_back(l);
+		nb[b].push_back({ a, -f.I->cellDist });
+		arm[b].push_back(-l);
+		anyBond = true;
 	}
-	// each site's neighbours in a canonical order (id, then periodic shift), not in the
-	// interaction container's, which changes as the collider erases pairs (erase moves the
-	// last interaction into the hole) and differs after O.load: the sums then do not depend
-	// on the container's history, so a saved and reloaded run continues bit for bit
+	// each site's neighbours in a canonical order (id, then periodic shift): the sums then do not
+	// depend on the interaction container's history, so a saved and reloaded run continues bit
+	// for bit, and two neighbour sets compare element by element
 	for (size_t i = 0; i < n; ++i) {
 		std::vector<size_t> order(nb[i].size());
 		for (size_t k = 0; k < order.size(); ++k) order[k] = k;
@@ -60,23 +120,127 @@ void AnisoBondVolumetric::build()
 		std::sort(order.begin(), order.end(), [&](size_t x, size_t y) { return key(x) < key(y); });
 		std::vector<Neighbour>          nbs;
 		std::vector<crystal_bond::Vec3> l0s;
-		for (size_t k : order) nbs.push_back(nb[i][k]), l0s.push_back(l0[i][k]);
+		for (size_t k : order) nbs.push_back(nb[i][k]), l0s.push_back(arm[i][k]);
 		nb[i].swap(nbs);
-		l0[i].swap(l0s);
+		arm[i].swap(l0s);
 	}
-	sites.clear();
-	for (const auto& body : *scene->bodies) {
-		if (!body) continue;
-		const auto* sph = dynamic_cast<const Sphere*>(body->shape.get());
-		Site        s;
-		s.id = body->id;
-		if (!sph || !crystal_bond::prepareVolumetricSite(l0[body->id], s.g)) continue;
-		s.coeff = lambdaV * volumeFactor * 4.0 / 3.0 * M_PI * std::pow(sph->radius, 3);
-		s.nb    = std::move(nb[body->id]);
-		sites.push_back(std::move(s));
+	auto coeffOf = [&](const Sphere* sph) { return lambdaV * volumeFactor * 4.0 / 3.0 * M_PI * std::pow(sph->radius, 3); };
+	std::vector<Site> out;
+	if (!referencesBuilt) {
+		// the first sites: references from the bonds' formation arms
+		for (const auto& body : *scene->bodies) {
+			if (!body) continue;
+			const auto* sph = dynamic_cast<const Sphere*>(body->shape.get());
+			Site        s;
+			s.id = body->id;
+			if (!sph || !crystal_bond::prepareVolumetricSite(arm[body->id], s.g)) continue;
+			s.coeff = coeffOf(sph);
+			s.nb    = std::move(nb[body->id]);
+			s.l0    = std::move(arm[body->id]);
+			out.push_back(std::move(s));
+		}
+		if (commit) referencesBuilt = anyBond;
+	} else {
+		// later: each site by the rule (crystal_bond::updateVolumetricReference)
+		const Matrix3r    hSize = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Identity();
+		const bool        book  = commit && scene->trackEnergy && prevPos.size() == n && prevIter == scene->iter - 1;
+		std::vector<long> siteOf(n, -1);
+		for (size_t k = 0; k < sites.size(); ++k)
+			if (sites[k].id >= 0 && size_t(sites[k].id) < n) siteOf[sites[k].id] = long(k);
+		auto vectors = [&](Body::id_t i, const std::vector<Neighbour>& nbs, std::vector<crystal_bond::Vec3>& l, std::vector<crystal_bond::Vec3>* dl) {
+			const Vector3r xi = Body::byId(i, scene)->state->pos;
+			l.resize(nbs.size());
+			if (dl) dl->resize(nbs.size());
+			for (size_t j = 0; j < nbs.size(); ++j) {
+				Vector3r xj = Body::byId(nbs[j].id, scene)->state->pos;
+				if (scene->isPeriodic) xj += hSize * nbs[j].cellDist.cast<Real>();
+				l[j] = xj - xi;
+				if (dl) {
+					Vector3r pj = prevPos[nbs[j].id];
+					if (scene->isPeriodic) pj += prevHSize * nbs[j].cellDist.cast<Real>();
+					(*dl)[j] = l[j] - (pj - prevPos[i]);
+				}
+			}
+		};
+		long   changes = 0;
+		double swap    = 0;
+		for (const auto& body : *scene->bodies) {
+			if (!body) continue;
+			const auto* sph = dynamic_cast<const Sphere*>(body->shape.get());
+			if (!sph) continue;
+			const Body::id_t i   = body->id;
+			const Site*      old = siteOf[i] >= 0 ? &sites[siteOf[i]] : nullptr;
+			if (old && old->nb == nb[i]) { // the same neighbours (re-formings keep the pairs): the site as it is
+				out.push_back(*old);
+				out.back().coeff = coeffOf(sph);
+				if (out.back().g.empty() && !crystal_bond::prepareVolumetricSite(out.back().l0, out.back().g)) out.pop_back();
+				continue;
+			}
+			if (!old && nb[i].size() < 3) continue; // no site before, none now
+			std::vector<crystal_bond::Vec3> lOld, lNew, dlOld, dlNew, l0New, gOld;
+			std::vector<Body::id_t>         oid, nid;
+			std::vector<Vector3i>           osh, nsh;
+			if (old) {
+				vectors(i, old->nb, lOld, book ? &dlOld : nullptr);
+				for (const auto& k : old->nb) oid.push_back(k.id), osh.push_back(k.cellDist);
+				gOld = old->g;
+				if (gOld.empty()) crystal_bond::prepareVolumetricSite(old->l0, gOld);
+			}
+			vectors(i, nb[i], lNew, book ? &dlNew : nullptr);
+			for (const auto& k : nb[i]) nid.push_back(k.id), nsh.push_back(k.cellDist);
+			static const std::vector<crystal_bond::Vec3> none;
+			crystal_bond::VolumetricSiteUpdate u;
+			try {
+				u = crystal_bond::updateVolumetricReference(volumetricKeys(oid, osh), old ? old->l0 : none, lOld, volumetricKeys(nid, nsh), lNew, l0New);
+			} catch (const std::exception& e) {
+				throw std::runtime_error("AnisoBondVolumetric: body #" + std::to_string(i) + ": " + e.what());
+			}
+			if (u == crystal_bond::VolumetricSiteUpdate::None) continue;
+			Site s;
+			s.id    = i;
+			s.coeff = coeffOf(sph);
+			if (u != crystal_bond::VolumetricSiteUpdate::Ended) {
+				s.nb = nb[i];
+				s.l0 = l0New;
+				crystal_bond::prepareVolumetricSite(s.l0, s.g);
+			}
+			++changes;
+			if (book) {
+				try {
+					swap += crystal_bond::volumetricSwapEnergy(s.coeff, gOld, lOld, dlOld, s.g, lNew, dlNew);
+				} catch (const std::exception& e) {
+					throw std::runtime_error("AnisoBondVolumetric: body #" + std::to_string(i) + ": " + e.what());
+				}
+			}
+			if (u != crystal_bond::VolumetricSiteUpdate::Ended) out.push_back(std::move(s));
+		}
+		if (commit) {
+			siteChangeCount += changes;
+			if (book && changes) {
+				swapEnergy += swap;
+				scene->energy->add(swap, "reformDissip", reformIx, false);
+			}
+		}
 	}
-	siteCount       = sites.size();
-	builtGeneration = aniso_bond::bondGeneration();
+	if (commit) {
+		sites.swap(out);
+		siteCount       = sites.size();
+		builtGeneration = aniso_bond::bondGeneration();
+	} else scratchSites.swap(out);
+}
+
+const std::vector<AnisoBondVolumetric::Site>& AnisoBondVolumetric::currentSites()
+{
+	// The guard asks between two steps, after AnisoBondSlip may have changed bonds: the sites
+	// those changes lead to, without committing them (the engine makes the change, and books its
+	// energy, at its own next evaluation, where the leapfrog's forces switch)
+	if (builtGeneration == aniso_bond::bondGeneration()) return sites;
+	if (!referencesBuilt || builtGeneration == -1) {
+		build(true);
+		return sites;
+	}
+	build(false);
+	return scratchSites;
 }
 
 void AnisoBondVolumetric::action()
@@ -136,13 +300,20 @@ void AnisoBondVolumetric::action()
 	const Real V = scene->isPeriodic ? scene->cell->hSize.determinant() : 1.0;
 	stress       = -0.5 * (W + W.transpose()) / V;
 	energy       = E;
-	if (scene->trackEnergy) scene->energy->add(E, "volumetricElastic", energyIx, /*reset*/ true);
+	if (scene->trackEnergy) {
+		scene->energy->add(E, "volumetricElastic", energyIx, /*reset*/ true);
+		// the positions of this evaluation, for the energy of a site change at the next one
+		prevPos.resize(scene->bodies->size());
+		for (const auto& b : *scene->bodies)
+			if (b) prevPos[b->id] = b->state->pos;
+		prevHSize = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Identity();
+		prevIter  = scene->iter;
+	}
 }
 
 void AnisoBondVolumetric::addFrequencyBound(std::vector<double>& rows, const std::vector<double>& ism)
 {
-	if (builtGeneration != aniso_bond::bondGeneration()) build();
-	for (const Site& s : sites) {
+	for (const Site& s : currentSites()) {
 		std::vector<double>  ismNb;
 		std::vector<double*> rowNb;
 		for (const auto& n : s.nb) {
@@ -155,9 +326,8 @@ void AnisoBondVolumetric::addFrequencyBound(std::vector<double>& rows, const std
 
 void AnisoBondVolumetric::addFrequencySites(std::vector<crystal_bond::FrequencySite>& out)
 {
-	if (builtGeneration != aniso_bond::bondGeneration()) build();
 	const Matrix3r hSize = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Identity();
-	for (const Site& s : sites) {
+	for (const Site& s : currentSites()) {
 		crystal_bond::FrequencySite f;
 		f.centre          = s.id;
 		f.coeff           = s.coeff;
@@ -248,8 +418,6 @@ void AnisoBondSlip::action()
 	}
 	// 2. return mapping of each slipping bond in its reference frame
 	long count = 0;
-	bool volumetric = false;
-	for (const auto& e : scene->engines) volumetric |= dynamic_cast<const AnisoBondVolumetric*>(e.get()) != nullptr;
 	// Bonds are independent here (each writes only its own phys; the stresses are read only),
 	// so the loop runs in parallel and gives the same numbers for any thread count. An error
 	// cannot leave the parallel region: the first is kept and raised after it.
@@ -286,9 +454,6 @@ void AnisoBondSlip::action()
 		count += phys->slipping;
 		// 3. re-form a bond that slipped past its re-forming distance (reform.hpp)
 		if (phys->reformDistance > 0 && (phys->plasticDisp - phys->plasticDisp0).norm() > phys->reformDistance * std::sqrt(phys->area / M_PI)) {
-			if (volumetric)
-				throw std::runtime_error("re-forming bonds (reformDistance > 0) is not supported together with AnisoBondVolumetric yet "
-				                         "(the volumetric sites would lose their reference state)");
 			const shared_ptr<Body>& b1 = Body::byId(I->getId1(), scene);
 			const shared_ptr<Body>& b2 = Body::byId(I->getId2(), scene);
 			Vector3r                x2 = s2->pos;

@@ -123,7 +123,7 @@ class Specimen:
 
     def __init__(self, crystal, plastic, kind="lattice", axis=(0, 0, 1), cells=3, n=1000, seed=1, contact=None,
                  orientations=None, gap=0.05, damping=0.2, radius=1e-3, dt_fraction=0.5, gb_rule=None,
-                 neighbour_distance=0.0, log=print):
+                 neighbour_distance=0.0, log=print, dt_estimate=None):
         self.log = log
         if not math.isfinite(neighbour_distance):
             raise ValueError(f"neighbour distance {neighbour_distance}: must be finite (-1: the detection factor, 0: off)")
@@ -176,10 +176,6 @@ class Specimen:
             self.solid_fraction = float(np.sum(4 / 3 * np.pi * radii ** 3) / box ** 3)
             detection = 1 + gap
             lambdaV = float(contact.get("lambdaV", 0.0))
-            if lambdaV > 0 and self.plastic.get("reformDistance", 0) > 0:
-                raise ValueError("re-forming (reformDistance > 0) cannot be combined with the volumetric term "
-                                 f"(lambdaV = {lambdaV:.3g} Pa in the contact parameters) yet: the plugin refuses it "
-                                 "(docs/theory.md, 'Re-forming'); use --reform 0, or contact parameters without lambdaV")
         else:
             raise ValueError(f"specimen kind '{kind}': lattice or packing")
         # new neighbours (issue 8 item 3, docs/theory.md "New neighbours"): -1 = the detection
@@ -196,6 +192,8 @@ class Specimen:
         O.dt = 1e-12
         self.nbonds0 = ys.bond_now()
         self.n = len(O.bodies)
+        if dt_estimate is not None:  # the guard's estimate ('lanczos' default, 'gershgorin'); None: the guard's default
+            ys.guard().estimate = dt_estimate
         self.dt = ys.set_critical_dt(dt_fraction)
         self.V0 = O.cell.volume
         self.l0 = O.cell.hSize[2, 2]
