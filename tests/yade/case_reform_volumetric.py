@@ -12,7 +12,7 @@
 #               would have had, at the end, if its sites were rebuilt from the re-formed bonds'
 #               arms (the former refusal's reason)
 #   neighbours  the same crystal with new neighbours on (neighbourDistance -1, re-forming past 2 %,
-#               shear to gamma = 0.2): the sites' neighbour sets change, the rule re-bases them and
+#               the same extension, then shear to gamma = 0.2): the sites' neighbour sets change, the rule re-bases them and
 #               books the energy; balance as above (sampled before AnisoBondSlip, as
 #               case_reform_neighbours.py)
 #   saveload    as case_save_load.py "full" with re-forming: run A N1 + N2 steps; run B N1 steps,
@@ -107,16 +107,15 @@ def shear(neighbours):
     L = np.zeros((3, 3))
     L[0, 1] = STRAIN / (STEPS * dt)
     O.trackEnergy = True
-    if not neighbours:
-        # first an extension along z to 0.3 % (500 steps), so that the term is loaded (a simple
-        # shear alone keeps J = 1), then the shear at constant volume, where the balance is taken:
-        # the midpoint cell work of common.py is exact for the leapfrog at constant volume, while
-        # with the cell's volume changing it is off by 2.7e-7 of the work (measured with the bonds
-        # alone, elastic, no term)
-        Lz = np.zeros((3, 3))
-        Lz[2, 2] = 0.003 / (500 * dt)
-        O.cell.velGrad = Matrix3(*Lz.flatten())
-        O.run(500, True)
+    # first an extension along z to 0.3 % (500 steps), so that the term is loaded (a simple shear
+    # alone keeps J = 1), then the shear at constant volume, where the balance is taken: the
+    # midpoint cell work of common.py is exact for the leapfrog at constant volume, while with the
+    # cell's volume changing it is off by 2.7e-7 of the work (measured with the bonds alone,
+    # elastic, no term)
+    Lz = np.zeros((3, 3))
+    Lz[2, 2] = 0.003 / (500 * dt)
+    O.cell.velGrad = Matrix3(*Lz.flatten())
+    O.run(500, True)
     K = KineticProbe(list(range(len(O.bodies))), dt, L)
     work = Work(dt, L, vol)
     st = {"rows": [], "sv": [], "reformed": [], "sites": []}
@@ -140,6 +139,8 @@ def shear(neighbours):
     rows = st["rows"]
     a = rows[0]
     curve = [(r["strain"], balance_residual(r, a) if r is not a else 0.0) for r in rows]
+    # the same without the sites' swap energy (what a change of neighbours moves, left unbooked)
+    unbooked = [balance_residual(r, a) + (r["swap"] - a["swap"]) / r["W"] for r in rows[2:]]
     e = rows[-1]
     # the term's stress, step by step: relative size of its second difference, in steps right
     # after a re-forming (the sites are (re)built at the next evaluation) and in the others
@@ -150,7 +151,7 @@ def shear(neighbours):
     after = ref[1:-1] > ref[:-2]  # a re-forming in the step before the middle one
     out = {"mode": MODE, "bonds": nb, "bonds_end": len(ys.bonds()), "dt": dt, "steps": STEPS, "W": e["W"], "vol_energy_end": e["vol"],
            "residual": curve[-1][1], "max_abs_residual_curve": float(max(abs(c[1]) for c in curve[2:])), "curve": curve,
-           "reformed": slip.reformedCount, "new_bonds": slip.newBondCount, "released": slip.releasedCount,
+           "max_abs_residual_unbooked": float(max(abs(u) for u in unbooked)), "reformed": slip.reformedCount, "new_bonds": slip.newBondCount, "released": slip.releasedCount,
            "site_changes": vol.siteChangeCount, "swap_energy": vol.swapEnergy, "reformDissip": e["reformDissip"] - a["reformDissip"],
            "slipDissip": e["slipDissip"] - a["slipDissip"], "stored_end": e["stored"], "sites": vol.siteCount,
            "steps_after_reform": int(after.sum()), "d2_after_reform_max": float(d2[after].max()) if after.any() else None,
