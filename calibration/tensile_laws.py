@@ -52,6 +52,12 @@ def opts_of(d):
     o = ["--material", d["material"], "--n", str(d["n"]), "--seed", str(d["seed"]), "--strain", f"{d['curve']['e_eng'][-1]:.4g}",
          "--dstrain", f"{d['dstrain']:g}", "--damping", f"{d['damping']:g}", "--reform", f"{p.get('reformDistance', 0):g}",
          "--neighbours", f"{d.get('neighbour_distance', 0):g}", "--gb-rule", d["grain_boundary_rule"]]
+    # the reference's volumetric term and time-step estimate: re-forming runs made before 2026-12-15
+    # ran without the term (lambdaV 0 in their JSON's contact); --reform alone now keeps it on
+    if (d.get("contact") or {}).get("lambdaV", 0) == 0:
+        o += ["--no-volumetric"]
+    if d.get("dt_estimate"):
+        o += ["--dt-estimate", d["dt_estimate"]]
     poly = d.get("polycrystal") or {}
     o += ["--grains", str(poly.get("grains"))] + (["--untextured"] if poly.get("untextured") else [])
     if poly.get("grain_seed") is not None:

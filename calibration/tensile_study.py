@@ -56,7 +56,9 @@ def run(seed, dstrain):
     # the key holds the plastic parameter file's content too: a recalibration must not reuse old runs
     pfile = os.path.join(ROOT, "calibration", "params", f"{a.material}_plastic.json")
     pkey = hashlib.sha1(open(pfile, "rb").read()).hexdigest()[:8] if os.path.exists(pfile) else ""
-    name = hashlib.sha1((" ".join(opts) + pkey).encode()).hexdigest()[:12]
+    # "+vol": since 2026-12-15 --reform keeps the volumetric term on (before, it turned it off), so
+    # runs cached before must not be reused for the same options
+    name = hashlib.sha1((" ".join(opts) + pkey + ("+vol" if "--reform" in opts and "--no-volumetric" not in opts else "")).encode()).hexdigest()[:12]
     out = os.path.join(CACHE, f"{a.material}-{name}.json")
     d = run_tensile_cached(opts, out, extra=["--no-plot"])
     return dict(seed=seed, dstrain=dstrain, rate=d["rate"], steps=d["steps"], wall_s=d["wall_s"], E=d["E"] / 1e9,
