@@ -30,7 +30,7 @@ def test_shear_with_re_forming_and_the_term_closes_the_energy_balance(shear):
     # run without re-forming: 3.8e-11 at the end, 1.1e-9 at worst; the bonds alone with re-forming
     # (test_yade_energy): 3e-11. What is left is the trapezoid's error on the term's non-quadratic
     # energy, larger where re-formings kink the motion; a site rebuilt at each re-forming would move
-    # most of the term's 0.27 J (below), 1e-1 of the work
+    # most of the term's 0.27 J (below), 0.4 of the work
     assert abs(r["residual"]) < 2e-8, r["residual"]
     assert r["max_abs_residual_curve"] < 2e-8, r["max_abs_residual_curve"]
 
