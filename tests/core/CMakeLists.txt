@@ -32,3 +32,8 @@ add_executable(test_bond_eval_novec test_bond_eval.cpp)
 target_compile_definitions(test_bond_eval_novec PRIVATE EIGEN_DONT_VECTORIZE EIGEN_DONT_ALIGN)
 target_link_libraries(test_bond_eval_novec PRIVATE crystal_bond GTest::gtest GTest::gtest_main)
 gtest_discover_tests(test_bond_eval_novec TEST_PREFIX novec.)
+
+# the volumetric term's sites across bond changes (issue 8: re-forming with the term)
+add_executable(test_volumetric_reform test_volumetric_reform.cpp)
+target_link_libraries(test_volumetric_reform PRIVATE crystal_bond GTest::gtest GTest::gtest_main)
+gtest_discover_tests(test_volumetric_reform)
