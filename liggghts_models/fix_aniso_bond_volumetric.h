@@ -35,7 +35,9 @@
      (crystal_bond::accumulateVolumetricFrequencyBound, neighbours' rows reverse-communicated)
      are added per atom to the bonds' rows, as YADE's AnisoBondGuard does.
    * Refused: no aniso_bond pair style, lambdaV < 0 or not finite, volume_factor <= 0, a
-     material with reformDistance > 0 (as in YADE: a re-formed bond's reference would change),
+     material with reformDistance > 0 (a re-formed bond's reference would change: YADE's
+     AnisoBondVolumetric keeps per-site references across re-formings, docs/theory.md; this fix
+     does not yet),
      an inverted site (det F <= 0). */
 
 #ifdef FIX_CLASS

@@ -75,7 +75,8 @@ else:
     source = "affine estimate (uncalibrated)"
 if poly:
     params = dict(params)
-    params["grainBoundaryRule"] = args.gb_rule or params.get("grainBoundaryRule", "dominant")
+    from crystal_dem import polycrystal
+    params["grainBoundaryRule"] = polycrystal.virtual_test_gb_rule(params, args.gb_rule)  # the rule of every polycrystal virtual test
 print(f"target {args.material}: C11={target[0]/1e9:.1f} C12={target[1]/1e9:.1f} C44={target[2]/1e9:.1f} GPa")
 print(f"contact parameters ({source}): " + ", ".join(
     f"{k}={v/1e9:.2f} GPa" if k in ("C11", "C12", "C44", "lambdaV") else f"{k}={v}" for k, v in params.items()

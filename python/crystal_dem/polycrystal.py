@@ -453,8 +453,8 @@ def self_consistent_shear(C11, C12, C44):
 # place, so the three tests build the same solid: 'dominant' is the rule that meets the
 # polycrystal elasticity bar (docs/theory.md, "Which rule for a polycrystal"; measured in
 # docs/validation.md, "Polycrystal elasticity"); the material's own default stays 'series'.
-# crystal_dem.tensile.DEFAULT_GB_RULE must equal it (tests/test_creep.py checks it, and that the
-# creep polycrystal's bonds are the tensile specimen's).
+# crystal_dem.tensile.DEFAULT_GB_RULE and scripts/elasticity.py take it from here (tests/test_creep.py
+# checks that the creep polycrystal's bonds are the tensile specimen's).
 VIRTUAL_TEST_GB_RULE = "dominant"
 
 

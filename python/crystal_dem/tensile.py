@@ -34,10 +34,10 @@ import time
 import numpy as np
 from yade import O, utils, Vector3, Matrix3, Quaternion, AnisoBondSlip, AnisoBondVolumetric, PyRunner
 
-from . import packing, reference
+from . import packing, polycrystal, reference
 from . import yadescene as ys
 
-DEFAULT_GB_RULE = "dominant"  # docs/theory.md, "Which rule for a polycrystal" (measured in docs/validation.md)
+DEFAULT_GB_RULE = polycrystal.VIRTUAL_TEST_GB_RULE  # 'dominant': docs/theory.md, "Which rule for a polycrystal" (measured in docs/validation.md)
 AXES = {"001": (0, 0, 1), "011": (0, 1, 1), "111": (1, 1, 1), "123": (1, 2, 3)}
 PLASTIC_KEYS = ("tau0", "hardening", "h0", "tauSat", "reformDistance", "tensileStrength", "bendingStrength",
                 "twistingStrength", "rotationLimit", "friction")
