@@ -1399,16 +1399,31 @@ def creep_bond_diff(A, B, keys=("dp",)):
     return out, len(set(A) - set(B)), len(set(B) - set(A))
 
 
+class CheckTable:
+    """The rows of a cross-check table (creep, creep with failure, new neighbours): each check
+    passes when value <= tol; report() prints the table, writes it as JSON and gives the exit
+    code."""
+
+    def __init__(self):
+        self.rows, self.ok = [], True
+
+    def __call__(self, name, value, tol, extra=""):
+        passed = bool(value <= tol)
+        self.ok &= passed
+        self.rows.append(dict(name=name, value=float(value), tol=tol, result="ok" if passed else "FAIL", extra=extra))
+
+    def report(self, json_out=None, width=48):
+        for r in self.rows:
+            print(f"{r['name']:{width}s} {r['value']:11.3e} {r['tol']:8.0e}  {r['result']:6s} {r['extra']}")
+        if json_out:
+            json.dump(dict(ok=bool(self.ok), rows=self.rows), open(json_out, "w"), indent=1)
+        return 0 if self.ok else 1
+
+
 def creep_main(work, yade=True, cycles=30, json_out=None):
     """Prints the creep cross-check (single bond, block; YADE vs LIGGGHTS, np 2 vs np 1);
     non-zero exit when a tolerance of CREEP_TOL fails."""
-    rows, ok = [], True
-
-    def check(name, value, tol, extra=""):
-        nonlocal ok
-        passed = value <= tol
-        ok &= passed
-        rows.append(dict(name=name, value=value, tol=tol, result="ok" if passed else "FAIL", extra=extra))
+    check = CheckTable()
 
     out = {}
     for name, scene in (("bond", creep_bond_scene()), ("block", creep_block_scene())):
@@ -1441,11 +1456,7 @@ def creep_main(work, yade=True, cycles=30, json_out=None):
             for k, v in e.items():
                 check(f"block: per-bond {k} np2 vs np1", v, CREEP_TOL["np"])
             check("block: bonds lost np1/np2", float(o1 + o2 + (len(L1["bonds"]) != len(p["bonds"]))), 0, f"{len(L1['bonds'])}, {len(L2['bonds'])}")
-    for r in rows:
-        print(f"{r['name']:48s} {r['value']:11.3e} {r['tol']:8.0e}  {r['result']:6s} {r['extra']}")
-    if json_out:
-        json.dump(dict(ok=bool(ok), rows=rows), open(json_out, "w"), indent=1)
-    return (0 if ok else 1), out, rows
+    return check.report(json_out), out, check.rows
 
 
 # ----------------------------------------------------------------------------- creep with failure (issue 10, item 5)
@@ -1503,13 +1514,7 @@ def creep_breaks(intact, bonds):
 def creep_fail_main(work, yade=True, cycles=CREEP_FAIL_CYCLES, json_out=None, mat_extra=None, label="creep+failure", tag="fail"):
     """Prints the creep-with-failure cross-check of one material (mat_extra, default
     CREEP_FAIL_MAT; check names start with label, run directories with tag); returns (rc, runs, rows)."""
-    rows, ok = [], True
-
-    def check(name, value, tol, extra=""):
-        nonlocal ok
-        passed = value <= tol
-        ok &= passed
-        rows.append(dict(name=name, value=value, tol=tol, result="ok" if passed else "FAIL", extra=extra))
+    check = CheckTable()
 
     scene = creep_fail_scene()
     p = scene[0]
@@ -1577,11 +1582,7 @@ def creep_fail_main(work, yade=True, cycles=CREEP_FAIL_CYCLES, json_out=None, ma
     check(f"{label}: per-bond force of the intact bonds np2 vs np1", e["force"], CREEP_FAIL_TOL["np"])
     check(f"{label}: bonds lost, duplicated or in another state np1/np2", float(lost), 0,
           f"{sum(1 for v in L1['bonds'].values() if v['flag'] == 1)} intact + {sum(1 for v in L1['bonds'].values() if v['flag'] != 1)} broken")
-    for r in rows:
-        print(f"{r['name']:66s} {r['value']:11.3e} {r['tol']:8.0e}  {r['result']:6s} {r['extra']}")
-    if json_out:
-        json.dump(dict(ok=bool(ok), rows=rows), open(json_out, "w"), indent=1)
-    return (0 if ok else 1), out, rows
+    return check.report(json_out, width=66), out, check.rows
 
 
 def creep_energy_print(every=1):
@@ -1895,12 +1896,7 @@ def reversed_path(path):
 
 def neighbours_main(work, yade=True, json_out=None, restart_at=400):
     """Prints the new-neighbour cross-check (NEIGH_TOL); non-zero exit when a bar fails."""
-    rows, ok = [], True
-
-    def check(name, value, tol, extra=""):
-        nonlocal ok
-        ok &= bool(value <= tol)
-        rows.append(dict(name=name, value=float(value), tol=tol, result="ok" if value <= tol else "FAIL", extra=extra))
+    check = CheckTable()
     A = neighbours_liggghts(os.path.join(work, "np1"), 1, restart_at=restart_at)
     nb, rf = A["counts"]
     extra = f"{sum(r for r, _ in nb)} released, {sum(n for _, n in nb)} new, {sum(rf)} re-formings"
@@ -1938,11 +1934,7 @@ def neighbours_main(work, yade=True, json_out=None, restart_at=400):
         sY, gY, _, _ = energy_balance(Y["energy"], A["path"][4])
         yg = dict(zip(sY, gY))
         check("YADE vs LIGGGHTS: balance", max(abs(g - yg[st]) for st, g in zip(s, gap)), NEIGH_TOL["balance_yade"])
-    for r in rows:
-        print(f"{r['name']:48s} {r['value']:11.3e} {r['tol']:8.0e}  {r['result']:6s} {r['extra']}")
-    if json_out:
-        json.dump(dict(ok=bool(ok), rows=rows), open(json_out, "w"), indent=1)
-    return (0 if ok else 1), rows
+    return check.report(json_out), check.rows
 
 
 if __name__ == "__main__":
