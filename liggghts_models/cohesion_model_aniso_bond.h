@@ -611,6 +611,26 @@ private:
 		return r;
 	}
 
+	// the bond's two rotations brought to step `now` and stored in its history (kRotA, kRotB,
+	// kStep): in the usual case (one step since the last update) from the atoms' per-step
+	// increments, otherwise from their spins over the steps missed (the force pass and the
+	// new-neighbour pre-pass both call it)
+	void advanceBondRotations(double* h, int a, int b, crystal_bond::Quat& Da, crystal_bond::Quat& Db, double now)
+	{
+		namespace history = crystal_bond::history;
+		if (now == h[kStep] + 1 && now == incStep_) {
+			Da = advanced(a, Da);
+			Db = advanced(b, Db);
+		} else {
+			const double dt = update->dt * (now - h[kStep]);
+			Da = history::advanceRotation(Da, vec(atom->omega[a]), dt);
+			Db = history::advanceRotation(Db, vec(atom->omega[b]), dt);
+		}
+		history::packQuat(Da, h + kCore + history::kRotA);
+		history::packQuat(Db, h + kCore + history::kRotB);
+		h[kStep] = now;
+	}
+
 	// inverse square roots of mass and moment of inertia (solid sphere) of atom k of bond
 	// ta-tb; stops with an error for a mass or radius that is not finite and > 0 (a zero
 	// mass would give an infinite frequency, i.e. a silently meaningless bound)
@@ -899,17 +919,7 @@ private:
 				if (energyC_) dDp_ = bs.plasticDisp - dp0;
 				if (failureLayout_ && bs.reformDistance > 0 && needsReform(bs)) reformBond(h, bs, a, b, Da, Db);
 			}
-			if (now == h[kStep] + 1 && now == incStep_) { // the usual case: one step since the last update
-				Da = advanced(a, Da);
-				Db = advanced(b, Db);
-			} else {
-				const double dt = update->dt * (now - h[kStep]);
-				Da = history::advanceRotation(Da, vec(atom->omega[a]), dt);
-				Db = history::advanceRotation(Db, vec(atom->omega[b]), dt);
-			}
-			history::packQuat(Da, h + kCore + history::kRotA);
-			history::packQuat(Db, h + kCore + history::kRotB);
-			h[kStep] = now;
+			advanceBondRotations(h, a, b, Da, Db, now);
 		}
 
 		const double rmax = 0.99 * contactDistance_ * sd.radsum;
@@ -1118,17 +1128,7 @@ private:
 					++reformed;
 				}
 			}
-			if (now == h[kStep] + 1 && now == incStep_) {
-				Da = advanced(a, Da);
-				Db = advanced(b, Db);
-			} else {
-				const double dt = update->dt * (now - h[kStep]);
-				Da = history::advanceRotation(Da, vec(atom->omega[a]), dt);
-				Db = history::advanceRotation(Db, vec(atom->omega[b]), dt);
-			}
-			history::packQuat(Da, h + kCore + history::kRotA);
-			history::packQuat(Db, h + kCore + history::kRotB);
-			h[kStep] = now;
+			advanceBondRotations(h, a, b, Da, Db, now);
 			if (energyMemory_) { // reformBond may have carried the memory over to the new bond
 				double* hm = h + energyAt_;
 				for (int k = 0; k < 3; ++k) { hm[k] = mem_.force[k]; hm[3 + k] = mem_.moment[k]; }
