@@ -614,8 +614,12 @@ private:
 	// the bond's two rotations brought to step `now` and stored in its history (kRotA, kRotB,
 	// kStep): in the usual case (one step since the last update) from the atoms' per-step
 	// increments, otherwise from their spins over the steps missed (the force pass and the
-	// new-neighbour pre-pass both call it)
-	void advanceBondRotations(double* h, int a, int b, crystal_bond::Quat& Da, crystal_bond::Quat& Db, double now)
+	// new-neighbour pre-pass both call it; always inlined: it is on the force pass's hot path, where
+	// it was written out before)
+#if defined(__GNUC__)
+	__attribute__((always_inline))
+#endif
+	inline void advanceBondRotations(double* h, int a, int b, crystal_bond::Quat& Da, crystal_bond::Quat& Db, double now)
 	{
 		namespace history = crystal_bond::history;
 		if (now == h[kStep] + 1 && now == incStep_) {
