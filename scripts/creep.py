@@ -1,19 +1,27 @@
 # Creep virtual test (issue 10): constant uniaxial stress on a periodic bonded RVE at
 # temperature T, lateral stresses zero, time advanced by the creep clock (AnisoBondCreep).
 #   scripts/yade scripts/creep.py [--stress 160] [--celsius 600 | --T 873.15] [--mode engineering|true]
-#        [--axis 0,0,1] [--cells 3] [--grains N [--n 500] [--seed 1]] [--hours 20000] [--max-strain 0.042]
-#        [--max-strain-increment 4e-5] [--target-rate 1e-9] [--out results/creep.json] [--plot results/creep.png]
-# Default: the BCR-425 condition, 600 C and 160 MPa ([creep.nimonic75_bcr425]) on a [001]
-# single crystal of 108 spheres; --grains N: a polycrystal of --n spheres in N periodic Voronoi
-# grains (crystal_dem.polycrystal, as scripts/tensile.py --grains, with the same grain-boundary
-# rule: polycrystal.VIRTUAL_TEST_GB_RULE, 'dominant'; why the single crystal stays
-# the default: docs/validation.md "Creep", polycrystal). The bond creep law is
+#        [--grains 30] [--n 500] [--seed 1] | --single-crystal [--axis 0,0,1] [--cells 3]
+#        [--hours 20000] [--max-strain 0.042] [--max-strain-increment B] [--target-rate 1e-9]
+#        [--out results/creep.json] [--plot results/creep.png]
+# Default: the BCR-425 condition, 600 C and 160 MPa ([creep.nimonic75_bcr425]) on the
+# polycrystal (since 15 Dec 2026, session 6): 500 spheres in 30 periodic Voronoi grains, seed 1
+# (crystal_dem.creep.POLY_SPECIMEN; crystal_dem.polycrystal, as scripts/tensile.py --grains,
+# with the same grain-boundary rule: polycrystal.VIRTUAL_TEST_GB_RULE, 'dominant'), the
+# specimen on which the polycrystal's rate constant and bond strength were calibrated.
+# --single-crystal: a [001] (--axis) FCC single crystal of 4 cells^3 spheres (108 by default),
+# the default before; ./run main runs it (the polycrystal does not fit its 3-minute budget:
+# docs/validation.md "The polycrystal as the default specimen"). The bond creep law is
 # crystal_dem.creep.default_law(): n = 5 and Q = 276 kJ/mol ([creep.norton]) with the rate
-# constant calibrated to --target-rate (default: [creep.target_600C_160MPa], NOT certified).
-# Bond tensile strength (--tensile-strength): 270 MPa on the single crystal; the polycrystal's own
-# 648 MPa from calibration/params/creep_polycrystal.json (its specimen strength at the 600 C Rm
-# band centre: docs/validation.md "Polycrystal creep: which bonds break").
-# Prints the minimum creep rate, the end of primary creep and the times to 2 % and 4 % strain;
+# constant calibrated to --target-rate (default: [creep.target_600C_160MPa], NOT certified),
+# times the polycrystal's factor (calibration/params/creep_polycrystal.json) on the polycrystal.
+# Bond tensile strength (--tensile-strength): the polycrystal's 648 MPa from
+# calibration/params/creep_polycrystal.json (its specimen strength at the 600 C Rm band centre:
+# docs/validation.md "Polycrystal creep: which bonds break"); 270 MPa on the single crystal.
+# Creep clock bound (--max-strain-increment): each specimen's default from its own
+# speed-against-error study (crystal_dem.creep.DEFAULT_MAX_STRAIN_INCREMENT, docs/validation.md).
+# Prints the minimum creep rate (and, on a polycrystal whose bonds break, that of the intact
+# network before the first break), the end of primary creep and the times to 2 % and 4 % strain;
 # writes the JSON and a plot of strain and strain rate against time.
 import argparse
 import json
@@ -34,22 +42,30 @@ g.add_argument("--T", type=float, help="temperature [K] (default BCR-425: 873.15
 g.add_argument("--celsius", type=float, help="temperature [C]")
 ap.add_argument("--mode", default="engineering", choices=["engineering", "true"],
                 help="constant engineering stress (constant force, as a creep machine) or constant true stress")
-ap.add_argument("--axis", default="0,0,1", help="crystal axis along the load, h,k,l")
-ap.add_argument("--cells", type=int, default=3, help="FCC unit cells per side (4 cells^3 spheres)")
-ap.add_argument("--grains", type=int, default=None, help="polycrystal: this many periodic Voronoi grains (default: single crystal)")
-ap.add_argument("--n", type=int, default=500, help="spheres of the polycrystal (--grains)")
-ap.add_argument("--seed", type=int, default=1, help="packing and orientation seed of the polycrystal (--grains)")
+P = creep.POLY_SPECIMEN
+ap.add_argument("--single-crystal", action="store_true",
+                help="an FCC single crystal (--axis along the load, --cells) instead of the default polycrystal "
+                     "(./run main runs this one: the polycrystal does not fit its budget)")
+ap.add_argument("--axis", default=None, help="single crystal: crystal axis along the load, h,k,l (default 0,0,1)")
+ap.add_argument("--cells", type=int, default=None, help="single crystal: FCC unit cells per side, 4 cells^3 spheres (default 3)")
+ap.add_argument("--grains", type=int, default=None,
+                help=f"polycrystal (the default specimen): this many periodic Voronoi grains (default {P['grains']})")
+ap.add_argument("--n", type=int, default=None, help=f"spheres of the polycrystal (default {P['n']})")
+ap.add_argument("--seed", type=int, default=None, help=f"packing and orientation seed of the polycrystal (default {P['seed']})")
 ap.add_argument("--hours", type=float, default=20000.0, help="creep time limit [h]")
 ap.add_argument("--max-strain", type=float, default=0.042, help="stop at this creep strain (0: run the full time)")
-ap.add_argument("--max-strain-increment", type=float, default=4e-5,
-                help="creep clock: largest creep slip of a bond per cycle (error against it: docs/validation.md)")
+ap.add_argument("--max-strain-increment", type=float, default=None,
+                help="creep clock: largest creep slip of a bond per cycle; default "
+                     f"{creep.DEFAULT_MAX_STRAIN_INCREMENT['polycrystal']:g} on the polycrystal, "
+                     f"{creep.DEFAULT_MAX_STRAIN_INCREMENT['single_crystal']:g} on the single crystal "
+                     "(each from its speed-against-error study, error stated in docs/validation.md)")
 ap.add_argument("--target-rate", type=float, help="minimum creep rate [1/s] of a [001] single crystal at 600 C / 160 MPa "
                 "to calibrate the bond rate constant on (default: [creep.target_600C_160MPa], not certified)")
 ap.add_argument("--tensile-strength", type=float, default=None,
-                help="bond tensile strength [MPa]; default single crystal 270, which gives a [001] specimen strength of "
-                     "about 740 MPa, near the room-temperature Rm of [tensile.nimonic75_rt_datasheet] (an upper bound at "
-                     "600 C); polycrystal (--grains): calibration/params/creep_polycrystal.json, 648 MPa, which gives the "
-                     "500-sphere polycrystal a specimen strength of 585 MPa, the 600 C Rm band centre (docs/validation.md)")
+                help="bond tensile strength [MPa]; default polycrystal: calibration/params/creep_polycrystal.json, 648 MPa, "
+                     "which gives the 500-sphere polycrystal a specimen strength of 585 MPa, the 600 C Rm band centre "
+                     "(docs/validation.md); single crystal 270, which gives a [001] specimen strength of about 740 MPa, "
+                     "near the room-temperature Rm of [tensile.nimonic75_rt_datasheet] (an upper bound at 600 C)")
 ap.add_argument("--out", default=os.path.join(ROOT, "results", "creep.json"))
 ap.add_argument("--plot", default=None, help="PNG path (default: beside --out)")
 ap.add_argument("--no-plot", action="store_true")
@@ -58,6 +74,20 @@ args = ap.parse_args(argv)
 T = args.T if args.T is not None else (args.celsius + 273.15 if args.celsius is not None else float(ref["T"]))
 if not (T > 0):
     sys.exit(f"creep.py: temperature must be > 0 K (got {T} K)")
+if args.single_crystal:
+    if any(v is not None for v in (args.grains, args.n, args.seed)):
+        sys.exit("creep.py: --single-crystal takes --axis and --cells, not the polycrystal's --grains, --n, --seed")
+    args.axis = args.axis or "0,0,1"
+    args.cells = 3 if args.cells is None else args.cells
+else:
+    if args.axis is not None or args.cells is not None:
+        sys.exit("creep.py: --axis and --cells are the single crystal's: add --single-crystal")
+    args.grains = P["grains"] if args.grains is None else args.grains
+    args.n = P["n"] if args.n is None else args.n
+    args.seed = P["seed"] if args.seed is None else args.seed
+    args.axis, args.cells = "0,0,1", 3  # unused by the polycrystal (the closed form printed for comparison is [001]'s)
+if args.max_strain_increment is None:
+    args.max_strain_increment = creep.DEFAULT_MAX_STRAIN_INCREMENT["single_crystal" if args.single_crystal else "polycrystal"]
 axis = tuple(float(v) for v in args.axis.split(","))
 law = creep.default_law(T=T, target_rate=args.target_rate, polycrystal=args.grains is not None)
 if args.grains is not None:
@@ -91,12 +121,19 @@ print(f"minimum creep rate      {res['min_rate_per_s']:.3e} 1/s (" + (
       if args.grains is None else f"a [001] single crystal's closed form: {creep.steady_rate_single_crystal(law, args.stress * 1e6):.3e})"))
 print(f"  (of the mean inelastic strain: {res['inelastic']['min_rate_per_s']:.3e} 1/s; under a constant true stress the total "
       f"strain creeps slower by the elastic strain, {res['elastic_strain']:.2e}: docs/validation.md, the offset)")
+it = res.get("intact")
+if args.grains is not None and res["bonds_broken"] and it is not None:
+    print(f"  intact network (before the first break, {res['first_break_s'] / 3600:.0f} h): minimum rate "
+          f"{it['min_rate_per_s']:.3e} 1/s at {it['min_rate_time_s'] / 3600:.0f} h (after the breaks the curve's minimum is "
+          f"that of a damaged network)")
 print(f"end of primary creep    {hours(res['end_of_primary_s'])} at {res['end_of_primary_strain'] * 100:.2f} % strain")
 print(f"time to 2 % strain      {hours(res['time_to_2pct_s'])}")
 print(f"time to 4 % strain      {hours(res['time_to_4pct_s'])}")
 print(f"bonds broken            {res['bonds_broken']} of {res['bonds_curve'][0]}" + (
       f", the first at {res['first_break_s'] / 3600:.0f} h" if res['first_break_s'] is not None else ""))
-print(f"{res['cycles']} creep cycles, {res['creep_time_s'] / 3600:.0f} h of creep in {res['wall_s']:.0f} s of wall time; "
+print(f"{res['cycles']} creep cycles, {res['creep_time_s'] / 3600:.0f} h of creep in {res['wall_s']:.0f} s of wall time "
+      f"({res['cpu_s']:.0f} s CPU, {res['cpu_equilibration_s'] / max(res['cpu_s'], 1e-9) * 100:.0f} % of it re-equilibrating); "
+      f"clock bound {args.max_strain_increment:g}; "
       f"specimen tensile strength {res['tensile_strength_specimen_Pa'] / 1e6:.0f} MPa")
 os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
 with open(args.out, "w") as f:
@@ -121,6 +158,13 @@ if not args.no_plot:
     a2.semilogy(tr / 3600, r, "b-")
     a2.axhline(res["min_rate_per_s"], color="r", ls="--", label=f"minimum {res['min_rate_per_s']:.2e} 1/s")
     a2.axvline(res["end_of_primary_s"] / 3600, color="gray", ls=":")
+    if res["first_break_s"] is not None:
+        for a in (a1, a2):
+            a.axvline(res["first_break_s"] / 3600, color="orange", ls="-.", lw=0.8,
+                      label=f"first bond break ({res['bonds_broken']} by the end)" if a is a1 else None)
+        if it is not None:
+            a2.axhline(it["min_rate_per_s"], color="g", ls=":", label=f"intact network's minimum {it['min_rate_per_s']:.2e} 1/s")
+        a1.legend()
     a2.set_xlabel("time [h]")
     a2.set_ylabel("creep rate [1/s]")
     a2.legend()

@@ -64,6 +64,13 @@ if te:
 cr = load("creep")
 if cr:
     tgt = ref["creep"]["target_600C_160MPa"]["min_creep_rate_per_s"]
+    if cr.get("grains") is None:
+        spec = (f"[{','.join(f'{v:g}' for v in cr['axis'])}] single crystal, {cr['spheres']} spheres",
+                "scripts/creep.py --single-crystal (its default, the 500-sphere polycrystal, does not fit this job)")
+    else:
+        spec = (f"polycrystal, {cr['spheres']} spheres, {cr['grains']} grains, seed {cr['seed']}",
+                f"{cr.get('grain_boundary_rule')} grain-boundary rule, as tensile; {cr.get('bonds_broken', 0)} bonds broken")
+    row("creep", "specimen", spec[0], "", spec[1])
     row("creep", "minimum rate [1/s]", f"{cr['min_rate_per_s']:.2e}", f"{tgt:.1e} (NOT certified)",
         "rate constant calibrated to it (in-sample)")
     for k, lab in (("time_to_2pct_s", "time to 2 % [h]"), ("time_to_4pct_s", "time to 4 % [h]"),

@@ -24,6 +24,17 @@ LAW_KEYS = tuple(BASE_LAW)
 
 POLY_CALIBRATION = "calibration/params/creep_polycrystal.json"  # written by calibration/creep_sweep.py --calibrate-polycrystal
 
+# The default specimen of the creep virtual test (scripts/creep.py, since session 6 of 15 Dec
+# 2026; the [001] single crystal before): the polycrystal on which the polycrystal's rate
+# constant and bond strength (POLY_CALIBRATION) were calibrated, the tensile test's solid
+# (grain-boundary rule polycrystal.VIRTUAL_TEST_GB_RULE).
+POLY_SPECIMEN = dict(grains=30, n=500, seed=1)
+# The creep clock's default bound (maxStrainIncrement) of each specimen, each chosen from its
+# own speed-against-error study (docs/validation.md: "Creep clock" for the single crystal,
+# "The polycrystal as the default specimen" for the polycrystal, whose most loaded bonds slip
+# about 3 x the mean, so that a bound gives it 3 x the single crystal's cycles per strain).
+DEFAULT_MAX_STRAIN_INCREMENT = dict(single_crystal=4e-5, polycrystal=1.6e-4)
+
 
 def default_law(T=None, target_rate=None, axis=(0, 0, 1), polycrystal=False):
     """BASE_LAW with gamma0Dot calibrated to the reference minimum creep rate (at its T and
@@ -391,6 +402,10 @@ def run_creep(stress=160e6, law=None, axis=(0, 0, 1), cells=3, mode="engineering
     ts, es, dts, serr, epl = [0.0], [0.0], [], [], [0.0]
     nbonds = [len(ys.bonds())]
     wall0 = last = time.time()
+    cpu0 = time.process_time()
+    cpu_clock = cpu_equil = 0.0  # CPU time in the creep steps and in the re-equilibrations (where a run spends it)
+    steps0 = O.iter
+    steps = []  # dynamic steps of each cycle's re-equilibration
     V0 = float(np.linalg.det(h0))
     if on_cycle is not None:
         on_cycle(creep, ts, es)
@@ -398,9 +413,15 @@ def run_creep(stress=160e6, law=None, axis=(0, 0, 1), cells=3, mode="engineering
         # the particles' Love-Weber volumes follow the cell's volume (elastic dilatation under
         # load: +2.3e-4 at 160 MPa, which a fixed volume would turn into +1e-3 on the rate)
         creep.volumeFactor = vf * float(np.linalg.det(np.array([[O.cell.hSize[i, j] for j in range(3)] for i in range(3)]))) / V0
+        c0 = time.process_time()
         creep.cycle()
+        c1 = time.process_time()
+        it0 = O.iter
         de = np.array([[creep.strainIncrement[i, j] for j in range(3)] for i in range(3)])
         err = servo.run(target, equil_blocks, predictor=de, tol=servo_tol * stress)
+        cpu_clock += c1 - c0
+        cpu_equil += time.process_time() - c1
+        steps.append(O.iter - it0)
         ts.append(creep.creepTime)
         es.append(strain(h0, mode) - eps0)
         dts.append(creep.lastDt)
@@ -419,18 +440,28 @@ def run_creep(stress=160e6, law=None, axis=(0, 0, 1), cells=3, mode="engineering
             last = time.time()
             progress(f"creep: t = {creep.creepTime / 3600:8.1f} h, strain {es[-1] * 100:6.3f} %, rate "
                      f"{(es[-1] - es[-2]) / dts[-1]:.3e} 1/s, dt {dts[-1]:.3g} s, cycle {creep.cycles}, "
-                     f"wall {time.time() - wall0:.0f} s")
+                     f"wall {time.time() - wall0:.0f} s, CPU {time.process_time() - cpu0:.0f} s")
     wall = time.time() - wall0
+    cpu = time.process_time() - cpu0
     res = analyse(ts, es)
     # the mean inelastic strain along the load (the sum of the clock's least-squares strain
     # increments), whose rate is the creep rate the law gives without the specimen's elastic
     # strain changing under it (docs/validation.md "Creep": the offset from the closed form)
     res["inelastic"] = {k: v for k, v in analyse(ts, epl).items() if k != "rate_curve"}
+    # the intact network: the curve up to the first bond break (after it the breaks drive the
+    # rate, and late in a long run the broken bonds, frictional contacts that do not creep, slow
+    # it below the intact rate: docs/validation.md, polycrystal t(2 %) / t(4 %))
+    ib = next((k for k, nb in enumerate(nbonds) if nb < nbonds[0]), None)
+    ib = len(ts) if ib is None else ib
+    res["intact"] = ({k: v for k, v in analyse(ts[:ib], es[:ib]).items() if k != "rate_curve"} if ib >= 10 else None)
     res.update(stress_Pa=stress, mode=mode, axis=list(axis) if grains is None else None, cells=cells if grains is None else None,
                grains=grains, seed=seed if grains is not None else None, grain_stats=grain_stats,
                grain_boundary_rule=str(O.materials[0].grainBoundaryRule) if grains is not None else None,
                spheres=len(O.bodies), bonds=creep.bondCount,
                T_K=law["T"], law=law, cycles=int(creep.cycles), creep_time_s=float(creep.creepTime), wall_s=wall,
+               cpu_s=cpu, cpu_clock_s=cpu_clock, cpu_equilibration_s=cpu_equil, dynamic_steps=int(O.iter - steps0),
+               equil_blocks=equil_blocks, servo_tol=servo_tol, steps_per_cycle_mean=float(np.mean(steps)) if steps else 0.0,
+               servo_error_curve=serr,
                elastic_strain=float(eps0), tensile_strength_specimen_Pa=float(strength),
                servo_error_max=float(max(serr)), servo_error_mean=float(np.mean(serr)),
                dt_reductions=servo.dt_reductions, dt_final_s=float(O.dt),
