@@ -213,3 +213,72 @@ def test_polycrystal_norton_exponent_and_it_is_the_tensile_solid(tmp_path):
     # a power law: the local exponents 130-160 and 160-200 MPa agree (measured 0.007 .. 0.014 apart)
     n1, n2 = (R[1] - R[0]) / (S[1] - S[0]), (R[2] - R[1]) / (S[2] - S[1])
     assert abs(n1 - n2) < 0.03, (n1, n2)
+
+
+def test_creep_script_default_specimen_is_the_polycrystal(tmp_path):
+    # scripts/creep.py with no specimen flag (the issue: "on a polycrystal when available"), a
+    # short run (0.5 h of creep, a few cycles): the default specimen is crystal_dem.creep.POLY_SPECIMEN,
+    # the 500-sphere, 30-grain polycrystal on which the polycrystal's rate constant and bond
+    # strength were calibrated, built as the tensile test's solid; --single-crystal gives the
+    # [001] crystal that ./run main runs
+    from crystal_dem import polycrystal, reference
+    runs = {}
+    for name, extra in (("default", ()), ("single", ("--single-crystal",))):
+        d = tmp_path / name
+        d.mkdir()
+        runs[name] = run_yade("scripts/creep.py", d, args=(*extra, "--hours", "0.5", "--no-plot",
+                                                           "--out", str(d / "creep.py.json")))
+    p, s = runs["default"], runs["single"]
+    assert (p["grains"], p["spheres"], p["seed"]) == (creep.POLY_SPECIMEN["grains"], creep.POLY_SPECIMEN["n"], 1), p["grains"]
+    assert p["grain_stats"]["grains_with_spheres"] == 30 and p["bonds"] == 2048, p["grain_stats"]
+    # the tensile test's solid: the one grain-boundary rule of the polycrystal virtual tests
+    # (bond by bond the same stiffness tensors as tensile.Specimen: test_polycrystal_norton_exponent_and_it_is_the_tensile_solid)
+    assert p["grain_boundary_rule"] == polycrystal.VIRTUAL_TEST_GB_RULE == "dominant", p["grain_boundary_rule"]
+    # and its Young's modulus at the creep load is the polycrystal's: near the Hill average of
+    # the 600 C crystal (measured -0.65 %; scripts/tensile.py's 50-grain specimen -0.6 %; the
+    # 'series' rule gave -8.8 %, the [001] crystal below +56 %)
+    el = reference.load()["elastic"]["ni_600C"]
+    hill = polycrystal.hill_average(el["C11"] * 1e9, el["C12"] * 1e9, el["C44"] * 1e9)["hill"]["E"]
+    E = p["stress_Pa"] / p["elastic_strain"]
+    assert abs(E / hill - 1) < 0.015, (E, hill)
+    # the polycrystal's own calibrated law and bond strength (calibration/params/creep_polycrystal.json):
+    # the rate constant x 2.479, the specimen strength at the 600 C Rm band centre, 585 MPa
+    # (fitted on this specimen at this load, so met to round-off: measured 585.0000 MPa)
+    assert abs(p["law"]["gamma0Dot"] / creep.default_law(polycrystal=True)["gamma0Dot"] - 1) < 1e-12
+    assert creep.polycrystal_factor() > 2, creep.polycrystal_factor()
+    assert abs(p["tensile_strength_specimen_Pa"] / 585e6 - 1) < 1e-6, p["tensile_strength_specimen_Pa"]
+    assert p["max_strain_increment"] == creep.DEFAULT_MAX_STRAIN_INCREMENT["polycrystal"], p["max_strain_increment"]
+    assert p["cycles"] >= 2 and p["final_strain"] > 0, p["cycles"]
+    # --single-crystal: the [001] crystal of 108 spheres, the single crystal's law and clock bound
+    assert s["grains"] is None and s["spheres"] == 108 and s["axis"] == [0.0, 0.0, 1.0], s["spheres"]
+    assert abs(s["law"]["gamma0Dot"] / creep.default_law()["gamma0Dot"] - 1) < 1e-12
+    assert s["max_strain_increment"] == creep.DEFAULT_MAX_STRAIN_INCREMENT["single_crystal"] == 4e-5
+    assert s["stress_Pa"] / s["elastic_strain"] > 1.3 * hill  # a [001] crystal of this lattice, not the polycrystal
+
+
+def test_polycrystal_time_scaling_convergence(tmp_path):
+    # tests/yade/case_creep_poly_timestep.py: 150 spheres in 8 Voronoi grains (seed 1), the default
+    # polycrystal law, bonds unbreakable, constant true stress 160 MPa at 600 C, to 1.2 % creep
+    # strain, clock bound 1.28e-3, 6.4e-4, 3.2e-4. Measured against 3.2e-4: minimum rate -6.1e-4
+    # and +2.0e-5, strain at 100 h (primary) +1.15e-2 and +7.1e-4, at 300 h +1.0e-2 and +3.2e-4,
+    # time to 1 % -9.1e-3 and -7.2e-4 (2.2, 4.1, 9.2 s of CPU)
+    r = run_yade("tests/yade/case_creep_poly_timestep.py", tmp_path)
+    a, b, c = (r["runs"][k] for k in ("0.00128", "0.00064", "0.00032"))
+    for v in (a, b, c):
+        assert v["bonds_broken"] == 0 and not v["nan"], v
+        # primary then secondary within the run: the end of primary (540-560 h) well before its end (2030-2040 h)
+        assert 0 < v["end_of_primary_s"] < 0.5 * v["creep_time_s"], v
+    assert b["cycles"] > 1.7 * a["cycles"] and c["cycles"] > 1.7 * b["cycles"], (a["cycles"], b["cycles"], c["cycles"])
+    # halving the bound from 6.4e-4 changes the minimum rate by less than 1e-4 (measured 2.0e-5;
+    # the 500-sphere default specimen: docs/validation.md "The polycrystal as the default specimen")
+    assert abs(b["min_rate"] / c["min_rate"] - 1) < 1e-4, (b["min_rate"], c["min_rate"])
+    assert abs(b["inelastic_min_rate"] / c["inelastic_min_rate"] - 1) < 1e-4, (b, c)
+    # the strain curve converges: each halving shrinks the change (measured 15 x at 100 h, 30 x
+    # at 300 h, 13 x on the time to 1 %; first order, as the single crystal's primary strain,
+    # would be 2 x), and at 6.4e-4 the strain in primary and the time to 1 % are within 1.5e-3
+    for h in ("100", "300"):
+        d1 = a["strain_at"][h] - b["strain_at"][h]
+        d2 = b["strain_at"][h] - c["strain_at"][h]
+        assert abs(d2) < 0.5 * abs(d1), (h, d1, d2)
+        assert abs(b["strain_at"][h] / c["strain_at"][h] - 1) < 1.5e-3, (h, b["strain_at"], c["strain_at"])
+    assert abs(b["time_to_1pct_s"] / c["time_to_1pct_s"] - 1) < 1.5e-3, (b["time_to_1pct_s"], c["time_to_1pct_s"])
