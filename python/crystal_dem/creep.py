@@ -33,7 +33,7 @@ POLY_SPECIMEN = dict(grains=30, n=500, seed=1)
 # own speed-against-error study (docs/validation.md: "Creep clock" for the single crystal,
 # "The polycrystal as the default specimen" for the polycrystal, whose most loaded bonds slip
 # about 3 x the mean, so that a bound gives it 3 x the single crystal's cycles per strain).
-DEFAULT_MAX_STRAIN_INCREMENT = dict(single_crystal=4e-5, polycrystal=1.6e-4)
+DEFAULT_MAX_STRAIN_INCREMENT = dict(single_crystal=4e-5, polycrystal=6.4e-4)
 
 
 def default_law(T=None, target_rate=None, axis=(0, 0, 1), polycrystal=False):
