@@ -73,7 +73,9 @@ def load(bound, eb, seed):
 
 def figures(r):
     t, e = (np.asarray(v) for v in r["curve"])
-    it = r.get("intact") or {}
+    nb = r["bonds_curve"]
+    ib = next((k for k, v in enumerate(nb) if v < nb[0]), len(nb))  # the intact network: up to the first break
+    it = creep.analyse(t[:ib], e[:ib]) if ib >= 10 else {}
     out = dict(bound=r["max_strain_increment"], blocks=r["equil_blocks"], seed=r["seed"], cycles=r["cycles"],
                cpu_s=r["cpu_s"], wall_s=r["wall_s"], cpu_equilibration_s=r["cpu_equilibration_s"],
                steps_per_cycle=r["steps_per_cycle_mean"], t2_h=(r["time_to_2pct_s"] or np.nan) / 3600,
