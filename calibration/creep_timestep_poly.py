@@ -82,7 +82,11 @@ def figures(r):
                t4_h=(r["time_to_4pct_s"] or np.nan) / 3600, intact_min_rate=it.get("min_rate_per_s", np.nan),
                first_break_h=(r["first_break_s"] or np.nan) / 3600, bonds_broken=r["bonds_broken"],
                servo_error_mean=r["servo_error_mean"], servo_error_max=r["servo_error_max"],
-               dt_reductions=r.get("dt_reductions", 0))
+               dt_reductions=r.get("dt_reductions", 0),
+               # dynamic steps: the deterministic measure of the cost (CPU time on a shared machine is
+               # not); a run without the record (the reference): cycles x the full blocks (the 1e-5
+               # early exit is never reached on this specimen)
+               steps=int(r.get("dynamic_steps") or r["cycles"] * 10 * r["equil_blocks"]))
     for h in hours_at:
         out[f"strain_at_{h:g}h"] = float(np.interp(h * 3600, t, e))
     return out
@@ -102,10 +106,10 @@ keys = ["t2_h", "t4_h", "intact_min_rate"] + [f"strain_at_{h:g}h" for h in hours
 for x in rows:
     for k in keys:
         x[k + "_err"] = float(x[k] / ref[k] - 1)
-print("| seed | bound | blocks | cycles | steps/cycle | CPU [s] | t(2 %) [h] | t(4 %) [h] | intact min rate [1/s] | "
+print("| seed | bound | blocks | cycles | dynamic steps | CPU [s] | t(2 %) [h] | t(4 %) [h] | intact min rate [1/s] | "
       + " | ".join(f"strain at {h:g} h" for h in hours_at) + " | first break [h] | broken | servo error mean |")
 for x in rows:
-    print(f"| {x['seed']} | {x['bound']:g} | {x['blocks']} | {x['cycles']} | {x['steps_per_cycle']:.1f} | {x['cpu_s']:.0f} | "
+    print(f"| {x['seed']} | {x['bound']:g} | {x['blocks']} | {x['cycles']} | {x['steps']} | {x['cpu_s']:.0f} | "
           f"{x['t2_h']:.0f} ({x['t2_h_err']:+.2%}) | {x['t4_h']:.0f} ({x['t4_h_err']:+.2%}) | "
           f"{x['intact_min_rate']:.4g} ({x['intact_min_rate_err']:+.2%}) | "
           + " | ".join(f"{x[f'strain_at_{h:g}h']:.5f} ({x[f'strain_at_{h:g}h_err']:+.2%})" for h in hours_at)
@@ -118,24 +122,35 @@ print(f"wrote {out}")
 import matplotlib  # noqa: E402
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-fig, ax = plt.subplots(figsize=(7, 4.8))
+fig, ax = plt.subplots(figsize=(10, 5))
 marks = dict(t2_h=("o", "t(2 %)"), t4_h=("s", "t(4 %)"), intact_min_rate=("^", "intact minimum rate"))
 marks.update({f"strain_at_{h:g}h": ("v" if i == 0 else "d", f"strain at {h:g} h") for i, h in enumerate(hours_at)})
-for eb, ls in zip(blocks, ("-", "--", ":")):
-    sel = sorted((x for x in rows if x["blocks"] == eb and x["seed"] == 1 and x is not ref), key=lambda x: x["cpu_s"])
+colors = dict(zip(marks, ("C0", "C1", "C2", "C3", "C4")))
+for eb, ls, fill in zip(blocks, ("-", "--", ":"), ("full", "none", "none")):
+    sel = sorted((x for x in rows if x["blocks"] == eb and x["seed"] == 1 and x is not ref), key=lambda x: x["steps"])
     if not sel:
         continue
     for k, (m, lab) in marks.items():
-        ax.loglog([x["cpu_s"] for x in sel], [max(abs(x[k + "_err"]), 1e-5) for x in sel], m + ls,
-                  label=f"{lab}, {eb} blocks" if len(blocks) > 1 else lab)
+        ax.loglog([x["steps"] for x in sel], [max(abs(x[k + "_err"]), 1e-5) for x in sel], m + ls, color=colors[k],
+                  fillstyle=fill, label=f"{lab}, {eb} blocks/cycle")
     for x in sel:
-        ax.annotate(f"{x['bound']:.2g}", (x["cpu_s"], max(abs(x["t4_h_err"]), 1e-5)), fontsize=7)
-ax.axvline(ref["cpu_s"], color="gray", ls=":", lw=0.8)
-ax.annotate(f"reference {bounds[0]:g}", (ref["cpu_s"], 1.2e-5), fontsize=7, rotation=90)
-ax.set_xlabel("CPU time of the run to %.1f %% creep strain [s] (%d spheres, %d grains)" % (args.max_strain * 100, P["n"], P["grains"]))
+        ax.annotate(f"{x['bound']:.2g}, {x['cpu_s']:.0f} s CPU", (x["steps"], max(abs(x["t4_h_err"]), 1e-5)), fontsize=7,
+                    xytext=(3, 4 if eb == blocks[0] else -10), textcoords="offset points")
+# the specimen's seed scatter at the same settings, for scale: the clock's error should sit below it
+for x in rows:
+    if x["seed"] != 1 and x["blocks"] == blocks[0]:
+        s1 = next((y for y in rows if y["seed"] == 1 and y["bound"] == x["bound"] and y["blocks"] == x["blocks"]), None)
+        if s1 is None:
+            continue
+        for k in ("t2_h", "t4_h"):
+            ax.axhline(abs(x[k] / s1[k] - 1), color=colors[k], lw=0.7, ls="-.",
+                       label=f"{marks[k][1]}: seed {x['seed']} vs seed 1 at {x['bound']:g}")
+ax.axvline(ref["steps"], color="gray", ls=":", lw=0.8)
+ax.annotate(f"reference {bounds[0]:g}", (ref["steps"], 1.2e-4), fontsize=7, rotation=90)
+ax.set_xlabel("dynamic steps of the run to %.1f %% creep strain (%d spheres, %d grains)" % (args.max_strain * 100, P["n"], P["grains"]))
 ax.set_ylabel("relative difference from the reference")
-ax.set_title("polycrystal creep clock: error against cost (labels: maxStrainIncrement)", fontsize=10)
-ax.legend(fontsize=7)
+ax.set_title("polycrystal creep clock: error against cost (labels: maxStrainIncrement, CPU)", fontsize=10)
+ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
 fig.tight_layout()
 fig.savefig(args.plot, dpi=120)
 print(f"wrote {args.plot}")
