@@ -69,6 +69,8 @@ ap.add_argument("--tensile-strength", type=float, default=None,
 ap.add_argument("--out", default=os.path.join(ROOT, "results", "creep.json"))
 ap.add_argument("--plot", default=None, help="PNG path (default: beside --out)")
 ap.add_argument("--no-plot", action="store_true")
+ap.add_argument("--replot", default=None, metavar="JSON",
+                help="do not run: print the figures of, and plot, the JSON of a finished run (give its specimen flags)")
 args = ap.parse_args(argv)
 
 T = args.T if args.T is not None else (args.celsius + 273.15 if args.celsius is not None else float(ref["T"]))
@@ -105,9 +107,12 @@ strength = (creep.default_tensile_strength(polycrystal=args.grains is not None) 
             else args.tensile_strength * 1e6)
 print(f"bond tensile strength {strength / 1e6:.0f} MPa", flush=True)
 try:
-    res = creep.run_creep(stress=args.stress * 1e6, law=law, axis=axis, cells=args.cells, mode=args.mode, hours=args.hours,
-                          max_strain=args.max_strain or None, max_strain_increment=args.max_strain_increment,
-                          tensile_strength=strength, grains=args.grains, n=args.n, seed=args.seed)
+    if args.replot:  # no run: print and plot a finished run's JSON (the same settings must be given)
+        res = json.load(open(args.replot))
+    else:
+        res = creep.run_creep(stress=args.stress * 1e6, law=law, axis=axis, cells=args.cells, mode=args.mode, hours=args.hours,
+                              max_strain=args.max_strain or None, max_strain_increment=args.max_strain_increment,
+                              tensile_strength=strength, grains=args.grains, n=args.n, seed=args.seed)
 except ValueError as e:
     sys.exit(f"creep.py: {e}")
 
@@ -124,8 +129,8 @@ print(f"  (of the mean inelastic strain: {res['inelastic']['min_rate_per_s']:.3e
 it = res.get("intact")
 if args.grains is not None and res["bonds_broken"] and it is not None:
     print(f"  intact network (before the first break, {res['first_break_s'] / 3600:.0f} h): minimum rate "
-          f"{it['min_rate_per_s']:.3e} 1/s at {it['min_rate_time_s'] / 3600:.0f} h (after the breaks the curve's minimum is "
-          f"that of a damaged network)")
+          f"{it['min_rate_per_s']:.3e} 1/s at {it['min_rate_time_s'] / 3600:.0f} h, end of primary {hours(it['end_of_primary_s'])}"
+          f" (after the breaks the curve's minimum and end of primary below are those of a damaged network)")
 print(f"end of primary creep    {hours(res['end_of_primary_s'])} at {res['end_of_primary_strain'] * 100:.2f} % strain")
 print(f"time to 2 % strain      {hours(res['time_to_2pct_s'])}")
 print(f"time to 4 % strain      {hours(res['time_to_4pct_s'])}")
@@ -135,10 +140,11 @@ print(f"{res['cycles']} creep cycles, {res['creep_time_s'] / 3600:.0f} h of cree
       f"({res['cpu_s']:.0f} s CPU, {res['cpu_equilibration_s'] / max(res['cpu_s'], 1e-9) * 100:.0f} % of it re-equilibrating); "
       f"clock bound {args.max_strain_increment:g}; "
       f"specimen tensile strength {res['tensile_strength_specimen_Pa'] / 1e6:.0f} MPa")
-os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-with open(args.out, "w") as f:
-    json.dump(res, f, indent=1)
-print(f"wrote {args.out}")
+if not args.replot:
+    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+    with open(args.out, "w") as f:
+        json.dump(res, f, indent=1)
+    print(f"wrote {args.out}")
 if not args.no_plot:
     import matplotlib
     matplotlib.use("Agg")
@@ -150,14 +156,18 @@ if not args.no_plot:
     for lv, key in ((2, "time_to_2pct_s"), (4, "time_to_4pct_s")):
         if res[key] is not None:
             a1.plot(res[key] / 3600, lv, "o", label=f"{lv} %: {res[key] / 3600:.0f} h")
-    a1.axvline(res["end_of_primary_s"] / 3600, color="gray", ls=":", label="end of primary")
+    # on a polycrystal whose bonds break, the end of primary of the intact network (the whole
+    # curve's is taken after the breaks, where the damaged network's rate falls)
+    broke = res["first_break_s"] is not None and it is not None
+    eop = it["end_of_primary_s"] if broke else res["end_of_primary_s"]
+    a1.axvline(eop / 3600, color="gray", ls=":", label="end of primary" + (" (intact network)" if broke else ""))
     a1.set_ylabel("creep strain [%]")
     a1.legend()
     a1.set_title(f"{args.stress:g} MPa ({args.mode}), {T - 273.15:.0f} C, " + (f"[{args.axis}] single crystal" if args.grains is None
                  else f"polycrystal ({args.n} spheres, {args.grains} grains)"))
     a2.semilogy(tr / 3600, r, "b-")
     a2.axhline(res["min_rate_per_s"], color="r", ls="--", label=f"minimum {res['min_rate_per_s']:.2e} 1/s")
-    a2.axvline(res["end_of_primary_s"] / 3600, color="gray", ls=":")
+    a2.axvline(eop / 3600, color="gray", ls=":")
     if res["first_break_s"] is not None:
         for a in (a1, a2):
             a.axvline(res["first_break_s"] / 3600, color="orange", ls="-.", lw=0.8,
