@@ -71,8 +71,13 @@ if cr:
         spec = (f"polycrystal, {cr['spheres']} spheres, {cr['grains']} grains, seed {cr['seed']}",
                 f"{cr.get('grain_boundary_rule')} grain-boundary rule, as tensile; {cr.get('bonds_broken', 0)} bonds broken")
     row("creep", "specimen", spec[0], "", spec[1])
-    row("creep", "minimum rate [1/s]", f"{cr['min_rate_per_s']:.2e}", f"{tgt:.1e} (NOT certified)",
-        "rate constant calibrated to it (in-sample)")
+    # a polycrystal whose bonds broke: the intact network's minimum and end of primary (the whole
+    # curve's are the damaged network's, docs/validation.md)
+    intact = cr.get("intact") if cr.get("grains") is not None and cr.get("first_break_s") is not None else None
+    if intact:
+        cr = dict(cr, min_rate_per_s=intact["min_rate_per_s"], end_of_primary_s=intact["end_of_primary_s"])
+    row("creep", "minimum rate [1/s]" + (" (intact network)" if intact else ""), f"{cr['min_rate_per_s']:.2e}",
+        f"{tgt:.1e} (NOT certified)", "rate constant calibrated to it (in-sample)")
     for k, lab in (("time_to_2pct_s", "time to 2 % [h]"), ("time_to_4pct_s", "time to 4 % [h]"),
                    ("end_of_primary_s", "end of primary [h]")):
         v = cr.get(k)
