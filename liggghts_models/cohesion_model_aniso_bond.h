@@ -300,16 +300,14 @@ public:
 	}
 
 	// many-body volumetric term (fix aniso_bond/volumetric, issue 11): the fix reads the bonds
-	// from this model's history at histOffset_, and adds its rows to the time-step bound
+	// from this model's history at histOffset_, and adds its rows to the time-step bound. With
+	// re-forming and new neighbours (issue 8) the fix keeps its sites' own references (the rule
+	// of crystal_bond/volumetric.hpp), so nothing here changes for it
 	void attachVolumetric()
 	{
 		fixVol_ = static_cast<FixAnisoBondVolumetric*>(modify->find_fix_style("aniso_bond/volumetric", 0));
 		if (!fixVol_) return;
 		if (modify->find_fix_style("aniso_bond/volumetric", 1)) error->all(FLERR, "define only one fix aniso_bond/volumetric");
-		for (int t = 1; t <= atom->ntypes; ++t)
-			if (fixMat_->has(t) && fixMat_->reformDistance(t) > 0)
-				error->all(FLERR, "fix aniso_bond/volumetric: re-forming bonds (reformDistance > 0) is not supported together with the "
-				                  "volumetric term (a re-formed bond would change the site's reference), as in YADE's AnisoBondVolumetric");
 		fixVol_->attach(histOffset_);
 	}
 
@@ -1287,6 +1285,7 @@ private:
 			if (a < nlocal) { rows[2 * a] += rowsA[0]; rows[2 * a + 1] += rowsA[1]; }
 			if (b < nlocal) { rows[2 * b] += rowsB[0]; rows[2 * b + 1] += rowsB[1]; }
 		});
+		if (fixVol_) fixVol_->addFrequencyBound(rows); // volumetric term: the sites of the new bonds (collective)
 		double w2 = 0, w2all = 0;
 		for (double r : rows) w2 = std::max(w2, r);
 		MPI_Allreduce(&w2, &w2all, 1, MPI_DOUBLE, MPI_MAX, world);

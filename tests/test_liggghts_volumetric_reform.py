@@ -1,0 +1,116 @@
+"""The volumetric term with re-forming and new neighbours in LIGGGHTS (issue 8, "the same law in
+both engines"): fix aniso_bond/volumetric keeps each site's own references (partner tag and
+periodic shift -> l0, per atom, migrating with it and written to restart files), keeps them across
+re-formings, re-bases them at a change of the neighbour set through crystal_bond::
+updateVolumetricReference and books the energy the change moves (crystal_bond::volumetricSwapEnergy)
+as reformDissip, as YADE's AnisoBondVolumetric does.
+
+Scenes (scripts/crosscheck.py, VR_PATHS; `scripts/crosscheck.py --volumetric-reform`): the 108-atom
+two-grain cluster of neighbours_path (slip, re-forming past 0.02 of the bond radius), lambdaV 100 GPa,
+moved at prescribed velocities: a stretch of 1 % along z, then
+  * 'reform' (no new neighbours): 10 % compression with lateral expansion and a shear of 0.2, affine;
+  * 'neighbours' (neighbour_distance -1): 40 % compression with shear 0.2 and a random non-affine
+    part, so that bonds are released and formed and the sites change.
+Measured figures and bars: scripts/crosscheck.py VR_TOL and docs/liggghts.md.
+"""
+import importlib.util
+import os
+
+import numpy as np
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+_spec = importlib.util.spec_from_file_location("crosscheck", os.path.join(ROOT, "scripts", "crosscheck.py"))
+cc = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(cc)
+
+HALF = 300  # write_restart step of the 'neighbours' run
+needs_yade = pytest.mark.skipif(not cc.yade_available(), reason="YADE with our plugin is not built (build/yade-launcher.txt)")
+T = cc.VR_TOL
+
+
+@pytest.fixture(scope="module")
+def reform(tmp_path_factory):
+    return cc.volreform_liggghts(str(tmp_path_factory.mktemp("vr_reform")), "reform", 1)
+
+
+@pytest.fixture(scope="module")
+def neighbours(tmp_path_factory):
+    return cc.volreform_liggghts(str(tmp_path_factory.mktemp("vr_nb")), "neighbours", 1, restart_at=HALF)
+
+
+def totals(run):
+    nb, rf = run["counts"]
+    return sum(r for r, _ in nb), sum(n for _, n in nb), sum(rf)
+
+
+def test_re_forming_keeps_the_sites(reform):
+    released, new, reformed = totals(reform)
+    assert (released, new) == (0, 0) and reformed > 1000, totals(reform)
+    # no site changes: every re-forming keeps its pair
+    assert reform["energy"]["changes"][-1] == 0 and reform["energy"]["swap"][-1] == 0
+    # on the affine path every site's F is the path's gradient, whatever re-forms: the term's
+    # energy in closed form (a site rebuilt from the re-formed bonds' arms would lose it)
+    s, Ea = cc.volreform_affine_energy(reform)
+    Ev = reform["energy"]["E"]["volumetricElastic"]
+    assert np.max(Ea) > 0 and Ev[-1] > 0.5 * np.max(Ea)
+    assert np.max(np.abs(Ev - Ea)) / np.max(Ea) < T["affine_energy"]
+    # work = stored + dissipated, the term included
+    _, gap, W = cc.volreform_balance(reform)
+    assert np.max(np.abs(gap)) < T["balance"], np.max(np.abs(gap))
+
+
+def test_new_neighbours_re_base_the_sites_and_the_balance_closes(neighbours):
+    released, new, reformed = totals(neighbours)
+    assert released > 50 and new > 20 and reformed > 1000, totals(neighbours)
+    e = neighbours["energy"]
+    assert e["changes"][-1] > 50 and abs(e["swap"][-1]) > 0
+    _, gap, W = cc.volreform_balance(neighbours)
+    _, gap_unbooked, _ = cc.volreform_balance(neighbours, booked=False)
+    assert np.max(np.abs(gap)) < T["balance"], np.max(np.abs(gap))
+    # the booking is what closes it
+    assert np.max(np.abs(gap_unbooked)) > 5 * np.max(np.abs(gap)), (np.max(np.abs(gap_unbooked)), np.max(np.abs(gap)))
+
+
+def test_np2_equals_np1(neighbours, tmp_path):
+    B = cc.volreform_liggghts(str(tmp_path / "np2"), "neighbours", 2)
+    err, only, reforms = cc.compare_volreform(neighbours["checkpoints"], B["checkpoints"])
+    assert only == 0 and reforms == 0 and B["counts"] == neighbours["counts"]
+    assert max(err.values()) < T["np"], err
+    assert max(cc.volreform_energy_diff(neighbours, B).values()) < T["np_energy"]
+    # the drift moves atoms across the processor boundary (the domain is cut at the middle of x)
+    path = neighbours["path"]
+    x0, x1 = np.asarray(path["p"]["pos"])[:, 0], cc.volreform_positions(path, path["steps"])[:, 0]
+    mid = 0.5 * sum(path["p"]["box"][0])
+    assert np.sum((x0 < mid) != (x1 < mid)) > 10
+
+
+def test_restart_continues_exactly(neighbours, tmp_path):
+    C = cc.volreform_continue(neighbours, str(tmp_path), nproc=2, restart_at=HALF)
+    A = {c: v for c, v in neighbours["checkpoints"].items() if c > HALF}
+    assert set(C["checkpoints"]) == set(A)
+    err, only, reforms = cc.compare_volreform(A, C["checkpoints"])
+    assert only == 0 and reforms == 0 and max(err.values()) < T["np"], err
+    ev = dict(zip(neighbours["energy"]["step"], neighbours["energy"]["E"]["volumetricElastic"]))
+    cv = C["energy"]["E"]["volumetricElastic"]
+    assert max(abs(v - ev[s]) for s, v in zip(C["energy"]["step"], cv)) < T["np_energy"] * max(ev.values())
+    # the sites change after the restart too (their references came from the file)
+    assert C["energy"]["changes"][-1] > 0
+
+
+@needs_yade
+@pytest.mark.parametrize("case", ["reform", "neighbours"])
+def test_yade_and_liggghts_agree(case, reform, neighbours, tmp_path):
+    L = reform if case == "reform" else neighbours
+    Y = cc.volreform_yade(str(tmp_path / "yade"), case)
+    err, only, reforms = cc.compare_volreform(L["checkpoints"], Y["checkpoints"])
+    assert only == 0 and reforms == 0
+    assert err["force"] < T["yade_force"] and err["dp"] < T["yade_dp"] and err["atom"] < T["yade_atom"], err
+    ed = cc.volreform_energy_diff(L, Y)
+    assert max(ed.values()) < T["yade_energy"], ed
+    ys = dict(zip(Y["energy"]["step"], Y["energy"]["changes"]))
+    assert all(ys[s] == c for s, c in zip(L["energy"]["step"], L["energy"]["changes"]) if s in ys)
+    sL, gL, _ = cc.volreform_balance(L)
+    sY, gY, _ = cc.volreform_balance(Y)
+    yg = dict(zip(sY, gY))
+    assert max(abs(g - yg[s]) for s, g in zip(sL, gL) if s in yg) < T["balance_yade"]
