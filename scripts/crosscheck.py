@@ -1965,10 +1965,14 @@ VR_PATHS = {
 # Bars (tests/test_liggghts_volumetric_reform.py uses them too), about 10x the value measured
 # 2026-12-15 (beside each); the issue asks for 1e-9 (YADE) and 1e-10 (np 2 vs np 1, restart).
 VR_TOL = {
-    "yade_force": 1e-9, "yade_dp": 1e-9, "yade_atom": 1e-9, "yade_energy": 1e-9,  # filled in below from the measurement
-    "np": 1e-10, "np_energy": 1e-10,
-    "affine_energy": 1e-9,
-    "balance": 1e-5, "balance_yade": 1e-9,
+    "yade_force": 2e-12, "yade_dp": 2e-12, "yade_atom": 2e-12,  # measured 2.0e-13, 2.2e-13, 1.2e-13 (reform); 4.8e-14, 7.5e-14, 8.1e-14 (neighbours)
+    "yade_energy": 2e-13,                                      # each term along the path, of the largest: 2.0e-14 (term's own 2.7e-16)
+    "np": 3e-15,                                               # np 2 vs np 1 and restart: 2.8e-16 (per-atom forces: the sums' order; bonds 0.0)
+    "np_energy": 1e-13,                                        # 1.5e-14
+    "affine_energy": 3e-11,                                    # the term's energy against its closed form: 2.9e-12
+    "balance": 1e-5,                                           # past step 20, of the work: 7.2e-7 (reform), 2.6e-6 (neighbours), both engines
+    "balance_yade": 1e-13,                                     # LIGGGHTS' against YADE's: 1.0e-14
+    "unbooked": 100,                                           # without the booking / with it (neighbours): 328
 }
 
 
@@ -2028,12 +2032,12 @@ def volreform_runs(path, start, every, restart_at=None):
     return out
 
 
-def volreform_energy_lines():
+def volreform_energy_lines(fix="vol"):
     """the compute's nine energies, the power of all forces on the moving atoms (bonds, contacts
     and the term) and the fix's booked swap energy and site changes, every step (energy.txt)"""
     extra = ["variable s equal step", "compute pa all property/atom omegax omegay omegaz tqx tqy tqz",
              "variable pw atom fx*vx+fy*vy+fz*vz+c_pa[1]*c_pa[4]+c_pa[2]*c_pa[5]+c_pa[3]*c_pa[6]",
-             "compute P all reduce sum v_pw", "variable pp equal c_P", "variable vsw equal f_vol[2]", "variable vch equal f_vol[3]"]
+             "compute P all reduce sum v_pw", "variable pp equal c_P", f"variable vsw equal f_{fix}[2]", f"variable vch equal f_{fix}[3]"]
     extra += [f"variable e{k} equal c_E[{k}]" for k in range(1, 10)]
     cols = " ".join(["${s}"] + [f"${{e{k}}}" for k in range(1, 10)] + ["${pp}", "${vsw}", "${vch}"])
     return extra + [f'fix pr all print 1 "{cols}" file energy.txt screen no']
@@ -2081,26 +2085,28 @@ pair_style   gran model off tangential off cohesion aniso_bond bond_step 0 {bond
 pair_coeff   * *
 compute      bonds all pair/gran/local id force torque history
 fix          integr all nve/noforce
-fix          vol all aniso_bond/volumetric lambdaV {lv!r} volume_factor {vf!r}
+fix          {fix} all aniso_bond/volumetric lambdaV {lv!r} volume_factor {vf!r}
 timestep     {dt!r}
 {energy}
 {runs}
 """
 
 
-def volreform_continue(A, work, nproc=2, restart_at=300):
+def volreform_continue(A, work, nproc=2, restart_at=300, fix="vol"):
     """The continuation of run A (volreform_liggghts with restart_at) from its write_restart, in a
     fresh process on nproc processes: its checkpoints and energies (the compute's and the fix's
-    dissipation tallies start from zero again; the stored energies do not)."""
+    dissipation tallies start from zero again; the stored energies do not). fix: the volumetric
+    fix's ID; another than 'vol' gets none of the saved references (LIGGGHTS gives a fix its
+    restart data by ID), so its sites start from the bonds' arms: the check that can fail."""
     path = A["path"]
-    d = os.path.join(work, f"continued{nproc}")
+    d = os.path.join(work, f"continued{nproc}{'' if fix == 'vol' else '-' + fix}")
     os.makedirs(d, exist_ok=True)
     for name in ("vr.restart", "bonddump.in", "stage2.in"):
         with open(os.path.join(A["dir"], name), "rb") as f:
             open(os.path.join(d, name), "wb").write(f.read())
     kw = "type 1 " + " ".join(f"{k} {v}" for k, v in NEIGH_MAT.items())
-    deck = VR_RESTARTED.format(kw=kw, bondopts=A["bondopts"], lv=A["lambdaV"], vf=SLIP_VF, dt=path["dt"],
-                               energy="\n".join(volreform_energy_lines()), runs="\n".join(volreform_runs(path, restart_at, VR_EVERY)))
+    deck = VR_RESTARTED.format(kw=kw, bondopts=A["bondopts"], lv=A["lambdaV"], vf=SLIP_VF, dt=path["dt"], fix=fix,
+                               energy="\n".join(volreform_energy_lines(fix)), runs="\n".join(volreform_runs(path, restart_at, VR_EVERY)))
     open(os.path.join(d, "in"), "w").write(deck)
     pr = subprocess.run([os.path.join(ROOT, "scripts", "liggghts"), "-np", str(nproc), "-in", "in", "-log", "log.liggghts"], cwd=d,
                         capture_output=True, text=True, errors="replace", timeout=900, stdin=subprocess.DEVNULL)
@@ -2295,7 +2301,9 @@ def volreform_main(work, yade=True, json_out=None, restart_at=300):
         s, gap, W = volreform_balance(A)
         check(tag + "balance (stored + dissipated - W) / W", float(np.max(np.abs(gap))), VR_TOL["balance"], extra)
         s2, gap2, _ = volreform_balance(A, booked=False)
-        check(tag + "  the same without the term's booking", float(np.max(np.abs(gap2))), np.inf, "(information)")
+        if case == "neighbours":
+            check(tag + "  booked / without the booking", float(np.max(np.abs(gap)) / np.max(np.abs(gap2))), 1.0 / VR_TOL["unbooked"],
+                  f"without: {np.max(np.abs(gap2)):.2e}")
         if case == "reform":
             se, Ea = volreform_affine_energy(A)
             Ev = A["energy"]["E"]["volumetricElastic"]
@@ -2315,6 +2323,11 @@ def volreform_main(work, yade=True, json_out=None, restart_at=300):
             cv = dict(zip(C["energy"]["step"], C["energy"]["E"]["volumetricElastic"]))
             check(tag + "restart: term's energy", max(abs(a - cv[st]) for a, st in zip(ev, A["energy"]["step"]) if st in cv) / np.max(ev),
                   VR_TOL["np_energy"])
+            D = volreform_continue(A, os.path.join(work, case), nproc=2, restart_at=restart_at, fix="fresh")
+            err, _, _ = compare_volreform({c: v for c, v in A["checkpoints"].items() if c > restart_at}, D["checkpoints"])
+            dv = dict(zip(D["energy"]["step"], D["energy"]["E"]["volumetricElastic"]))
+            dd = max(abs(a - dv[st]) for a, st in zip(ev, A["energy"]["step"]) if st in dv) / np.max(ev)
+            check(tag + "  the same without the saved references", dd, np.inf, f"(information: the check can fail) per-atom force {err['atom']:.2e}")
         if yade:
             Y = volreform_yade(os.path.join(work, case, "yade"), case)
             err, only, reforms = compare_volreform(A["checkpoints"], Y["checkpoints"])

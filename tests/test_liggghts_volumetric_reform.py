@@ -11,7 +11,19 @@ moved at prescribed velocities: a stretch of 1 % along z, then
   * 'reform' (no new neighbours): 10 % compression with lateral expansion and a shear of 0.2, affine;
   * 'neighbours' (neighbour_distance -1): 40 % compression with shear 0.2 and a random non-affine
     part, so that bonds are released and formed and the sites change.
-Measured figures and bars: scripts/crosscheck.py VR_TOL and docs/liggghts.md.
+Measured 2026-12-15 (shared machine; the runs are deterministic), asserted near them with the bars of
+scripts/crosscheck.py VR_TOL (about 10x; docs/liggghts.md "With re-forming and new neighbours"):
+  * reform: 4116 re-formings, 0 site changes; the term's energy against its closed form 2.9e-12;
+    balance 7.2e-7 of the work;
+  * neighbours: 150 released, 72 new, 9861 re-formings, 442 site changes, 0.0544 J booked;
+    balance 2.6e-6 of the work, 8.5e-4 without the booking;
+  * np 2 vs np 1: bonds bit-identical, per-atom forces 2.8e-16 (the sums' order), energies 1.5e-14;
+  * restart at step 300, continued on np 2: bonds bit-identical, per-atom forces 2.3e-16, the term's
+    energy 1.4e-15 (204 site changes after it); the same continuation with a fix of another ID (no
+    saved references: sites from the re-formed bonds' arms) is off by 0.30 in per-atom force;
+  * YADE vs LIGGGHTS: per-bond force 2.0e-13 / 4.8e-14, d_p 2.2e-13 / 7.5e-14, per-atom force
+    (bonds + term) 1.2e-13 / 8.1e-14, every energy 2.0e-14 / 4.2e-15 of the largest, the same site
+    changes at every step, booked energy 2.8e-14 J apart, balances 1.0e-14 apart.
 """
 import importlib.util
 import os
@@ -46,14 +58,17 @@ def totals(run):
 
 def test_re_forming_keeps_the_sites(reform):
     released, new, reformed = totals(reform)
-    assert (released, new) == (0, 0) and reformed > 1000, totals(reform)
+    assert (released, new) == (0, 0) and reformed == 4116, totals(reform)  # measured 4116
     # no site changes: every re-forming keeps its pair
     assert reform["energy"]["changes"][-1] == 0 and reform["energy"]["swap"][-1] == 0
     # on the affine path every site's F is the path's gradient, whatever re-forms: the term's
     # energy in closed form (a site rebuilt from the re-formed bonds' arms would lose it)
     s, Ea = cc.volreform_affine_energy(reform)
     Ev = reform["energy"]["E"]["volumetricElastic"]
-    assert np.max(Ea) > 0 and Ev[-1] > 0.5 * np.max(Ea)
+    # the term is loaded while bonds re-form: 0.247 J at step 250 (0.378 J at the end of the stretch),
+    # by when 1847 re-formings have happened (the compression brings J back to 1.002 at the end)
+    k = list(s).index(250)
+    assert Ev[k] > 0.5 * np.max(Ea) and sum(reform["counts"][1][:10]) > 1000, (Ev[k], reform["counts"][1][:10])
     assert np.max(np.abs(Ev - Ea)) / np.max(Ea) < T["affine_energy"]
     # work = stored + dissipated, the term included
     _, gap, W = cc.volreform_balance(reform)
@@ -62,14 +77,14 @@ def test_re_forming_keeps_the_sites(reform):
 
 def test_new_neighbours_re_base_the_sites_and_the_balance_closes(neighbours):
     released, new, reformed = totals(neighbours)
-    assert released > 50 and new > 20 and reformed > 1000, totals(neighbours)
+    assert (released, new) == (150, 72) and reformed == 9861, totals(neighbours)  # measured
     e = neighbours["energy"]
-    assert e["changes"][-1] > 50 and abs(e["swap"][-1]) > 0
+    assert e["changes"][-1] == 442 and abs(e["swap"][-1] - 0.05444) < 1e-4, (e["changes"][-1], e["swap"][-1])  # measured 442, 0.054442 J
     _, gap, W = cc.volreform_balance(neighbours)
     _, gap_unbooked, _ = cc.volreform_balance(neighbours, booked=False)
     assert np.max(np.abs(gap)) < T["balance"], np.max(np.abs(gap))
     # the booking is what closes it
-    assert np.max(np.abs(gap_unbooked)) > 5 * np.max(np.abs(gap)), (np.max(np.abs(gap_unbooked)), np.max(np.abs(gap)))
+    assert np.max(np.abs(gap_unbooked)) > T["unbooked"] * np.max(np.abs(gap)), (np.max(np.abs(gap_unbooked)), np.max(np.abs(gap)))
 
 
 def test_np2_equals_np1(neighbours, tmp_path):
@@ -95,7 +110,12 @@ def test_restart_continues_exactly(neighbours, tmp_path):
     cv = C["energy"]["E"]["volumetricElastic"]
     assert max(abs(v - ev[s]) for s, v in zip(C["energy"]["step"], cv)) < T["np_energy"] * max(ev.values())
     # the sites change after the restart too (their references came from the file)
-    assert C["energy"]["changes"][-1] > 0
+    assert C["energy"]["changes"][-1] > 100
+    # the check can fail: the same continuation with a fix of another ID gets no saved references
+    # (its sites start from the re-formed bonds' arms): measured 0.30 in per-atom force
+    D = cc.volreform_continue(neighbours, str(tmp_path), nproc=1, restart_at=HALF, fix="fresh")
+    err, _, _ = cc.compare_volreform(A, D["checkpoints"])
+    assert err["atom"] > 0.03, err
 
 
 @needs_yade
