@@ -2017,12 +2017,12 @@ def _vel_lines(v, w):
             for i, (a, b) in enumerate(zip(v, w))]
 
 
-def volreform_runs(path, start, every, restart_at=None):
+def volreform_runs(path, start, every, restart_at=None, stop=None):
     """deck lines from step `start` to the end: runs of `every` steps with the bond and atom dumps
     (vr.<step>.bonds, vr.<step>.atoms: id fx fy fz tqx tqy tqz), the stage-2 velocities after
     step stage1 (a checkpoint), write_restart vr.restart at restart_at"""
     out = []
-    for c in range(start + every, path["steps"] + 1, every):
+    for c in range(start + every, (stop or path["steps"]) + 1, every):
         out += [f"run {every}", f"variable bname string vr.{c}.bonds", "include bonddump.in",
                 f'write_dump all custom vr.{c}.atoms id fx fy fz tqx tqy tqz modify sort id format "%d %.17g %.17g %.17g %.17g %.17g %.17g"']
         if c == path["stage1"]:
@@ -2043,11 +2043,11 @@ def volreform_energy_lines(fix="vol"):
     return extra + [f'fix pr all print 1 "{cols}" file energy.txt screen no']
 
 
-def volreform_read(work, path, start=0, energy=True):
+def volreform_read(work, path, start=0, energy=True, stop=None):
     """checkpoints {step: {bonds: neighbour_bonds, atoms: (n, 6) force, torque by tag}} and the
     energy table of a run directory"""
     cps = {}
-    for c in range(start + VR_EVERY, path["steps"] + 1, VR_EVERY):
+    for c in range(start + VR_EVERY, (stop or path["steps"]) + 1, VR_EVERY):
         a = read_dump(os.path.join(work, f"vr.{c}.atoms"))
         a = a[np.argsort(a[:, 0])]
         cps[c] = dict(bonds=neighbour_bonds(canonical_bonds(read_dump(os.path.join(work, f"vr.{c}.bonds")))), atoms=a[:, 1:7])
@@ -2059,21 +2059,22 @@ def volreform_read(work, path, start=0, energy=True):
     return r
 
 
-def volreform_liggghts(work, case="reform", nproc=1, path=None, restart_at=None, lambdaV=VR_LAMBDA):
+def volreform_liggghts(work, case="reform", nproc=1, path=None, restart_at=None, lambdaV=VR_LAMBDA, stop=None):
     """LIGGGHTS along volreform_path(**VR_PATHS[case]) with fix aniso_bond/volumetric (ID vol) and
-    compute aniso_bond/energy: checkpoints every VR_EVERY steps, energies every step."""
+    compute aniso_bond/energy: checkpoints every VR_EVERY steps, energies every step; stop: end
+    the run at that step of the path."""
     c = VR_PATHS[case]
     path = path or volreform_path(**c)
     os.makedirs(work, exist_ok=True)
     open(os.path.join(work, "stage2.in"), "w").write("\n".join(_vel_lines(path["v2"], path["w2"])) + "\n")
     extra = ["unfix integr", "fix integr all nve/noforce", f"fix vol all aniso_bond/volumetric lambdaV {lambdaV!r} volume_factor {SLIP_VF!r}"]
-    extra += volreform_energy_lines() + volreform_runs(path, 0, VR_EVERY, restart_at)
+    extra += volreform_energy_lines() + volreform_runs(path, 0, VR_EVERY, restart_at, stop)
     bondopts = (f"bond_distance_factor {NEIGH_DET} contact_distance_factor {NEIGH_CDF} volume_factor {SLIP_VF!r}"
                 + (f" neighbour_distance {c['neighbour']}" if c["neighbour"] else ""))
     add = lambda t: t if "create_box" in t else t + "\ncompute E all aniso_bond/energy\n"
     r = run_liggghts(path["p"], NEIGH_MAT, work, nproc, steps=0, dt=path["dt"], vel=path["v1"], omega=path["w1"], bondopts=bondopts,
                      extra=extra, edit_scene=add)
-    r.update(volreform_read(work, path))
+    r.update(volreform_read(work, path, stop=stop))
     r["counts"] = neighbour_counts(r["stdout"])
     r.update(path=path, bondopts=bondopts, dir=work, case=case, lambdaV=lambdaV)
     return r

@@ -88,14 +88,21 @@ def test_new_neighbours_re_base_the_sites_and_the_balance_closes(neighbours):
 
 
 def test_np2_equals_np1(neighbours, tmp_path):
-    B = cc.volreform_liggghts(str(tmp_path / "np2"), "neighbours", 2)
-    err, only, reforms = cc.compare_volreform(neighbours["checkpoints"], B["checkpoints"])
-    assert only == 0 and reforms == 0 and B["counts"] == neighbours["counts"]
+    # to step HALF on -np 2 (238 of the 442 site changes; test_restart_continues_exactly runs the
+    # rest of the path on -np 2)
+    B = cc.volreform_liggghts(str(tmp_path / "np2"), "neighbours", 2, stop=HALF)
+    A = {c: v for c, v in neighbours["checkpoints"].items() if c <= HALF}
+    assert set(B["checkpoints"]) == set(A)
+    err, only, reforms = cc.compare_volreform(A, B["checkpoints"])
+    n = len(B["counts"][1])
+    assert only == 0 and reforms == 0 and B["counts"][1] == neighbours["counts"][1][:n]
+    assert B["counts"][0] == neighbours["counts"][0][:len(B["counts"][0])]
+    assert B["energy"]["changes"][-1] > 200  # measured 238
     assert max(err.values()) < T["np"], err
-    assert max(cc.volreform_energy_diff(neighbours, B).values()) < T["np_energy"]
+    assert max(cc.volreform_energy_diff(B, neighbours).values()) < T["np_energy"]
     # the drift moves atoms across the processor boundary (the domain is cut at the middle of x)
     path = neighbours["path"]
-    x0, x1 = np.asarray(path["p"]["pos"])[:, 0], cc.volreform_positions(path, path["steps"])[:, 0]
+    x0, x1 = np.asarray(path["p"]["pos"])[:, 0], cc.volreform_positions(path, HALF)[:, 0]
     mid = 0.5 * sum(path["p"]["box"][0])
     assert np.sum((x0 < mid) != (x1 < mid)) > 10
 
