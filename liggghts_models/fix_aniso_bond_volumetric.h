@@ -289,6 +289,7 @@ public:
 		const int n = static_cast<int>(buf[0]);
 		grow_arrays(nlocal + 1);
 		recs_[nlocal].assign(buf + 1, buf + 1 + n);
+		reserveExchange(recs_[nlocal].size());
 		return 1 + n;
 	}
 	int pack_restart(int i, double* buf)
@@ -306,6 +307,7 @@ public:
 		const int n = static_cast<int>(extra[nlocal][m]) - 1;
 		grow_arrays(nlocal + 1);
 		recs_[nlocal].assign(extra[nlocal] + m + 1, extra[nlocal] + m + 1 + n);
+		reserveExchange(recs_[nlocal].size());
 	}
 	int size_restart(int i) { return 1 + static_cast<int>(recs_[i].size()); }
 	int maxsize_restart()
@@ -392,11 +394,13 @@ private:
 	}
 
 	// image offsets of owned atoms from their image flags, of ghosts by forward communication;
-	// after every neighbour-list build (ghosts are made anew only then). Collective: ncalls is the
-	// same on every processor, and both callers are called by all.
+	// after every neighbour-list build (ghosts are made anew only then) and in every setup pass
+	// (Verlet::setup resets neighbor->ncalls to 0 before its build, so a count alone can repeat
+	// across runs). Collective: ncalls and setupflag are the same on every processor, and both
+	// callers are called by all.
 	void ensureImages()
 	{
-		if (imgBuilds_ == neighbor->ncalls) return;
+		if (!update->setupflag && imgBuilds_ == neighbor->ncalls) return;
 		imgBuilds_       = neighbor->ncalls;
 		const int nlocal = atom->nlocal, nall = nlocal + atom->nghost;
 		img_.assign(3 * static_cast<size_t>(nall), 0);
@@ -469,6 +473,8 @@ private:
 		for (int i = 0; i < nlocal; ++i) entries_[i].clear();
 		anyBond_ = false;
 		if (!list || !hl) return;
+		if (img_.size() < 3 * static_cast<size_t>(nlocal + atom->nghost))
+			error->one(FLERR, "fix aniso_bond/volumetric: internal error: image offsets older than the ghost atoms");
 		const int  dnum = pg->dnum();
 		const int* tag  = atom->tag;
 		namespace cbh   = crystal_bond::history;
@@ -621,8 +627,18 @@ private:
 		swapLocal_ += swap;
 		changesLocal_ += changes;
 		if (energyC_ && changes) energyC_->local[ComputeAnisoBondEnergy::Reform] += swap;
-		// room for the largest record in the exchange buffer (read by Comm::exchange)
-		comm->maxexchange_fix = std::max(comm->maxexchange_fix, 1 + static_cast<int>(maxRec));
+		reserveExchange(maxRec);
+	}
+
+	// room for the largest record in the per-atom exchange buffer (Comm::exchange reads
+	// maxexchange_fix, which the other fixes raise to their own need): added to it, once
+	int reserved_ = 0;
+	void reserveExchange(size_t recSize)
+	{
+		const int need = 1 + static_cast<int>(recSize);
+		if (need <= reserved_) return;
+		comm->maxexchange_fix += need - reserved_;
+		reserved_ = need;
 	}
 
 	void store(int i, const std::vector<crystal_bond::VolumetricKey>& keys, const std::vector<crystal_bond::Vec3>& l0, size_t& maxRec)
