@@ -2333,7 +2333,7 @@ def volreform_main(work, yade=True, json_out=None, restart_at=300):
             Y = volreform_yade(os.path.join(work, case, "yade"), case)
             err, only, reforms = compare_volreform(A["checkpoints"], Y["checkpoints"])
             for k, name in (("force", "per-bond force"), ("dp", "per-bond d_p"), ("atom", "per-atom force (bonds + term)")):
-                check(tag + f"YADE vs LIGGGHTS: {name}", err[k], VR_TOL[f"yade_{k if k != 'force' else 'force'}"])
+                check(tag + f"YADE vs LIGGGHTS: {name}", err[k], VR_TOL["yade_" + k])
             check(tag + "YADE vs LIGGGHTS: bonds differ", float(only + reforms), 0, f"{len(A['checkpoints'])} checkpoints")
             ed = volreform_energy_diff(A, Y)
             check(tag + "YADE vs LIGGGHTS: term's energy", ed["volumetricElastic"], VR_TOL["yade_energy"])
