@@ -189,7 +189,10 @@ def test_the_bound_with_the_term_is_safe_and_needed(tmp_path):
     assert len(ok["ke"]) >= 20 and max(ok["ke"][1:]) <= ok["ke"][1] * (1 + 1e-9)
     bad = cc.rve_dynamic(str(tmp_path / "bad"), steps=2000, lambdaV=1e14, dt=2 * dtc, drift=0.0, check=False, allow_error=True)
     err = bad.get("error", "")
-    assert "det F <= 0" in err or "stretched to r" in err, err[-2000:]  # measured: atom 790's site inverted
+    # measured: atom 790's site inverted; since the sites keep their own references (issue 8), the
+    # blow-up is caught one check earlier: a bond's partner jumps to another periodic image ("atom
+    # 346: its former neighbour 769 (shift 1 0 0) is not in the neighbour list")
+    assert "det F <= 0" in err or "stretched to r" in err or "is not in the neighbour list" in err, err[-2000:]
 
 
 def test_without_aniso_bond_is_refused(tmp_path):
