@@ -135,3 +135,71 @@ def test_bad_input_gets_clear_errors(tmp_path):
                            text=True, timeout=600, stdin=subprocess.DEVNULL)
         assert msg in p.stdout + p.stderr, (args, p.stdout[-1500:], p.stderr[-1500:])
         assert not (tmp_path / "x.json").exists()
+
+
+def _considere_module():
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("tensile_considere",
+                                                  os.path.join(ROOT, "calibration", "tensile_considere.py"))
+    m = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(m)
+    return m
+
+
+def test_considere_point_against_closed_forms():
+    # the analysis of docs/validation.md "The Considere point" on curves whose maximum is known
+    import math
+
+    import numpy as np
+    c = _considere_module()
+    eps = np.linspace(0.0, math.log(1.45), 400)  # a tensile.py run's record spacing (about 400 records)
+    # Hollomon sigma = K eps^n: theta = n sigma / eps = sigma at eps = n exactly
+    for n in (0.15, 0.24, 0.3):
+        sig = 1.2e9 * np.maximum(eps, 1e-6) ** n
+        cp = c.considere_point(eps, sig, half_width=0.01)
+        # measured: |eps_c - n| <= 2.5e-4 (the window's curvature bias and the record spacing 9.3e-4)
+        assert abs(cp["eps"] - n) < 1e-3, (n, cp)
+        rm, eu, inner = c.max_of(eps, sig * np.exp(-eps))
+        assert inner and abs(math.log1p(eu) - n) < 1e-3
+    # a Voce aggregate sigma = M tau(beta eps): the closed form of voce_aggregate_considere
+    # against the numerical theta = sigma crossing and the maximum of the engineering curve
+    for tau0, ts, h0, M, beta in ((132e6, 403e6, 767e6, 2.26, 2.8), (86.4e6, 311e6, 1080e6, 2.38, 2.8),
+                                  (132e6, 600e6, 300e6, 2.26, 2.5)):
+        cf = c.voce_aggregate_considere(tau0, ts, h0, M, beta)
+        sig = M * c.voce_tau(beta * eps, tau0, ts, h0)
+        cp = c.considere_point(eps, sig, half_width=0.01)
+        if cf["eps_u"] < eps[-1] - 0.01:
+            assert abs(cp["eps"] - cf["eps_u"]) < 1e-3, (cf, cp)  # measured <= 1.5e-4
+            rm, eu, inner = c.max_of(eps, sig * np.exp(-eps))
+            assert inner and abs(rm / cf["Rm"] - 1) < 1e-5, (rm, cf)  # flat at the maximum: grid error ~1e-7
+        else:
+            assert cp is None  # the closed form puts the maximum past the end: none found
+    # a monotonic curve whose theta stays above sigma has no Considere point (exponential)
+    assert c.considere_point(eps, 3e8 * np.exp(1.5 * eps), half_width=0.01) is None
+
+
+def test_considere_split_adds_up_to_the_hardening_rate():
+    # theta = M dtau/deps + tau dM/deps (product rule of sigma = M tau(Gamma)) on a synthetic run
+    # whose M rises with strain, as the fixed network's does (docs/validation.md); the mean slip
+    # comes on sparse records as in a tensile.py JSON (every 20th of about 400)
+    import numpy as np
+    c = _considere_module()
+    e_eng = np.linspace(0, 0.45, 400)
+    eps = np.log1p(e_eng)
+    p = dict(tau0=132e6, tauSat=403e6, h0=767e6, hardening="voce")
+    gam = 2.8 * eps
+    M = 2.2 + 0.8 * eps ** 2
+    sig = M * c.voce_tau(gam, p["tau0"], p["tauSat"], p["h0"])
+    ic = list(range(0, 400, 20)) + [399]  # tensile.py counts the bonds at the last record as well
+    d = dict(plastic=p, curve=dict(e_eng=list(e_eng), eps_true=list(eps), sigma_true=list(sig),
+                                   counts=dict(e_eng=list(e_eng[ic]), gamma_mean=list(gam[ic]))))
+    s = c.split(d)
+    k = (eps > 0.03) & (eps < eps[-1] - 0.03)
+    # the law's part from the Voce slope and dGamma/deps, the network's as the remainder of theta;
+    # the remainder equals tau dM/deps taken directly (measured within 2.8e-3 of theta: the
+    # windows' second-order error); it is up to 41 % of theta here, so dropping it would show
+    rel = np.abs(s["theta_net"][k] - s["theta_net_direct"][k]) / s["theta"][k]
+    assert rel.max() < 5e-3, rel.max()
+    assert (s["theta_net"][k] / s["theta"][k]).max() > 0.3
+    assert np.allclose(s["M"], M, rtol=1e-9)
+    assert np.allclose(s["dGamma_deps"][k], 2.8, rtol=1e-6)
