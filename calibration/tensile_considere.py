@@ -193,16 +193,18 @@ def main(argv=None):
             ax.plot(e, s["sigma"] / 1e6, "k", label="true stress sigma")
             ax.plot(e, s["theta"] / 1e6, "C0", label="theta = d sigma / d eps")
             ax.plot(e, s["theta_law"] / 1e6, "C1--", label="M d tau/d eps (the law)")
-            ax.plot(e, s["theta_net"] / 1e6, "C2:", label="tau dM/d eps (the network)")
+            ax.plot(e, s["theta_net"] / 1e6, "C2:", label="theta - M dtau/d eps = tau dM/d eps (the network)")
+            ax.axhline(0, color="gray", lw=0.5)
             ax.plot(100 * np.array(d["curve"]["e_eng"]), np.array(d["curve"]["s_eng"]) / 1e6, "C3", lw=0.8,
                     label="engineering stress")
             if cp:
                 ax.plot(100 * math.expm1(cp["eps"]), cp["sigma"] / 1e6, "rv", label="Considere point")
-            ax.set_ylim(-200, 1.15 * max(s["sigma"]) / 1e6)
+            ax.set_ylim(-600, max(2000.0, 1.3 * max(s["sigma"]) / 1e6))
             ax.set_xlabel("engineering strain (%)")
             ax.set_ylabel("MPa")
             ax.legend(fontsize=7)
-            ax.set_title(f"{d['material']}, seed {d['seed']}, tauSat {p.get('tauSat', 0) / 1e6:.0f} MPa", fontsize=9)
+            ax.set_title(f"{d['material']}, seed {d['seed']}, tauSat {p.get('tauSat', 0) / 1e6:.0f} MPa, dstrain {d['dstrain']:g}; "
+                         f"slopes over +/-{a.half_width:g}", fontsize=9)
             ax2.plot(e, s["M"], "C2", label="M = sigma / tau(Gamma)")
             ax2.set_xlabel("engineering strain (%)")
             ax2.set_ylabel("aggregate factor M")

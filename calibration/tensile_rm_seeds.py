@@ -36,6 +36,7 @@ ap.add_argument("--held-out", default="", help="seeds checked at the last --tauS
 ap.add_argument("--check", type=float, help="tauSat [MPa] of the held-out runs (default: the last --tauSat)")
 ap.add_argument("--dstrain", type=float, default=1.6e-5)
 ap.add_argument("--run", action="store_true", help="run missing cases (else only the cached ones are read)")
+ap.add_argument("--png", help="figure: the engineering curves of every run read, with the band")
 a = ap.parse_args()
 CACHE = os.path.join(ROOT, "results", "t600")
 os.makedirs(CACHE, exist_ok=True)
@@ -108,6 +109,26 @@ if held:
         print(f"all seeds at tauSat {tc:g}: Rm {np.mean(allr):.1f} +/- {np.std(allr, ddof=1):.1f} MPa "
               f"({100 * np.std(allr, ddof=1) / np.mean(allr):.1f} % seed scatter, {len(allr)} RVEs)")
         summary["all_seeds"] = dict(mean=float(np.mean(allr)), sd=float(np.std(allr, ddof=1)), n=len(allr))
+if a.png:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    runs = [(r, "in-sample") for lv in summary["levels"] for r in lv["runs"]] + [(r, "held out") for r in summary.get("held_out_runs", [])]
+    for r, lab in runs:
+        d = json.load(open(os.path.join(ROOT, r["file"])))
+        c = d["curve"]
+        ln, = ax.plot(100 * np.array(c["e_eng"]), np.array(c["s_eng"]) / 1e6, "-" if lab == "in-sample" else "--",
+                      label=f"seed {r['seed']} ({lab}), tauSat {r['tauSat']:g}: Rm {r['Rm']:.0f} MPa")
+        ax.plot(100 * r["at"], r["Rm"], "^", color=ln.get_color())
+    ax.axhspan(band[0], band[1], alpha=0.15, color="C3", label=f"Rm band {band[0]:.0f}-{band[1]:.0f} MPa")
+    ax.set_xlabel("engineering strain (%)")
+    ax.set_ylabel("engineering stress (MPa)")
+    ax.set_title(f"{a.material}: tauSat on the mean of seeds {a.in_sample}", fontsize=9)
+    ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(a.png, dpi=110)
+    print(f"wrote {a.png}")
 out = os.path.join(ROOT, "results", f"tensile_rm_seeds-{a.material}.json")
 json.dump(summary, open(out, "w"), indent=1)
 print(f"wrote {os.path.relpath(out, ROOT)}")
