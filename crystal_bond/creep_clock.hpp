@@ -96,6 +96,31 @@ inline Vec3 creepBondStep(CreepBondState& st, const CreepLaw& c, const Mat3& sig
 	return dd;
 }
 
+// The dissipation of one bond's creep increment dd (reference frame), taken by the creep step
+// between the law's force of step n, fr (old d_p), and that of step n+1 (new d_p). What became
+// of the bond in between decides which rule applies (docs/theory.md "Creep: the clock's
+// increment is a plastic increment" and "Creep with re-forming"); both adapters call this, so
+// YADE's AnisoBondCreep and LIGGGHTS' fix aniso_bond/creep book the same numbers:
+//   Same      the bond is the same and its law ran at n+1: dd . (fr + frNext)/2 (second order);
+//   Broke     it broke at n+1: dd . fr/2, the rest is in its breakage release, which energy.hpp
+//             measures from the plastic state the law knew (the new one);
+//   Reformed  it was re-formed between the two law steps (reform.hpp): frNext is the new bond's
+//             force in the new bond's reference frame, in which dd means nothing, so the
+//             increment is booked at the force it was taken at, dd . fr (first order: the
+//             error, dd . (frNext' - fr)/2 with frNext' the old bond's next force, is one
+//             creep increment times one step's force change, per re-forming);
+//   Stale     the adapter did not see the next law step: dd . fr (first order).
+enum class CreepBooking : int { Same = 0, Broke = 1, Reformed = 2, Stale = 3 };
+
+inline double creepDissipation(const Vec3& dd, const Vec3& fr, const Vec3& frNext, CreepBooking b)
+{
+	switch (b) {
+		case CreepBooking::Same: return 0.5 * dd.dot(fr + frNext);
+		case CreepBooking::Broke: return 0.5 * dd.dot(fr);
+		default: return dd.dot(fr);
+	}
+}
+
 // Least-squares mean inelastic strain of a creep step: the E minimising sum |dd_b - E l_b|^2
 // over the bonds (dd_b the bond's inelastic displacement increment, l_b its current branch,
 // both in the global frame) is (sum dd l^T)(sum l l^T)^-1; its symmetric part is the strain

@@ -79,4 +79,34 @@ inline Vec3 creepBondStep(BondRecord& r, const Mat3& sigmaLocal, const Mat3& R, 
 	return dd;
 }
 
+// Re-forming of a creeping bond (reform.hpp, state.hpp reform(); docs/theory.md "Creep with
+// re-forming"). The re-forming decision looks at the whole inelastic displacement since the
+// last (re-)formation, d_p - d_p0, whatever moved it (Schmid slip, creep slip, dashpot), after
+// both the creep step and the slip step of an engine step. The re-formed bond
+//   * carries the old bond's force through its new d_p (carryOver), so the creep law sees a
+//     continuous local stress and the clock's step bound needs nothing carried;
+//   * inherits the hardening state: the creep law's slip resistance s and accumulated creep
+//     slip Gamma, as the rate-independent slip's Gamma is inherited;
+//   * starts its creep and dashpot displacements at zero. They are the parts of d_p - d_p0
+//     that creep slip and the dashpot made, in the bond's reference frame; the re-forming turns
+//     all of d_p - d_p0 into the new bond's geometry (new reference positions and frame) and
+//     d_p0 becomes the carried d_p, so the invariant
+//         d_p - d_p0 = (Schmid slip since the last formation) + creepDisp + viscousDisp
+//     holds before and after (at the first formation d_p0 = 0). A cumulative sum across
+//     re-formings would add vectors of different reference frames. The accumulated creep
+//     slip Gamma is the frame-free measure that runs across re-formings.
+// The clock's record (creep time, last step, cycles: CreepClockState) is the assembly's and is
+// not touched by a bond's re-forming.
+inline void creepOnReform(CreepBondState& st)
+{
+	st.creepDisp.setZero();
+	st.viscousDisp.setZero();
+}
+
+inline void creepOnReform(BondRecord& r)
+{
+	r.creepDisp.setZero();
+	r.viscousDisp.setZero();
+}
+
 } // namespace crystal_bond

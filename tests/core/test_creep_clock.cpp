@@ -4,6 +4,7 @@
 // exact for an affine creep field and blind to rotations, one bond's step is the sum of its
 // slip and its dashpot, the clock's record, bad input.
 #include <crystal_bond/creep_clock.hpp>
+#include <crystal_bond/creep_record.hpp>
 
 #include <gtest/gtest.h>
 
@@ -154,4 +155,69 @@ TEST(CreepClock, RecordAdvancesTimeAndCount)
 	EXPECT_EQ(s.creepTime, sum);
 	EXPECT_EQ(s.lastDt, 7.0);
 	EXPECT_EQ(s.cycles, 4);
+}
+
+// Creep with re-forming (creep_record.hpp, creepOnReform; docs/theory.md "Creep with
+// re-forming"): a bond under a fixed local stress creeps (slip and dashpot) until d_p - d_p0
+// passes its re-forming distance, re-forms at the current geometry, and goes on creeping.
+// Checked: the invariant d_p - d_p0 = creepDisp + viscousDisp (no Schmid slip here) before and
+// after every re-forming; the force is continuous across it (carryOver); the hardening state
+// (s, Gamma) is inherited, so the creep-slip rate at the same stress is continuous; and the
+// accumulated creep slip of the chain of bonds equals that of one bond that never re-forms
+// (the law's state does not see the re-forming).
+TEST(CreepClock, ReformingKeepsTheHardeningAndRestartsTheCreepParts)
+{
+	std::mt19937 g(5);
+	BondMaterial m;
+	m.C = { 221e9, 145e9, 102e9 };
+	const Quat Q(randomRotation(g));
+	const Vec3 xa = Vec3::Zero(), xb(1e-3, 0, 0);
+	BondRecord r  = formBond<BondRecord>(m, m, xa, xb, 0.5e-3, 0.5e-3, Q, Q);
+	Hardening  h;
+	h.tau0 = 1e12; // slips only by creep (rate-independent slip out of reach), but re-forms
+	setSlipParameters(r, h, h, m.C, m.C, Q, Q);
+	setFailureParameters(r, FailureParams{}, FailureParams{}, 2e-3, 2e-3);
+	CreepLaw c = law();
+	c.T = 900, c.tauN = 2e7, c.tauS = 1e7;
+	BondRecord never = r; // the same bond, never re-formed
+	never.reformDistance = 0;
+	const Mat3 sigma = 160e6 * Vec3(1, 1, 0).normalized() * Vec3(1, 1, 0).normalized().transpose();
+	const Mat3 R     = Mat3::Identity(); // particles do not rotate: the local stress is sigma for both
+	int        reforms = 0;
+	for (int step = 0; step < 400; ++step) {
+		BondResponse o;
+		evaluate(r, xa, xb, r.rotA, r.rotB, o);
+		creepBondStep(r, sigma, R, xb - xa, o.relDisp, c, 2e3);
+		BondResponse on;
+		evaluate(never, xa, xb, never.rotA, never.rotB, on);
+		creepBondStep(never, sigma, R, xb - xa, on.relDisp, c, 2e3);
+		ASSERT_LT((r.plasticDisp - r.plasticDisp0 - r.creepDisp - r.viscousDisp).norm(), 1e-12 * r.plasticDisp.norm()) << step;
+		if (!needsReform(r)) continue;
+		BondResponse before;
+		evaluate(r, xa, xb, r.rotA, r.rotB, before);
+		const double rateBefore = creepBondRates(r, sigma, before.relDisp, c).slipRate;
+		const double s = r.creepS, G = r.creepGamma;
+		const BondState nb = formBond<BondState>(m, m, xa, xb, 0.5e-3, 0.5e-3, Q, Q);
+		reform(r, nb, Q, Q, before.force, before.moment);
+		creepOnReform(r);
+		++reforms;
+		BondResponse after;
+		evaluate(r, xa, xb, r.rotA, r.rotB, after);
+		EXPECT_LT((after.force - before.force).norm(), 1e-12 * before.force.norm());
+		EXPECT_EQ(r.creepS, s);
+		EXPECT_EQ(r.creepGamma, G);
+		EXPECT_EQ(r.creepDisp, Vec3::Zero());
+		EXPECT_EQ(r.viscousDisp, Vec3::Zero());
+		EXPECT_EQ(creepBondRates(r, sigma, after.relDisp, c).slipRate, rateBefore);
+	}
+	EXPECT_GE(reforms, 3);
+	// the law's state runs on through the re-formings: the same s and Gamma as the bond that
+	// never re-formed (the slip depends on the stress and s only; the dashpot's force relaxes
+	// through the carried d_p, so the forces agree too)
+	EXPECT_NEAR(r.creepGamma / never.creepGamma, 1.0, 1e-12);
+	EXPECT_NEAR(r.creepS / never.creepS, 1.0, 1e-12);
+	BondResponse a, b;
+	evaluate(r, xa, xb, r.rotA, r.rotB, a);
+	evaluate(never, xa, xb, never.rotA, never.rotB, b);
+	EXPECT_LT((a.force - b.force).norm(), 1e-9 * b.force.norm());
 }
