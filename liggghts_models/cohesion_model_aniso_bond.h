@@ -283,7 +283,7 @@ public:
 			error->all(FLERR, "cohesion model aniso_bond: fix crystal/material has creep parameters but was defined after the pair_style "
 			                  "line: define it before pair_style (the model then keeps the creep state)");
 		FixAnisoBondCreep* fc = static_cast<FixAnisoBondCreep*>(modify->find_fix_style("aniso_bond/creep", 0));
-		if (fc && creepLayout_) fc->attach(histOffset_, creepAt_);
+		if (fc && creepLayout_) fc->attach(histOffset_, creepAt_, failureLayout_ ? failAt_ : -1); // the Failure block: re-formings
 	}
 
 	// compute aniso_bond/energy (issue 8, item 6): found at every init; the plastic bonds'
@@ -835,6 +835,11 @@ private:
 		history::packGroup<history::Force>(bs, h + kCore);
 		history::packGroup<history::Slip>(bs, h + kCore);
 		history::packGroupAt<history::Failure>(bs, h + failAt_);
+		if (creepLayout_) { // creep (issue 10): s and Gamma inherited, creep and dashpot parts restart (creep_record.hpp)
+			history::unpackGroupAt<history::Creep>(h + creepAt_, bs);
+			creepOnReform(bs);
+			history::packGroupAt<history::Creep>(bs, h + creepAt_);
+		}
 		Da = Db = Quat::Identity();
 		if (a < atom->nlocal) ++nReformedRunLocal_;
 	}

@@ -56,11 +56,17 @@
    at the neighbour rebuild of step n+1, it is booked the same way: first order for that bond.)
    creepDissip is f_ID[8]; the balance is then
    external work = stored + kinetic + c_E dissipation + f_ID[8].
+   Re-forming together with creep (reformDistance > 0, which needs tau0 > 0): the pair checks
+   d_p - d_p0 after its slip step, which runs at the start of step n+1 after this fix's creep
+   step at the end of step n, so the check sees both (YADE: AnisoBondCreep before AnisoBondSlip,
+   which then also checks the bonds below its Schmid screen in a step with a creep step). The
+   re-formed bond inherits s and Gamma of the creep law, its creepDisp and viscousDisp restart
+   at zero (crystal_bond::creepOnReform, creep_record.hpp; docs/theory.md "Creep with
+   re-forming"). A creep increment whose bond re-forms before its second half is booked is
+   booked dd . f_n (crystal_bond::creepDissipation, Reformed: first order).
    Refused: no aniso_bond pair style, no type with creep parameters, fix crystal/material after
    the pair style, creeping types with different laws (one law per scene, as YADE's), a bond
-   between a creeping and a non-creeping type, re-forming (reformDistance > 0) on a creeping
-   type (not supported yet: a re-formed bond rewrites d_p, whose creep part the Creep block
-   keeps), bad clock parameters. */
+   between a creeping and a non-creeping type, bad clock parameters. */
 
 #ifdef FIX_CLASS
 
@@ -138,11 +144,13 @@ public:
 
 	// the aniso_bond model attaches at every init (connectToProperties) with the offsets of its
 	// history: the adapter's slots at histOffset (flag, step, then the Force and Slip blocks of
-	// the state table), the Creep block at histOffset + creepAt
-	void attach(int histOffset, int creepAt)
+	// the state table), the Creep block at histOffset + creepAt, the Failure block at
+	// histOffset + failAt (-1: the scene stores none; then no bond re-forms)
+	void attach(int histOffset, int creepAt, int failAt = -1)
 	{
 		histOffset_ = histOffset;
 		creepAt_    = creepAt;
+		failAt_     = failAt;
 		attached_   = true;
 	}
 
@@ -163,11 +171,6 @@ public:
 				                  "law for the scene (as YADE's AnisoBondCreep): give every creeping type the same T Tref Q gamma0Dot m s0 h r0 p tauN tauS");
 		}
 		if (modify->find_fix_style("aniso_bond/creep", 1)) error->all(FLERR, "define only one fix aniso_bond/creep");
-		for (int t = 1; t <= mat_->ntypes(); ++t)
-			if (mat_->creeps(t) && mat_->has(t) && mat_->reformDistance(t) > 0)
-				error->all(FLERR, "fix aniso_bond/creep: re-forming bonds (reformDistance > 0) together with creep is not supported in "
-				                  "LIGGGHTS yet (a re-formed bond rewrites d_p, whose creep part the Creep block keeps); breakage "
-				                  "(tensileStrength, bendingStrength, twistingStrength, rotationLimit) is");
 		// creep dissipation only when the energy compute exists (a scene without it pays nothing)
 		tallyEnergy_ = modify->find_compute_style_strict("aniso_bond/energy", 0) != nullptr;
 		pendingStep_ = -1;
@@ -184,42 +187,30 @@ public:
 		if (!tallyEnergy_ || pendingStep_ < 0 || update->ntimestep != pendingStep_ + 1) return;
 		using namespace crystal_bond;
 		namespace cbh = crystal_bond::history;
-		PairGran*  pg   = static_cast<PairGran*>(force->pair);
-		NeighList* list = pg->list;
-		NeighList* hl   = pg->listgranhistory;
-		const int  nlocal = atom->nlocal;
 		const int* tag  = atom->tag;
 		double**   x    = atom->x;
 		double     mine = 0, all = 0;
 		const auto less = [](const Pending& p, const Pending& q) { return p.ta != q.ta ? p.ta < q.ta : p.tb < q.tb; };
-		if (list && hl) {
-			const int dnum = pg->dnum();
-			for (int ii = 0; ii < list->inum; ++ii) {
-				const int i    = list->ilist[ii];
-				double*   hall = hl->firstdouble[i];
-				if (!hall) continue;
-				for (int jj = 0; jj < list->numneigh[i]; ++jj) {
-					double* h = hall + static_cast<size_t>(jj) * dnum + histOffset_;
-					if (h[0] != 1.0) continue; // intact bonds only
-					const int j = list->firstneigh[i][jj] & NEIGHMASK;
-					const int a = tag[i] < tag[j] ? i : j, b = tag[i] < tag[j] ? j : i;
-					// the bonds whose lower-tag atom was owned here at the creep step, whichever copy
-					// of them is here now (a may have moved to another processor since); each once
-					const Pending key{ tag[a], tag[b], Vec3::Zero(), Vec3::Zero(), false };
-					const auto    it = std::lower_bound(pending_.begin(), pending_.end(), key, less);
-					if (it == pending_.end() || it->ta != key.ta || it->tb != key.tb || it->booked) continue;
-					it->booked = true;
-					BondRecord& r = scratch_;
-					cbh::unpackGroup<cbh::Force>(h + 2, r);
-					cbh::unpackGroup<cbh::Slip>(h + 2, r);
-					BondResponse out;
-					evaluate(r, vec(x[a]), vec(x[b]), r.rotA, r.rotB, out);
-					mine += plasticWork(it->dd, it->fr, referenceForce(out));
-				}
+		forEachIntactBond([&](double* h, int a, int b) {
+			// the bonds whose lower-tag atom was owned here at the creep step, whichever copy
+			// of them is here now (a may have moved to another processor since); each once
+			const Pending key{ tag[a], tag[b], Vec3::Zero(), Vec3::Zero(), 0, false };
+			const auto    it = std::lower_bound(pending_.begin(), pending_.end(), key, less);
+			if (it == pending_.end() || it->ta != key.ta || it->tb != key.tb || it->booked) return;
+			it->booked = true;
+			if (reformCountOf(h) != it->reformCount) { // re-formed by the pair since the creep step
+				mine += creepDissipation(it->dd, it->fr, Vec3::Zero(), CreepBooking::Reformed);
+				return;
 			}
-		}
+			BondRecord& r = scratch_;
+			cbh::unpackGroup<cbh::Force>(h + 2, r);
+			cbh::unpackGroup<cbh::Slip>(h + 2, r);
+			BondResponse out;
+			evaluate(r, vec(x[a]), vec(x[b]), r.rotA, r.rotB, out);
+			mine += creepDissipation(it->dd, it->fr, referenceForce(out), CreepBooking::Same);
+		});
 		for (const Pending& q : pending_)
-			if (!q.booked) mine += 0.5 * q.dd.dot(q.fr); // broke in this step
+			if (!q.booked) mine += creepDissipation(q.dd, q.fr, Vec3::Zero(), CreepBooking::Broke); // broke in this step
 		MPI_Allreduce(&mine, &all, 1, MPI_DOUBLE, MPI_SUM, world);
 		creepDissip_ += all;
 		pendingStep_ = -1;
@@ -273,9 +264,6 @@ public:
 	{
 		using namespace crystal_bond;
 		namespace cbh = crystal_bond::history;
-		PairGran*  pg   = static_cast<PairGran*>(force->pair);
-		NeighList* list = pg->list;
-		NeighList* hl   = pg->listgranhistory;
 		const int  nlocal = atom->nlocal, nall = nlocal + atom->nghost;
 		const int* tag  = atom->tag;
 		const int* type = atom->type;
@@ -283,44 +271,31 @@ public:
 		bonds_.clear();
 		contrib_.clear();
 		// 1. the creeping bonds, their response now, the Love-Weber stresses of the local atoms
-		if (list && hl) {
-			const int dnum = pg->dnum();
-			for (int ii = 0; ii < list->inum; ++ii) {
-				const int i    = list->ilist[ii];
-				double*   hall = hl->firstdouble[i];
-				if (!hall) continue;
-				for (int jj = 0; jj < list->numneigh[i]; ++jj) {
-					double* h = hall + static_cast<size_t>(jj) * dnum + histOffset_;
-					if (h[0] != 1.0) continue; // kBonded (cohesion_model_aniso_bond.h)
-					const int  j = list->firstneigh[i][jj] & NEIGHMASK;
-					const bool iIsA = tag[i] < tag[j];
-					const int  a = iIsA ? i : j, b = iIsA ? j : i;
-					if (!mat_->creeps(type[a]) && !mat_->creeps(type[b])) continue;
-					if (!mat_->creeps(type[a]) || !mat_->creeps(type[b]))
-						fail(tag[a], tag[b], "one of the two atom types of this bond has creep parameters, the other not (fix crystal/material)");
-					CreepBond bd;
-					bd.h = h, bd.a = a, bd.b = b;
-					BondRecord& r = bd.r;
-					cbh::unpackGroup<cbh::Force>(h + 2, r);
-					cbh::unpackGroup<cbh::Slip>(h + 2, r);
-					cbh::unpackGroupAt<cbh::Creep>(h + creepAt_, r);
-					if (r.layout != kLayoutVersion) fail(tag[a], tag[b], "contact history of another layout version (crystal_bond/state.hpp)");
-					BondResponse out;
-					evaluate(r, vec(x[a]), vec(x[b]), r.rotA, r.rotB, out);
-					bd.e = out.relDisp;
-					bd.l = vec(x[b]) - vec(x[a]);
-					bd.R = midRotation(r.rotA, r.rotB).toRotationMatrix();
-					bd.fr = referenceForce(out); // f_n of energy.hpp (reference frame)
-					const Mat3 D = bondDipole(out.force, bd.l);
-					for (const int k : { a, b }) {
-						if (k >= nlocal) continue;
-						const double w = 0.5 / (volumeFactor_ * 4.0 / 3.0 * M_PI * std::pow(atom->radius[k], 3));
-						contrib_.push_back({ k, tag[k == a ? b : a], { w * D(0, 0), w * D(1, 1), w * D(2, 2), w * D(1, 2), w * D(0, 2), w * D(0, 1) } });
-					}
-					bonds_.push_back(bd);
-				}
+		forEachIntactBond([&](double* h, int a, int b) {
+			if (!mat_->creeps(type[a]) && !mat_->creeps(type[b])) return;
+			if (!mat_->creeps(type[a]) || !mat_->creeps(type[b]))
+				fail(tag[a], tag[b], "one of the two atom types of this bond has creep parameters, the other not (fix crystal/material)");
+			CreepBond bd;
+			bd.h = h, bd.a = a, bd.b = b;
+			BondRecord& r = bd.r;
+			cbh::unpackGroup<cbh::Force>(h + 2, r);
+			cbh::unpackGroup<cbh::Slip>(h + 2, r);
+			cbh::unpackGroupAt<cbh::Creep>(h + creepAt_, r);
+			if (r.layout != kLayoutVersion) fail(tag[a], tag[b], "contact history of another layout version (crystal_bond/state.hpp)");
+			BondResponse out;
+			evaluate(r, vec(x[a]), vec(x[b]), r.rotA, r.rotB, out);
+			bd.e = out.relDisp;
+			bd.l = vec(x[b]) - vec(x[a]);
+			bd.R = midRotation(r.rotA, r.rotB).toRotationMatrix();
+			bd.fr = referenceForce(out); // f_n of energy.hpp (reference frame)
+			const Mat3 D = bondDipole(out.force, bd.l);
+			for (const int k : { a, b }) {
+				if (k >= nlocal) continue;
+				const double w = 0.5 / (volumeFactor_ * 4.0 / 3.0 * M_PI * std::pow(atom->radius[k], 3));
+				contrib_.push_back({ k, tag[k == a ? b : a], { w * D(0, 0), w * D(1, 1), w * D(2, 2), w * D(1, 2), w * D(0, 2), w * D(0, 1) } });
 			}
-		}
+			bonds_.push_back(bd);
+		});
 		std::sort(contrib_.begin(), contrib_.end(), [](const Contribution& p, const Contribution& q) {
 			return p.atom != q.atom ? p.atom < q.atom : p.partner < q.partner;
 		});
@@ -355,7 +330,7 @@ public:
 			} catch (const std::exception& e) {
 				fail(tag[bd.a], tag[bd.b], e.what());
 			}
-			if (tallyEnergy_ && bd.a < nlocal) pending_.push_back({ tag[bd.a], tag[bd.b], dd, bd.fr, false }); // booked at the next post_force
+			if (tallyEnergy_ && bd.a < nlocal) pending_.push_back({ tag[bd.a], tag[bd.b], dd, bd.fr, reformCountOf(bd.h), false }); // booked at the next post_force
 			cbh::detail::put(bd.r.plasticDisp, bd.h + 2 + cbh::offset::plasticDisp);
 			cbh::packGroupAt<cbh::Creep>(bd.r, bd.h + creepAt_);
 			if (bd.a < nlocal) { // the owner of the lower-tag atom counts the bond
@@ -390,6 +365,7 @@ private:
 	struct Pending { // a creep increment whose dissipation waits for the force of the next step
 		int                ta, tb; // tags, ta < tb
 		crystal_bond::Vec3 dd, fr;  // the increment of d_p, the reference-frame force before it
+		double             reformCount; // the bond's re-forming count at the creep step
 		bool               booked;
 	};
 	bool                      tallyEnergy_ = false; // compute aniso_bond/energy exists
@@ -406,7 +382,7 @@ private:
 	int                       cycleSteps_ = 100;
 	const crystal_bond::CreepLaw* law_ = nullptr; // the scene's creep law
 	double                    volumeFactor_ = 1.0;
-	int                       histOffset_ = 0, creepAt_ = 0;
+	int                       histOffset_ = 0, creepAt_ = 0, failAt_ = -1;
 	bool                      attached_ = false;
 	FixCrystalMaterial*       mat_      = nullptr;
 	double                    maxRate_ = 0, meanGamma_ = 0, meanS_ = 0;
@@ -416,6 +392,42 @@ private:
 	std::vector<double>       sigma_; // 6 per owned + ghost atom
 
 	static crystal_bond::Vec3 vec(const double* v) { return crystal_bond::Vec3(v[0], v[1], v[2]); }
+
+	// The intact bonds of the pair's neighbour list (history flag 1, kBonded of
+	// cohesion_model_aniso_bond.h) as this processor sees them: f(h, a, b), h the bond's history
+	// at histOffset, a the lower-tag atom (local indices; either may be a ghost image). With
+	// newton off a bond across two processors (or across the periodic boundary of one) is
+	// visited once per history copy. The one walk of both passes of this fix (the creep step and
+	// the booking of its dissipation).
+	template <class F>
+	void forEachIntactBond(F&& f)
+	{
+		PairGran*  pg   = static_cast<PairGran*>(force->pair);
+		NeighList* list = pg->list;
+		NeighList* hl   = pg->listgranhistory;
+		if (!list || !hl) return;
+		const int* tag  = atom->tag;
+		const int  dnum = pg->dnum();
+		for (int ii = 0; ii < list->inum; ++ii) {
+			const int i    = list->ilist[ii];
+			double*   hall = hl->firstdouble[i];
+			if (!hall) continue;
+			for (int jj = 0; jj < list->numneigh[i]; ++jj) {
+				double* h = hall + static_cast<size_t>(jj) * dnum + histOffset_;
+				if (h[0] != 1.0) continue;
+				const int  j    = list->firstneigh[i][jj] & NEIGHMASK;
+				const bool iIsA = tag[i] < tag[j];
+				f(h, iIsA ? i : j, iIsA ? j : i);
+			}
+		}
+	}
+
+	// how many times the bond of history h (at histOffset) was re-formed (0 without a Failure block)
+	double reformCountOf(const double* h) const
+	{
+		namespace cbh = crystal_bond::history;
+		return failAt_ < 0 ? 0.0 : h[failAt_ + cbh::offset::reformCount - cbh::groupBegin(cbh::Failure)];
+	}
 
 	crystal_bond::Mat3 stressOf(int k) const
 	{
