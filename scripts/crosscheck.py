@@ -603,6 +603,10 @@ def main(argv=None):
                     "constant load with the creep clock, YADE vs LIGGGHTS, np 2 vs np 1")
     ap.add_argument("--creep-failure", action="store_true", help="only the creep-with-failure check (issue 10 item 5): the block under "
                     "constant load with creep and a tensile strength creep brings bonds to, YADE vs LIGGGHTS, np 2 vs np 1")
+    ap.add_argument("--creep-reform", action="store_true", help="only the creep-with-re-forming check (issue 10 item 5, issue 8): the "
+                    "block under constant load with creep, slip and re-forming, YADE vs LIGGGHTS, np 2 vs np 1, restart")
+    ap.add_argument("--creep-bending", action="store_true", help="only the creep-to-bending/twisting-limit check (issue 10 item 5): "
+                    "the block loaded sideways, creep drives bonds to their bending and twisting strengths, YADE vs LIGGGHTS, np 2 vs np 1")
     ap.add_argument("--neighbours", action="store_true", help="only the new-neighbour check (issue 8 item 3): neighbours_path, "
                     "YADE vs LIGGGHTS, np 2 vs np 1, restart, reversed ids, energy balance")
     a = ap.parse_args(argv)
@@ -611,6 +615,10 @@ def main(argv=None):
         return neighbours_main(work, yade=not a.no_yade and yade_available(), json_out=a.json)[0]
     if a.creep:
         return creep_main(work, yade=not a.no_yade and yade_available(), json_out=a.json)[0]
+    if a.creep_bending:
+        return creep_bend_main(work, yade=not a.no_yade and yade_available(), json_out=a.json)[0]
+    if a.creep_reform:
+        return creep_reform_main(work, yade=not a.no_yade and yade_available(), json_out=a.json, restart_at=CREEP_REFORM_CYCLES // 2)[0]
     if a.creep_failure:
         y = not a.no_yade and yade_available()
         r1 = creep_fail_main(work, yade=y, json_out=a.json)[0]
@@ -1136,6 +1144,39 @@ def creep_thermo(stdout):
     return [c for k, c in enumerate(out) if k + 1 == len(out) or out[k + 1][0] != c[0]]
 
 
+def creep_dumps(mat, N):
+    """dump lines of a creep deck: with failure parameters the tags and flag of every pair every
+    N steps (brk.dump), with re-forming also the tags and re-forming count (ref.dump)."""
+    failure = layout_of(mat)[1]
+    out = [f"dump brk all local {N} brk.dump c_bonds[1] c_bonds[2] c_bonds[10]"] if failure else []
+    if float(mat.get("reformDistance", 0)) > 0:
+        out.append(f"dump ref all local {N} ref.dump c_bonds[1] c_bonds[2] c_bonds[{10 + creep_history_layout(True)['reformCount'].start}]")
+    return out
+
+
+def creep_load_dir(p):
+    """unit vector of the load on the top atoms (p["load_dir"]; default +z, the tension of the creep test)."""
+    u = np.asarray(p.get("load_dir", [0.0, 0.0, 1.0]), dtype=float)
+    return u / np.linalg.norm(u)
+
+
+def creep_load_vec(p, F):
+    return " ".join(g(F * c) for c in creep_load_dir(p))
+
+
+def creep_track_var(p):
+    """LIGGGHTS variable ztop: the loaded atoms' centre along the load (z for the tension scenes)."""
+    u = creep_load_dir(p)
+    if np.array_equal(u, [0.0, 0.0, 1.0]):
+        return "variable ztop equal xcm(top,z)"
+    return "variable ztop equal " + "+".join(f"xcm(top,{c})*{u[k]!r}" for k, c in enumerate("xyz") if u[k] != 0)
+
+
+def creep_bondopts(p, mat):
+    """the aniso_bond pair settings of a creep deck (volume_factor: the Love-Weber stress of slip)."""
+    return f"bond_distance_factor {p['factor']} contact_distance_factor 1.2" + (f" volume_factor {SLIP_VF!r}" if float(mat.get("tau0", 0)) > 0 else "")
+
+
 def creep_liggghts(work, scene, nproc=1, cycles=30, law=None, clock=None, restart_at=None, steps=None, mat_extra=None, energy=False):
     """LIGGGHTS run of a creep scene (packing.in): the curve from thermo, final atoms and bonds.
     restart_at: also write creep.restart after that many cycles (the run goes on in the same
@@ -1153,13 +1194,13 @@ def creep_liggghts(work, scene, nproc=1, cycles=30, law=None, clock=None, restar
     F = loads[top[0]]
     assert all(v == F for v in loads.values())
     extra = [f"group held id {' '.join(map(str, fixed))}", "group free subtract all held", f"group top id {' '.join(map(str, top))}",
-             "unfix integr", "fix integr free nve/sphere", f"fix visc free viscous {g(CREEP_GAMMA)}", f"fix load top addforce 0.0 0.0 {g(F)}"]
-    extra += [f"set atom {t} vz {g(creep_v0(p, t, F))}" for t in top]
+             "unfix integr", "fix integr free nve/sphere", f"fix visc free viscous {g(CREEP_GAMMA)}", f"fix load top addforce {creep_load_vec(p, F)}"]
+    u = creep_load_dir(p)
+    extra += [f"set atom {t} " + " ".join(f"v{c} {g(creep_v0(p, t, F) * u[k])}" for k, c in enumerate("xyz") if u[k] != 0) for t in top]
     extra += ["fix creep all aniso_bond/creep " + " ".join(f"{k} {v}" for k, v in clock.items()) + f" volumeFactor {SLIP_VF!r}",
-              "variable ztop equal xcm(top,z)", "thermo_style custom step f_creep[1] f_creep[3] v_ztop", f"thermo {N}",
+              creep_track_var(p), "thermo_style custom step f_creep[1] f_creep[3] v_ztop", f"thermo {N}",
               "thermo_modify format float %.17g"]
-    if failure:  # tags and flag of every pair at every creep step (and at the start of the run)
-        extra += [f"dump brk all local {N} brk.dump c_bonds[1] c_bonds[2] c_bonds[10]"]
+    extra += creep_dumps(mat, N)  # failure: tags and flag of every pair at every creep step (and at the start of the run)
     if energy:
         extra += creep_energy_print()
     total = steps if steps is not None else cycles * N
@@ -1175,8 +1216,7 @@ def creep_liggghts(work, scene, nproc=1, cycles=30, law=None, clock=None, restar
     open(os.path.join(work, "bonddump.in"), "w").write(f'write_dump all local ${{bname}} {cols} modify format "{" ".join(["%.17g"] * n)}"\n')
     cmd = [os.path.join(ROOT, "scripts", "liggghts"), "-np", str(nproc), "-in", DECK, "-var", "scene", "scene.in", "-var", "orient", "orient.in",
            "-var", "disp", "disp.in", "-var", "out", "out", "-var", "steps", str(total), "-var", "dt", repr(CREEP_DT),
-           "-var", "bondopts", f"bond_distance_factor {p['factor']} contact_distance_factor 1.2" + (f" volume_factor {SLIP_VF!r}" if float(mat.get("tau0", 0)) > 0 else ""),
-           "-log", "log.liggghts"]
+           "-var", "bondopts", creep_bondopts(p, mat), "-log", "log.liggghts"]
     pr = subprocess.run(cmd, cwd=work, capture_output=True, text=True, errors="replace", timeout=1800, stdin=subprocess.DEVNULL)
     if pr.returncode != 0 or not os.path.exists(os.path.join(work, "out.bonds")):
         raise RuntimeError(f"LIGGGHTS failed (rc={pr.returncode}) in {work}:\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
@@ -1196,12 +1236,50 @@ def creep_liggghts_result(work, stdout, failure=False, N=None):
         bonds[k]["slipGamma"] = h[L["slipGamma"]][0]  # rate-independent slip (0 without tau0)
         if failure:
             bonds[k]["mode"] = h[L["failureMode"]][0]
+            bonds[k]["prot"], bonds[k]["pracc"] = h[L["plasticRot"]], h[L["plasticRotAcc"]][0]
+            bonds[k]["moment"] = bond_moment(h, L) if h[0] == 1 else np.zeros(3)
     curve = creep_thermo(stdout)
     out = dict(atoms=atoms[np.argsort(atoms[:, 0])], bonds=bonds, curve=curve, stdout=stdout)
     if failure and os.path.exists(os.path.join(work, "brk.dump")):
         out["intact"] = creep_intact_by_cycle(os.path.join(work, "brk.dump"), N)
+    if os.path.exists(os.path.join(work, "ref.dump")):
+        out["reforms"] = creep_reforms_by_cycle(os.path.join(work, "ref.dump"), N)
     if os.path.exists(os.path.join(work, "energy.txt")):
         out["energy"] = np.loadtxt(os.path.join(work, "energy.txt"), comments="#", ndmin=2)
+    return out
+
+
+def creep_reforms_by_cycle(path, N):
+    """{creep step j: {(a, b): re-forming count}} from ref.dump (dump local every N steps of
+    tags and re-forming count; under MPI a pair across processors is listed by both, with the
+    same count when both history copies agree; a disagreement keeps the larger and is
+    counted in the key (-1, j))."""
+    out, step, rows, mode = {}, None, [], None
+    def flush():
+        if step is not None and step % N == 0:
+            d, bad = {}, 0
+            for a, b, c in rows:
+                k = (min(int(a), int(b)), max(int(a), int(b)))
+                if k in d and d[k] != c:
+                    bad += 1
+                d[k] = max(c, d.get(k, c))
+            if bad:
+                d[(-1, step // N)] = bad
+            out[step // N] = d
+    for line in open(path):
+        if line.startswith("ITEM: TIMESTEP"):
+            flush()
+            step, rows, mode = None, [], "step"
+        elif line.startswith("ITEM: ENTRIES"):
+            mode = "rows"
+        elif line.startswith("ITEM:"):
+            mode = None
+        elif mode == "step":
+            step, mode = int(line), None
+        elif mode == "rows" and line.strip():
+            a, b, c = line.split()
+            rows.append((float(a), float(b), float(c)))
+    flush()
     return out
 
 
@@ -1230,18 +1308,19 @@ def creep_intact_by_cycle(path, N):
 
 
 CREEP_RESTARTED = "read_restart creep.restart\n" + RESTART_SETTINGS + """{mat}
-pair_style   gran model off tangential off cohesion aniso_bond bond_step 0 bond_distance_factor {bf} contact_distance_factor 1.2
+pair_style   gran model off tangential off cohesion aniso_bond bond_step 0 {bondopts}
 pair_coeff   * *
 timestep     {dt}
 fix integr free nve/sphere
 fix visc free viscous {gamma}
-fix load top addforce 0.0 0.0 {F}
+fix load top addforce {F}
 fix creep all aniso_bond/creep {clock} volumeFactor {vf}
-variable ztop equal xcm(top,z)
+{track}
 compute      bonds all pair/gran/local id force torque history
 thermo_style custom step f_creep[1] f_creep[3] v_ztop
 thermo {N}
 thermo_modify format float %.17g
+{dumps}
 run {steps}
 write_dump   all custom out.atoms id type x y z vx vy vz fx fy fz tqx tqy tqz modify format "%d %d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g"
 variable     bname string out.bonds
@@ -1262,8 +1341,10 @@ def creep_restart(work, scene, nproc=1, cycles=20, restart_at=10, clock=None, ma
     os.replace(os.path.join(work, "full", "bonddump.in"), os.path.join(d, "bonddump.in"))
     N = int(clock["cycleSteps"])
     mat = dict(NI600, **CREEP_LAW, **(mat_extra or {}))
-    deck = CREEP_RESTARTED.format(mat="fix mat all crystal/material type 1 " + " ".join(f"{k} {v}" for k, v in mat.items()), bf=p["factor"], dt=repr(CREEP_DT),
-                                  gamma=g(CREEP_GAMMA), F=g(next(iter(loads.values()))), clock=" ".join(f"{k} {v}" for k, v in clock.items()),
+    # the same pair settings (volume_factor: a slip scene's Love-Weber stress) and dumps as the first part
+    deck = CREEP_RESTARTED.format(mat="fix mat all crystal/material type 1 " + " ".join(f"{k} {v}" for k, v in mat.items()), bondopts=creep_bondopts(p, mat),
+                                  dumps="\n".join(creep_dumps(mat, N)), dt=repr(CREEP_DT),
+                                  gamma=g(CREEP_GAMMA), F=creep_load_vec(p, next(iter(loads.values()))), track=creep_track_var(p), clock=" ".join(f"{k} {v}" for k, v in clock.items()),
                                   vf=repr(SLIP_VF), N=N, steps=(cycles - restart_at) * N)
     open(os.path.join(d, "in"), "w").write(deck)
     pr = subprocess.run([os.path.join(ROOT, "scripts", "liggghts"), "-np", str(nproc), "-in", "in", "-log", "log.liggghts"], cwd=d,
@@ -1288,9 +1369,12 @@ def creep_yade(work, scene, cycles=30, law=None, clock=None, timeout=1800, mat_e
     if pr.returncode != 0 or not os.path.exists(out):
         raise RuntimeError(f"YADE failed (rc={pr.returncode}):\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
     r = json.load(open(out))
-    bonds = {(a, b): dict(dp=np.array(dp), force=np.array(f)) for a, b, dp, f in r["bonds"]}
+    bonds = {(a, b): dict(dp=np.array(dp), force=np.array(f), **{k: np.array(v) for k, v in (more[0] if more else {}).items()})
+             for a, b, dp, f, *more in r["bonds"]}
     return dict(curve=[tuple(c) for c in r["curve"]], bonds=bonds, meanGamma=r["meanGamma"], meanS=r["meanS"], bondCount=r["bondCount"],
-                intact={int(j): sorted(tuple(b) for b in v) for j, v in r.get("intact", {}).items()}, tension=r.get("tension", []))
+                intact={int(j): sorted(tuple(b) for b in v) for j, v in r.get("intact", {}).items()}, tension=r.get("tension", []),
+                reforms={int(j): {(a, b): float(c) for a, b, c in v} for j, v in r.get("reforms", {}).items()},
+                modes={tuple(int(t) for t in k.split()): m for k, m in r.get("modes", {}).items()})
 
 
 def creep_yade_side():
@@ -1321,6 +1405,8 @@ def creep_yade_side():
     free = [i for i in ids if i not in held]
     top = sorted(loads)
     gamma = float(d["gamma"])
+    u = np.asarray(p.get("load_dir", [0.0, 0.0, 1.0]), dtype=float)
+    u = Vector3(*(u / np.linalg.norm(u)))
     curve, seen = [], [0]
     intact, tension = {}, []  # intact bonds (1-based tags) at each creep step; largest normal traction of a bond
 
@@ -1332,14 +1418,24 @@ def creep_yade_side():
             a, b = I.id1, I.id2
             dp = np.array(I.phys.plasticDisp)
             f = np.array(I.phys.normalForce + I.phys.shearForce)
+            mo, pr = np.array(I.phys.moment), np.array(I.phys.plasticRot)  # moment on id2; psi_p (b relative to a)
             if a > b:
-                a, b, dp, f = b, a, -dp, -f
-            rows.append([a + 1, b + 1, dp.tolist(), f.tolist()])
+                a, b, dp, f, mo, pr = b, a, -dp, -f, -mo, -pr
+            rows.append([a + 1, b + 1, dp.tolist(), f.tolist(), dict(moment=mo.tolist(), prot=pr.tolist(), pracc=float(I.phys.plasticRotAcc))])
         return rows
+
+    reforms = {}  # {creep step: [[a, b, re-forming count]]} (1-based tags) of a scene that re-forms
+    modes = {}  # {"a b": failure mode} of the broken bonds
 
     def record():
         bs = list(ys.bonds())
         intact[creep.cycles] = sorted([min(I.id1, I.id2) + 1, max(I.id1, I.id2) + 1] for I in bs)
+        if float(extra.get("reformDistance", 0)) > 0:
+            reforms[creep.cycles] = [[min(I.id1, I.id2) + 1, max(I.id1, I.id2) + 1, I.phys.reformCount] for I in bs]
+        for I in O.interactions:  # the mode a bond broke in (the pair may be dropped once apart)
+            fm = getattr(I.phys, "failureMode", 0) if I.isReal else 0
+            if fm > 0:
+                modes.setdefault(f"{min(I.id1, I.id2) + 1} {max(I.id1, I.id2) + 1}", int(fm))
         sn = [-(I.phys.normalForce.dot((O.bodies[I.id2].state.pos - O.bodies[I.id1].state.pos).normalized())) / I.phys.area for I in bs]
         tension.append(max(sn) if sn else 0.0)
 
@@ -1347,11 +1443,11 @@ def creep_yade_side():
         for i in free:
             f = -gamma * O.bodies[i].state.vel
             if i in loads:
-                f += Vector3(0, 0, loads[i])
+                f += loads[i] * u
             O.forces.addF(i, f)
         if creep.cycles != seen[0]:  # a creep step was taken in this iteration: positions are those of its equilibrium
             seen[0] = creep.cycles
-            curve.append((O.iter, creep.creepTime, creep.cycles, sum(O.bodies[i].state.pos[2] for i in top) / len(top)))
+            curve.append((O.iter, creep.creepTime, creep.cycles, sum(O.bodies[i].state.pos.dot(u) for i in top) / len(top)))
             if d.get("mat_extra"):
                 record()
             if creep.cycles == int(d["cycles"]):
@@ -1370,7 +1466,7 @@ def creep_yade_side():
         raise RuntimeError(f"YADE stopped at iteration {O.iter} of {n}")
     bonds = final if final else bond_rows()
     json.dump(dict(curve=curve, bonds=bonds, meanGamma=creep.meanGamma, meanS=creep.meanS, bondCount=creep.bondCount, intact=intact,
-                   tension=tension), open(os.environ["CROSSCHECK_OUT"], "w"))
+                   tension=tension, reforms=reforms, modes=modes), open(os.environ["CROSSCHECK_OUT"], "w"))
 
 
 def creep_curve_diff(A, B):
@@ -1599,7 +1695,7 @@ def creep_energy_print(every=1):
     return v + [f'fix pr all print {every} "{cols}" file energy.txt screen no']
 
 
-def creep_energy_free(work, nproc=1, steps=3000, rate=10000.0, cycle=1, max_strain=1e-5, mat_extra=None):
+def creep_energy_free(work, nproc=1, steps=3000, rate=10000.0, cycle=1, max_strain=1e-5, mat_extra=None, spin=0.0):
     """A free block (creep_block_scene's 32 atoms, nothing held, no load, no drag) started with
     an axial velocity field rate * (z - z_c) that stretches it past the tensile strength (the
     tension wave breaks bonds within the first 15 steps), the creep clock every `cycle` steps
@@ -1609,10 +1705,15 @@ def creep_energy_free(work, nproc=1, steps=3000, rate=10000.0, cycle=1, max_stra
     x = np.asarray(p["pos"])
     vel = np.zeros_like(x)
     vel[:, 2] = rate * (x[:, 2] - x[:, 2].mean())
+    # spin: particle spins about z and x growing along z (rad/s per m): the layers twist and bend
+    # against each other (the bending/twisting limits; 0: none)
+    omega = np.zeros_like(x)
+    omega[:, 2] = spin * (x[:, 2] - x[:, 2].mean())
+    omega[:, 0] = 0.5 * spin * (x[:, 2] - x[:, 2].mean())
     mat = dict(NI600, **CREEP_LAW, **(mat_extra or CREEP_FAIL_MAT))
     extra = ["fix creep all aniso_bond/creep cycleSteps %d maxStrainIncrement %r volumeFactor %r" % (cycle, max_strain, SLIP_VF)] + creep_energy_print()
     os.makedirs(work, exist_ok=True)
-    r = run_liggghts(p, mat, work, nproc, steps=steps, dt=CREEP_DT, vel=vel, extra=extra,
+    r = run_liggghts(p, mat, work, nproc, steps=steps, dt=CREEP_DT, vel=vel, omega=omega if spin else None, extra=extra,
                      edit_scene=lambda t: t if "create_box" in t else t + "\ncompute E all aniso_bond/energy\n")
     e = np.loadtxt(os.path.join(work, "energy.txt"), comments="#", ndmin=2)
     return dict(energy=e, counts=counts_line(r["stdout"]), stdout=r["stdout"])
@@ -1626,6 +1727,213 @@ def creep_energy_residual(e, dt=CREEP_DT):
     return total - total[0], float(e[-1, 4:10].sum() + e[-1, 14])
 
 
+
+# ----------------------------------------------------------------------------- creep with re-forming (issue 10 item 5, issue 8)
+# The block of creep_block_scene under its constant load with the creep law, rate-independent
+# slip (tau0 40 MPa, linear hardening, as CREEP_SLIP_FAIL_MAT) and re-forming: a bond whose
+# d_p - d_p0 passes reformDistance bond radii is formed anew at the current geometry, carrying
+# its force, inheriting s and Gamma of both laws; its creepDisp and viscousDisp restart at zero
+# (crystal_bond/creep_record.hpp creepOnReform, docs/theory.md "Creep with re-forming"). Both
+# creep and slip move d_p; the check sees both (LIGGGHTS: the pair's slip step and re-forming
+# at the start of step n+1, after the clock's creep step at the end of step n; YADE:
+# AnisoBondCreep, then AnisoBondSlip, which in a creep iteration also checks the bonds below
+# its Schmid screen). No strength: no bond breaks, so every difference is the re-forming's.
+CREEP_REFORM_MAT = dict(tau0=40e6, hardening="linear", h0=2e9, reformDistance=0.004)
+CREEP_REFORM_CLOCK = dict(maxStrainIncrement=2e-4)
+CREEP_REFORM_CYCLES = 24
+CREEP_REFORM_TOL = {"yade": 1e-8, "np": 1e-10, "restart": 1e-10}  # the issue's bars; measured values in docs/validation.md
+
+
+def _qmul(a, b):
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return np.array([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by, aw * by + ay * bw + az * bx - ax * bz,
+                     aw * bz + az * bw + ax * by - ay * bx])
+
+
+def _qmat(q):
+    w, x, y, z = q / np.linalg.norm(q)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+def bond_moment(h, L):
+    """The bending + twisting moment on b (global frame) of a bond from its LIGGGHTS history h
+    (layout L): crystal_bond/bond.hpp's evaluate, psi = R^T rotvec(D_b D_a^*), moment
+    -R (k_t (psi_e.n0) n0 + k_b (psi_e - (psi_e.n0) n0)), psi_e = psi - psi_p; R the mid-rotation.
+    (YADE's phys.moment is the same quantity; the LIGGGHTS dump has only the torque on i.)"""
+    Da, Db = np.asarray(h[L["rotA"]]), np.asarray(h[L["rotB"]])
+    s = 1.0 if Da.dot(Db) >= 0 else -1.0
+    R = _qmat(Da + s * Db)
+    q = _qmul(Db, Da * np.array([1, -1, -1, -1]))
+    if q[0] < 0:
+        q = -q
+    sn = np.linalg.norm(q[1:])
+    rv = (2 * np.arctan2(sn, q[0]) / sn) * q[1:] if sn > 0 else np.zeros(3)
+    n0 = np.asarray(h[L["normal0"]])
+    psiE = R.T @ rv - np.asarray(h[L["plasticRot"]])
+    tw = psiE.dot(n0)
+    mr = h[L["kTwist"]][0] * tw * n0 + h[L["kBend"]][0] * (psiE - tw * n0)
+    return -R @ mr
+
+
+def creep_reform_table(reforms):
+    """{(bond, creep step): re-forming count} of {creep step: {bond: count}}; creep step 0 left out."""
+    return {(b, j): c for j, d in reforms.items() if j > 0 for b, c in d.items()}
+
+
+def creep_reform_main(work, yade=True, cycles=CREEP_REFORM_CYCLES, json_out=None, restart_at=None):
+    """The creep-with-re-forming cross-check: YADE vs LIGGGHTS (creep displacement against creep
+    time, per-bond d_p, the re-forming count of every bond at every creep step), -np 2 vs -np 1,
+    and (restart_at) a restart in the middle. Returns (rc, runs, rows)."""
+    check = CheckTable()
+    scene = creep_block_scene()
+    p = scene[0]
+    kw = dict(cycles=cycles, clock=CREEP_REFORM_CLOCK, mat_extra=CREEP_REFORM_MAT)
+    L1 = creep_liggghts(os.path.join(work, "reform-np1"), scene, 1, **kw)
+    out = dict(L1=L1, scene=scene)
+    t1 = creep_reform_table(L1["reforms"])
+    last = L1["reforms"][max(L1["reforms"])]
+    total = sum(last.values())
+    first = min((j for (b, j), c in t1.items() if c > 0), default=None)
+    check("creep+reform: bonds re-formed during creep (LIGGGHTS)", 0.0 if total > 0 else 1.0, 0,
+          f"{total:.0f} re-formings of {sum(1 for c in last.values() if c > 0)} bonds, the first by creep step {first}")
+    c1 = [c for c in L1["curve"] if c[2] > 0]
+    if yade:
+        Y = creep_yade(os.path.join(work, "reform-yade"), scene, **kw)
+        out["Y"] = Y
+        ty = creep_reform_table(Y["reforms"])
+        d = creep_curve_diff(c1, [c for c in Y["curve"] if c[2] > 0])
+        check("creep+reform: creep displacement YADE vs LIGGGHTS", d["disp"], CREEP_REFORM_TOL["yade"],
+              f"{d['n']} creep steps to {d.get('creep_time', 0) / 3600:.4g} h, creep displacement {d['max_disp']:.4e} m")
+        check("creep+reform: creep time YADE vs LIGGGHTS", d["time"], CREEP_REFORM_TOL["yade"])
+        e, ol, oy = creep_bond_diff(L1["bonds"], Y["bonds"], ("dp",))
+        check("creep+reform: per-bond d_p YADE vs LIGGGHTS", e["dp"], CREEP_REFORM_TOL["yade"], f"only L {ol}, only Y {oy}")
+        diff = sum(1 for k in set(t1) | set(ty) if t1.get(k) != ty.get(k))
+        check("creep+reform: (bond, creep step) re-forming counts differing YADE / LIGGGHTS", float(diff), 0,
+              f"{len(t1)} compared, {sum(ty.get((b, max(Y['reforms'])), 0) for b, _ in t1 if _ == max(L1['reforms'])):.0f} re-formings in YADE")
+    L2 = creep_liggghts(os.path.join(work, "reform-np2"), scene, 2, **kw)
+    out["L2"] = L2
+    t2 = creep_reform_table(L2["reforms"])
+    xm = 0.5 * (p["box"][0][0] + p["box"][0][1])
+    side = np.asarray(p["pos"])[:, 0] >= xm
+    cross = [tuple(b) for b in p["bonds"] if side[b[0] - 1] != side[b[1] - 1]]
+    crossr = sum(last.get(b, 0) for b in cross)
+    d = creep_curve_diff(c1, [c for c in L2["curve"] if c[2] > 0])
+    check("creep+reform: creep displacement np2 vs np1", d["disp"], CREEP_REFORM_TOL["np"],
+          f"{len(cross)} of {len(p['bonds'])} bonds across the processors, {crossr:.0f} re-formings on them")
+    check("creep+reform: creep time np2 vs np1", d["time"], CREEP_REFORM_TOL["np"])
+    e, o1, o2 = creep_bond_diff(L1["bonds"], L2["bonds"], ("dp", "creepDisp", "viscousDisp", "s", "gamma", "slipGamma"))
+    for k, v in e.items():
+        check(f"creep+reform: per-bond {k} np2 vs np1", v, CREEP_REFORM_TOL["np"])
+    diff = sum(1 for k in set(t1) | set(t2) if t1.get(k) != t2.get(k))
+    check("creep+reform: (bond, creep step) re-forming counts differing np2 / np1", float(diff), 0)
+    check("creep+reform: bonds lost np1/np2", float(o1 + o2 + (len(L1["bonds"]) != len(p["bonds"]))), 0, f"{len(L1['bonds'])}, {len(L2['bonds'])}")
+    if restart_at:
+        a, b = creep_restart(os.path.join(work, "reform-restart"), scene, 1, cycles=cycles, restart_at=restart_at, clock=CREEP_REFORM_CLOCK,
+                             mat_extra=CREEP_REFORM_MAT)
+        out["restart"] = (a, b)
+        ca = [r for r in a["curve"] if r[2] > 0]
+        cb = [r for r in b["curve"] if r[2] > restart_at]
+        d = creep_curve_diff(ca, ca[:restart_at] + cb) if len(cb) == cycles - restart_at else dict(disp=float("inf"), time=float("inf"))
+        ta, tb = creep_reform_table(a["reforms"]), creep_reform_table(b["reforms"])
+        after = sum(1 for (bd, j), c in ta.items() if j == cycles and c > ta.get((bd, restart_at), 0))
+        check("creep+reform: restart creep displacement", d["disp"], CREEP_REFORM_TOL["restart"], f"restart after creep step {restart_at} of {cycles}")
+        check("creep+reform: restart creep time", d["time"], CREEP_REFORM_TOL["restart"])
+        e, o1, o2 = creep_bond_diff(a["bonds"], b["bonds"], ("dp", "creepDisp", "viscousDisp", "s", "gamma", "slipGamma"))
+        check("creep+reform: restart per-bond state (largest)", max(e.values()) + o1 + o2, CREEP_REFORM_TOL["restart"],
+              " ".join(f"{k} {v:.2g}" for k, v in e.items()))
+        diff = sum(1 for k in tb if ta.get(k) != tb[k])
+        check("creep+reform: restart re-forming counts differing", float(diff), 0, f"{after} bonds re-formed after the restart")
+    return check.report(json_out, width=70), out, check.rows
+
+# ----------------------------------------------------------------------------- creep to the bending and twisting limits (issue 10 item 5, issue 8 item 5)
+# The block of creep_block_scene, bottom layer held, the top layer pushed sideways (along x) by a
+# constant force: a short cantilever. Its bonds carry shear and, through the particles'
+# rotations, bending and twisting moments. Creep (slip and dashpots) lets the top drift, the
+# particles rotate further and the moments grow at constant load until bonds reach their bending
+# or twisting strength: the moment is capped there (plastic rotation psi_p, crystal_bond/
+# failure.hpp) and a bond whose accumulated plastic rotation passes rotationLimit breaks in the
+# mode that took it there. No tensile strength: every break is a bending or twisting one.
+CREEP_BEND_TAU = 40e6  # shear stress of the side load on the block's section [Pa]
+CREEP_BEND_MAT = dict(bendingStrength=60e6, twistingStrength=15e6, rotationLimit=1e-3, friction=0.4)
+CREEP_BEND_CLOCK = dict(maxStrainIncrement=2e-4)
+CREEP_BEND_CYCLES = 24
+CREEP_BEND_TOL = {"yade": 1e-9, "np": 1e-10}  # the bars of issue 8 (moments 1e-9) and 10 (np); measured values in docs/validation.md
+
+
+def creep_bend_scene(tau=CREEP_BEND_TAU):
+    p, fixed, loads = creep_block_scene()
+    top = sorted(loads)
+    a0 = 2 * np.sqrt(2) * p["radius"][0]
+    F = float(tau * (2 * a0) ** 2 / len(top))
+    return dict(p, load_dir=[1.0, 0.0, 0.0]), fixed, {t: F for t in top}
+
+
+def creep_bend_main(work, yade=True, cycles=CREEP_BEND_CYCLES, json_out=None, mat_extra=None):
+    """The creep-to-bending/twisting-limit cross-check: YADE vs LIGGGHTS (creep displacement,
+    the same bonds yielding and breaking in the same mode at the same creep step, per-bond
+    moments, plastic rotations), -np 2 vs -np 1. Returns (rc, runs, rows)."""
+    check = CheckTable()
+    scene = creep_bend_scene()
+    p = scene[0]
+    allb = [tuple(b) for b in p["bonds"]]
+    mat_extra = mat_extra or CREEP_BEND_MAT
+    kw = dict(cycles=cycles, clock=CREEP_BEND_CLOCK, mat_extra=mat_extra)
+    L1 = creep_liggghts(os.path.join(work, "bend-np1"), scene, 1, **kw)
+    out = dict(L1=L1, scene=scene)
+    b1 = creep_breaks(L1["intact"], allb)
+    m1 = {k: int(v["mode"]) for k, v in L1["bonds"].items() if v["flag"] != 1}
+    yielded = sum(1 for v in L1["bonds"].values() if v["pracc"] > 0)
+    first = min(b1.values()) if b1 else None
+    nmode = {m: sum(1 for v in m1.values() if v == m) for m in (1, 2, 3)}
+    check("creep+bending: bonds yielded and broke in bending/twisting during creep (LIGGGHTS)",
+          0.0 if b1 and first > 1 and nmode[1] == 0 and nmode[2] + nmode[3] == len(b1) else 1.0, 0,
+          f"{yielded} yielded, {len(b1)} broke (bending {nmode[2]}, twisting {nmode[3]}), the first at creep step {first}")
+    c1 = [c for c in L1["curve"] if c[2] > 0]
+    intactL = {k: v for k, v in L1["bonds"].items() if v["flag"] == 1}
+    Mmax = max(np.linalg.norm(v["moment"]) for v in intactL.values())
+    if yade:
+        Y = creep_yade(os.path.join(work, "bend-yade"), scene, **kw)
+        out["Y"] = Y
+        by = creep_breaks(Y["intact"], allb)
+        pre = creep_curve_diff([c for c in c1 if c[2] <= (first or cycles)], [c for c in Y["curve"] if 0 < c[2] <= (first or cycles)])
+        check("creep+bending: creep displacement YADE vs LIGGGHTS to 1st break", pre["disp"], CREEP_BEND_TOL["yade"],
+              f"{pre['n']} creep steps to {pre.get('creep_time', 0) / 3600:.4g} h, displacement {pre['max_disp']:.4e} m")
+        whole = creep_curve_diff(c1, [c for c in Y["curve"] if c[2] > 0])
+        check("creep+bending: creep displacement YADE vs LIGGGHTS, whole run", whole["disp"], CREEP_BEND_TOL["yade"])
+        check("creep+bending: creep time YADE vs LIGGGHTS, whole run", whole["time"], CREEP_BEND_TOL["yade"])
+        diff = sorted(set(b1.items()) ^ set(by.items()))
+        check("creep+bending: bonds broken at a different creep step YADE / LIGGGHTS", float(len(diff)), 0, f"{len(by)} broke in YADE")
+        dm = sum(1 for k in set(m1) | set(Y["modes"]) if m1.get(k) != Y["modes"].get(k))
+        check("creep+bending: bonds broken in a different mode YADE / LIGGGHTS", float(dm), 0)
+        e, ol, oy = creep_bond_diff(intactL, Y["bonds"], ("dp", "prot", "pracc"))
+        for k, v in e.items():
+            check(f"creep+bending: per-bond {k} of the intact bonds YADE vs LIGGGHTS", v, CREEP_BEND_TOL["yade"])
+        # YADE's moment is that of its last law step (before the last creep step's d_p and slip,
+        # which do not change a moment); LIGGGHTS' is re-evaluated from the history at the end
+        common = sorted(set(intactL) & set(Y["bonds"]))
+        dmom = max(np.linalg.norm(intactL[k]["moment"] - Y["bonds"][k]["moment"]) for k in common) / Mmax
+        check("creep+bending: per-bond moment of the intact bonds YADE vs LIGGGHTS", dmom, CREEP_BEND_TOL["yade"],
+              f"of the largest, {Mmax:.4g} N m; only L {ol}, only Y {oy}")
+    L2 = creep_liggghts(os.path.join(work, "bend-np2"), scene, 2, **kw)
+    out["L2"] = L2
+    b2 = creep_breaks(L2["intact"], allb)
+    xm = 0.5 * (p["box"][0][0] + p["box"][0][1])
+    side = np.asarray(p["pos"])[:, 0] >= xm
+    cross = sum(1 for ta, tb in allb if side[ta - 1] != side[tb - 1])
+    crossb = sum(1 for ta, tb in b1 if side[ta - 1] != side[tb - 1])
+    dc = creep_curve_diff(c1, [c for c in L2["curve"] if c[2] > 0])
+    check("creep+bending: creep displacement np2 vs np1", dc["disp"], CREEP_BEND_TOL["np"], f"{cross} of {len(allb)} bonds across, {crossb} of them broke")
+    check("creep+bending: bonds broken at a different creep step np2 / np1", float(len(set(b1.items()) ^ set(b2.items()))), 0)
+    e, o1, o2 = creep_bond_diff(L1["bonds"], L2["bonds"], ("dp", "prot", "pracc", "creepDisp", "viscousDisp", "s", "gamma"))
+    for k, v in e.items():
+        check(f"creep+bending: per-bond {k} np2 vs np1", v, CREEP_BEND_TOL["np"])
+    dmom = max(np.linalg.norm(intactL[k]["moment"] - L2["bonds"][k]["moment"]) for k in intactL if k in L2["bonds"]) / Mmax
+    check("creep+bending: per-bond moment np2 vs np1", dmom, CREEP_BEND_TOL["np"])
+    m2 = {k: int(v["mode"]) for k, v in L2["bonds"].items() if v["flag"] != 1}
+    check("creep+bending: bonds lost or in another state np1/np2", float(o1 + o2 + (m1 != m2)), 0)
+    return check.report(json_out, width=72), out, check.rows
 
 # ----------------------------------------------------------------------------- new neighbours
 # Issue 8, item 3 (crystal_bond/reform.hpp; YADE AnisoBondSlip.neighbourDistance, LIGGGHTS

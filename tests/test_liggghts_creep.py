@@ -93,7 +93,6 @@ def test_restart_in_the_middle_of_creep_continues(tmp_path):
     ({"Q": -1.0}, "activation energy Q must be finite and >= 0"),
     ({"gamma0Dot": -1e-10}, "rate constant gamma0Dot must be finite and >= 0"),
     ({"gamma0Dot": 0.0, "tauN": 0.0, "tauS": 0.0}, "do nothing"),
-    ({"tau0": 100e6, "tensileStrength": 340e6, "reformDistance": 0.004}, "re-forming bonds .reformDistance > 0. together with creep is not supported in LIGGGHTS yet"),
 ])
 def test_bad_creep_parameters_are_refused(tmp_path, edit, message):
     p, fixed, loads = cc.creep_bond_scene()
@@ -258,3 +257,155 @@ def test_creep_energy_np2_equals_np1(tmp_path):
     assert ea.shape == eb.shape
     diff = float(np.max(np.abs(ea[:, 1:15] - eb[:, 1:15])) / np.max(np.abs(ea[:, 1:15])))
     assert diff < 1e-12, diff
+
+
+# ----------------------------------------------------------------------------- creep with re-forming
+# The block under its constant load with creep, rate-independent slip and re-forming
+# (crosscheck.py CREEP_REFORM_MAT, reformDistance 0.004 bond radii): a bond whose d_p - d_p0
+# passes the distance re-forms at the current geometry, carrying its force, inheriting s and
+# Gamma; its creepDisp and viscousDisp restart at zero (docs/theory.md "Creep with re-forming").
+
+# Bars from the measured values (2026-12-15, deterministic runs; docs/liggghts.md "Creep with
+# re-forming"): np2 vs np1 at most 1.7e-12 (d_p), restart at most 9.0e-13: asserted 10x above,
+# which covers another compiler's round-off; YADE vs LIGGGHTS see docs/validation.md.
+REFORM_MIN = 40  # re-formings during the run (measured 54)
+REFORM_BAR = {"yade": 1e-10, "np": 2e-11, "restart": 1e-11}
+BEND_MIN_BREAKS = 15  # measured 24 (15 bending, 9 twisting) at creep steps 19-21
+BEND_BAR = {"yade": 1e-9}
+
+
+@pytest.fixture(scope="module")
+def reform_runs(tmp_path_factory):
+    d = tmp_path_factory.mktemp("creepreform")
+    rc, out, rows = cc.creep_reform_main(str(d), yade=cc.yade_available(), restart_at=cc.CREEP_REFORM_CYCLES // 2)
+    return dict(rc=rc, out=out, by={r["name"]: r for r in rows})
+
+
+def test_creep_reforms_bonds_and_keeps_their_creep_state(reform_runs):
+    out = reform_runs["out"]
+    L1 = out["L1"]
+    last = L1["reforms"][max(L1["reforms"])]
+    first = min(j for j, d in L1["reforms"].items() if j > 0 and sum(d.values()) > 0)
+    # creep moves d_p past the re-forming distance while the load is constant: re-formings go on
+    # creep step after creep step, not only while the load settles
+    per_step = [sum(L1["reforms"][j].values()) - sum(L1["reforms"][j - 1].values()) for j in range(first + 1, max(L1["reforms"]) + 1)]
+    assert sum(last.values()) >= REFORM_MIN and sum(1 for n in per_step if n > 0) >= len(per_step) // 2, (sum(last.values()), per_step)
+    R = cc.creep_block_scene()[0]["radius"][0]  # the bond radius (radius_factor 1, equal spheres)
+    lim = cc.CREEP_REFORM_MAT["reformDistance"] * R
+    for k, v in L1["bonds"].items():
+        # the creep and dashpot parts restart at each re-forming, so they stay within about one
+        # re-forming distance (plus the last steps' increments), while Gamma and s run on
+        assert np.linalg.norm(v["creepDisp"] + v["viscousDisp"]) < 2 * lim, (k, v)
+        assert v["gamma"] > 0 and v["s"] >= cc.CREEP_LAW["s0"]
+    reformed = [v["gamma"] for k, v in L1["bonds"].items() if last.get(k, 0) > 0]
+    never = [v["gamma"] for k, v in L1["bonds"].items() if last.get(k, 0) == 0]
+    # the accumulated creep slip is inherited: re-formed bonds carry at least the slip that took
+    # them past the distance (no reset to zero)
+    assert np.median(reformed) > 0.5 * np.median(never), (np.median(reformed), np.median(never))
+
+
+def test_yade_and_liggghts_creep_and_reform_alike(reform_runs):
+    by = _yade(reform_runs)
+    for name in ("creep displacement YADE vs LIGGGHTS", "creep time YADE vs LIGGGHTS", "per-bond d_p YADE vs LIGGGHTS"):
+        r = by[f"creep+reform: {name}"]
+        assert r["value"] <= REFORM_BAR["yade"], r
+    assert by["creep+reform: (bond, creep step) re-forming counts differing YADE / LIGGGHTS"]["value"] == 0
+
+
+def test_np2_equals_np1_with_reforming(reform_runs):
+    by = reform_runs["by"]
+    r = by["creep+reform: creep displacement np2 vs np1"]
+    assert r["value"] <= REFORM_BAR["np"] and int(r["extra"].split(",")[1].split()[0]) > 0, r  # re-formings across the processors
+    for k in ("creep time", "per-bond dp", "per-bond creepDisp", "per-bond viscousDisp", "per-bond s", "per-bond gamma", "per-bond slipGamma"):
+        assert by[f"creep+reform: {k} np2 vs np1"]["value"] <= REFORM_BAR["np"], by[f"creep+reform: {k} np2 vs np1"]
+    assert by["creep+reform: (bond, creep step) re-forming counts differing np2 / np1"]["value"] == 0
+    assert by["creep+reform: bonds lost np1/np2"]["value"] == 0
+
+
+def test_restart_of_creep_with_slip_and_reforming(reform_runs):
+    # goal 3 (creep with slip, restarted) on the re-forming scene: the pair's slip state (the
+    # Love-Weber stresses in fix property/atom aniso_bond_stress, d_p, Gamma), the creep state
+    # and the re-forming state all come back from the file
+    by = reform_runs["by"]
+    for k in ("restart creep displacement", "restart creep time", "restart per-bond state (largest)"):
+        assert by[f"creep+reform: {k}"]["value"] <= REFORM_BAR["restart"], by[f"creep+reform: {k}"]
+    r = by["creep+reform: restart re-forming counts differing"]
+    assert r["value"] == 0 and int(r["extra"].split()[0]) > 0, r  # bonds re-formed after the restart
+
+
+# ----------------------------------------------------------------------------- creep to the bending and twisting limits
+# The block loaded sideways (crosscheck.py creep_bend_scene, CREEP_BEND_MAT): creep lets the
+# particles rotate further at constant load until bonds reach their bending or twisting
+# strength (plastic rotation, moment capped) and break at the rotation limit.
+
+@pytest.fixture(scope="module")
+def bend_runs(tmp_path_factory):
+    d = tmp_path_factory.mktemp("creepbend")
+    rc, out, rows = cc.creep_bend_main(str(d), yade=cc.yade_available())
+    return dict(rc=rc, out=out, by={r["name"]: r for r in rows})
+
+
+def test_creep_drives_bonds_to_their_bending_and_twisting_limits(bend_runs):
+    out = bend_runs["out"]
+    L1, scene = out["L1"], out["scene"]
+    br = _breaks(L1, scene)
+    assert len(br) >= BEND_MIN_BREAKS and min(br.values()) > 1, br  # creep, not the load itself, breaks them
+    broken = {k: v for k, v in L1["bonds"].items() if v["flag"] != 1}
+    assert set(broken) == set(br) and all(v["mode"] in (2, 3) for v in broken.values()), broken  # bending or twisting only
+    lim = cc.CREEP_BEND_MAT["rotationLimit"]
+    # a broken bond passed its rotation limit; an intact one has not (within one step's increment)
+    assert all(v["pracc"] > lim for v in broken.values())
+    assert all(v["pracc"] <= lim for v in L1["bonds"].values() if v["flag"] == 1)
+    # an intact bond that yielded carries at most its yield moments: bending sigma_b pi R^3/4,
+    # twisting tau_t pi R^3/2 (R the bond radius): the return mapping caps them exactly
+    R = scene[0]["radius"][0]
+    Mb, Mt = cc.CREEP_BEND_MAT["bendingStrength"] * np.pi * R ** 3 / 4, cc.CREEP_BEND_MAT["twistingStrength"] * np.pi * R ** 3 / 2
+    at_cap = 0
+    L = cc.creep_history_layout(True)
+    for k, v in L1["bonds"].items():
+        if v["flag"] != 1:
+            continue
+        m = v["moment"]
+        ax = np.asarray(scene[0]["pos"][k[1] - 1]) - np.asarray(scene[0]["pos"][k[0] - 1])
+        ax = ax / np.linalg.norm(ax)  # (the formation axis: the rotations here are ~1e-4 rad)
+        tw = abs(m.dot(ax))
+        bd = np.linalg.norm(m - m.dot(ax) * ax)
+        assert bd <= Mb * (1 + 1e-3) and tw <= Mt * (1 + 1e-3), (k, bd / Mb, tw / Mt)
+        at_cap += v["pracc"] > 0
+    assert at_cap > 0
+
+
+def test_yade_and_liggghts_creep_to_the_moment_limits_alike(bend_runs):
+    by = _yade(bend_runs)
+    for k, r in by.items():
+        if "YADE" in k:
+            assert r["value"] <= r["tol"], r
+    assert by["creep+bending: bonds broken at a different creep step YADE / LIGGGHTS"]["value"] == 0
+    assert by["creep+bending: bonds broken in a different mode YADE / LIGGGHTS"]["value"] == 0
+    assert by["creep+bending: per-bond moment of the intact bonds YADE vs LIGGGHTS"]["value"] <= BEND_BAR["yade"]
+
+
+def test_np2_equals_np1_to_the_moment_limits(bend_runs):
+    by = bend_runs["by"]
+    for k, r in by.items():
+        if "np2" in k:
+            assert r["value"] <= r["tol"], r
+    assert by["creep+bending: bonds lost or in another state np1/np2"]["value"] == 0
+
+
+def test_energy_closes_with_creep_and_plastic_bending_and_twisting(tmp_path):
+    # The free block of test_energy_closes_with_creep_and_breakage, started with particle spins
+    # growing along z (crosscheck.creep_energy_free spin: the layers twist and bend against each
+    # other) instead of a stretch, CREEP_BEND_MAT's moment strengths, a creep step every step.
+    # Measured 2026-12-15: the bonds turn plastic in bending (2.3 % of the dissipated energy) and
+    # twisting (3.7 %), creep dissipates 94 %; stored + time-centred kinetic + dissipated +
+    # creepDissip constant to 1.9e-7 of the dissipated energy (deterministic run). Without
+    # creepDissip the residual would be the creep share: the test can fail.
+    r = cc.creep_energy_free(str(tmp_path), rate=0.0, spin=4e6, mat_extra=cc.CREEP_BEND_MAT, max_strain=1e-7)
+    e = r["energy"]
+    res, D = cc.creep_energy_residual(e)
+    bend, twist, creep = e[-1, 5] / D, e[-1, 6] / D, e[-1, 14] / D
+    assert bend > 0.01 and twist > 0.01 and creep > 0.5, (bend, twist, creep)
+    worst = float(np.max(np.abs(res))) / D
+    assert worst < 1e-6, worst
+    assert float(np.max(np.abs(res - (e[:, 14] - e[0, 14])))) / D > 0.5 * creep  # the creep term is needed
