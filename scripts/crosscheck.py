@@ -1432,12 +1432,15 @@ def creep_yade_side():
         intact[creep.cycles] = sorted([min(I.id1, I.id2) + 1, max(I.id1, I.id2) + 1] for I in bs)
         if float(extra.get("reformDistance", 0)) > 0:
             reforms[creep.cycles] = [[min(I.id1, I.id2) + 1, max(I.id1, I.id2) + 1, I.phys.reformCount] for I in bs]
-        for I in O.interactions:  # the mode a bond broke in (the pair may be dropped once apart)
+        sn = [-(I.phys.normalForce.dot((O.bodies[I.id2].state.pos - O.bodies[I.id1].state.pos).normalized())) / I.phys.area for I in bs]
+        tension.append(max(sn) if sn else 0.0)
+
+    def record_modes():  # the mode a bond broke in, every iteration (the pair is dropped once apart)
+        for I in O.interactions:
             fm = getattr(I.phys, "failureMode", 0) if I.isReal else 0
             if fm > 0:
                 modes.setdefault(f"{min(I.id1, I.id2) + 1} {max(I.id1, I.id2) + 1}", int(fm))
-        sn = [-(I.phys.normalForce.dot((O.bodies[I.id2].state.pos - O.bodies[I.id1].state.pos).normalized())) / I.phys.area for I in bs]
-        tension.append(max(sn) if sn else 0.0)
+    moment_modes = any(float(extra.get(k, 0)) > 0 for k in ("bendingStrength", "twistingStrength"))
 
     def step():  # before Newton: the drag sees the half-step velocity that moved the positions
         for i in free:
@@ -1445,6 +1448,8 @@ def creep_yade_side():
             if i in loads:
                 f += loads[i] * u
             O.forces.addF(i, f)
+        if moment_modes:
+            record_modes()
         if creep.cycles != seen[0]:  # a creep step was taken in this iteration: positions are those of its equilibrium
             seen[0] = creep.cycles
             curve.append((O.iter, creep.creepTime, creep.cycles, sum(O.bodies[i].state.pos.dot(u) for i in top) / len(top)))
