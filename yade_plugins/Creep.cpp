@@ -5,6 +5,8 @@
 #include "Creep.hpp"
 #include "BondRegistry.hpp"
 
+#include <crystal_bond/creep_record.hpp> // creepOnReform
+
 #include <core/Scene.hpp>
 
 #include <algorithm>
@@ -43,7 +45,10 @@ crystal_bond::CreepClock AnisoBondCreep::clock() const
 
 namespace {
 	uint64_t bondKey(Body::id_t a, Body::id_t b) { return (uint64_t(uint32_t(a)) << 32) | uint32_t(b); }
+	long     creepStepIter = -1;
 }
+
+long aniso_bond::lastCreepStepIter() { return creepStepIter; }
 
 void AnisoBondCreep::postLoad(AnisoBondCreep&)
 {
@@ -53,14 +58,16 @@ void AnisoBondCreep::postLoad(AnisoBondCreep&)
 	// also calls postLoad, cannot bring back an old state)
 	if (!savedIds.empty()) {
 		const size_t nb = savedIds.size() / 2;
-		if (savedIds.size() != 2 * nb || savedScalars.size() != 2 * nb || savedDisp.size() != 2 * nb)
+		const size_t ns = nb > 0 ? savedScalars.size() / nb : 2; // 3 scalars per bond (2 in files of before the re-forming count)
+		if (savedIds.size() != 2 * nb || (ns != 2 && ns != 3) || savedScalars.size() != ns * nb || savedDisp.size() != 2 * nb)
 			throw std::runtime_error("AnisoBondCreep: the saved creep state is inconsistent (" + std::to_string(savedIds.size()) + " ids, "
 			                         + std::to_string(savedScalars.size()) + " scalars, " + std::to_string(savedDisp.size()) + " vectors)");
 		states.clear();
 		for (size_t k = 0; k < nb; ++k) {
-			crystal_bond::CreepBondState st;
-			st.s                                                   = savedScalars[2 * k];
-			st.Gamma                                               = savedScalars[2 * k + 1];
+			BondCreepState st;
+			st.s                                                   = savedScalars[ns * k];
+			st.Gamma                                               = savedScalars[ns * k + 1];
+			st.reformSeen                                          = ns == 3 ? long(savedScalars[ns * k + 2]) : -1;
 			st.creepDisp                                           = savedDisp[2 * k];
 			st.viscousDisp                                         = savedDisp[2 * k + 1];
 			states[bondKey(savedIds[2 * k], savedIds[2 * k + 1])] = st;
@@ -84,11 +91,12 @@ void AnisoBondCreep::preSave(AnisoBondCreep&)
 	savedScalars.clear();
 	savedDisp.clear();
 	for (uint64_t key : keys) {
-		const crystal_bond::CreepBondState& st = states.at(key);
+		const BondCreepState& st = states.at(key);
 		savedIds.push_back(int(int32_t(uint32_t(key >> 32))));
 		savedIds.push_back(int(int32_t(uint32_t(key & 0xffffffffu))));
 		savedScalars.push_back(st.s);
 		savedScalars.push_back(st.Gamma);
+		savedScalars.push_back(Real(st.reformSeen));
 		savedDisp.push_back(st.creepDisp);
 		savedDisp.push_back(st.viscousDisp);
 	}
@@ -137,7 +145,7 @@ void AnisoBondCreep::gatherBonds()
 			                           "has: give the CubicCrystalMat tau0 > 0 or a tensileStrength > 0");
 		auto it = states.find(bondKey(a, b));
 		if (it == states.end()) {
-			crystal_bond::CreepBondState s0st;
+			BondCreepState s0st;
 			s0st.s = s0;
 			it     = states.emplace(bondKey(a, b), s0st).first;
 		}
@@ -182,13 +190,18 @@ void AnisoBondCreep::bookPendingCreep()
 	// broke in this step is booked dd . f_n / 2: the rest is in its breakage release, which
 	// energy.hpp measures from the plastic state the law knew, the new one. A stale pending step
 	// (the engine not called in the next step) falls back to first order, dd . f_n.
+	// A bond re-formed since the creep step (AnisoBondSlip, after this engine) is booked dd . f_n:
+	// its memory now holds the new bond's force, in the new bond's frame (creep_clock.hpp).
+	using crystal_bond::CreepBooking;
 	Real       D     = 0;
 	const bool fresh = (scene->iter == pendingIter + 1);
 	for (const PendingCreep& q : pending) {
 		if (!q.phys) continue; // a bond whose step raised (the engine raised too)
-		if (!fresh) D += q.dd.dot(q.fr);
-		else if (q.phys->bonded && q.phys->energyMemory.step == scene->iter) D += crystal_bond::plasticWork(q.dd, q.fr, q.phys->energyMemory.force);
-		else D += 0.5 * q.dd.dot(q.fr);
+		CreepBooking b = CreepBooking::Broke;
+		if (!fresh) b = CreepBooking::Stale;
+		else if (q.phys->reformCount != q.reformCount) b = CreepBooking::Reformed;
+		else if (q.phys->bonded && q.phys->energyMemory.step == scene->iter) b = CreepBooking::Same;
+		D += crystal_bond::creepDissipation(q.dd, q.fr, b == CreepBooking::Same ? q.phys->energyMemory.force : Vector3r::Zero(), b);
 	}
 	if (scene->trackEnergy) scene->energy->add(D, "creepDissip", creepIx, /*reset*/ false);
 	pending.clear();
@@ -202,8 +215,15 @@ void AnisoBondCreep::cycle()
 	const crystal_bond::CreepClock clk = clock();
 	crystal_bond::validate(clk, "AnisoBondCreep");
 	if (builtGeneration != aniso_bond::bondGeneration()) gatherBonds();
+	const long N = bonds.size();
+	// 0. bonds re-formed since this engine last saw them: creep and dashpot parts restart (the
+	// re-forming turned d_p - d_p0 into the new bond's geometry; creep_record.hpp)
+	for (long k = 0; k < N; ++k) {
+		BondCreepState& st = *bonds[k].st;
+		if (st.reformSeen >= 0 && st.reformSeen != bonds[k].phys->reformCount) crystal_bond::creepOnReform(st);
+		st.reformSeen = bonds[k].phys->reformCount;
+	}
 	// 1. the current branches and the Love-Weber stress of every particle
-	const long              N = bonds.size();
 	std::vector<Vector3r>   l(N); // current branch x_b - x_a (for the mean strain)
 	std::vector<Matrix3r>   sig(c.slips() ? scene->bodies->size() : 0, Matrix3r::Zero());
 	const std::vector<Real> invV = c.slips() ? inverseParticleVolumes(scene, volumeFactor) : std::vector<Real>();
@@ -275,7 +295,7 @@ void AnisoBondCreep::cycle()
 			const Vector3r dd = crystal_bond::creepBondStep(*br.st, c, c.slips() ? sr[k] : Z3, Qa, Qb, Rm[k].transpose() * l[k], br.phys->stiffness,
 			                                                br.phys->normal0, c.viscous() ? e[k] : Z, dt);
 			br.phys->plasticDisp += dd;
-			if (track) pending[k] = PendingCreep{ br.I, br.phys, dd, br.phys->energyMemory.force };
+			if (track) pending[k] = PendingCreep{ br.I, br.phys, dd, br.phys->energyMemory.force, br.phys->reformCount };
 			dl[k] = crystal_bond::CreepMeanStrain::dyad(Rm[k] * dd, l[k]);
 		} catch (const std::exception& ex) {
 #ifdef YADE_OPENMP
@@ -293,6 +313,7 @@ void AnisoBondCreep::cycle()
 		Ssum += bonds[k].st->s;
 	}
 	strainIncrement = ms.strain();
+	creepStepIter   = scene->iter;
 	crystal_bond::CreepClockState cs{ creepTime, lastDt, cycles };
 	cs.record(dt);
 	creepTime = cs.creepTime;

@@ -31,13 +31,26 @@
 
 namespace yade {
 
+namespace aniso_bond {
+	// The iteration of the last creep step any AnisoBondCreep took (-1: none). Creep moves the
+	// d_p of every bond, also of bonds below AnisoBondSlip's Schmid screen, which AnisoBondSlip
+	// then checks for re-forming too in that iteration (a scene without creep pays nothing).
+	long lastCreepStepIter();
+}
+
 class AnisoBondCreep : public GlobalEngine {
-	struct BondRef {
-		shared_ptr<Interaction>       I; // keeps the interaction alive while cached
-		AnisoPlasticBondPhys*         phys;
-		crystal_bond::CreepBondState* st; // into states (an unordered_map does not move its elements)
+	// a bond's creep state and the bond's re-forming count when the engine last saw it: a
+	// re-forming since (AnisoBondSlip) restarts the creep and dashpot displacements
+	// (crystal_bond::creepOnReform, creep_record.hpp), s and Gamma are inherited
+	struct BondCreepState : crystal_bond::CreepBondState {
+		long reformSeen = -1; // -1: not seen yet
 	};
-	std::unordered_map<uint64_t, crystal_bond::CreepBondState> states;
+	struct BondRef {
+		shared_ptr<Interaction> I; // keeps the interaction alive while cached
+		AnisoPlasticBondPhys*   phys;
+		BondCreepState*         st; // into states (an unordered_map does not move its elements)
+	};
+	std::unordered_map<uint64_t, BondCreepState>                      states;
 	std::vector<BondRef>                                       bonds;
 	long                                                       builtGeneration = -1;
 	void                                                       gatherBonds();
@@ -52,6 +65,7 @@ class AnisoBondCreep : public GlobalEngine {
 		AnisoPlasticBondPhys*   phys;
 		Vector3r                dd; // creep increment of d_p (reference frame)
 		Vector3r                fr; // the law's reference-frame force of step n
+		long                    reformCount = 0; // the bond's re-forming count at the creep step
 	};
 	std::vector<PendingCreep> pending;
 	long                      pendingIter = -1; // step of the creep step whose dissipation is pending
@@ -95,7 +109,7 @@ public:
 		((long,bondCount,0,Attr::readonly,"bonds advanced at the last creep step"))
 		((long,lastCycleIter,-1,Attr::readonly,"iteration of the last creep step taken by the engine in O.engines (-1: none yet); saved, so that a loaded run keeps its cycle phase"))
 		((std::vector<int>,savedIds,std::vector<int>(),Attr::hidden,"O.save only: body ids of the bonds whose creep state is saved (pairs)"))
-		((std::vector<Real>,savedScalars,std::vector<Real>(),Attr::hidden,"O.save only: slip resistance and accumulated creep slip of each saved bond"))
+		((std::vector<Real>,savedScalars,std::vector<Real>(),Attr::hidden,"O.save only: slip resistance, accumulated creep slip and the re-forming count last seen of each saved bond (files of before the count have two values per bond)"))
 		((std::vector<Vector3r>,savedDisp,std::vector<Vector3r>(),Attr::hidden,"O.save only: creep and viscous displacement of each saved bond"))
 		,
 		,

@@ -2,6 +2,7 @@
 // step, NaN check). Physics in crystal_bond/volumetric.hpp and crystal_bond/bond.hpp.
 #include "BondRegistry.hpp"
 #include "CubicCrystal.hpp"
+#include "Creep.hpp" // aniso_bond::lastCreepStepIter (creep with re-forming)
 
 #include <crystal_bond/timestep.hpp>
 #include <core/InteractionLoop.hpp>
@@ -449,11 +450,16 @@ void AnisoBondSlip::action()
 	// bonds that may slip: those whose local stress passes the frame-free screen (slip.hpp,
 	// belowAnySchmidLimit); the others are elastic this step whatever their orientation
 	slipList.clear();
+	// creep (AnisoBondCreep, before this engine) moved every bond's d_p in this iteration: a bond
+	// below the screen may have crept past its re-forming distance, so it joins the list (its
+	// slip step is elastic, an exact no-op, then the re-forming check; LIGGGHTS checks every
+	// slipping bond after its slip step). Only in iterations with a creep step.
+	const bool crept = aniso_bond::lastCreepStepIter() == scene->iter;
 	for (long k = 0; k < (long)records.size(); ++k) {
 		SlipRecord& rec = records[k];
 		if (crystal_bond::belowAnySchmidLimit(0.5 * (sig[rec.id1] + sig[rec.id2]), rec.tauC)) {
 			if (rec.slipping) rec.pp->slipping = rec.slipping = false;
-			continue;
+			if (!(crept && rec.reformLimit > 0 && (rec.pp->plasticDisp - rec.plasticDisp0).norm() > rec.reformLimit)) continue;
 		}
 		slipList.push_back(k);
 	}
