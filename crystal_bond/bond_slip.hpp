@@ -130,28 +130,65 @@ CRYSTAL_BOND_COLD inline SlipProjection grainBoundarySlipStep(SlipBondState& st,
 	return slipStep(st, stressToVoigt(sigmaRef), C, set, h, l0);
 }
 
+// The stress sigma (any 3x3, the symmetric part of a local stress) seen in the frame of the
+// rotation W (that frame -> sigma's frame), W^T sigma W, in Voigt order (xx yy zz yz xz xy:
+// the upper triangle, as stressToVoigt takes it), on plain doubles.
+inline Vec6 rotatedStressVoigt(const Mat3& sigma, const Mat3& W)
+{
+	double T[3][3]; // sigma W
+	for (int i = 0; i < 3; ++i)
+		for (int j = 0; j < 3; ++j) T[i][j] = sigma(i, 0) * W(0, j) + sigma(i, 1) * W(1, j) + sigma(i, 2) * W(2, j);
+	auto e = [&](int i, int j) { return W(0, i) * T[0][j] + W(1, i) * T[1][j] + W(2, i) * T[2][j]; };
+	Vec6 v;
+	v << e(0, 0), e(1, 1), e(2, 2), e(1, 2), e(0, 2), e(0, 1);
+	return v;
+}
+
+// The slip step of a one-grain bond in its grain's crystal frame: sc, the local stress in that
+// frame (Voigt); Qa: the grain's orientation (crystal -> reference frame). The projection on
+// the crystal's prepared basis (slip.hpp SlipBasis: cached face operators), then the plastic
+// displacement Qa eps_p Qa^T l0 with eps_p = sum_j dgamma_j sym(s_j (x) m_j) (crystal frame,
+// from the Schmid rows p_j, which are its engineering Voigt components), on plain doubles.
+// The returned projection carries the slips, not the returned stress (r.stress is the trial).
+inline SlipProjection crystalFrameSlipStep(SlipBondState& st, const Vec6& sc, const Mat3& Qa, SlipBasis& basis, const Hardening& h, const Vec3& l0)
+{
+	BasisTrial tr;
+	resolveTrial(basis, sc, tr);
+	const SlipProjection r = slipReturn(tr, basis, h, st.Gamma, false);
+	if (r.elastic) return r;
+	double e[6] = { 0, 0, 0, 0, 0, 0 }; // eps_p, engineering Voigt
+	for (int j = 0; j < basis.set.n; ++j) {
+		const double g = r.dGamma[j];
+		if (g == 0) continue;
+		const double* p = basis.P[j];
+		for (int i = 0; i < 6; ++i) e[i] += g * p[i];
+	}
+	// lc = Qa^T l0, v = eps_p lc, dp += Qa v
+	const double lc0 = Qa(0, 0) * l0[0] + Qa(1, 0) * l0[1] + Qa(2, 0) * l0[2];
+	const double lc1 = Qa(0, 1) * l0[0] + Qa(1, 1) * l0[1] + Qa(2, 1) * l0[2];
+	const double lc2 = Qa(0, 2) * l0[0] + Qa(1, 2) * l0[1] + Qa(2, 2) * l0[2];
+	const double v0 = e[0] * lc0 + 0.5 * (e[5] * lc1 + e[4] * lc2);
+	const double v1 = e[1] * lc1 + 0.5 * (e[5] * lc0 + e[3] * lc2);
+	const double v2 = e[2] * lc2 + 0.5 * (e[4] * lc0 + e[3] * lc1);
+	for (int i = 0; i < 3; ++i) st.plasticDisp[i] += Qa(i, 0) * v0 + Qa(i, 1) * v1 + Qa(i, 2) * v2;
+	st.Gamma += r.dGammaSum;
+	return r;
+}
+
 // The slip step of a bond as both engines run it. sigmaRef: local stress in the bond's
 // reference frame; Qa, Qb: orientations (crystal -> reference frame) of the two grains at
 // formation; crystal: the crystal's C11, C12, C44 (local moduli of the return mapping).
 // A bond within one grain is solved in that grain's crystal frame, where the systems and
 // the moduli are the same for every bond (no per-bond rotation of 12 systems and of C, no
-// per-bond factorisation). A grain-boundary bond
+// per-bond factorisation: crystalFrameSlipStep). A grain-boundary bond
 // resolves on both grains' systems with the mean of their rotated moduli. (YADE, elastic
 // check of 5184 bonds: 972 ns per bond-step with per-bond systems and factorisation, 619 with
-// this shortcut; docs/performance.md.)
+// this shortcut; docs/performance.md.) The returned projection of a one-grain bond carries
+// the slips, not the returned stress.
 inline SlipProjection bondSlipStep(SlipBondState& st, const Mat3& sigmaRef, const Mat3& Qa, const Mat3& Qb, const CubicConstants& crystal,
                                    const Hardening& h, const Vec3& l0)
 {
-	if ((Qa - Qb).norm() <= 1e-12) {
-		SlipBasis&           basis = crystalSlipBasis(crystal);
-		const SlipProjection r     = slipReturn(stressToVoigt(Qa.transpose() * sigmaRef * Qa), basis, h, st.Gamma);
-		if (!r.elastic) {
-			const Mat3 B = plasticDistortion(r, basis.set); // crystal frame
-			st.plasticDisp += Qa * (0.5 * (B + B.transpose())) * (Qa.transpose() * l0);
-			st.Gamma += r.dGammaSum;
-		}
-		return r;
-	}
+	if ((Qa - Qb).norm() <= 1e-12) return crystalFrameSlipStep(st, rotatedStressVoigt(sigmaRef, Qa), Qa, crystalSlipBasis(crystal), h, l0);
 	return grainBoundarySlipStep(st, sigmaRef, Qa, Qb, crystal, h, l0);
 }
 

@@ -34,6 +34,7 @@
 
 #include <cstdint>
 #include <unordered_map>
+#include <vector>
 
 namespace crystal_bond {
 
@@ -170,57 +171,83 @@ namespace detail {
 	}
 
 	// Operators of the equality-constrained projection onto one set of faces, for a fixed list
-	// of systems a_j (the crystal-frame systems of a one-grain bond, the same for every bond of
-	// a crystal): the faces sgn_i a_i . y = 1 (i in the set) of the point closest to yt are
-	// reached by y = yt - N mu, mu = G^+ (N^T yt - 1), G = N^T N, N = [sgn_i a_i]. G^+ is the
-	// minimum-norm (pseudo-)inverse of the complete orthogonal decomposition, so degenerate sets
-	// (8 systems of rank 5 under <001> tension) get the minimum-norm multipliers, as before.
-	// mu = M yt - g with M = G^+ N^T and g = G^+ 1 depends only on the set and its signs, so it is
-	// factorised once and kept (per thread, in the caller's cache): a slipping crystal visits a
-	// few tens of sets, step after step, and the k x k factorisation that was a quarter of a
-	// slipping YADE step (perf, docs/performance.md) becomes 2 x 6k multiply-adds.
+	// of systems (the crystal-frame systems of a one-grain bond, the same for every bond of a
+	// crystal), in stress space. With H_ij = p_i . C p_j = a_i . a_j (a_j = L^T p_j), the point
+	// of the faces sgn_i tau_i = t (i in the set) closest to the trial in the energy norm has the
+	// slips
+	//     dgamma_set = H_set^+ (tau_set - t sgn_set)      (tau_i = p_i . sigma_trial)
+	// and the resolved shears tau'_j = tau_j - sum_i H_ji dgamma_i, the stress
+	// sigma = sigma_trial - sum_i dgamma_i C p_i. This is the projection of the y-space form
+	// (mu = G^+ (N^T yt - 1), y = yt - N mu, G = N^T N, N = [sgn_i a_i]) written back in stress:
+	// G = D H_set D with D = diag(sgn), so G^+ = D H_set^+ D and dgamma_i = sgn_i t mu_i.
+	// H_set^+ is the minimum-norm (pseudo-)inverse of the complete orthogonal decomposition, so
+	// degenerate sets (8 systems of rank 5 under <001> tension) get the minimum-norm slips, as the
+	// y-space form. Whether the minimum-norm point lies on every face of the set does not depend
+	// on the trial: the face residual is -(I - H_set H_set^+) t sgn (tau_set is in the range of
+	// H_set), so it is decided once per (set, signs) ('reachable'). The operators depend only on
+	// the set and its signs, so they are factorised once and kept (per thread, in the caller's
+	// cache): a slipping crystal visits a few tens of sets, step after step, and the k x k
+	// factorisation that was a quarter of a slipping YADE step (perf, docs/performance.md)
+	// becomes k x k multiply-adds; the sets used last are checked before the hash table.
 	class FaceOperators {
 	public:
 		struct Op {
-			int                                        m = 0;
-			Eigen::Matrix<double, SlipSet::kMax, 6>    M;
-			Eigen::Matrix<double, SlipSet::kMax, 1>    g;
+			int                 m         = 0;
+			bool                reachable = true;
+			std::vector<double> S; // H_set^+, m x m row-major
 		};
-		static constexpr size_t kMaxEntries = 4096; // about 5 MB per thread at most; cleared beyond
-		// idx[0..m): systems in the set (increasing), sgn: their signs (indexed by system)
-		const Op& get(const int* idx, int m, const double* sgn, const std::array<Vec6, SlipSet::kMax>& a)
+		static constexpr size_t kMaxEntries = 4096; // a few MB per thread at most; cleared beyond
+		// idx[0..m): systems in the set (increasing), sgn: their signs (indexed by system);
+		// H: p_i . C p_j of all the list's systems (row-major, leading dimension ld)
+		const Op& get(const int* idx, int m, const double* sgn, const double* H, int ld)
 		{
 			uint64_t key = 0;
 			for (int i = 0; i < m; ++i) key |= (uint64_t(1) << idx[i]) | (uint64_t(sgn[idx[i]] < 0) << (32 + idx[i]));
+			Recent& r = recent_[(key * 0x9E3779B97F4A7C15ull) >> (64 - kRecentBits)];
+			if (r.op && r.key == key) return *r.op;
 			auto it = ops_.find(key);
-			if (it != ops_.end()) return it->second;
-			return make(key, idx, m, sgn, a);
+			r.op    = it != ops_.end() ? &it->second : &make(key, idx, m, sgn, H, ld);
+			r.key   = key;
+			return *r.op;
 		}
 		size_t size() const { return ops_.size(); }
 
 	private:
 		std::unordered_map<uint64_t, Op> ops_;
+		// the sets used last, direct-mapped by key (elements of ops_ keep their address): a
+		// homogeneously loaded crystal meets the same one or two sets bond after bond
+		static constexpr int kRecentBits = 4;
+		struct Recent {
+			uint64_t  key = 0;
+			const Op* op  = nullptr;
+		};
+		Recent recent_[1 << kRecentBits];
 		// a set met for the first time: factorise and keep it
-		CRYSTAL_BOND_COLD const Op& make(uint64_t key, const int* idx, int m, const double* sgn, const std::array<Vec6, SlipSet::kMax>& a)
+		CRYSTAL_BOND_COLD const Op& make(uint64_t key, const int* idx, int m, const double* sgn, const double* H, int ld)
 		{
-			if (ops_.size() >= kMaxEntries) ops_.clear();
-			Op&                                                        op = ops_[key];
-			Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, SlipSet::kMax> N(6, m);
-			for (int i = 0; i < m; ++i) N.col(i) = sgn[idx[i]] * a[idx[i]];
-			op.m = m;
-			op.M.setZero();
-			op.g.setZero();
-			if (m == 1) {
-				const double q = N.col(0).squaredNorm();
-				op.M.row(0)    = N.col(0).transpose() / q;
-				op.g[0]        = 1 / q;
-			} else {
-				using MatK = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, SlipSet::kMax, SlipSet::kMax>;
-				const MatK G  = N.transpose() * N;
-				const MatK Gp = G.completeOrthogonalDecomposition().pseudoInverse();
-				op.M.topRows(m) = Gp * N.transpose();
-				op.g.head(m)    = Gp.rowwise().sum();
+			if (ops_.size() >= kMaxEntries) {
+				ops_.clear();
+				for (Recent& r : recent_) r = Recent{};
 			}
+			Op& op = ops_[key];
+			using MatK = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, SlipSet::kMax, SlipSet::kMax>;
+			using VecK = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, SlipSet::kMax, 1>;
+			MatK Hs(m, m);
+			VecK sg(m);
+			for (int i = 0; i < m; ++i) {
+				sg[i] = sgn[idx[i]];
+				for (int k = 0; k < m; ++k) Hs(i, k) = H[idx[i] * ld + idx[k]];
+			}
+			MatK Sp(m, m);
+			if (m == 1) Sp(0, 0) = 1 / Hs(0, 0);
+			else Sp = Hs.completeOrthogonalDecomposition().pseudoInverse();
+			const VecK Ss = Sp * sg;
+			// faces reached by the minimum-norm point: (I - H H^+) sgn = 0 (to round-off)
+			op.reachable = (sg - Hs * Ss).cwiseAbs().maxCoeff() <= 1e-11;
+			op.m         = m;
+			op.S.resize(static_cast<size_t>(m) * m);
+			for (int i = 0; i < m; ++i)
+				for (int k = 0; k < m; ++k) op.S[i * m + k] = Sp(i, k);
 			return op;
 		}
 	};
@@ -236,10 +263,11 @@ namespace detail {
 	// (8 systems under <001>, 6 under <111>), i.e. for most steps of a slipping crystal;
 	// when no guess passes, the caller runs the full Lawson-Hanson solver. Degenerate sets
 	// (8 systems of rank 5) are solved for the minimum-norm multipliers (complete orthogonal
-	// decomposition), a valid choice of slips. ops: the cached face operators of this list of
-	// systems (FaceOperators), or null to factorise each set here (systems of one bond only).
+	// decomposition), a valid choice of slips. Each set is factorised here (the systems of one
+	// bond: grain-boundary bonds); a prepared list of systems (SlipBasis) runs the same
+	// algorithm in stress space with cached operators (projectBasis below).
 	inline bool projectGuessed(const Vec6& yTr, const std::array<Vec6, SlipSet::kMax>& a, int n, double t, Vec6& y,
-	                           std::array<double, SlipSet::kMax>& lambdaSigned, int& nActive, FaceOperators* ops = nullptr)
+	                           std::array<double, SlipSet::kMax>& lambdaSigned, int& nActive)
 	{
 		using VecK = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, SlipSet::kMax, 1>;
 		const Vec6 yt = yTr / t; // units of the strength: faces at sgn a . y = 1
@@ -258,10 +286,7 @@ namespace detail {
 			for (int j = 0; j < n; ++j)
 				if (in[j]) idx[m++] = j;
 			VecK mu(m);
-			if (ops) {
-				const FaceOperators::Op& op = ops->get(idx, m, sgn, a);
-				for (int i = 0; i < m; ++i) mu[i] = op.M.row(i).dot(yt) - op.g[i];
-			} else {
+			{
 				Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, SlipSet::kMax> N(6, m);
 				for (int i = 0; i < m; ++i) N.col(i) = sgn[idx[i]] * a[idx[i]];
 				VecK rhs(m);
@@ -327,9 +352,9 @@ inline bool belowAnySchmidLimit(const Mat3& sigma, double tauC)
 
 namespace detail {
 	// the projection at a fixed strength, given the Cholesky factor L of the moduli (C = L L^T)
-	// and the transformed systems a_j = L^T p_j; ops: their cached face operators or null
+	// and the transformed systems a_j = L^T p_j (each guessed set factorised here)
 	inline SlipProjection projectSchmidPrepared(const Vec6& sigmaTrial, const SlipSet& set, const Mat6& L, const std::array<Vec6, SlipSet::kMax>& a,
-	                                            double tauC, FaceOperators* ops)
+	                                            double tauC)
 	{
 		SlipProjection out;
 		out.tauC   = tauC;
@@ -340,7 +365,7 @@ namespace detail {
 		const Vec6 yTr = L.triangularView<Eigen::Lower>().solve(sigmaTrial);
 		Vec6       y;
 		int        iters = 0;
-		if (!projectGuessed(yTr, a, set.n, tauC, y, out.dGamma, out.active, ops))
+		if (!projectGuessed(yTr, a, set.n, tauC, y, out.dGamma, out.active))
 			projectPolytope(yTr, a, set.n, tauC, y, out.dGamma, out.active, iters);
 		out.iterations = iters;
 		out.stress     = L * y;
@@ -358,31 +383,164 @@ inline SlipProjection projectSchmid(const Vec6& sigmaTrial, const Eigen::LLT<Mat
 	const Mat6                      L = C.matrixL();
 	std::array<Vec6, SlipSet::kMax> a;
 	for (int j = 0; j < set.n; ++j) a[j] = L.transpose() * set.p[j];
-	return detail::projectSchmidPrepared(sigmaTrial, set, L, a, tauC, nullptr);
+	return detail::projectSchmidPrepared(sigmaTrial, set, L, a, tauC);
 }
 
 // A list of slip systems with its local moduli, prepared once for all the bonds that share them
 // (every one-grain bond of a crystal, solved in the crystal frame: bond_slip.hpp): the Cholesky
-// factor, the transformed systems and the cache of face operators (detail::FaceOperators) of the
-// active sets met so far. The projection is the same as projectSchmid's with the same systems
-// and moduli (to round-off: the cached operators are the same minimum-norm solution). Not
-// thread-safe: one per thread.
+// factor and the transformed systems (for the full solver), the Schmid rows p_j, the moduli's
+// images C p_j and the coupling H_ij = p_i . C p_j of the stress-space projection
+// (detail::FaceOperators), and the cache of face operators of the active sets met so far. The
+// projection is the same as projectSchmid's with the same systems and moduli (to round-off: the
+// cached operators give the same minimum-norm solution). Not thread-safe: one per thread.
 struct SlipBasis {
 	SlipSet                         set;
 	Eigen::LLT<Mat6>                C;
 	Mat6                            L;
 	std::array<Vec6, SlipSet::kMax> a;
 	detail::FaceOperators           ops;
+	double                          P[SlipSet::kMax][6]; // p_j, plain doubles
+	double                          Cp[SlipSet::kMax][6]; // C p_j
+	std::vector<double>             H;                    // n x n row-major, p_i . C p_j
 	SlipBasis(const SlipSet& s, const Mat6& moduli) : set(s), C(moduli), L(C.matrixL())
 	{
 		if (C.info() != Eigen::Success) throw std::invalid_argument("SlipBasis: local moduli not positive definite");
-		for (int j = 0; j < set.n; ++j) a[j] = L.transpose() * set.p[j];
+		const int n = set.n;
+		for (int j = 0; j < n; ++j) {
+			a[j]         = L.transpose() * set.p[j];
+			const Vec6 c = moduli * set.p[j];
+			for (int i = 0; i < 6; ++i) P[j][i] = set.p[j][i], Cp[j][i] = c[i];
+		}
+		H.resize(static_cast<size_t>(n) * n);
+		for (int i = 0; i < n; ++i)
+			for (int j = 0; j < n; ++j) H[i * n + j] = a[i].dot(a[j]); // = p_i . C p_j, symmetric
 	}
 };
 
+// A trial stress (Voigt, the basis' frame) resolved on a basis' systems once, for the
+// projections at any strength (the hardening iterations project the same trial several times)
+struct BasisTrial {
+	Vec6   stress;
+	double tau[SlipSet::kMax]; // p_j . stress
+	double tmax = 0;           // max |tau_j|
+};
+
+inline void resolveTrial(const SlipBasis& b, const Vec6& s, BasisTrial& tr)
+{
+	tr.stress = s;
+	const double s0 = s[0], s1 = s[1], s2 = s[2], s3 = s[3], s4 = s[4], s5 = s[5];
+	double       tmax = 0;
+	for (int j = 0; j < b.set.n; ++j) {
+		const double* p = b.P[j];
+		const double  t = p[0] * s0 + p[1] * s1 + p[2] * s2 + p[3] * s3 + p[4] * s4 + p[5] * s5;
+		tr.tau[j]       = t;
+		tmax            = std::max(tmax, std::abs(t));
+	}
+	tr.tmax = tmax;
+}
+
+namespace detail {
+	// projectGuessed's algorithm on a prepared basis, in stress space (FaceOperators): guess
+	// the violated systems, slips of the equality-constrained projection onto their faces,
+	// drop systems whose multiplier is negative, add the most violated outside system, and
+	// accept only a point that meets every Kuhn-Tucker condition of the full problem
+	// (multipliers sgn_i dgamma_i >= 0, all systems within the strength, the set's faces
+	// reached), which is then the projection. A few multiply-adds per step: slips m x m, the
+	// other systems' shears (n - m) x m.
+	inline bool projectBasisGuessed(const BasisTrial& tr, SlipBasis& b, double t, SlipProjection& out)
+	{
+		const int n = b.set.n;
+		double    sgn[SlipSet::kMax];
+		bool      in[SlipSet::kMax];
+		int       k = 0;
+		for (int j = 0; j < n; ++j) {
+			sgn[j] = tr.tau[j] > 0 ? 1.0 : -1.0;
+			in[j]  = std::abs(tr.tau[j]) > t;
+			k += in[j];
+		}
+		const double* H = b.H.data();
+		for (int attempt = 0; attempt < 4 && k > 0; ++attempt) {
+			int idx[SlipSet::kMax], m = 0;
+			for (int j = 0; j < n; ++j)
+				if (in[j]) idx[m++] = j;
+			const FaceOperators::Op& op = b.ops.get(idx, m, sgn, H, n);
+			double                   r[SlipSet::kMax], dg[SlipSet::kMax];
+			for (int i = 0; i < m; ++i) r[i] = tr.tau[idx[i]] - t * sgn[idx[i]];
+			double       dMax = 0;
+			const double* S   = op.S.data();
+			for (int i = 0; i < m; ++i) {
+				double v = 0;
+				for (int c = 0; c < m; ++c) v += S[i * m + c] * r[c];
+				dg[i] = v;
+				dMax  = std::max(dMax, std::abs(v));
+			}
+			if (!(dMax > 0)) return false;
+			bool dropped = false;
+			for (int i = 0; i < m; ++i)
+				if (sgn[idx[i]] * dg[i] < -1e-12 * dMax) in[idx[i]] = false, --k, dropped = true; // would un-slip: drop
+			if (dropped) continue;
+			int    worst = -1;
+			double over = t * (1 + 1e-11), tw = 0;
+			for (int j = 0; j < n; ++j) {
+				if (in[j]) continue;
+				const double* Hj = H + j * n;
+				double        v  = tr.tau[j];
+				for (int i = 0; i < m; ++i) v -= Hj[idx[i]] * dg[i];
+				if (std::abs(v) > over) over = std::abs(v), worst = j, tw = v;
+			}
+			if (worst >= 0) { // a system outside the set is now beyond the strength: add it
+				sgn[worst] = tw > 0 ? 1.0 : -1.0;
+				in[worst] = true, ++k;
+				continue;
+			}
+			if (!op.reachable) return false; // faces not all reachable
+			out.active = 0;
+			for (int i = 0; i < m; ++i) {
+				out.dGamma[idx[i]] = dg[i];
+				if (sgn[idx[i]] * dg[i] > 0) ++out.active;
+			}
+			return true;
+		}
+		return false;
+	}
+
+	// the full (Lawson-Hanson) solver on a basis, in its y-space (rare: when no guess passes)
+	CRYSTAL_BOND_COLD inline void projectBasisFull(const BasisTrial& tr, const SlipBasis& b, double t, SlipProjection& out)
+	{
+		const Vec6 yTr = b.L.triangularView<Eigen::Lower>().solve(tr.stress);
+		Vec6       y;
+		out.dGamma.fill(0);
+		projectPolytope(yTr, b.a, b.set.n, t, y, out.dGamma, out.active, out.iterations);
+		out.stress = b.L * y;
+	}
+
+	// projection at a fixed strength t of a resolved trial; wantStress: also the returned
+	// stress (else out.stress is left at the trial: the slip step of a bond needs only the slips)
+	inline SlipProjection projectBasis(const BasisTrial& tr, SlipBasis& b, double t, bool wantStress)
+	{
+		SlipProjection out;
+		out.tauC   = t;
+		out.stress = tr.stress;
+		if (tr.tmax <= t) return out; // elastic
+		out.elastic = false;
+		if (projectBasisGuessed(tr, b, t, out)) {
+			if (wantStress)
+				for (int j = 0; j < b.set.n; ++j)
+					if (out.dGamma[j] != 0)
+						for (int i = 0; i < 6; ++i) out.stress[i] -= out.dGamma[j] * b.Cp[j][i];
+		} else
+			projectBasisFull(tr, b, t, out);
+		out.dGammaSum = 0;
+		for (int j = 0; j < b.set.n; ++j) out.dGammaSum += std::abs(out.dGamma[j]);
+		return out;
+	}
+} // namespace detail
+
 inline SlipProjection projectSchmid(const Vec6& sigmaTrial, SlipBasis& b, double tauC)
 {
-	return detail::projectSchmidPrepared(sigmaTrial, b.set, b.L, b.a, tauC, &b.ops);
+	BasisTrial tr;
+	resolveTrial(b, sigmaTrial, tr);
+	return detail::projectBasis(tr, b, tauC, true);
 }
 
 namespace detail {
@@ -431,13 +589,21 @@ inline SlipProjection slipReturn(const Vec6& sigmaTrial, const Eigen::LLT<Mat6>&
 	const Mat6                      L = C.matrixL();
 	std::array<Vec6, SlipSet::kMax> a;
 	for (int j = 0; j < set.n; ++j) a[j] = L.transpose() * set.p[j];
-	return detail::slipReturnWith([&](double t) { return detail::projectSchmidPrepared(sigmaTrial, set, L, a, t, nullptr); }, h, Gamma0);
+	return detail::slipReturnWith([&](double t) { return detail::projectSchmidPrepared(sigmaTrial, set, L, a, t); }, h, Gamma0);
 }
 
-// the same with a prepared basis (cached face operators)
+// the same with a prepared basis (cached face operators): the trial is resolved once for all
+// the strengths tried; wantStress false: out.stress is left at the trial (slips only)
+inline SlipProjection slipReturn(const BasisTrial& tr, SlipBasis& b, const Hardening& h, double Gamma0, bool wantStress = true)
+{
+	if (h.law == HardeningLaw::Perfect || h.h0 == 0) return detail::projectBasis(tr, b, h.tauC(Gamma0), wantStress); // slipReturnWith's first exit
+	return detail::slipReturnWith([&](double t) { return detail::projectBasis(tr, b, t, wantStress); }, h, Gamma0);
+}
 inline SlipProjection slipReturn(const Vec6& sigmaTrial, SlipBasis& b, const Hardening& h, double Gamma0)
 {
-	return detail::slipReturnWith([&](double t) { return projectSchmid(sigmaTrial, b, t); }, h, Gamma0);
+	BasisTrial tr;
+	resolveTrial(b, sigmaTrial, tr);
+	return slipReturn(tr, b, h, Gamma0, true);
 }
 
 // The plastic distortion increment sum_a delta gamma_a s_a (x) m_a of a projection: applied

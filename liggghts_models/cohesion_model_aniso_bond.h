@@ -659,13 +659,18 @@ private:
 	// all bonds of its atoms)
 	__attribute__((noinline)) void addStress(int a, int b, const crystal_bond::Vec3& forceOnB)
 	{
-		double**                 x = atom->x;
-		const crystal_bond::Mat3 D = crystal_bond::bondDipole(forceOnB, vec(x[b]) - vec(x[a]));
-		const int                nlocal = atom->nlocal;
+		// crystal_bond::bondDipole D = -sym(f (x) l), its six components on plain doubles (the
+		// same expressions, so the same bits)
+		double** x = atom->x;
+		const double l0 = x[b][0] - x[a][0], l1 = x[b][1] - x[a][1], l2 = x[b][2] - x[a][2];
+		const double f0 = forceOnB[0], f1 = forceOnB[1], f2 = forceOnB[2];
+		const double D[6] = { -0.5 * (f0 * l0 + f0 * l0), -0.5 * (f1 * l1 + f1 * l1), -0.5 * (f2 * l2 + f2 * l2),
+		                      -0.5 * (f1 * l2 + f2 * l1), -0.5 * (f0 * l2 + f2 * l0), -0.5 * (f0 * l1 + f1 * l0) };
+		const int    nlocal = atom->nlocal;
 		for (const int k : { a, b }) {
 			if (k >= nlocal) continue;
 			const double w = 0.5 * invV_[k];
-			contrib_.push_back({ k, atom->tag[k == a ? b : a], { w * D(0, 0), w * D(1, 1), w * D(2, 2), w * D(1, 2), w * D(0, 2), w * D(0, 1) } });
+			contrib_.push_back({ k, atom->tag[k == a ? b : a], { w * D[0], w * D[1], w * D[2], w * D[3], w * D[4], w * D[5] } });
 		}
 	}
 
@@ -694,7 +699,7 @@ private:
 		double** s = fixStress_->array_atom;
 		const Mat3 sigma = 0.5 * (stressOf(s[a]) + stressOf(s[b]));
 		try {
-			slipStep(bs, sigma, midRotation(Da, Db).toRotationMatrix());
+			slipStep(bs, sigma, midRotationMatrix(Da, Db)); // (bond.hpp: R of the normalised mid-quaternion, to round-off)
 		} catch (const std::exception& e) {
 			fail(atom->tag[a], atom->tag[b], e.what());
 		}
