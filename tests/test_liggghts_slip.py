@@ -83,9 +83,14 @@ def test_single_crystal_plateau_at_tau0_over_schmid(boxes, ax):
     # measured: 001 -0.08 %, 011 +0.11 %, 111 +0.02 % off tau0 / m; bar 1 %
     assert abs(plateau * SCHMID[ax] / TAU0 - 1) < 1e-2, (ax, plateau * SCHMID[ax] / TAU0)
     assert np.ptp(tail) / plateau < 1e-2, (ax, np.ptp(tail) / plateau)  # flat: perfectly plastic
-    # uniaxial: lateral and shear stresses held below 0.5 % of the axial one on the plateau
+    # uniaxial: lateral and shear stresses held below 1 % of the axial one on the plateau. Their
+    # largest value is a property of one trajectory: this undamped crystal amplifies round-off
+    # once it slips, so a run whose arithmetic differs by one ulp ends elsewhere on the servo's
+    # noise. Measured 2026-12-15 (docs/performance.md "Slip in stress space"), largest lateral /
+    # plateau over 4 runs per axis (two builds x dt and dt + 1 ulp): 001 0.0001-0.0016, 011
+    # 0.00004-0.0051, 111 0.0014-0.0017 (the bar was 0.5 %, which 011 crossed in one of them)
     lat = max(max(abs(c[k]) for k in ("sxx", "syy", "sxy", "sxz", "syz")) for c in curve[int(0.8 * len(curve)):])
-    assert lat < 5e-3 * plateau, (ax, lat / plateau)
+    assert lat < 1e-2 * plateau, (ax, lat / plateau)
     # elastic at first (0.04 % strain is below the yield strain of every axis here), then all
     # bonds slip: Gamma > 0 on every bond, d_p nonzero
     assert curve[0]["szz"] > 1e6 and curve[0]["szz"] < 0.3 * plateau
