@@ -5,8 +5,11 @@
 // plastic displacements. Measured against Schmid's law and the hardening law.
 #include <crystal_bond/bond.hpp>
 #include <crystal_bond/bond_slip.hpp>
+#include <crystal_bond/state.hpp>
 
 #include <gtest/gtest.h>
+
+#include <random>
 
 using namespace crystal_bond;
 
@@ -233,4 +236,72 @@ TEST(SlipLattice, CrystalFrameShortcutEqualsTheRotatedProblem)
 	EXPECT_GT(ref.Gamma, 1e-4);
 	EXPECT_NEAR(fast.Gamma / ref.Gamma, 1.0, 1e-10);
 	EXPECT_LT((fast.plasticDisp - ref.plasticDisp).norm(), 1e-10 * ref.plasticDisp.norm());
+}
+
+// The slip step as LIGGGHTS runs it (state.hpp slipStep on a bond record: the global stress
+// rotated straight into the crystal, (R Qa)^T sigma (R Qa), the stress-space projection on the
+// crystal's prepared basis with its cached face operators, the plastic displacement on plain
+// doubles) against the plain reference: the local stress R^T sigma R in the bond's reference
+// frame, projected with the rotated systems and moduli by the y-space solver that factorises
+// every set (bond_slip.hpp slipStep, no cache). Bonds of random grains and branches, random
+// mid-rotations, trial stresses just past and far past yield along <001>, <111>, <123> and
+// random, perfect and linear hardening; every bond is stepped twice (the second visit of a set
+// comes from the cache and must give the same bits).
+TEST(SlipLattice, PreparedCrystalFrameStepEqualsTheReferenceFrameProjection)
+{
+	std::mt19937                     g(11);
+	std::normal_distribution<double> N;
+	const CubicConstants             c{ 221e9, 145e9, 102e9 };
+	double                           dDp = 0, dGamma = 0;
+	int                              plastic = 0;
+	for (int t = 0; t < 400; ++t) {
+		const Quat q = Quat(N(g), N(g), N(g), N(g)).normalized();
+		const Mat3 Q = q.toRotationMatrix();
+		const Mat3 R = Quat(1, 0.05 * N(g), 0.05 * N(g), 0.05 * N(g)).normalized().toRotationMatrix();
+		BondRecord r;
+		r.grainA = r.grainB = q;
+		r.crystalConstants  = Vec3(c.C11, c.C12, c.C44);
+		r.tau0              = 100e6;
+		r.hardeningLaw      = t % 3 == 0 ? 1 : 0;
+		r.h0                = t % 3 == 0 ? 2e9 : 0;
+		r.slipGamma         = 1e-3;
+		r.plasticDisp       = Vec3(1e-9, -2e-9, 5e-10);
+		const Vec3 l0(N(g), N(g), N(g));
+		r.armA = 0.5e-3 * l0.normalized(), r.armB = -r.armA;
+		const Vec3   ax[4] = { Vec3(0, 0, 1), Vec3(1, 1, 1), Vec3(1, 2, 3), Vec3(N(g), N(g), N(g)) };
+		const Vec3   d     = (Q * ax[t % 4]).normalized();
+		const double tc    = r.hardening().tauC(r.slipGamma);
+		Mat3         sigma = tc / maxSchmidFactor(Q.transpose() * d) * (1 + 0.01 * (t % 5) + (t % 7 == 0 ? 2.0 : 0.0)) * d * d.transpose();
+		Mat3         p;
+		for (int a = 0; a < 3; ++a)
+			for (int b = 0; b < 3; ++b) p(a, b) = N(g);
+		sigma += 1e-3 * tc * (p + p.transpose());
+		sigma = R * sigma * R.transpose(); // so that R^T sigma R is the loaded stress in the bond's frame
+		// the reference, in the reference frame
+		SlipSet set;
+		set.addFcc(Q);
+		const Eigen::LLT<Mat6> C(rotatedCubicVoigt(c, Q));
+		SlipBondState          ref{ r.plasticDisp, r.slipGamma };
+		const SlipProjection   pr = slipStep(ref, stressToVoigt(R.transpose() * sigma * R), C, set, r.hardening(), r.armA - r.armB);
+		BondRecord             r1 = r, r2 = r;
+		const SlipProjection   p1 = slipStep(r1, sigma, R);
+		slipStep(r2, sigma, R);
+		ASSERT_EQ(p1.elastic, pr.elastic) << "trial " << t;
+		for (int i = 0; i < 3; ++i) ASSERT_EQ(r1.plasticDisp[i], r2.plasticDisp[i]) << "a cached set gave other bits, trial " << t;
+		ASSERT_EQ(r1.slipGamma, r2.slipGamma);
+		if (pr.elastic) continue;
+		++plastic;
+		// in units of the elastic strain of the trial, |sigma| / C44 (times |l0| for d_p): the
+		// scale of what the round-off of the trial stress moves (a relaxation of 1e-5 of the
+		// trial leaves the two computations 1e-11 apart relative to the increment itself)
+		const double e = sigma.norm() / c.C44;
+		dDp            = std::max(dDp, (r1.plasticDisp - ref.plasticDisp).norm() / (e * (r.armA - r.armB).norm()));
+		dGamma         = std::max(dGamma, std::abs(r1.slipGamma - ref.Gamma) / e);
+	}
+	std::printf("%d plastic steps: plastic displacement within %.2e, accumulated slip within %.2e of the reference (units of the trial's elastic strain)\n",
+	            plastic, dDp, dGamma);
+	// measured 2026-12-15: 385 plastic, d_p 9.3e-16, Gamma 3.8e-15
+	EXPECT_GT(plastic, 350);
+	EXPECT_LT(dDp, 1e-13);
+	EXPECT_LT(dGamma, 1e-13);
 }
