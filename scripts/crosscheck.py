@@ -2107,12 +2107,15 @@ def neighbours_yade(work, path=None, neighbour=-1, every=NEIGH_EVERY, timeout=18
                                                                   E={n: np.array(e["E"].get(n, [0.0] * len(e["step"]))) for n in ENERGY_NAMES}))
 
 
-def neighbours_yade_side():
-    """Runs inside YADE (CROSSCHECK_NEIGHBOURS_IN): the path of neighbours_yade."""
-    from yade import O, utils, Quaternion, Vector3, PyRunner, AnisoBondSlip
+def prescribed_cluster_scene(d, probe, tag, before=()):
+    """Inside YADE: the fixed-body cluster of a prescribed-path check (the new-neighbour and the
+    volumetric re-forming checks): material and bodies from d["packing"]/d["mat"], the engines
+    with `before` (e.g. the volumetric term), a dead PyRunner calling `probe` after the forces and
+    before the slip step, and AnisoBondSlip with d's neighbour distance; energy tracked, bonded.
+    Returns (body ids, the runner, the slip engine)."""
+    from yade import O, utils, Quaternion, PyRunner, AnisoBondSlip
     sys.path.insert(0, os.path.join(ROOT, "python"))
     from crystal_dem import yadescene as ys
-    d = json.load(open(os.environ["CROSSCHECK_NEIGHBOURS_IN"]))
     p, mat = d["packing"], d["mat"]
     O.reset()
     extra = {k: float(mat[k]) for k in ("tau0", "h0", "tauSat", "friction") + FAILURE_KEYS if k in mat}
@@ -2120,14 +2123,38 @@ def neighbours_yade_side():
     ids = O.bodies.append([utils.sphere(tuple(x), r, material=m, fixed=True) for x, r in zip(p["pos"], p["radius"])])
     for i, q in zip(ids, p["ori"]):
         O.bodies[i].state.ori = Quaternion(*q)
-    runner = PyRunner(command="neighbours_probe()", iterPeriod=1, label="nbprobe")
-    slip = AnisoBondSlip(volumeFactor=d["volume_factor"], neighbourDistance=d["neighbour"], label="nbslip")
-    O.engines = ys.engines(detection=p["factor"], extra=[runner, slip])  # the probe: after the forces, before the slip step
+    runner = PyRunner(command=probe, iterPeriod=1, label=tag + "probe")
+    slip = AnisoBondSlip(volumeFactor=d["volume_factor"], neighbourDistance=d["neighbour"], label=tag + "slip")
+    O.engines = ys.engines(detection=p["factor"], extra=[*before, runner, slip])  # the probe: after the forces, before the slip step
     runner.dead = True
     O.trackEnergy = True
     O.dt = 1e-9
     ys.bond_now()
     ys.guard().estimate = "gershgorin"  # bonds re-form every few steps; fixed bodies: no bound anyway
+    return ids, runner, slip
+
+
+def bonded_rows():
+    """Inside YADE: every formed bond as [id1+1, id2+1, force, d_p, Gamma, re-formings], ids
+    ordered (LIGGGHTS tags) with force and d_p turned to that order."""
+    from yade import O
+    rows = []
+    for I in O.interactions:
+        if not (I.isReal and I.phys.bonded):
+            continue
+        a, b = I.id1, I.id2
+        f, dp = np.array(I.phys.normalForce + I.phys.shearForce), np.array(I.phys.plasticDisp)
+        if a > b:
+            a, b, f, dp = b, a, -f, -dp
+        rows.append([a + 1, b + 1, f.tolist(), dp.tolist(), float(I.phys.slipGamma), int(I.phys.reformCount)])
+    return rows
+
+
+def neighbours_yade_side():
+    """Runs inside YADE (CROSSCHECK_NEIGHBOURS_IN): the path of neighbours_yade."""
+    from yade import O, Vector3
+    d = json.load(open(os.environ["CROSSCHECK_NEIGHBOURS_IN"]))
+    ids, runner, slip = prescribed_cluster_scene(d, "neighbours_probe()", "nb")
     for i, v, w in zip(ids, d["vel"], d["omega"]):
         O.bodies[i].state.vel = Vector3(*v)
         O.bodies[i].state.angVel = Vector3(*w)
@@ -2145,15 +2172,7 @@ def neighbours_yade_side():
         for n in ENERGY_NAMES:
             e["E"][n].append(float(have.get(n, 0.0)))
         if s > 0 and s % every == 0:
-            rows = []
-            for I in O.interactions:
-                if not (I.isReal and I.phys.bonded):
-                    continue
-                a, b = I.id1, I.id2
-                f, dp = np.array(I.phys.normalForce + I.phys.shearForce), np.array(I.phys.plasticDisp)
-                if a > b:
-                    a, b, f, dp = b, a, -f, -dp
-                rows.append([a + 1, b + 1, f.tolist(), dp.tolist(), float(I.phys.slipGamma), int(I.phys.reformCount)])
+            rows = bonded_rows()
             res["checkpoints"][s] = rows
             res["counts"][s] = [int(slip.newBondCount), int(slip.releasedCount), int(slip.reformedCount)]
     globals()["neighbours_probe"] = neighbours_probe
@@ -2461,26 +2480,10 @@ def volreform_yade(work, case="reform", path=None, lambdaV=VR_LAMBDA, timeout=18
 
 def volreform_yade_side():
     """Runs inside YADE (CROSSCHECK_VOLREFORM_IN): the path of volreform_yade."""
-    from yade import O, utils, Quaternion, Vector3, PyRunner, AnisoBondSlip, AnisoBondVolumetric
-    sys.path.insert(0, os.path.join(ROOT, "python"))
-    from crystal_dem import yadescene as ys
+    from yade import O, Vector3, AnisoBondVolumetric
     d = json.load(open(os.environ["CROSSCHECK_VOLREFORM_IN"]))
-    p, mat = d["packing"], d["mat"]
-    O.reset()
-    extra = {k: float(mat[k]) for k in ("tau0", "h0", "tauSat", "friction") + FAILURE_KEYS if k in mat}
-    m = O.materials.append(ys.material(mat["C11"], mat["C12"], mat["C44"], density=p["density"], hardening=mat["hardening"], **extra))
-    ids = O.bodies.append([utils.sphere(tuple(x), r, material=m, fixed=True) for x, r in zip(p["pos"], p["radius"])])
-    for i, q in zip(ids, p["ori"]):
-        O.bodies[i].state.ori = Quaternion(*q)
     vol = AnisoBondVolumetric(lambdaV=d["lambdaV"], volumeFactor=d["volume_factor"], label="vrvol")
-    runner = PyRunner(command="volreform_probe()", iterPeriod=1, label="vrprobe")
-    slip = AnisoBondSlip(volumeFactor=d["volume_factor"], neighbourDistance=d["neighbour"], label="vrslip")
-    O.engines = ys.engines(detection=p["factor"], extra=[vol, runner, slip])  # probe: after the forces (and the term's), before the slip step
-    runner.dead = True
-    O.trackEnergy = True
-    O.dt = 1e-9
-    ys.bond_now()
-    ys.guard().estimate = "gershgorin"  # bonds re-form every few steps; fixed bodies: no bound anyway
+    ids, runner, slip = prescribed_cluster_scene(d, "volreform_probe()", "vr", before=[vol])
 
     def set_vel(v, w):
         for i, a, b in zip(ids, v, w):
@@ -2506,15 +2509,7 @@ def volreform_yade_side():
         for n in ENERGY_NAMES:
             e["E"][n].append(float(have.get(n, 0.0)))
         if s > 0 and s % every == 0:
-            rows = []
-            for I in O.interactions:
-                if not (I.isReal and I.phys.bonded):
-                    continue
-                a, b = I.id1, I.id2
-                f, dp = np.array(I.phys.normalForce + I.phys.shearForce), np.array(I.phys.plasticDisp)
-                if a > b:
-                    a, b, f, dp = b, a, -f, -dp
-                rows.append([a + 1, b + 1, f.tolist(), dp.tolist(), float(I.phys.slipGamma), int(I.phys.reformCount)])
+            rows = bonded_rows()
             atoms = [list(O.forces.f(i)) + list(O.forces.t(i)) for i in ids]
             res["checkpoints"][s] = dict(bonds=rows, atoms=atoms)
             res["counts"][s] = [int(slip.newBondCount), int(slip.releasedCount), int(slip.reformedCount)]
