@@ -134,6 +134,8 @@ ap.add_argument("--rounds", type=int, default=20, help="blocks of each variant o
 ap.add_argument("--block", type=int, default=20, help="timed steps per block")
 ap.add_argument("--formulation", default="imposed", choices=("imposed", "emergent"))
 ap.add_argument("--quick", action="store_true", help="smoke check: 300 spheres, 3 rounds of 5 steps")
+ap.add_argument("--verlet", type=float, default=None,
+                help="collider Verlet distance of both scenes, as a fraction of the smallest radius (default: YADE's, 0.5)")
 ap.add_argument("--out", default=None, help="JSON output (default results/bench_law_j<threads>.json)")
 ap.add_argument("--serve", action="store_true", help="(used by --ab) build the scene of ours, then run a block per 'block' line on stdin")
 args = ap.parse_args(argv)
@@ -163,6 +165,8 @@ def _common_start():
 def _bodies(mat):
     for p, r in zip(pos, radii):
         O.bodies.append(utils.sphere(tuple(p), r, material=mat))
+    if args.verlet is not None:  # the same sweep margin in both scenes: fewer idle candidate pairs
+        next(e for e in O.engines if isinstance(e, InsertionSortCollider)).verletDist = args.verlet * float(np.min(radii))
 
 
 def _perturb():
@@ -242,7 +246,11 @@ SC_COH = O.addScene()
 O.switchToScene(SC_COH)
 nb_coh = build_cohfrict()
 SCENES = [SC_OURS, SC_COH]
-print(f"bonds: ours {nb_ours}, CohFrict {nb_coh}; {O.numThreads} thread(s)")
+n_int_coh = len(O.interactions)  # bonds + the collider's idle candidate pairs (the Verlet margin's)
+O.switchToScene(SC_OURS)
+n_int_ours = len(O.interactions)
+O.switchToScene(SC_COH)
+print(f"bonds: ours {nb_ours}, CohFrict {nb_coh}; interactions: ours {n_int_ours}, CohFrict {n_int_coh}; {O.numThreads} thread(s)")
 
 engines = {}
 for sc in SCENES:
@@ -370,7 +378,7 @@ res = dict(
     uncommitted_in_plugin_sources=git("status", "--porcelain", "--", "crystal_bond", "yade_plugins").splitlines(),
     plugin=plugin,
     command=" ".join(["scripts/yade", f"-j{threads}", "scripts/bench_law.py", *argv]),
-    threads=threads, n=args.n, formulation=args.formulation, rounds=args.rounds, block_steps=args.block, dt=DT,
+    threads=threads, n=args.n, formulation=args.formulation, rounds=args.rounds, verlet_fraction=args.verlet, interactions={"ours": n_int_ours, "cohfrict": n_int_coh}, block_steps=args.block, dt=DT,
     engines={name: describe(VARIANTS[name][1]) for name in NAMES},
     bonds=dict(ours=nb_ours, cohfrict=nb_coh, ours_after=nb_ours_after, cohfrict_after=nb_coh_after),
     finite=dict(ours=finite_ours, cohfrict=finite_coh), elapsed_s=elapsed,
