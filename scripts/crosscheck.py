@@ -1253,26 +1253,14 @@ def creep_liggghts_result(work, stdout, failure=False, N=None):
     return out
 
 
-def creep_reforms_by_cycle(path, N):
-    """{creep step j: {(a, b): re-forming count}} from ref.dump (dump local every N steps of
-    tags and re-forming count; under MPI a pair across processors is listed by both, with the
-    same count when both history copies agree; a disagreement keeps the larger and is
-    counted in the key (-1, j))."""
-    out, step, rows, mode = {}, None, [], None
-    def flush():
-        if step is not None and step % N == 0:
-            d, bad = {}, 0
-            for a, b, c in rows:
-                k = (min(int(a), int(b)), max(int(a), int(b)))
-                if k in d and d[k] != c:
-                    bad += 1
-                d[k] = max(c, d.get(k, c))
-            if bad:
-                d[(-1, step // N)] = bad
-            out[step // N] = d
+def dump_local_by_cycle(path, N):
+    """(creep step j, rows) for every snapshot of a LIGGGHTS `dump local` file whose time step
+    is a multiple of N (j = step / N), each row the snapshot's numbers as floats."""
+    step, rows, mode = None, [], None
     for line in open(path):
         if line.startswith("ITEM: TIMESTEP"):
-            flush()
+            if step is not None and step % N == 0:
+                yield step // N, rows
             step, rows, mode = None, [], "step"
         elif line.startswith("ITEM: ENTRIES"):
             mode = "rows"
@@ -1281,34 +1269,35 @@ def creep_reforms_by_cycle(path, N):
         elif mode == "step":
             step, mode = int(line), None
         elif mode == "rows" and line.strip():
-            a, b, c = line.split()
-            rows.append((float(a), float(b), float(c)))
-    flush()
+            rows.append(tuple(float(x) for x in line.split()))
+    if step is not None and step % N == 0:
+        yield step // N, rows
+
+
+def creep_reforms_by_cycle(path, N):
+    """{creep step j: {(a, b): re-forming count}} from ref.dump (dump local every N steps of
+    tags and re-forming count; under MPI a pair across processors is listed by both, with the
+    same count when both history copies agree; a disagreement keeps the larger and is
+    counted in the key (-1, j))."""
+    out = {}
+    for j, rows in dump_local_by_cycle(path, N):
+        d, bad = {}, 0
+        for a, b, c in rows:
+            k = (min(int(a), int(b)), max(int(a), int(b)))
+            if k in d and d[k] != c:
+                bad += 1
+            d[k] = max(c, d.get(k, c))
+        if bad:
+            d[(-1, j)] = bad
+        out[j] = d
     return out
 
 
 def creep_intact_by_cycle(path, N):
     """{creep step j: sorted intact bonds (a, b)} from brk.dump (dump local every N steps of
     tags and flag; j = step / N; under MPI a pair across processors is listed by both)."""
-    out, step, rows, mode = {}, None, [], None
-    def flush():
-        if step is not None and step % N == 0:
-            out[step // N] = sorted({(min(int(a), int(b)), max(int(a), int(b))) for a, b, f in rows if f == 1.0})
-    for line in open(path):
-        if line.startswith("ITEM: TIMESTEP"):
-            flush()
-            step, rows, mode = None, [], "step"
-        elif line.startswith("ITEM: ENTRIES"):
-            mode = "rows"
-        elif line.startswith("ITEM:"):
-            mode = None
-        elif mode == "step":
-            step, mode = int(line), None
-        elif mode == "rows" and line.strip():
-            a, b, f = line.split()
-            rows.append((float(a), float(b), float(f)))
-    flush()
-    return out
+    return {j: sorted({(min(int(a), int(b)), max(int(a), int(b))) for a, b, f in rows if f == 1.0})
+            for j, rows in dump_local_by_cycle(path, N)}
 
 
 CREEP_RESTARTED = "read_restart creep.restart\n" + RESTART_SETTINGS + """{mat}
