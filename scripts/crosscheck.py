@@ -429,22 +429,32 @@ def yade_available():
     return os.path.exists(f) and os.path.exists(open(f).read().strip())
 
 
+def yade_side(work, env_var, payload, timeout, name="yade"):
+    """Runs this file inside YADE (scripts/yade -j1, in `work`) with `payload` written to the
+    JSON file that env_var names (the YADE side's entry point dispatches on it); returns the
+    JSON the YADE side wrote to CROSSCHECK_OUT. Raises with YADE's output if it failed."""
+    os.makedirs(work, exist_ok=True)
+    inp, out = os.path.join(work, f"{name}_in.json"), os.path.join(work, f"{name}_out.json")
+    with open(inp, "w") as f:
+        json.dump(payload, f)
+    env = dict(os.environ, CROSSCHECK_OUT=out, CRYSTAL_DEM_NO_BUILD="1")
+    env[env_var] = inp
+    pr = subprocess.run([os.path.join(ROOT, "scripts", "yade"), "-j1", os.path.abspath(__file__)], cwd=work,
+                        capture_output=True, text=True, errors="replace", timeout=timeout, env=env, stdin=subprocess.DEVNULL)
+    if pr.returncode != 0 or not os.path.exists(out):
+        raise RuntimeError(f"YADE failed (rc={pr.returncode}):\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
+    with open(out) as f:
+        return json.load(f)
+
+
 def run_yade(p, mat, workdir, newpos, timeout=1800, vel=None, omega=None, steps=0, dt=1e-9, slip=None):
     """Static (steps=0): fixed bodies at newpos, one step, forces of newpos. Dynamic: free
     bodies starting at newpos (must be unstrained for the integrators to coincide) with vel,
     omega; forces after `steps` steps (YADE computes forces before moving, so it runs one
     step more and reports that step's forces, which belong to the positions after `steps`)."""
-    os.makedirs(workdir, exist_ok=True)
-    inp, out = os.path.join(workdir, "yade_in.json"), os.path.join(workdir, "yade_out.json")
-    json.dump(dict(packing=p, mat=mat, newpos=np.asarray(newpos).tolist(), steps=steps, dt=dt,
-                   vel=None if vel is None else np.asarray(vel).tolist(),
-                   omega=None if omega is None else np.asarray(omega).tolist(), slip=slip), open(inp, "w"))
-    env = dict(os.environ, CROSSCHECK_IN=inp, CROSSCHECK_OUT=out, CRYSTAL_DEM_NO_BUILD="1")
-    pr = subprocess.run([os.path.join(ROOT, "scripts", "yade"), "-j1", os.path.abspath(__file__)], cwd=workdir,
-                        capture_output=True, text=True, errors="replace", timeout=timeout, env=env, stdin=subprocess.DEVNULL)
-    if pr.returncode != 0 or not os.path.exists(out):
-        raise RuntimeError(f"YADE failed (rc={pr.returncode}):\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
-    r = json.load(open(out))
+    r = yade_side(workdir, "CROSSCHECK_IN", dict(packing=p, mat=mat, newpos=np.asarray(newpos).tolist(), steps=steps, dt=dt,
+                                                 vel=None if vel is None else np.asarray(vel).tolist(),
+                                                 omega=None if omega is None else np.asarray(omega).tolist(), slip=slip), timeout)
     bonds = {}
     for a, b, f, dp, gm, *rest in r["bonds"]:
         bonds[(a, b)] = dict(force=np.array(f), dp=np.array(dp), gamma=gm, flag=1.0, mode=0.0)
@@ -904,15 +914,7 @@ def run_rve_liggghts(work, nproc=1, n=1000, seed=1, amp=1e-5, gap=0.05, lambdaV=
 
 def run_rve_yade(work, n=1000, seed=1, amp=1e-5, lambdaV=None, oris=tuple(RVE_ORIS), timeout=1800):
     """crystal_dem.rve.RVE in YADE, the same strains: {ori: 6x3 block}, energies, bonds, dt."""
-    os.makedirs(work, exist_ok=True)
-    inp, out = os.path.join(work, "rve_in.json"), os.path.join(work, "rve_out.json")
-    json.dump(dict(params=rve_params(lambdaV), n=n, seed=seed, amp=amp, oris=list(oris)), open(inp, "w"))
-    env = dict(os.environ, CROSSCHECK_RVE_IN=inp, CROSSCHECK_OUT=out, CRYSTAL_DEM_NO_BUILD="1")
-    pr = subprocess.run([os.path.join(ROOT, "scripts", "yade"), "-j1", os.path.abspath(__file__)], cwd=work,
-                        capture_output=True, text=True, errors="replace", timeout=timeout, env=env, stdin=subprocess.DEVNULL)
-    if pr.returncode != 0 or not os.path.exists(out):
-        raise RuntimeError(f"YADE failed (rc={pr.returncode}):\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
-    r = json.load(open(out))
+    r = yade_side(work, "CROSSCHECK_RVE_IN", dict(params=rve_params(lambdaV), n=n, seed=seed, amp=amp, oris=list(oris)), timeout, name="rve")
     r["C"] = {k: np.array(v) for k, v in r["C"].items()}
     return r
 
@@ -1351,17 +1353,10 @@ def creep_yade(work, scene, cycles=30, law=None, clock=None, timeout=1800, mat_e
     """The same scene in YADE (creep_yade_side inside scripts/yade). mat_extra: material
     keywords (strengths, friction; default a tensile strength no bond reaches)."""
     p, fixed, loads = scene
-    os.makedirs(work, exist_ok=True)
-    inp, out = os.path.join(work, "yade_in.json"), os.path.join(work, "yade_out.json")
-    json.dump(dict(packing=p, mat=NI600, mat_extra=mat_extra, law=dict(law or CREEP_LAW), clock=dict(CREEP_CLOCK, **(clock or {})), fixed=fixed,
-                   loads={str(k): v for k, v in loads.items()}, cycles=cycles, dt=CREEP_DT, gamma=CREEP_GAMMA, volume_factor=SLIP_VF),
-              open(inp, "w"))
-    env = dict(os.environ, CROSSCHECK_CREEP_IN=inp, CROSSCHECK_OUT=out, CRYSTAL_DEM_NO_BUILD="1")
-    pr = subprocess.run([os.path.join(ROOT, "scripts", "yade"), "-j1", os.path.abspath(__file__)], cwd=work,
-                        capture_output=True, text=True, errors="replace", timeout=timeout, env=env, stdin=subprocess.DEVNULL)
-    if pr.returncode != 0 or not os.path.exists(out):
-        raise RuntimeError(f"YADE failed (rc={pr.returncode}):\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
-    r = json.load(open(out))
+    r = yade_side(work, "CROSSCHECK_CREEP_IN",
+                  dict(packing=p, mat=NI600, mat_extra=mat_extra, law=dict(law or CREEP_LAW), clock=dict(CREEP_CLOCK, **(clock or {})), fixed=fixed,
+                       loads={str(k): v for k, v in loads.items()}, cycles=cycles, dt=CREEP_DT, gamma=CREEP_GAMMA, volume_factor=SLIP_VF),
+                  timeout)
     bonds = {(a, b): dict(dp=np.array(dp), force=np.array(f), **{k: np.array(v) for k, v in (more[0] if more else {}).items()})
              for a, b, dp, f, *more in r["bonds"]}
     return dict(curve=[tuple(c) for c in r["curve"]], bonds=bonds, meanGamma=r["meanGamma"], meanS=r["meanS"], bondCount=r["bondCount"],
@@ -2078,16 +2073,8 @@ def neighbours_yade(work, path=None, neighbour=-1, every=NEIGH_EVERY, timeout=18
     O.energy with the power of the bond forces every step (YADE's iteration m+1 computes the
     forces of LIGGGHTS' step m: it moves after its forces)."""
     p, vel, omega, steps, dt = path or neighbours_path()
-    os.makedirs(work, exist_ok=True)
-    inp, out = os.path.join(work, "yade_in.json"), os.path.join(work, "yade_out.json")
-    json.dump(dict(packing=p, mat=NEIGH_MAT, vel=np.asarray(vel).tolist(), omega=np.asarray(omega).tolist(), steps=steps, dt=dt,
-                   every=every, neighbour=neighbour, volume_factor=SLIP_VF), open(inp, "w"))
-    env = dict(os.environ, CROSSCHECK_NEIGHBOURS_IN=inp, CROSSCHECK_OUT=out, CRYSTAL_DEM_NO_BUILD="1")
-    pr = subprocess.run([os.path.join(ROOT, "scripts", "yade"), "-j1", os.path.abspath(__file__)], cwd=work,
-                        capture_output=True, text=True, errors="replace", timeout=timeout, env=env, stdin=subprocess.DEVNULL)
-    if pr.returncode != 0 or not os.path.exists(out):
-        raise RuntimeError(f"YADE failed (rc={pr.returncode}):\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
-    r = json.load(open(out))
+    r = yade_side(work, "CROSSCHECK_NEIGHBOURS_IN", dict(packing=p, mat=NEIGH_MAT, vel=np.asarray(vel).tolist(), omega=np.asarray(omega).tolist(),
+                                                      steps=steps, dt=dt, every=every, neighbour=neighbour, volume_factor=SLIP_VF), timeout)
     cps = {}
     for c, rows in r["checkpoints"].items():
         cps[int(c)] = {(a, b): dict(force=np.array(f), dp=np.array(dp), gamma=gm, reforms=rc) for a, b, f, dp, gm, rc in rows}
@@ -2445,18 +2432,11 @@ def volreform_yade(work, case="reform", path=None, lambdaV=VR_LAMBDA, timeout=18
     m+1 computes the forces of LIGGGHTS' step m)."""
     c = VR_PATHS[case]
     path = path or volreform_path(**c)
-    os.makedirs(work, exist_ok=True)
-    inp, out = os.path.join(work, "yade_in.json"), os.path.join(work, "yade_out.json")
     arr = lambda a: np.asarray(a).tolist()
-    json.dump(dict(packing=path["p"], mat=NEIGH_MAT, v1=arr(path["v1"]), v2=arr(path["v2"]), w1=arr(path["w1"]), w2=arr(path["w2"]),
-                   stage1=path["stage1"], steps=path["steps"], dt=path["dt"], every=VR_EVERY, neighbour=c["neighbour"],
-                   volume_factor=SLIP_VF, lambdaV=lambdaV), open(inp, "w"))
-    env = dict(os.environ, CROSSCHECK_VOLREFORM_IN=inp, CROSSCHECK_OUT=out, CRYSTAL_DEM_NO_BUILD="1")
-    pr = subprocess.run([os.path.join(ROOT, "scripts", "yade"), "-j1", os.path.abspath(__file__)], cwd=work,
-                        capture_output=True, text=True, errors="replace", timeout=timeout, env=env, stdin=subprocess.DEVNULL)
-    if pr.returncode != 0 or not os.path.exists(out):
-        raise RuntimeError(f"YADE failed (rc={pr.returncode}):\n{pr.stdout[-3000:]}\n{pr.stderr[-3000:]}")
-    r = json.load(open(out))
+    r = yade_side(work, "CROSSCHECK_VOLREFORM_IN",
+                  dict(packing=path["p"], mat=NEIGH_MAT, v1=arr(path["v1"]), v2=arr(path["v2"]), w1=arr(path["w1"]), w2=arr(path["w2"]),
+                       stage1=path["stage1"], steps=path["steps"], dt=path["dt"], every=VR_EVERY, neighbour=c["neighbour"],
+                       volume_factor=SLIP_VF, lambdaV=lambdaV), timeout)
     cps = {}
     for cstep, d in r["checkpoints"].items():
         bonds = {(a, b): dict(force=np.array(f), dp=np.array(dp), gamma=gm, reforms=rc) for a, b, f, dp, gm, rc in d["bonds"]}
