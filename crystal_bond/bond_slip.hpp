@@ -175,6 +175,9 @@ inline SlipProjection crystalFrameSlipStep(SlipBondState& st, const Vec6& sc, co
 	return r;
 }
 
+// Whether a bond lies within one grain: its two grains' orientations at formation coincide.
+inline bool oneGrainBond(const Mat3& Qa, const Mat3& Qb) { return (Qa - Qb).norm() <= 1e-12; }
+
 // The slip step of a bond as both engines run it. sigmaRef: local stress in the bond's
 // reference frame; Qa, Qb: orientations (crystal -> reference frame) of the two grains at
 // formation; crystal: the crystal's C11, C12, C44 (local moduli of the return mapping).
@@ -188,7 +191,7 @@ inline SlipProjection crystalFrameSlipStep(SlipBondState& st, const Vec6& sc, co
 inline SlipProjection bondSlipStep(SlipBondState& st, const Mat3& sigmaRef, const Mat3& Qa, const Mat3& Qb, const CubicConstants& crystal,
                                    const Hardening& h, const Vec3& l0)
 {
-	if ((Qa - Qb).norm() <= 1e-12) return crystalFrameSlipStep(st, rotatedStressVoigt(sigmaRef, Qa), Qa, crystalSlipBasis(crystal), h, l0);
+	if (oneGrainBond(Qa, Qb)) return crystalFrameSlipStep(st, rotatedStressVoigt(sigmaRef, Qa), Qa, crystalSlipBasis(crystal), h, l0);
 	return grainBoundarySlipStep(st, sigmaRef, Qa, Qb, crystal, h, l0);
 }
 

@@ -364,8 +364,8 @@ inline void reform(BondRecord& r, const BondState& nb, const Quat& Qa, const Qua
 // sigmaMean, with R the bond's current mid-rotation: local stress R^T sigma R, then the core's
 // bondSlipStep (bond_slip.hpp, the recipe YADE's AnisoBondSlip runs too) with the grains'
 // orientations at formation, the bond's crystal constants and hardening, branch
-// l0 = armA - armB. Updates plasticDisp and slipGamma. A one-grain bond (the same grain
-// quaternion at both ends) goes straight to the crystal frame, (R Qa)^T sigma (R Qa), one
+// l0 = armA - armB. Updates plasticDisp and slipGamma. A one-grain bond (bond_slip.hpp
+// oneGrainBond, the test bondSlipStep makes) goes straight to the crystal frame, (R Qa)^T sigma (R Qa), one
 // rotation instead of two (the same to round-off).
 // Flattened (the LIGGGHTS slip step; its rare paths stay out of line, slip.hpp CRYSTAL_BOND_COLD):
 // at LIGGGHTS' -O2 the small Eigen pieces of the projection were calls (perf: 29 % of a
@@ -378,16 +378,12 @@ CRYSTAL_BOND_FLATTEN inline SlipProjection slipStep(BondRecord& r, const Mat3& s
 	const CubicConstants cc{ r.crystalConstants[0], r.crystalConstants[1], r.crystalConstants[2] };
 	SlipBondState        st{ r.plasticDisp, r.slipGamma };
 	const Vec3           l0 = r.armA - r.armB;
-	if (r.grainA.coeffs() == r.grainB.coeffs()) { // bondSlipStep's one-grain test holds (Qa - Qb = 0)
-		const Mat3           Qa = r.grainA.toRotationMatrix();
-		const SlipProjection p  = crystalFrameSlipStep(st, rotatedStressVoigt(sigmaMean, R * Qa), Qa, crystalSlipBasis(cc), h, l0);
-		r.plasticDisp           = st.plasticDisp;
-		r.slipGamma             = st.Gamma;
-		return p;
-	}
-	const SlipProjection p = bondSlipStep(st, R.transpose() * sigmaMean * R, r.grainA.toRotationMatrix(), r.grainB.toRotationMatrix(), cc, h, l0);
-	r.plasticDisp          = st.plasticDisp;
-	r.slipGamma            = st.Gamma;
+	const Mat3           Qa = r.grainA.toRotationMatrix(), Qb = r.grainB.toRotationMatrix();
+	// bondSlipStep's two branches, the one-grain one with its stress rotated in one step
+	const SlipProjection p  = oneGrainBond(Qa, Qb) ? crystalFrameSlipStep(st, rotatedStressVoigt(sigmaMean, R * Qa), Qa, crystalSlipBasis(cc), h, l0)
+	                                               : grainBoundarySlipStep(st, R.transpose() * sigmaMean * R, Qa, Qb, cc, h, l0);
+	r.plasticDisp           = st.plasticDisp;
+	r.slipGamma             = st.Gamma;
 	return p;
 }
 
