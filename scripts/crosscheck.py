@@ -429,7 +429,7 @@ def yade_available():
     return os.path.exists(f) and os.path.exists(open(f).read().strip())
 
 
-def yade_side(work, env_var, payload, timeout, name="yade"):
+def launch_yade_side(work, env_var, payload, timeout, name="yade"):
     """Runs this file inside YADE (scripts/yade -j1, in `work`) with `payload` written to the
     JSON file that env_var names (the YADE side's entry point dispatches on it); returns the
     JSON the YADE side wrote to CROSSCHECK_OUT. Raises with YADE's output if it failed."""
@@ -452,7 +452,7 @@ def run_yade(p, mat, workdir, newpos, timeout=1800, vel=None, omega=None, steps=
     bodies starting at newpos (must be unstrained for the integrators to coincide) with vel,
     omega; forces after `steps` steps (YADE computes forces before moving, so it runs one
     step more and reports that step's forces, which belong to the positions after `steps`)."""
-    r = yade_side(workdir, "CROSSCHECK_IN", dict(packing=p, mat=mat, newpos=np.asarray(newpos).tolist(), steps=steps, dt=dt,
+    r = launch_yade_side(workdir, "CROSSCHECK_IN", dict(packing=p, mat=mat, newpos=np.asarray(newpos).tolist(), steps=steps, dt=dt,
                                                  vel=None if vel is None else np.asarray(vel).tolist(),
                                                  omega=None if omega is None else np.asarray(omega).tolist(), slip=slip), timeout)
     bonds = {}
@@ -914,7 +914,7 @@ def run_rve_liggghts(work, nproc=1, n=1000, seed=1, amp=1e-5, gap=0.05, lambdaV=
 
 def run_rve_yade(work, n=1000, seed=1, amp=1e-5, lambdaV=None, oris=tuple(RVE_ORIS), timeout=1800):
     """crystal_dem.rve.RVE in YADE, the same strains: {ori: 6x3 block}, energies, bonds, dt."""
-    r = yade_side(work, "CROSSCHECK_RVE_IN", dict(params=rve_params(lambdaV), n=n, seed=seed, amp=amp, oris=list(oris)), timeout, name="rve")
+    r = launch_yade_side(work, "CROSSCHECK_RVE_IN", dict(params=rve_params(lambdaV), n=n, seed=seed, amp=amp, oris=list(oris)), timeout, name="rve")
     r["C"] = {k: np.array(v) for k, v in r["C"].items()}
     return r
 
@@ -1353,7 +1353,7 @@ def creep_yade(work, scene, cycles=30, law=None, clock=None, timeout=1800, mat_e
     """The same scene in YADE (creep_yade_side inside scripts/yade). mat_extra: material
     keywords (strengths, friction; default a tensile strength no bond reaches)."""
     p, fixed, loads = scene
-    r = yade_side(work, "CROSSCHECK_CREEP_IN",
+    r = launch_yade_side(work, "CROSSCHECK_CREEP_IN",
                   dict(packing=p, mat=NI600, mat_extra=mat_extra, law=dict(law or CREEP_LAW), clock=dict(CREEP_CLOCK, **(clock or {})), fixed=fixed,
                        loads={str(k): v for k, v in loads.items()}, cycles=cycles, dt=CREEP_DT, gamma=CREEP_GAMMA, volume_factor=SLIP_VF),
                   timeout)
@@ -2073,7 +2073,7 @@ def neighbours_yade(work, path=None, neighbour=-1, every=NEIGH_EVERY, timeout=18
     O.energy with the power of the bond forces every step (YADE's iteration m+1 computes the
     forces of LIGGGHTS' step m: it moves after its forces)."""
     p, vel, omega, steps, dt = path or neighbours_path()
-    r = yade_side(work, "CROSSCHECK_NEIGHBOURS_IN", dict(packing=p, mat=NEIGH_MAT, vel=np.asarray(vel).tolist(), omega=np.asarray(omega).tolist(),
+    r = launch_yade_side(work, "CROSSCHECK_NEIGHBOURS_IN", dict(packing=p, mat=NEIGH_MAT, vel=np.asarray(vel).tolist(), omega=np.asarray(omega).tolist(),
                                                       steps=steps, dt=dt, every=every, neighbour=neighbour, volume_factor=SLIP_VF), timeout)
     cps = {}
     for c, rows in r["checkpoints"].items():
@@ -2433,7 +2433,7 @@ def volreform_yade(work, case="reform", path=None, lambdaV=VR_LAMBDA, timeout=18
     c = VR_PATHS[case]
     path = path or volreform_path(**c)
     arr = lambda a: np.asarray(a).tolist()
-    r = yade_side(work, "CROSSCHECK_VOLREFORM_IN",
+    r = launch_yade_side(work, "CROSSCHECK_VOLREFORM_IN",
                   dict(packing=path["p"], mat=NEIGH_MAT, v1=arr(path["v1"]), v2=arr(path["v2"]), w1=arr(path["w1"]), w2=arr(path["w2"]),
                        stage1=path["stage1"], steps=path["steps"], dt=path["dt"], every=VR_EVERY, neighbour=c["neighbour"],
                        volume_factor=SLIP_VF, lambdaV=lambdaV), timeout)
