@@ -7,6 +7,15 @@
 #   scripts/yade -j2 scripts/bench_law.py ...
 #   scripts/yade -j1 scripts/bench_law.py --quick          # smoke check, ~300 spheres
 #   /usr/bin/python3 scripts/bench_law.py --ab OTHER_ROOT [--threads 1] ...   # A/B of two builds (see ab_driver)
+#   scripts/yade -j1 scripts/bench_law.py --sweep 0.02,0.05,0.1,0.2,0.5 [--rounds 6] [--block 10]
+#                                          # the collider's sweep margin (see sweep() below)
+#   /usr/bin/python3 scripts/bench_law.py --script-ab 0.05,0.5 [--repeats 2] -- scripts/tensile.py ARGS
+#                                          # a whole script under two margins (see script_ab_driver)
+#
+# The collider's sweep (Verlet) margin, InsertionSortCollider.verletDist, is that of
+# ys.engines (yadescene.VERLET, a fraction of the smallest radius) in both scenes unless
+# --verlet / --cohfrict-verlet say otherwise ("yade": YADE's default, 0.5 r, the margin of every
+# figure in docs/performance.md before 2026-12-15 15:00).
 #
 # Design. One YADE process holds two scenes built from the same packing (O.addScene /
 # O.switchToScene), each with its own engines:
@@ -115,8 +124,79 @@ def ab_driver(argv):
     print(f"wrote {out}")
 
 
+def script_ab_driver(argv):
+    """--script-ab M1,M2,... [--repeats R] [--threads 1] [--out FILE] -- SCRIPT ARGS (run with
+    /usr/bin/python3): run a whole YADE script (e.g. scripts/tensile.py with the main job's
+    options) once per margin, R times in the sequence M1 M2 ... M1 M2 ..., each in its own
+    process, and report each run's process CPU time (user + sys, from wait4: the whole run,
+    YADE's start-up included, which is the same for every margin) and the ratio of each margin
+    to the first one in the same repetition. ys.engines' default margin is replaced by the
+    run's (scripts that set the collider's verletDist themselves keep theirs). "{out}" in ARGS
+    is replaced by a per-run JSON path, and the scalar results of the runs are compared
+    (largest relative difference to the first margin's run): the margin must not change them
+    beyond round-off of the interactions' order."""
+    if "--" not in argv:
+        raise SystemExit("--script-ab: give the script after --")
+    k = argv.index("--")
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--script-ab", required=True, help="margins, fractions of the smallest radius ('yade': 0.5 r)")
+    ap.add_argument("--repeats", type=int, default=2)
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--out", default=None)
+    a = ap.parse_args(argv[:k])
+    script, sargs = argv[k + 1], argv[k + 2:]
+    margins = a.script_ab.split(",")
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    tmp = os.path.join(root, "results", "bench_law_script_ab")
+    os.makedirs(tmp, exist_ok=True)
+    env = dict(os.environ, CRYSTAL_DEM_NO_BUILD="1")
+    runs = []
+    for rep in range(a.repeats):
+        for m in margins:
+            jout = os.path.join(tmp, f"run_{rep}_{m}.json")
+            cmd = [os.path.join(root, "scripts", "yade"), f"-j{a.threads}", os.path.abspath(__file__), "--with-margin", m,
+                   os.path.abspath(script), *[x.replace("{out}", jout) for x in sargs]]
+            t0 = time.time()
+            p = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            text = p.stdout.read()
+            _, status, ru = os.wait4(p.pid, 0)
+            if status != 0:
+                raise RuntimeError(f"{' '.join(cmd)} failed:\n{text[-3000:]}")
+            info = next((json.loads(line[len("MARGIN_RUN "):]) for line in text.splitlines() if line.startswith("MARGIN_RUN ")), {})
+            res = json.load(open(jout)) if os.path.exists(jout) else {}
+            runs.append(dict(repeat=rep, margin=m, cpu_s=ru.ru_utime + ru.ru_stime, wall_s=time.time() - t0, **info,
+                             results={key: v for key, v in res.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}))
+            r = runs[-1]
+            print(f"repeat {rep} margin {m}: CPU {r['cpu_s']:.1f} s, wall {r['wall_s']:.1f} s, "
+                  f"{r.get('iterations')} steps, {r.get('collider_runs')} collider runs", flush=True)
+    ratios, diffs = {}, {}
+    for m in margins[1:]:
+        ratios[m] = [b["cpu_s"] / f["cpu_s"] for f, b in zip([r for r in runs if r["margin"] == margins[0]],
+                                                              [r for r in runs if r["margin"] == m])]
+        d = 0.0
+        for f, b in zip([r for r in runs if r["margin"] == margins[0]], [r for r in runs if r["margin"] == m]):
+            for key, v in f["results"].items():
+                w = b["results"].get(key)
+                if w is not None and key not in ("wall_s",) and v != 0:
+                    d = max(d, abs(w - v) / abs(v))
+        diffs[m] = d
+    out = a.out or os.path.join(root, "results", "bench_law_script_ab.json")
+    res = dict(benchmark="bench_law --script-ab", date=datetime.datetime.now().isoformat(timespec="seconds"),
+               command=" ".join(["/usr/bin/python3", "scripts/bench_law.py", *argv]), margins=margins, runs=runs,
+               cpu_ratio_to_first=ratios, max_rel_diff_of_results_to_first=diffs)
+    with open(out, "w") as f:
+        json.dump(res, f, indent=1)
+    for m in margins[1:]:
+        print(f"margin {m} / {margins[0]}: CPU ratio per repeat {', '.join(f'{x:.3f}' for x in ratios[m])}; "
+              f"largest relative difference of the scalar results {diffs[m]:.2e}")
+    print(f"wrote {out}")
+
+
 if "--ab" in sys.argv:
     ab_driver(sys.argv[1:])
+    sys.exit(0)
+if "--script-ab" in sys.argv:
+    script_ab_driver(sys.argv[1:])
     sys.exit(0)
 
 from yade import (O, utils, CohFrictMat, Ip2_CohFrictMat_CohFrictMat_CohFrictPhys,
@@ -128,17 +208,50 @@ from crystal_dem import packing, reference
 from crystal_dem import yadescene as ys
 
 argv = sys.argv[1:] if sys.argv and sys.argv[0].endswith(".py") else sys.argv
+
+
+def _margin(text):
+    """a margin option: a fraction of the smallest radius, or 'yade' (YADE's default, 0.5 r) -> None"""
+    return None if text == "yade" else float(text)
+
+
+if argv[:1] == ["--with-margin"]:  # (used by --script-ab) run a script with ys.engines' default margin replaced
+    import runpy
+    run_margin = _margin(argv[1])
+    _engines = ys.engines
+
+    def _engines_with_margin(*a, **kw):
+        kw.setdefault("verlet", run_margin)
+        return _engines(*a, **kw)
+
+    ys.engines = _engines_with_margin
+    sys.argv = argv[2:]
+    runpy.run_path(argv[2], run_name="__main__")
+    col = [e for e in O.engines if isinstance(e, InsertionSortCollider)]
+    print("MARGIN_RUN " + json.dumps(dict(iterations=O.iter, collider_runs=col[0].numAction if col else None,
+                                          verletDist=col[0].verletDist if col else None, interactions=len(O.interactions))),
+          flush=True)
+    sys.exit(0)
+
 ap = argparse.ArgumentParser()
 ap.add_argument("--n", type=int, default=10000, help="spheres in the packing")
 ap.add_argument("--rounds", type=int, default=20, help="blocks of each variant of ours (CohFrict: 2 rounds + 1)")
 ap.add_argument("--block", type=int, default=20, help="timed steps per block")
 ap.add_argument("--formulation", default="imposed", choices=("imposed", "emergent"))
 ap.add_argument("--quick", action="store_true", help="smoke check: 300 spheres, 3 rounds of 5 steps")
-ap.add_argument("--verlet", type=float, default=None,
-                help="collider Verlet distance of both scenes, as a fraction of the smallest radius (default: YADE's, 0.5)")
+ap.add_argument("--verlet", type=_margin, default=ys.VERLET,
+                help=f"collider sweep margin of both scenes, a fraction of the smallest radius (default: ys.engines', "
+                     f"{ys.VERLET}; 'yade': YADE's default, 0.5)")
+ap.add_argument("--cohfrict-verlet", type=lambda t: t if t == "same" else _margin(t), default="same",
+                help="the CohFrict scene's margin if not that of --verlet ('yade': YADE's default, CohFrict as YADE users run it)")
+ap.add_argument("--sweep", default=None,
+                help="margins M1,M2,... (fractions of the smallest radius; the last one is the reference): CPU per bond-step "
+                     "of our elastic scene and of a scene with slip under tension at each margin, interleaved (see sweep())")
 ap.add_argument("--out", default=None, help="JSON output (default results/bench_law_j<threads>.json)")
 ap.add_argument("--serve", action="store_true", help="(used by --ab) build the scene of ours, then run a block per 'block' line on stdin")
 args = ap.parse_args(argv)
+if args.cohfrict_verlet == "same":
+    args.cohfrict_verlet = args.verlet
 if args.quick:
     args.n, args.rounds, args.block = 300, 3, 5
 threads = O.numThreads
@@ -165,8 +278,6 @@ def _common_start():
 def _bodies(mat):
     for p, r in zip(pos, radii):
         O.bodies.append(utils.sphere(tuple(p), r, material=mat))
-    if args.verlet is not None:  # the same sweep margin in both scenes: fewer idle candidate pairs
-        next(e for e in O.engines if isinstance(e, InsertionSortCollider)).verletDist = args.verlet * float(np.min(radii))
 
 
 def _perturb():
@@ -176,10 +287,10 @@ def _perturb():
         b.state.vel = tuple(1e-3 * rng.normal(size=3))
 
 
-def build_ours():
+def build_ours(margin):
     _common_start()
     mat = O.materials.append(ys.material(46e9, 0, 141e9, formulation=args.formulation, aspectN=2.0, aspectS=0.5))
-    O.engines = ys.engines(detection=GAP)
+    O.engines = ys.engines(detection=GAP, verlet=margin)
     _bodies(mat)
     O.dt = 1e-12
     nb = ys.bond_now()
@@ -188,7 +299,7 @@ def build_ours():
     return nb
 
 
-def build_cohfrict():
+def build_cohfrict(margin):
     _common_start()
     mat = O.materials.append(CohFrictMat(young=200e9, poisson=0.3, density=8400, isCohesive=True,
                                          normalCohesion=1e12, shearCohesion=1e12, momentRotationLaw=True,
@@ -199,6 +310,8 @@ def build_cohfrict():
                                  [Ip2_CohFrictMat_CohFrictMat_CohFrictPhys(setCohesionNow=True)],
                                  [Law2_ScGeom6D_CohFrictPhys_CohesionMoment()]),
                  NewtonIntegrator(damping=0.0)]
+    if margin is not None:  # as ys.engines sets it (None: YADE's default)
+        O.engines[1].verletDist = -margin if margin > 0 else 0.0
     _bodies(mat)
     O.dt = 1e-12
     O.step()  # forms the cohesive bonds (setCohesionNow turns itself off)
@@ -211,9 +324,138 @@ def cohfrict_bonds():
     return sum(1 for i in O.interactions if i.isReal and not i.phys.cohesionBroken)
 
 
+def build_slip(margin, dt=None):
+    """The benchmark's packing as the Ni 600 C crystal of the tensile test (calibrated contact
+    constants, volumetric term, slip with Voce hardening: calibration/params/ni_600C_*.json),
+    every sphere its own randomly oriented grain, pulled along z into the plastic range: 0.3 %
+    strain in 200 steps (damping 0.2), then on at the main job's rate (4e-6 per step) while
+    timed. Returns (bonds, dt)."""
+    from yade import Matrix3, Quaternion, Vector3, AnisoBondSlip, AnisoBondVolumetric
+    pdir = os.path.join(reference.REPO_ROOT, "calibration", "params")
+    contact = json.load(open(os.path.join(pdir, "ni_600C_imposed.json")))
+    plastic = {k: v for k, v in json.load(open(os.path.join(pdir, "ni_600C_plastic.json"))).items()
+               if k in ("tau0", "hardening", "h0", "tauSat", "reformDistance")}
+    crystal = [float(c) * 1e9 for c in reference.elastic_target("ni_600C")]
+    _common_start()
+    mat = O.materials.append(ys.material(contact["C11"], contact["C12"], contact["C44"], "imposed",
+                                         aspectN=contact.get("aspectN", 1.0), aspectS=contact.get("aspectS", 1.0),
+                                         bendingFactor=contact.get("bendingFactor", 1.0),
+                                         twistingFactor=contact.get("twistingFactor", 1.0), grainBoundaryRule="dominant",
+                                         crystalConstants=Vector3(*crystal), **plastic))
+    q = np.random.default_rng(1).normal(size=(len(pos), 4))
+    q /= np.linalg.norm(q, axis=1)[:, None]
+    for p, r, qq in zip(pos, radii, q):
+        b = utils.sphere(tuple(p), r, material=mat)
+        b.state.ori = Quaternion(*map(float, qq))
+        O.bodies.append(b)
+    phi = float(np.sum(4 / 3 * np.pi * radii ** 3) / box ** 3)
+    extra = [AnisoBondVolumetric(lambdaV=float(contact["lambdaV"]), volumeFactor=1 / phi), AnisoBondSlip(volumeFactor=1 / phi)]
+    O.engines = ys.engines(detection=GAP, damping=0.2, extra=extra, verlet=margin)
+    O.dt = 1e-12
+    nb = ys.bond_now()
+    O.dt = dt if dt is not None else ys.set_critical_dt(0.5)  # the same bonds at every margin: one estimate
+    O.cell.velGrad = Matrix3(0, 0, 0, 0, 0, 0, 0, 0, 3e-3 / 200 / O.dt)
+    for _ in range(200):
+        O.step()
+    O.cell.velGrad = Matrix3(0, 0, 0, 0, 0, 0, 0, 0, 4e-6 / O.dt)
+    return nb, O.dt
+
+
+def sweep(margins):
+    """The margin sweep: for each margin (fraction of the smallest radius) two scenes, our
+    elastic scene (build_ours, the spheres barely move: the collider should hardly ever re-run)
+    and the scene with slip under tension (build_slip: the cell stretches every step). In each
+    round every scene runs one block (an untimed step, then --block steps), in the order of the
+    margins turned by one place each round; the CPU of a block per bond-step is divided by that
+    of the reference margin (the last one) in the same round and scene. Reported per scene and
+    margin: median [min-max] over rounds of that ratio, the collider runs per step and the
+    interactions (bonds + idle candidate pairs)."""
+    scenes = {}
+    dt_slip = None
+    for k, m in enumerate(margins):
+        for kind in ("elastic", "slip"):
+            if not scenes:
+                O.reset()
+                sc = O.thisScene
+            else:
+                sc = O.addScene()
+                O.switchToScene(sc)
+            if kind == "elastic":
+                nb = build_ours(m)
+            else:
+                nb, dt_slip = build_slip(m, dt_slip)
+            col = next(e for e in O.engines if isinstance(e, InsertionSortCollider))
+            scenes[(kind, m)] = dict(scene=sc, bonds=nb, collider=col)
+            print(f"built {kind} at margin {m}: {nb} bonds, {len(O.interactions)} interactions", flush=True)
+    for key, d in scenes.items():  # warm-up
+        O.switchToScene(d["scene"])
+        for _ in range(max(3, args.block // 2)):
+            O.step()
+    blocks = []
+    t0 = time.time()
+    for r in range(args.rounds):
+        order = margins[r % len(margins):] + margins[:r % len(margins)]
+        for m in order:
+            for kind in ("elastic", "slip"):
+                d = scenes[(kind, m)]
+                O.switchToScene(d["scene"])
+                O.step()  # untimed: caches after the switch
+                n0, c0, w0 = d["collider"].numAction, time.process_time(), time.perf_counter()
+                for _ in range(args.block):
+                    O.step()
+                cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+                blocks.append(dict(round=r, margin=m, scene=kind, cpu_ns=cpu / args.block / d["bonds"] * 1e9,
+                                   wall_ns=wall / args.block / d["bonds"] * 1e9,
+                                   collider_runs=d["collider"].numAction - n0, interactions=len(O.interactions),
+                                   bonds=len(ys.bonds())))
+        print(f"round {r + 1}/{args.rounds}: " + ", ".join(f"{b['scene'][0]}{b['margin']} {b['cpu_ns']:.0f}"
+                                                           for b in blocks[-2 * len(margins):]) + " ns/bond-step CPU", flush=True)
+    ref = margins[-1]
+    table = {}
+    for kind in ("elastic", "slip"):
+        for m in margins:
+            mine = [b for b in blocks if b["scene"] == kind and b["margin"] == m]
+            rat = [b["cpu_ns"] / next(c["cpu_ns"] for c in blocks if c["scene"] == kind and c["margin"] == ref and c["round"] == b["round"])
+                   for b in mine]
+            st = lambda x: dict(median=float(np.median(x)), min=float(np.min(x)), max=float(np.max(x)),
+                                q1=float(np.percentile(x, 25)), q3=float(np.percentile(x, 75)))
+            table[f"{kind} {m}"] = dict(scene=kind, margin=m, bonds=scenes[(kind, m)]["bonds"], cpu_ns=st([b["cpu_ns"] for b in mine]),
+                                        ratio_to_ref=st(rat),
+                                        collider_runs_per_step=float(np.sum([b["collider_runs"] for b in mine]) / (len(mine) * args.block)),
+                                        interactions=int(np.median([b["interactions"] for b in mine])),
+                                        bonds_after=mine[-1]["bonds"])
+    print(f"\nmargin sweep, {args.n} spheres, {O.numThreads} thread(s), {args.rounds} rounds of {args.block} steps, "
+          f"{time.time() - t0:.0f} s; CPU per bond-step, ratio to margin {ref} in the same round: median [min-max]")
+    print(f"{'scene':8s} {'margin':>6s} {'bonds':>7s} {'interactions':>12s} {'collider/step':>13s} {'CPU ns':>8s} {'ratio':>22s}")
+    for t in table.values():
+        rr = t["ratio_to_ref"]
+        print(f"{t['scene']:8s} {t['margin']:6g} {t['bonds']:7d} {t['interactions']:12d} {t['collider_runs_per_step']:13.2f} "
+              f"{t['cpu_ns']['median']:8.1f} x{rr['median']:.3f} [{rr['min']:.3f}-{rr['max']:.3f}]")
+    res = dict(benchmark="bench_law --sweep", date=datetime.datetime.now().isoformat(timespec="seconds"), commit=git("rev-parse", "HEAD"),
+               command=" ".join(["scripts/yade", f"-j{threads}", "scripts/bench_law.py", *argv]), plugin=plugin,
+               n=args.n, rounds=args.rounds, block_steps=args.block, margins=margins, reference_margin=ref, dt_elastic=DT,
+               dt_slip=dt_slip, table=table, blocks=blocks, loadavg=open("/proc/loadavg").read().split()[:3])
+    o = args.out or os.path.join(reference.REPO_ROOT, "results", f"bench_law_sweep_j{threads}.json")
+    os.makedirs(os.path.dirname(os.path.abspath(o)), exist_ok=True)
+    with open(o, "w") as f:
+        json.dump(res, f, indent=1)
+    print(f"wrote {o}")
+
+
+def git(*a):
+    try:
+        return subprocess.run(["git", "-C", reference.REPO_ROOT, *a], capture_output=True, text=True).stdout.rstrip()
+    except OSError:
+        return ""
+
+
+if args.sweep:
+    sweep([_margin(x) if x != "yade" else 0.5 for x in args.sweep.split(",")])
+    sys.exit(0)
+
 if args.serve:  # one build of the A/B (--ab): our elastic scene with the guard, blocks on request
     O.reset()
-    nb_serve = build_ours()
+    nb_serve = build_ours(args.verlet)
     eng_serve = list(O.engines)
     loop_serve = next(e for e in eng_serve if isinstance(e, InteractionLoop))
     O.timingEnabled = True
@@ -241,10 +483,10 @@ if args.serve:  # one build of the A/B (--ab): our elastic scene with the guard,
 
 O.reset()
 SC_OURS = O.thisScene
-nb_ours = build_ours()
+nb_ours = build_ours(args.verlet)
 SC_COH = O.addScene()
 O.switchToScene(SC_COH)
-nb_coh = build_cohfrict()
+nb_coh = build_cohfrict(args.cohfrict_verlet)
 SCENES = [SC_OURS, SC_COH]
 n_int_coh = len(O.interactions)  # bonds + the collider's idle candidate pairs (the Verlet margin's)
 O.switchToScene(SC_OURS)
@@ -364,13 +606,6 @@ ratios = {
     "step_block_mean_without_guard": stats([q["step_mean_ns"] for q in pairs["ours_noguard"]]),
 }
 
-def git(*a):
-    try:
-        return subprocess.run(["git", "-C", reference.REPO_ROOT, *a], capture_output=True, text=True).stdout.rstrip()
-    except OSError:
-        return ""
-
-
 GOAL = 1.3
 res = dict(
     benchmark="bench_law interleaved", date=datetime.datetime.now().isoformat(timespec="seconds"),
@@ -378,7 +613,7 @@ res = dict(
     uncommitted_in_plugin_sources=git("status", "--porcelain", "--", "crystal_bond", "yade_plugins").splitlines(),
     plugin=plugin,
     command=" ".join(["scripts/yade", f"-j{threads}", "scripts/bench_law.py", *argv]),
-    threads=threads, n=args.n, formulation=args.formulation, rounds=args.rounds, verlet_fraction=args.verlet, interactions={"ours": n_int_ours, "cohfrict": n_int_coh}, block_steps=args.block, dt=DT,
+    threads=threads, n=args.n, formulation=args.formulation, rounds=args.rounds, verlet_fraction=args.verlet, verlet_fraction_cohfrict=args.cohfrict_verlet, interactions={"ours": n_int_ours, "cohfrict": n_int_coh}, block_steps=args.block, dt=DT,
     engines={name: describe(VARIANTS[name][1]) for name in NAMES},
     bonds=dict(ours=nb_ours, cohfrict=nb_coh, ours_after=nb_ours_after, cohfrict_after=nb_coh_after),
     finite=dict(ours=finite_ours, cohfrict=finite_coh), elapsed_s=elapsed,

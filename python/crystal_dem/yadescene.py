@@ -28,17 +28,37 @@ def material(C11, C12, C44, formulation="imposed", density=8400.0, **kw):
     return CubicCrystalMat(C11=C11, C12=C12, C44=C44, formulation=formulation, density=density, **kw)
 
 
-def engines(detection=1.0, damping=0.0, bond_new=False, radius_factor=1.0, extra=()):
+# The collider's sweep (Verlet) margin of ys.engines, as a fraction of the smallest sphere
+# radius (InsertionSortCollider.verletDist = -VERLET). YADE's own default is 0.5: on a bonded
+# 10,000-sphere packing that leaves 119,303 idle candidate pairs (bounding boxes overlapping, no
+# contact) beside 41,382 bonds, and the InteractionLoop visits every one of them each step.
+# A bonded crystal barely moves its spheres relative to the cell, so a tight margin costs
+# almost no extra collider runs; chosen from the sweep of docs/performance.md ("The tight
+# Verlet margin as the default", 2026-12-15). Any margin gives the same contacts (the collider
+# re-runs before a body leaves its margin); only the interactions' order in the container, hence
+# the round-off of the sums, depends on it.
+VERLET = 0.05
+
+
+def engines(detection=1.0, damping=0.0, bond_new=False, radius_factor=1.0, extra=(), verlet=VERLET):
     """ForceResetter, collider, InteractionLoop (ScGeom6D + our Ip2/Law2),
     extra engines (e.g. AnisoBondVolumetric), guard, Newton.
 
     detection: interaction detection factor (>1 bonds spheres that are not quite touching).
+    verlet: the collider's sweep margin as a fraction of the smallest sphere radius (VERLET;
+    None: YADE's default, 0.5; 0: no margin, the collider runs every step).
     The guard comes after the extra engines so that its NaN check and time-step bound see
     their forces and stiffness (it refuses to run before an AnisoBondVolumetric).
     """
+    collider = InsertionSortCollider([Bo1_Sphere_Aabb(aabbEnlargeFactor=detection, label="bo1")], label="collider")
+    if verlet is not None:
+        if not (math.isfinite(verlet) and verlet >= 0):
+            raise ValueError(f"verlet={verlet}: the sweep margin must be a finite fraction >= 0 of the smallest radius")
+        # negative: YADE multiplies it by the smallest sphere radius at the collider's first run
+        collider.verletDist = -float(verlet) if verlet > 0 else 0.0
     return [
         ForceResetter(),
-        InsertionSortCollider([Bo1_Sphere_Aabb(aabbEnlargeFactor=detection, label="bo1")], label="collider"),
+        collider,
         InteractionLoop(
             [Ig2_Sphere_Sphere_ScGeom6D(interactionDetectionFactor=detection, label="ig2")],
             [Ip2_CubicCrystalMat_CubicCrystalMat_AnisoBondPhys(bondOnNewContacts=bond_new, radiusFactor=radius_factor, label="ip2")],
