@@ -216,7 +216,6 @@ def _margin(text):
 
 
 if argv[:1] == ["--with-margin"]:  # (used by --script-ab) run a script with ys.engines' default margin replaced
-    import runpy
     run_margin = _margin(argv[1])
     _engines = ys.engines
 
@@ -226,7 +225,10 @@ if argv[:1] == ["--with-margin"]:  # (used by --script-ab) run a script with ys.
 
     ys.engines = _engines_with_margin
     sys.argv = argv[2:]
-    runpy.run_path(argv[2], run_name="__main__")
+    # exec in a namespace of its own but with the real __main__ left in place (runpy would swap it,
+    # and YADE binds engine labels and PyRunner commands in __main__, whose __builtins__ must be the module)
+    import builtins
+    exec(compile(open(argv[2]).read(), argv[2], "exec"), {"__name__": "__main__", "__file__": argv[2], "__builtins__": builtins})
     col = [e for e in O.engines if isinstance(e, InsertionSortCollider)]
     print("MARGIN_RUN " + json.dumps(dict(iterations=O.iter, collider_runs=col[0].numAction if col else None,
                                           verletDist=col[0].verletDist if col else None, interactions=len(O.interactions))),
