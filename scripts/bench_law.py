@@ -124,6 +124,17 @@ def ab_driver(argv):
     print(f"wrote {out}")
 
 
+def _flat(d, prefix=""):
+    """the numbers of a nested JSON dict, as {'a.b': value}"""
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flat(v, f"{prefix}{k}."))
+        elif isinstance(v, (int, float)) and not isinstance(v, bool):
+            out[prefix + k] = v
+    return out
+
+
 def script_ab_driver(argv):
     """--script-ab M1,M2,... [--repeats R] [--threads 1] [--out FILE] -- SCRIPT ARGS (run with
     /usr/bin/python3): run a whole YADE script (e.g. scripts/tensile.py with the main job's
@@ -153,7 +164,7 @@ def script_ab_driver(argv):
     runs = []
     for rep in range(a.repeats):
         for m in margins:
-            jout = os.path.join(tmp, f"run_{rep}_{m}.json")
+            jout = os.path.join(tmp, f"{os.path.splitext(os.path.basename(script))[0]}_j{a.threads}_{rep}_{m}.json")
             cmd = [os.path.join(root, "scripts", "yade"), f"-j{a.threads}", os.path.abspath(__file__), "--with-margin", m,
                    os.path.abspath(script), *[x.replace("{out}", jout) for x in sargs]]
             t0 = time.time()
@@ -163,13 +174,13 @@ def script_ab_driver(argv):
             if status != 0:
                 raise RuntimeError(f"{' '.join(cmd)} failed:\n{text[-3000:]}")
             info = next((json.loads(line[len("MARGIN_RUN "):]) for line in text.splitlines() if line.startswith("MARGIN_RUN ")), {})
-            res = json.load(open(jout)) if os.path.exists(jout) else {}
+            res = _flat(json.load(open(jout))) if os.path.exists(jout) else {}
             runs.append(dict(repeat=rep, margin=m, cpu_s=ru.ru_utime + ru.ru_stime, wall_s=time.time() - t0, **info,
-                             results={key: v for key, v in res.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}))
+                             results={key: v for key, v in res.items() if not key.endswith("_s")}))  # *_s: timings
             r = runs[-1]
             print(f"repeat {rep} margin {m}: CPU {r['cpu_s']:.1f} s, wall {r['wall_s']:.1f} s, "
                   f"{r.get('iterations')} steps, {r.get('collider_runs')} collider runs", flush=True)
-    ratios, diffs = {}, {}
+    ratios, diffs, dkey = {}, {}, {}
     for m in margins[1:]:
         ratios[m] = [b["cpu_s"] / f["cpu_s"] for f, b in zip([r for r in runs if r["margin"] == margins[0]],
                                                               [r for r in runs if r["margin"] == m])]
@@ -177,18 +188,18 @@ def script_ab_driver(argv):
         for f, b in zip([r for r in runs if r["margin"] == margins[0]], [r for r in runs if r["margin"] == m]):
             for key, v in f["results"].items():
                 w = b["results"].get(key)
-                if w is not None and key not in ("wall_s",) and v != 0:
-                    d = max(d, abs(w - v) / abs(v))
+                if w is not None and v != 0 and abs(w - v) / abs(v) > d:
+                    d, dkey[m] = abs(w - v) / abs(v), key
         diffs[m] = d
     out = a.out or os.path.join(root, "results", "bench_law_script_ab.json")
     res = dict(benchmark="bench_law --script-ab", date=datetime.datetime.now().isoformat(timespec="seconds"),
                command=" ".join(["/usr/bin/python3", "scripts/bench_law.py", *argv]), margins=margins, runs=runs,
-               cpu_ratio_to_first=ratios, max_rel_diff_of_results_to_first=diffs)
+               cpu_ratio_to_first=ratios, max_rel_diff_of_results_to_first=diffs, max_rel_diff_key=dkey)
     with open(out, "w") as f:
         json.dump(res, f, indent=1)
     for m in margins[1:]:
         print(f"margin {m} / {margins[0]}: CPU ratio per repeat {', '.join(f'{x:.3f}' for x in ratios[m])}; "
-              f"largest relative difference of the scalar results {diffs[m]:.2e}")
+              f"largest relative difference of the scalar results {diffs[m]:.2e} ({dkey.get(m)})")
     print(f"wrote {out}")
 
 
