@@ -257,6 +257,8 @@ ap.add_argument("--verlet", type=_margin, default=ys.VERLET,
                      f"{ys.VERLET}; 'yade': YADE's default, 0.5)")
 ap.add_argument("--cohfrict-verlet", type=lambda t: t if t == "same" else _margin(t), default="same",
                 help="the CohFrict scene's margin if not that of --verlet ('yade': YADE's default, CohFrict as YADE users run it)")
+ap.add_argument("--sweep-scenes", default="elastic,slip",
+                help="scenes of --sweep: elastic, slip, gas (unbonded spheres flying at 1 m/s: the worst case of a tight margin)")
 ap.add_argument("--sweep", default=None,
                 help="margins M1,M2,... (fractions of the smallest radius; the last one is the reference): CPU per bond-step "
                      "of our elastic scene and of a scene with slip under tension at each margin, interleaved (see sweep())")
@@ -374,8 +376,28 @@ def build_slip(margin, dt=None):
     return nb, O.dt
 
 
+def build_gas(margin):
+    """The benchmark's packing at 90 % radii, unbonded, soft contacts (as tests/yade/case_verlet.py),
+    every sphere flying at 1 m/s in a random direction, dt 2e-5 s: each sphere moves 0.02 r
+    per step, so the collider re-runs every few steps at a tight margin. The worst case of a
+    tight margin (broken pieces, granular flow). Costs are per sphere-step ("bonds" = spheres)."""
+    from yade import Vector3
+    _common_start()
+    mat = O.materials.append(ys.material(4.6e7, 0, 1.41e8, aspectN=2.0, aspectS=0.5, friction=0.3))
+    rng = np.random.default_rng(7)
+    for p, r in zip(pos, radii):
+        b = utils.sphere(tuple(p), 0.9 * r, material=mat)
+        b.state.vel = Vector3(*rng.normal(size=3) / np.sqrt(3))
+        O.bodies.append(b)
+    O.engines = ys.engines(detection=1.0, verlet=margin)
+    O.dt = 2e-5
+    O.step()
+    return len(O.bodies)
+
+
 def sweep(margins):
-    """The margin sweep: for each margin (fraction of the smallest radius) two scenes, our
+    """The margin sweep: for each margin (fraction of the smallest radius) the scenes of
+    --sweep-scenes (default two; build_gas is the third), our
     elastic scene (build_ours, the spheres barely move: the collider should hardly ever re-run)
     and the scene with slip under tension (build_slip: the cell stretches every step). In each
     round every scene runs one block (an untimed step, then --block steps), in the order of the
@@ -386,7 +408,7 @@ def sweep(margins):
     scenes = {}
     dt_slip = None
     for k, m in enumerate(margins):
-        for kind in ("elastic", "slip"):
+        for kind in KINDS:
             if not scenes:
                 O.reset()
                 sc = O.thisScene
@@ -395,6 +417,8 @@ def sweep(margins):
                 O.switchToScene(sc)
             if kind == "elastic":
                 nb = build_ours(m)
+            elif kind == "gas":
+                nb = build_gas(m)
             else:
                 nb, dt_slip = build_slip(m, dt_slip)
             col = next(e for e in O.engines if isinstance(e, InsertionSortCollider))
@@ -409,7 +433,7 @@ def sweep(margins):
     for r in range(args.rounds):
         order = margins[r % len(margins):] + margins[:r % len(margins)]
         for m in order:
-            for kind in ("elastic", "slip"):
+            for kind in KINDS:
                 d = scenes[(kind, m)]
                 O.switchToScene(d["scene"])
                 O.step()  # untimed: caches after the switch
@@ -422,10 +446,10 @@ def sweep(margins):
                                    collider_runs=d["collider"].numAction - n0, interactions=len(O.interactions),
                                    bonds=len(ys.bonds())))
         print(f"round {r + 1}/{args.rounds}: " + ", ".join(f"{b['scene'][0]}{b['margin']} {b['cpu_ns']:.0f}"
-                                                           for b in blocks[-2 * len(margins):]) + " ns/bond-step CPU", flush=True)
+                                                           for b in blocks[-len(KINDS) * len(margins):]) + " ns/bond-step CPU", flush=True)
     ref = margins[-1]
     table = {}
-    for kind in ("elastic", "slip"):
+    for kind in KINDS:
         for m in margins:
             mine = [b for b in blocks if b["scene"] == kind and b["margin"] == m]
             rat = [b["cpu_ns"] / next(c["cpu_ns"] for c in blocks if c["scene"] == kind and c["margin"] == ref and c["round"] == b["round"])
@@ -462,6 +486,7 @@ def git(*a):
         return ""
 
 
+KINDS = args.sweep_scenes.split(",")
 if args.sweep:
     sweep([_margin(x) if x != "yade" else 0.5 for x in args.sweep.split(",")])
     sys.exit(0)
