@@ -33,8 +33,10 @@ def material(C11, C12, C44, formulation="imposed", density=8400.0, **kw):
 # 10,000-sphere packing that leaves 119,303 idle candidate pairs (bounding boxes overlapping, no
 # contact) beside 41,382 bonds, and the InteractionLoop visits every one of them each step.
 # A bonded crystal barely moves its spheres relative to the cell, so a tight margin costs
-# almost no extra collider runs; chosen from the sweep of docs/performance.md ("The tight
-# Verlet margin as the default", 2026-12-15). Any margin gives the same contacts (the collider
+# almost no extra collider runs (a straining periodic cell makes YADE run it every step at any
+# margin); only free-flying pieces pay: 1.06x at 0.05 r, 1.37x at 0.02 r (pass verlet=0.2
+# there). Chosen from the sweep of docs/performance.md ("The tight Verlet margin as the
+# default", 2026-12-15: 18-34 % cheaper elastic steps, 4-18 % with slip under tension). Any margin gives the same contacts (the collider
 # re-runs before a body leaves its margin); only the interactions' order in the container, hence
 # the round-off of the sums, depends on it.
 VERLET = 0.05
