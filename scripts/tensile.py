@@ -3,6 +3,7 @@
 #        [--orientation w,x,y,z] [--grains N|spheres] [--specimen lattice|packing] [--cells 3] [--n 1000]
 #        [--seed S] [--plastic FILE] [--tau0 MPa] [--hardening perfect|linear|voce] [--h0 MPa] [--tauSat MPa]
 #        [--reform F] [--neighbours D] [--no-volumetric] [--tensile-strength MPa] [--strain 0.45] [--dstrain 2e-6] [--damping 0.2]
+#        [--collider-every-step]
 #        [--vtk DIR] [--out results/tensile.json] [--no-plot]
 # Library and procedure: python/crystal_dem/tensile.py; usage: docs/usage.md ("Tensile virtual test").
 import argparse
@@ -58,6 +59,9 @@ ap.add_argument("--strain", type=float, default=0.45, help="final engineering st
 ap.add_argument("--dstrain", type=float, default=2e-6,
                 help="true-strain increment per time step (rate = dstrain/dt); quasi-static check: docs/validation.md")
 ap.add_argument("--damping", type=float, default=0.2, help="NewtonIntegrator local damping")
+ap.add_argument("--collider-every-step", action="store_true",
+                help="YADE's own collider test (every step while the cell is pulled) instead of PeriCollideTrigger "
+                     "(docs/performance.md, 'The tensile test's step'; the same results to round-off)")
 ap.add_argument("--vtk", help="directory for VTK snapshots (spheres and bonds) at a few strains, for ParaView")
 ap.add_argument("--out", default=os.path.join(ROOT, "results", "tensile.json"))
 ap.add_argument("--no-plot", action="store_true")
@@ -214,7 +218,8 @@ print(f"plastic parameters ({psource}): " + ", ".join(
 try:
     spec = tensile.Specimen(crystal, plastic, kind=kind, axis=axis, cells=args.cells, n=args.n, seed=args.seed,
                             contact=contact, orientations=orientations, damping=args.damping, gb_rule=args.gb_rule,
-                            neighbour_distance=args.neighbours, dt_estimate=args.dt_estimate)
+                            neighbour_distance=args.neighbours, dt_estimate=args.dt_estimate,
+                            collider_trigger=not args.collider_every_step)
 except ValueError as e:
     fail(e.args[0])
 rec = tensile.run_tension(spec, strain=args.strain, dstrain=args.dstrain, vtk_dir=args.vtk,
@@ -261,7 +266,8 @@ out = dict(material=args.material, crystal=crystal.tolist(), specimen=kind, orie
            axis=list(axis) if args.grains is None else None, polycrystal=poly, n=spec.n, bonds=spec.nbonds0,
            cells=args.cells if kind == "lattice" else None, seed=args.seed, plastic=plastic, plastic_source=psource,
            contact=contact, grain_boundary_rule=spec.gb_rule, damping=args.damping, dt=spec.dt,
-           dt_estimate=spec.dt_estimate, neighbour_distance=spec.neighbour_distance, **res, curve={k: v for k, v in rec.items()
+           dt_estimate=spec.dt_estimate, neighbour_distance=spec.neighbour_distance, collider_trigger=spec.trigger is not None,
+           **res, curve={k: v for k, v in rec.items()
                                                                             if isinstance(v, (list, dict))},
            failed=rec["failed"], steps=rec["steps"], wall_s=rec["wall_s"], rate=rec["rate"], dstrain=rec["dstrain"],
            schmid_factor=tensile.schmid_factor(axis) if args.grains is None else None)

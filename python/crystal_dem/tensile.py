@@ -32,7 +32,8 @@ import os
 import time
 
 import numpy as np
-from yade import O, utils, Vector3, Matrix3, Quaternion, AnisoBondSlip, AnisoBondVolumetric, PyRunner
+from yade import (O, utils, Vector3, Matrix3, Quaternion, AnisoBondSlip, AnisoBondVolumetric, PyRunner, InsertionSortCollider,
+                  PeriCollideTrigger)
 
 from . import packing, polycrystal, reference
 from . import yadescene as ys
@@ -123,7 +124,7 @@ class Specimen:
 
     def __init__(self, crystal, plastic, kind="lattice", axis=(0, 0, 1), cells=3, n=1000, seed=1, contact=None,
                  orientations=None, gap=0.05, damping=0.2, radius=1e-3, dt_fraction=0.5, gb_rule=None,
-                 neighbour_distance=0.0, log=print, dt_estimate=None):
+                 neighbour_distance=0.0, log=print, dt_estimate=None, collider_trigger=True):
         self.log = log
         if not math.isfinite(neighbour_distance):
             raise ValueError(f"neighbour distance {neighbour_distance}: must be finite (-1: the detection factor, 0: off)")
@@ -189,6 +190,15 @@ class Specimen:
             self.vol = AnisoBondVolumetric(lambdaV=lambdaV, volumeFactor=1 / self.solid_fraction, label="volumetric")
             extra = [self.vol, self.slip]
         O.engines = ys.engines(detection=detection, damping=damping, extra=extra)
+        # collider_trigger: YADE runs its collider in every step in which the cell's edge moves
+        # faster than 1 m/s (every step of this test on 10,000 spheres); PeriCollideTrigger runs it
+        # only when the Verlet margin requires it (docs/performance.md, "The tensile test's step").
+        # False: YADE's own test (the runs before 2026-12-15 16:00; results differ by round-off).
+        self.trigger = None
+        if collider_trigger:
+            self.trigger = PeriCollideTrigger(label="collider_trigger")
+            k = next(i for i, e in enumerate(O.engines) if isinstance(e, InsertionSortCollider))
+            O.engines = O.engines[:k] + [self.trigger] + O.engines[k:]
         O.dt = 1e-12
         self.nbonds0 = ys.bond_now()
         self.n = len(O.bodies)
