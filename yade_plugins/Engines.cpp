@@ -251,15 +251,21 @@ void AnisoBondVolumetric::action()
 	std::vector<Matrix3r> virial(sites.size());
 	std::vector<Real>     en(sites.size());
 	std::string           error;
+	// the bodies' positions in one array: each site reads its own and its ~8 neighbours', and
+	// reaching them through Body -> State took most of this engine's own time (perf, tensile test of
+	// docs/performance.md "The tensile test's step"); the same numbers, so results are unchanged
+	std::vector<Vector3r> pos(scene->bodies->size(), Vector3r::Zero());
+	for (const auto& b : *scene->bodies)
+		if (b) pos[b->id] = b->state->pos;
 #ifdef YADE_OPENMP
 #pragma omp parallel for schedule(static)
 #endif
 	for (long k = 0; k < (long)sites.size(); ++k) {
 		const Site&                     s  = sites[k];
-		const Vector3r&                 xi = Body::byId(s.id, scene)->state->pos;
+		const Vector3r&                 xi = pos[s.id];
 		std::vector<crystal_bond::Vec3> l(s.nb.size()), f;
 		for (size_t j = 0; j < s.nb.size(); ++j) {
-			Vector3r xj = Body::byId(s.nb[j].id, scene)->state->pos;
+			Vector3r xj = pos[s.nb[j].id];
 			if (scene->isPeriodic) xj += hSize * s.nb[j].cellDist.cast<Real>();
 			l[j] = xj - xi;
 		}
