@@ -121,17 +121,25 @@ def hours(s):
     return "not reached" if s is None else f"{s / 3600:.0f} h"
 
 
-print(f"minimum creep rate      {res['min_rate_per_s']:.3e} 1/s (" + (
-      f"closed form of the law, true stress: {creep.steady_rate_single_crystal(law, args.stress * 1e6, axis):.3e})"
-      if args.grains is None else f"a [001] single crystal's closed form: {creep.steady_rate_single_crystal(law, args.stress * 1e6):.3e})"))
+it = res.get("intact")
+closed = (f"closed form of the law, true stress: {creep.steady_rate_single_crystal(law, args.stress * 1e6, axis):.3e}"
+          if args.grains is None else f"a [001] single crystal's closed form: {creep.steady_rate_single_crystal(law, args.stress * 1e6):.3e}")
+damaged = args.grains is not None and res["bonds_broken"] and it is not None and it["end_of_primary_s"] is not None
+if damaged:
+    # a polycrystal whose bonds break: the minimum creep rate and the end of primary of a creep
+    # test are those of the intact network (secondary creep, before the first break); late in the
+    # run the damaged network's rate falls below it, because broken bonds become frictional
+    # contacts that do not creep (docs/validation.md, polycrystal t(2 %) / t(4 %))
+    print(f"minimum creep rate      {it['min_rate_per_s']:.3e} 1/s at {it['min_rate_time_s'] / 3600:.0f} h (the intact network, "
+          f"before the first bond break at {res['first_break_s'] / 3600:.0f} h; {closed})")
+    print(f"end of primary creep    {hours(it['end_of_primary_s'])} at {it['end_of_primary_strain'] * 100:.2f} % strain (intact network)")
+    print(f"  (the whole curve's smallest rate, {res['min_rate_per_s']:.3e} 1/s at {res['min_rate_time_s'] / 3600:.0f} h, and its "
+          f"'end of primary', {hours(res['end_of_primary_s'])}, are the damaged network's: broken bonds become contacts that do not creep)")
+else:
+    print(f"minimum creep rate      {res['min_rate_per_s']:.3e} 1/s ({closed})")
+    print(f"end of primary creep    {hours(res['end_of_primary_s'])} at {res['end_of_primary_strain'] * 100:.2f} % strain")
 print(f"  (of the mean inelastic strain: {res['inelastic']['min_rate_per_s']:.3e} 1/s; under a constant true stress the total "
       f"strain creeps slower by the elastic strain, {res['elastic_strain']:.2e}: docs/validation.md, the offset)")
-it = res.get("intact")
-if args.grains is not None and res["bonds_broken"] and it is not None:
-    print(f"  intact network (before the first break, {res['first_break_s'] / 3600:.0f} h): minimum rate "
-          f"{it['min_rate_per_s']:.3e} 1/s at {it['min_rate_time_s'] / 3600:.0f} h, end of primary {hours(it['end_of_primary_s'])}"
-          f" (after the breaks the curve's minimum and end of primary below are those of a damaged network)")
-print(f"end of primary creep    {hours(res['end_of_primary_s'])} at {res['end_of_primary_strain'] * 100:.2f} % strain")
 print(f"time to 2 % strain      {hours(res['time_to_2pct_s'])}")
 print(f"time to 4 % strain      {hours(res['time_to_4pct_s'])}")
 print(f"bonds broken            {res['bonds_broken']} of {res['bonds_curve'][0]}" + (
@@ -166,14 +174,15 @@ if not args.no_plot:
     a1.set_title(f"{args.stress:g} MPa ({args.mode}), {T - 273.15:.0f} C, " + (f"[{args.axis}] single crystal" if args.grains is None
                  else f"polycrystal ({args.n} spheres, {args.grains} grains)"))
     a2.semilogy(tr / 3600, r, "b-")
-    a2.axhline(res["min_rate_per_s"], color="r", ls="--", label=f"minimum {res['min_rate_per_s']:.2e} 1/s")
+    a2.axhline(res["min_rate_per_s"], color="r", ls="--", label=(f"smallest rate of the damaged network {res['min_rate_per_s']:.2e} 1/s"
+               if damaged else f"minimum {res['min_rate_per_s']:.2e} 1/s"))
     a2.axvline(eop / 3600, color="gray", ls=":")
     if res["first_break_s"] is not None:
         for a in (a1, a2):
             a.axvline(res["first_break_s"] / 3600, color="orange", ls="-.", lw=0.8,
                       label=f"first bond break ({res['bonds_broken']} by the end)" if a is a1 else None)
         if it is not None:
-            a2.axhline(it["min_rate_per_s"], color="g", ls=":", label=f"intact network's minimum {it['min_rate_per_s']:.2e} 1/s")
+            a2.axhline(it["min_rate_per_s"], color="g", ls=":", label=f"minimum creep rate (intact network) {it['min_rate_per_s']:.2e} 1/s")
         a1.legend()
     a2.set_xlabel("time [h]")
     a2.set_ylabel("creep rate [1/s]")

@@ -72,24 +72,37 @@ def test_single_crystal_minimum_rate_matches_closed_form(creep_runs):
 
 def test_time_scaling_convergence(creep_runs):
     a, b = creep_runs["8e-05"], creep_runs["4e-05"]
-    # halving the clock's bound changes the minimum rate by less than the documented error
-    # (docs/validation.md "Creep clock": measured 3.7e-6 on the minimum rate, 8.2e-5 on the
-    # strain at 1000 h, in primary creep; the servo's 6e-6 stress error is 3e-5 on a rate)
+    # halving the clock's bound changes the minimum rate by less than the documented error,
+    # 3e-5 (docs/validation.md "Creep clock", the default's paragraph: the study's differences from
+    # the finest bound are at most 2.0e-5, the servo's 6e-6 stress error is 3e-5 on a rate);
+    # measured -3.7e-6 on the minimum rate and 8.2e-5 on the strain at 1000 h (2026-12-15)
     assert abs(a["min_rate_per_s"] / b["min_rate_per_s"] - 1) < 3e-5, (a, b)
     assert abs(a["strain_at_1000h"] / b["strain_at_1000h"] - 1) < 2e-4, (a, b)
     assert b["cycles"] > 1.7 * a["cycles"], (a, b)  # the bound really halved the steps
 
 
 def test_unloaded_block_one_million_clock_cycles(tmp_path):
+    # tests/yade/case_creep_unloaded.py: a free tetrahedron bonded at rest (forces exactly 0),
+    # its spheres then moved by ~1e-9 m and held (bond strains ~5e-7, tractions ~1e-2 of s0), 1e6
+    # creep cycles of the clock with the default law (recovery on), forces re-evaluated before each
     r = run_yade("tests/yade/case_creep_unloaded.py", tmp_path)
-    assert r["cycles"] == 1000000, r
-    assert r["bonds"] == 6, r
+    assert r["bonds"] == 6 and r["energy_at_rest"] == 0.0, r
+    assert r["cycles"] == 1000000, r  # really 1e6 cycles, not a reduced count
+    # the clock's steps grew to dtMax (1e6 s): 1e12 s of creep time, finite
+    assert math.isfinite(r["creep_time_s"]) and r["creep_time_s"] > 0.99e12, r
     assert all(math.isfinite(v) for v in (r["energy_after"], r["max_plastic_disp"], r["mean_s_over_s0"])), r
-    # no drift: the energy stays at its round-off level (measured 0 before and after), far below a 1e-6 bond strain
-    assert r["energy_after"] <= max(r["energy_before"], 0) + 1e-12 * r["energy_scale"], r
+    # a real elastic energy to drift from (measured 1.04e-8 J, 1.9 x a 1e-6 strain of every bond),
+    # at tractions far below the slip resistance (measured 1.4e-2 of s0)
+    assert r["energy_before"] > 0.5 * r["energy_scale"] and r["max_bond_stress_over_s0"] < 5e-2, r
+    # no drift over the 1e6 cycles: the law's slip at this stress is (1.4e-2)^10 slow, so the
+    # energy keeps its start value to round-off (measured -2.5e-15, 2026-12-15), the plastic
+    # displacement stays ~1e-23 m (measured 9.7e-24; the perturbation is 1e-9 m), the accumulated
+    # slip ~1e-21 (measured 2.9e-21) and the resistance at s0 (recovery may not soften below the
+    # annealed state)
+    assert abs(r["energy_drift_rel"]) < 1e-12, r
     assert r["max_plastic_disp"] < 1e-18, r
-    assert r["mean_s_over_s0"] == 1.0 and r["mean_gamma"] == 0.0, r
-    # perturbed with dashpots: the energy only decays (10 relaxation times: to < 1e-3)
+    assert r["mean_s_over_s0"] == 1.0 and r["mean_gamma"] < 1e-15, r
+    # with dashpots the same clock relaxes the same energy: only decays, 10 relaxation times -> < 1e-3
     assert r["dashpot_monotone"], r
     assert r["dashpot_energy_end"] < 1e-3 * r["dashpot_energy_start"], r
 
@@ -243,10 +256,18 @@ def test_creep_script_default_specimen_is_the_polycrystal(tmp_path):
     assert abs(E / hill - 1) < 0.015, (E, hill)
     # the polycrystal's own calibrated law and bond strength (calibration/params/creep_polycrystal.json):
     # the rate constant x 2.479, the specimen strength at the 600 C Rm band centre, 585 MPa
-    # (fitted on this specimen at this load, so met to round-off: measured 585.0000 MPa)
+    # (fitted on this specimen at this load: measured 585.0000 MPa). The bar is its round-off
+    # spread, not 1e-6: the estimate is read where the load servo stops (stress within 1e-4 of
+    # the target), and a change of summation order moves that stopping point. Measured
+    # 2026-12-15 (calibration/creep_strength_roundoff.py, the same scene with the collider's
+    # Verlet margin 0.05 / 0.2 / 1 r instead of YADE's 0.5 r, the bodies' order permuted twice,
+    # and -j2): +2.4e-6 (0.05 r and 0.2 r), -4e-10 (1 r), -1.3e-5 and -5.2e-5 (permuted), -j2 in
+    # docs/validation.md "Issue 10 checklist"; largest 5.2e-5, so asserted 2e-4 (4 x that, 2 x the
+    # servo's tolerance). A real change of the specimen moves it by 1e-3 or more (the 'series'
+    # rule 1.7 %, seed 2 -10 %, the bond strength 1:1).
     assert abs(p["law"]["gamma0Dot"] / creep.default_law(polycrystal=True)["gamma0Dot"] - 1) < 1e-12
     assert creep.polycrystal_factor() > 2, creep.polycrystal_factor()
-    assert abs(p["tensile_strength_specimen_Pa"] / 585e6 - 1) < 1e-6, p["tensile_strength_specimen_Pa"]
+    assert abs(p["tensile_strength_specimen_Pa"] / 585e6 - 1) < 2e-4, p["tensile_strength_specimen_Pa"]
     assert p["max_strain_increment"] == creep.DEFAULT_MAX_STRAIN_INCREMENT["polycrystal"], p["max_strain_increment"]
     assert p["cycles"] >= 2 and p["final_strain"] > 0, p["cycles"]
     # --single-crystal: the [001] crystal of 108 spheres, the single crystal's law and clock bound
