@@ -123,7 +123,8 @@ def hours(s):
 
 it = res.get("intact")
 closed = (f"closed form of the law, true stress: {creep.steady_rate_single_crystal(law, args.stress * 1e6, axis):.3e}"
-          if args.grains is None else f"a [001] single crystal's closed form: {creep.steady_rate_single_crystal(law, args.stress * 1e6):.3e}")
+          if args.grains is None else f"for comparison, the closed form of a [001] single crystal with this rate constant, true stress: "
+          f"{creep.steady_rate_single_crystal(law, args.stress * 1e6):.3e}")
 damaged = args.grains is not None and res["bonds_broken"] and it is not None and it["end_of_primary_s"] is not None
 if damaged:
     # a polycrystal whose bonds break: the minimum creep rate and the end of primary of a creep
