@@ -255,7 +255,7 @@ def test_creep_script_default_specimen_is_the_polycrystal(tmp_path):
     E = p["stress_Pa"] / p["elastic_strain"]
     assert abs(E / hill - 1) < 0.015, (E, hill)
     # the polycrystal's own calibrated law and bond strength (calibration/params/creep_polycrystal.json):
-    # the rate constant x 2.479, the specimen strength at the 600 C Rm band centre, 585 MPa
+    # the rate constant x 2.193 (fitted on the mean of seeds 1-6), the specimen strength at the 600 C Rm band centre, 585 MPa
     # (fitted on this specimen at this load: measured 585.0000 MPa). The bar is its round-off
     # spread, not 1e-6: the estimate is read where the load servo stops (stress within 1e-4 of
     # the target), and a change of summation order moves that stopping point. Measured
