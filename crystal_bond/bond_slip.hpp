@@ -54,10 +54,12 @@ inline Mat3 bondDipole(const Vec3& forceOnB, const Vec3& branch)
 // One slip step of a bond: return mapping of the local stress (reference frame, Voigt),
 // then the plastic displacement and accumulated slip it implies. l0: branch x_b - x_a at
 // formation (reference frame). Returns the projection (elastic, active systems, slips).
+// warm: the guessed-set warm start (slip.hpp detail::guessActiveSet; 0: none), r.set the set
+// accepted (to keep for the bond's next step).
 inline SlipProjection slipStep(SlipBondState& st, const Vec6& localStress, const Eigen::LLT<Mat6>& C, const SlipSet& set, const Hardening& h,
-                               const Vec3& l0)
+                               const Vec3& l0, uint64_t warm = 0)
 {
-	SlipProjection r = slipReturn(localStress, C, set, h, st.Gamma);
+	SlipProjection r = slipReturn(localStress, C, set, h, st.Gamma, warm);
 	if (!r.elastic) {
 		const Mat3 B = plasticDistortion(r, set);
 		st.plasticDisp += 0.5 * (B + B.transpose()) * l0;
@@ -121,13 +123,13 @@ inline SlipBasis& crystalSlipBasis(const CubicConstants& crystal)
 
 // a grain-boundary bond: both grains' 24 systems with the mean of their rotated moduli
 CRYSTAL_BOND_COLD inline SlipProjection grainBoundarySlipStep(SlipBondState& st, const Mat3& sigmaRef, const Mat3& Qa, const Mat3& Qb,
-                                                              const CubicConstants& crystal, const Hardening& h, const Vec3& l0)
+                                                              const CubicConstants& crystal, const Hardening& h, const Vec3& l0, uint64_t warm = 0)
 {
 	SlipSet set;
 	set.addFcc(Qa);
 	set.addFcc(Qb);
 	const Eigen::LLT<Mat6> C(0.5 * (rotatedCubicVoigt(crystal, Qa) + rotatedCubicVoigt(crystal, Qb)));
-	return slipStep(st, stressToVoigt(sigmaRef), C, set, h, l0);
+	return slipStep(st, stressToVoigt(sigmaRef), C, set, h, l0, warm);
 }
 
 // The stress sigma (any 3x3, the symmetric part of a local stress) seen in the frame of the
@@ -150,11 +152,13 @@ inline Vec6 rotatedStressVoigt(const Mat3& sigma, const Mat3& W)
 // displacement Qa eps_p Qa^T l0 with eps_p = sum_j dgamma_j sym(s_j (x) m_j) (crystal frame,
 // from the Schmid rows p_j, which are its engineering Voigt components), on plain doubles.
 // The returned projection carries the slips, not the returned stress (r.stress is the trial).
-inline SlipProjection crystalFrameSlipStep(SlipBondState& st, const Vec6& sc, const Mat3& Qa, SlipBasis& basis, const Hardening& h, const Vec3& l0)
+// warm: the guessed-set warm start (as slipStep above).
+inline SlipProjection crystalFrameSlipStep(SlipBondState& st, const Vec6& sc, const Mat3& Qa, SlipBasis& basis, const Hardening& h, const Vec3& l0,
+                                           uint64_t warm = 0)
 {
 	BasisTrial tr;
 	resolveTrial(basis, sc, tr);
-	const SlipProjection r = slipReturn(tr, basis, h, st.Gamma, false);
+	const SlipProjection r = slipReturn(tr, basis, h, st.Gamma, false, warm);
 	if (r.elastic) return r;
 	double e[6] = { 0, 0, 0, 0, 0, 0 }; // eps_p, engineering Voigt
 	for (int j = 0; j < basis.set.n; ++j) {

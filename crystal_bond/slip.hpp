@@ -67,6 +67,7 @@ struct SlipProjection {
 	int                               active     = 0;        // systems in the final active set
 	int                               iterations = 0;        // active-set steps (all projections)
 	bool                              elastic    = true;     // trial inside the polyhedron
+	uint64_t                          set        = 0;        // accepted guessed set (detail::setKey), 0: none (elastic or full solver)
 };
 
 // Kept out of line where a caller is flattened (the LIGGGHTS slip step, state.hpp slipStep):
@@ -252,84 +253,155 @@ namespace detail {
 		}
 	};
 
-	// Fast path of the projection: guess the active set, solve the equality-constrained
-	// projection onto those faces, and accept the point only if it satisfies every
-	// optimality (Kuhn-Tucker) condition of the full problem: non-negative multipliers, all
-	// n systems within the strength, the chosen ones on it. Such a point is the projection
-	// (it is unique), so an accepted result equals the active-set solver's to round-off. The
-	// first guess is the systems the trial violates; a few primal-dual corrections follow
-	// (drop systems whose multiplier is negative, add the most violated one). This is right
-	// at once for single slip and for the symmetric multiple slip of high-symmetry axes
-	// (8 systems under <001>, 6 under <111>), i.e. for most steps of a slipping crystal;
-	// when no guess passes, the caller runs the full Lawson-Hanson solver. Degenerate sets
-	// (8 systems of rank 5) are solved for the minimum-norm multipliers (complete orthogonal
-	// decomposition), a valid choice of slips. Each set is factorised here (the systems of one
-	// bond: grain-boundary bonds); a prepared list of systems (SlipBasis) runs the same
-	// algorithm in stress space with cached operators (projectBasis below).
-	inline bool projectGuessed(const Vec6& yTr, const std::array<Vec6, SlipSet::kMax>& a, int n, double t, Vec6& y,
-	                           std::array<double, SlipSet::kMax>& lambdaSigned, int& nActive)
+	// Key of a set of systems with their signs (the warm start of a bond's next step keeps it):
+	// bit j for system j in the set, bit kMax + j when its sign is negative. Below 2^48, so a
+	// double holds it exactly (LIGGGHTS keeps it in the contact history).
+	inline uint64_t setKey(const int* idx, int m, const double* sgn)
 	{
-		using VecK = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, SlipSet::kMax, 1>;
-		const Vec6 yt = yTr / t; // units of the strength: faces at sgn a . y = 1
-		double     sgn[SlipSet::kMax], tau[SlipSet::kMax];
-		bool       in[SlipSet::kMax];
-		int        k = 0;
-		for (int j = 0; j < n; ++j) {
-			const double tj = a[j].dot(yt);
-			sgn[j]          = tj > 0 ? 1.0 : -1.0;
-			in[j]           = std::abs(tj) > 1;
-			tau[j]          = tj;
-			k += in[j];
-		}
-		for (int attempt = 0; attempt < 4 && k > 0; ++attempt) {
-			int idx[SlipSet::kMax], m = 0;
-			for (int j = 0; j < n; ++j)
-				if (in[j]) idx[m++] = j;
-			VecK mu(m);
-			{
-				Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, SlipSet::kMax> N(6, m);
-				for (int i = 0; i < m; ++i) N.col(i) = sgn[idx[i]] * a[idx[i]];
-				VecK rhs(m);
-				for (int i = 0; i < m; ++i) rhs[i] = sgn[idx[i]] * tau[idx[i]] - 1;
-				if (m == 1)
-					mu[0] = rhs[0] / N.col(0).squaredNorm();
-				else {
-					const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, SlipSet::kMax, SlipSet::kMax> G = N.transpose() * N;
-					mu = G.completeOrthogonalDecomposition().solve(rhs);
-				}
-			}
-			const double muMax = mu.cwiseAbs().maxCoeff();
-			if (!(muMax > 0)) return false;
-			if (mu.minCoeff() < -1e-12 * muMax) { // these systems would un-slip: drop them
-				for (int i = 0; i < m; ++i)
-					if (mu[i] < -1e-12 * muMax) in[idx[i]] = false, --k;
-				continue;
-			}
-			Vec6 yh = yt;
-			for (int i = 0; i < m; ++i) yh -= (sgn[idx[i]] * mu[i]) * a[idx[i]];
-			int    worst = -1;
-			double over  = 1 + 1e-11;
+		uint64_t key = 0;
+		for (int i = 0; i < m; ++i) key |= (uint64_t(1) << idx[i]) | (uint64_t(sgn[idx[i]] < 0) << (SlipSet::kMax + idx[i]));
+		return key;
+	}
+
+	// A set accepted by guessActiveSet: its systems, their signs and signed slips (the faces'
+	// units), and its key.
+	struct GuessedSet {
+		int      m = 0;
+		int      idx[SlipSet::kMax];
+		double   sgn[SlipSet::kMax]; // by system
+		double   v[SlipSet::kMax];   // by position in idx
+		uint64_t key = 0;
+	};
+
+	// Fast path of the projection, one algorithm for both kinds of faces below (a prepared list
+	// of systems in stress space with cached operators, BasisFaces; the systems of one bond in
+	// y-space, factorised per set, YFaces): guess the active set, solve the equality-constrained
+	// projection onto those faces, and accept the point only if it satisfies every optimality
+	// (Kuhn-Tucker) condition of the full problem: non-negative multipliers, all n systems within
+	// the strength, the chosen ones on it. Such a point is the projection (it is unique), so an
+	// accepted result equals the active-set solver's to round-off. The first guess is the
+	// systems the trial violates; a few primal-dual corrections follow (drop systems whose
+	// multiplier is negative, add the most violated one). This is right at once for single slip
+	// and for the symmetric multiple slip of high-symmetry axes (8 systems under <001>, 6 under
+	// <111>), i.e. for most steps of a slipping crystal; when no guess passes, the caller runs
+	// the full Lawson-Hanson solver. Degenerate sets (8 systems of rank 5) are solved for the
+	// minimum-norm multipliers, a valid choice of slips.
+	// warm (a setKey, 0: none): a first guess of its own before the violated systems, e.g. the
+	// set the bond's last step ended on (LIGGGHTS slip_warm_start); it is accepted only by the
+	// same Kuhn-Tucker check, so the result is still the projection, and when its corrections do
+	// not end on an accepted set the cold start follows as without it.
+	// Faces: solve(idx, m, sgn, v) the signed slips v of the set; prepareCheck(idx, m, v) then
+	// shear(j) the resolved shear of system j at that point; reachable(idx, m, sgn) whether the
+	// point lies on every face of the set. tau: the trial's resolved shears, T the strength (the
+	// faces' units).
+	template <class Faces>
+	inline bool guessActiveSet(Faces& f, const double* tau, int n, double T, uint64_t warm, GuessedSet& out)
+	{
+		double* const sgn = out.sgn;
+		bool          in[SlipSet::kMax];
+		for (int pass = warm ? 0 : 1; pass < 2; ++pass) {
+			int k = 0;
 			for (int j = 0; j < n; ++j) {
-				const double tj = std::abs(a[j].dot(yh));
-				if (!in[j] && tj > over) over = tj, worst = j;
+				sgn[j] = tau[j] > 0 ? 1.0 : -1.0;
+				if (pass == 0) {
+					in[j] = (warm >> j) & 1;
+					if (in[j]) sgn[j] = (warm >> (SlipSet::kMax + j)) & 1 ? -1.0 : 1.0;
+				} else
+					in[j] = std::abs(tau[j]) > T;
+				k += in[j];
 			}
-			if (worst >= 0) { // a system outside the set is now beyond the strength: add it
-				sgn[worst] = a[worst].dot(yh) > 0 ? 1.0 : -1.0;
-				in[worst]  = true, ++k;
-				continue;
+			for (int attempt = 0; attempt < 4 && k > 0; ++attempt) {
+				int* const    idx = out.idx;
+				double* const v   = out.v;
+				int           m   = 0;
+				for (int j = 0; j < n; ++j)
+					if (in[j]) idx[m++] = j;
+				f.solve(idx, m, sgn, v);
+				double vMax = 0;
+				for (int i = 0; i < m; ++i) vMax = std::max(vMax, std::abs(v[i]));
+				if (!(vMax > 0)) break;
+				bool dropped = false;
+				for (int i = 0; i < m; ++i)
+					if (sgn[idx[i]] * v[i] < -1e-12 * vMax) in[idx[i]] = false, --k, dropped = true; // would un-slip: drop
+				if (dropped) continue;
+				f.prepareCheck(idx, m, v);
+				int    worst = -1;
+				double over = T * (1 + 1e-11), tw = 0;
+				for (int j = 0; j < n; ++j) {
+					if (in[j]) continue;
+					const double tj = f.shear(j);
+					if (std::abs(tj) > over) over = std::abs(tj), worst = j, tw = tj;
+				}
+				if (worst >= 0) { // a system outside the set is now beyond the strength: add it
+					sgn[worst] = tw > 0 ? 1.0 : -1.0;
+					in[worst] = true, ++k;
+					continue;
+				}
+				if (!f.reachable(idx, m, sgn)) break; // faces not all reachable
+				out.m   = m;
+				out.key = setKey(idx, m, sgn);
+				return true;
 			}
-			for (int i = 0; i < m; ++i)
-				if (std::abs(sgn[idx[i]] * a[idx[i]].dot(yh) - 1) > 1e-11) return false; // faces not all reachable
-			y = t * yh;
-			lambdaSigned.fill(0);
-			nActive = 0;
-			for (int i = 0; i < m; ++i) {
-				lambdaSigned[idx[i]] = sgn[idx[i]] * t * mu[i]; // y = yTr - sum dgamma_j a_j
-				if (mu[i] > 0) ++nActive;
-			}
-			return true;
 		}
 		return false;
+	}
+
+	// The faces of one bond's systems in y-space (y = L^-1 sigma, a_j = L^T p_j), in units of
+	// the strength (faces at sgn a . y = 1), each set factorised when it is met (grain-boundary
+	// bonds): the signed slips v_i = sgn_i mu_i, mu = G^+ (N^T yt - 1), G = N^T N, N = [sgn_i a_i]
+	// (complete orthogonal decomposition: minimum-norm multipliers on degenerate sets).
+	struct YFaces {
+		const std::array<Vec6, SlipSet::kMax>& a;
+		Vec6                                   yt, yh;
+		double                                 tau[SlipSet::kMax];
+		void solve(const int* idx, int m, const double* sgn, double* v)
+		{
+			using VecK = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, SlipSet::kMax, 1>;
+			Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, SlipSet::kMax> N(6, m);
+			for (int i = 0; i < m; ++i) N.col(i) = sgn[idx[i]] * a[idx[i]];
+			VecK rhs(m), mu(m);
+			for (int i = 0; i < m; ++i) rhs[i] = sgn[idx[i]] * tau[idx[i]] - 1;
+			if (m == 1)
+				mu[0] = rhs[0] / N.col(0).squaredNorm();
+			else {
+				const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, SlipSet::kMax, SlipSet::kMax> G = N.transpose() * N;
+				mu = G.completeOrthogonalDecomposition().solve(rhs);
+			}
+			for (int i = 0; i < m; ++i) v[i] = sgn[idx[i]] * mu[i];
+		}
+		void prepareCheck(const int* idx, int m, const double* v)
+		{
+			yh = yt;
+			for (int i = 0; i < m; ++i) yh -= v[i] * a[idx[i]];
+		}
+		double shear(int j) const { return a[j].dot(yh); }
+		bool   reachable(const int* idx, int m, const double* sgn) const
+		{
+			for (int i = 0; i < m; ++i)
+				if (std::abs(sgn[idx[i]] * a[idx[i]].dot(yh) - 1) > 1e-11) return false;
+			return true;
+		}
+	};
+
+	// guessActiveSet on one bond's systems in y-space (see YFaces): y the returned point,
+	// lambdaSigned the slips (y = yTr - sum lambda_j a_j); warm/key: guessActiveSet's warm start
+	// and the accepted set's key
+	inline bool projectGuessed(const Vec6& yTr, const std::array<Vec6, SlipSet::kMax>& a, int n, double t, Vec6& y,
+	                           std::array<double, SlipSet::kMax>& lambdaSigned, int& nActive, uint64_t warm = 0, uint64_t* key = nullptr)
+	{
+		YFaces f{ a, yTr / t, Vec6::Zero(), {} };
+		for (int j = 0; j < n; ++j) f.tau[j] = a[j].dot(f.yt);
+		GuessedSet g;
+		if (!guessActiveSet(f, f.tau, n, 1.0, warm, g)) return false;
+		y = t * f.yh;
+		lambdaSigned.fill(0);
+		nActive = 0;
+		for (int i = 0; i < g.m; ++i) {
+			lambdaSigned[g.idx[i]] = t * g.v[i];
+			if (g.sgn[g.idx[i]] * g.v[i] > 0) ++nActive;
+		}
+		if (key) *key = g.key;
+		return true;
 	}
 } // namespace detail
 
@@ -354,7 +426,7 @@ namespace detail {
 	// the projection at a fixed strength, given the Cholesky factor L of the moduli (C = L L^T)
 	// and the transformed systems a_j = L^T p_j (each guessed set factorised here)
 	inline SlipProjection projectSchmidPrepared(const Vec6& sigmaTrial, const SlipSet& set, const Mat6& L, const std::array<Vec6, SlipSet::kMax>& a,
-	                                            double tauC)
+	                                            double tauC, uint64_t warm = 0)
 	{
 		SlipProjection out;
 		out.tauC   = tauC;
@@ -365,7 +437,7 @@ namespace detail {
 		const Vec6 yTr = L.triangularView<Eigen::Lower>().solve(sigmaTrial);
 		Vec6       y;
 		int        iters = 0;
-		if (!projectGuessed(yTr, a, set.n, tauC, y, out.dGamma, out.active))
+		if (!projectGuessed(yTr, a, set.n, tauC, y, out.dGamma, out.active, warm, &out.set))
 			projectPolytope(yTr, a, set.n, tauC, y, out.dGamma, out.active, iters);
 		out.iterations = iters;
 		out.stress     = L * y;
@@ -440,68 +512,56 @@ inline void resolveTrial(const SlipBasis& b, const Vec6& s, BasisTrial& tr)
 }
 
 namespace detail {
-	// projectGuessed's algorithm on a prepared basis, in stress space (FaceOperators): guess
-	// the violated systems, slips of the equality-constrained projection onto their faces,
-	// drop systems whose multiplier is negative, add the most violated outside system, and
-	// accept only a point that meets every Kuhn-Tucker condition of the full problem
-	// (multipliers sgn_i dgamma_i >= 0, all systems within the strength, the set's faces
-	// reached), which is then the projection. A few multiply-adds per step: slips m x m, the
-	// other systems' shears (n - m) x m.
-	inline bool projectBasisGuessed(const BasisTrial& tr, SlipBasis& b, double t, SlipProjection& out)
+	// The faces of a prepared basis in stress space (FaceOperators): the signed slips of a set,
+	// dgamma_set = H_set^+ (tau_set - t sgn_set), from the set's cached operator, and the other
+	// systems' shears tau'_j = tau_j - sum_i H_ji dgamma_i; whether the set's faces are all
+	// reached was decided when its operator was made. A few multiply-adds per attempt: slips
+	// m x m, the other systems' shears (n - m) x m.
+	struct BasisFaces {
+		SlipBasis&                 b;
+		const double*              tau;
+		double                     t;
+		const FaceOperators::Op*   op = nullptr;
+		const int*                 idx = nullptr;
+		const double*              dg  = nullptr;
+		int                        m   = 0;
+		void solve(const int* idx_, int m_, const double* sgn, double* v)
+		{
+			const int n = b.set.n;
+			op          = &b.ops.get(idx_, m_, sgn, b.H.data(), n);
+			double r[SlipSet::kMax];
+			for (int i = 0; i < m_; ++i) r[i] = tau[idx_[i]] - t * sgn[idx_[i]];
+			const double* S = op->S.data();
+			for (int i = 0; i < m_; ++i) {
+				double x = 0;
+				for (int c = 0; c < m_; ++c) x += S[i * m_ + c] * r[c];
+				v[i] = x;
+			}
+		}
+		void prepareCheck(const int* idx_, int m_, const double* v) { idx = idx_, m = m_, dg = v; }
+		double shear(int j) const
+		{
+			const double* Hj = b.H.data() + j * b.set.n;
+			double        x  = tau[j];
+			for (int i = 0; i < m; ++i) x -= Hj[idx[i]] * dg[i];
+			return x;
+		}
+		bool reachable(const int*, int, const double*) const { return op->reachable; }
+	};
+
+	// guessActiveSet on a prepared basis, in stress space (BasisFaces): the slips into out
+	inline bool projectBasisGuessed(const BasisTrial& tr, SlipBasis& b, double t, SlipProjection& out, uint64_t warm = 0)
 	{
-		const int n = b.set.n;
-		double    sgn[SlipSet::kMax];
-		bool      in[SlipSet::kMax];
-		int       k = 0;
-		for (int j = 0; j < n; ++j) {
-			sgn[j] = tr.tau[j] > 0 ? 1.0 : -1.0;
-			in[j]  = std::abs(tr.tau[j]) > t;
-			k += in[j];
+		BasisFaces f{ b, tr.tau, t };
+		GuessedSet g;
+		if (!guessActiveSet(f, tr.tau, b.set.n, t, warm, g)) return false;
+		out.active = 0;
+		for (int i = 0; i < g.m; ++i) {
+			out.dGamma[g.idx[i]] = g.v[i];
+			if (g.sgn[g.idx[i]] * g.v[i] > 0) ++out.active;
 		}
-		const double* H = b.H.data();
-		for (int attempt = 0; attempt < 4 && k > 0; ++attempt) {
-			int idx[SlipSet::kMax], m = 0;
-			for (int j = 0; j < n; ++j)
-				if (in[j]) idx[m++] = j;
-			const FaceOperators::Op& op = b.ops.get(idx, m, sgn, H, n);
-			double                   r[SlipSet::kMax], dg[SlipSet::kMax];
-			for (int i = 0; i < m; ++i) r[i] = tr.tau[idx[i]] - t * sgn[idx[i]];
-			double       dMax = 0;
-			const double* S   = op.S.data();
-			for (int i = 0; i < m; ++i) {
-				double v = 0;
-				for (int c = 0; c < m; ++c) v += S[i * m + c] * r[c];
-				dg[i] = v;
-				dMax  = std::max(dMax, std::abs(v));
-			}
-			if (!(dMax > 0)) return false;
-			bool dropped = false;
-			for (int i = 0; i < m; ++i)
-				if (sgn[idx[i]] * dg[i] < -1e-12 * dMax) in[idx[i]] = false, --k, dropped = true; // would un-slip: drop
-			if (dropped) continue;
-			int    worst = -1;
-			double over = t * (1 + 1e-11), tw = 0;
-			for (int j = 0; j < n; ++j) {
-				if (in[j]) continue;
-				const double* Hj = H + j * n;
-				double        v  = tr.tau[j];
-				for (int i = 0; i < m; ++i) v -= Hj[idx[i]] * dg[i];
-				if (std::abs(v) > over) over = std::abs(v), worst = j, tw = v;
-			}
-			if (worst >= 0) { // a system outside the set is now beyond the strength: add it
-				sgn[worst] = tw > 0 ? 1.0 : -1.0;
-				in[worst] = true, ++k;
-				continue;
-			}
-			if (!op.reachable) return false; // faces not all reachable
-			out.active = 0;
-			for (int i = 0; i < m; ++i) {
-				out.dGamma[idx[i]] = dg[i];
-				if (sgn[idx[i]] * dg[i] > 0) ++out.active;
-			}
-			return true;
-		}
-		return false;
+		out.set = g.key;
+		return true;
 	}
 
 	// the full (Lawson-Hanson) solver on a basis, in its y-space (rare: when no guess passes)
@@ -516,14 +576,14 @@ namespace detail {
 
 	// projection at a fixed strength t of a resolved trial; wantStress: also the returned
 	// stress (else out.stress is left at the trial: the slip step of a bond needs only the slips)
-	inline SlipProjection projectBasis(const BasisTrial& tr, SlipBasis& b, double t, bool wantStress)
+	inline SlipProjection projectBasis(const BasisTrial& tr, SlipBasis& b, double t, bool wantStress, uint64_t warm = 0)
 	{
 		SlipProjection out;
 		out.tauC   = t;
 		out.stress = tr.stress;
 		if (tr.tmax <= t) return out; // elastic
 		out.elastic = false;
-		if (projectBasisGuessed(tr, b, t, out)) {
+		if (projectBasisGuessed(tr, b, t, out, warm)) {
 			if (wantStress)
 				for (int j = 0; j < b.set.n; ++j)
 					if (out.dGamma[j] != 0)
@@ -584,20 +644,22 @@ namespace detail {
 // tau_c(Gamma0 + sum |delta gamma|). The strength t solves g(t) = tauC(Gamma0 + slip(t)) - t
 // = 0; g decreases with t (a larger strength needs less slip) and is bracketed by
 // [tauC(Gamma0), tauC(Gamma0 + slip at tauC(Gamma0))]: Illinois regula falsi on it.
-inline SlipProjection slipReturn(const Vec6& sigmaTrial, const Eigen::LLT<Mat6>& C, const SlipSet& set, const Hardening& h, double Gamma0)
+// warm: the guessed-set warm start of every projection tried (detail::guessActiveSet); the
+// result's .set is the set it was accepted on.
+inline SlipProjection slipReturn(const Vec6& sigmaTrial, const Eigen::LLT<Mat6>& C, const SlipSet& set, const Hardening& h, double Gamma0,
+                                 uint64_t warm = 0)
 {
 	const Mat6                      L = C.matrixL();
 	std::array<Vec6, SlipSet::kMax> a;
 	for (int j = 0; j < set.n; ++j) a[j] = L.transpose() * set.p[j];
-	return detail::slipReturnWith([&](double t) { return detail::projectSchmidPrepared(sigmaTrial, set, L, a, t); }, h, Gamma0);
+	return detail::slipReturnWith([&](double t) { return detail::projectSchmidPrepared(sigmaTrial, set, L, a, t, warm); }, h, Gamma0);
 }
 
 // the same with a prepared basis (cached face operators): the trial is resolved once for all
 // the strengths tried; wantStress false: out.stress is left at the trial (slips only)
-inline SlipProjection slipReturn(const BasisTrial& tr, SlipBasis& b, const Hardening& h, double Gamma0, bool wantStress = true)
+inline SlipProjection slipReturn(const BasisTrial& tr, SlipBasis& b, const Hardening& h, double Gamma0, bool wantStress = true, uint64_t warm = 0)
 {
-	if (h.law == HardeningLaw::Perfect || h.h0 == 0) return detail::projectBasis(tr, b, h.tauC(Gamma0), wantStress); // slipReturnWith's first exit
-	return detail::slipReturnWith([&](double t) { return detail::projectBasis(tr, b, t, wantStress); }, h, Gamma0);
+	return detail::slipReturnWith([&](double t) { return detail::projectBasis(tr, b, t, wantStress, warm); }, h, Gamma0);
 }
 inline SlipProjection slipReturn(const Vec6& sigmaTrial, SlipBasis& b, const Hardening& h, double Gamma0)
 {

@@ -388,3 +388,55 @@ CRYSTAL_BOND_FLATTEN inline SlipProjection slipStep(BondRecord& r, const Mat3& s
 }
 
 } // namespace crystal_bond
+
+namespace crystal_bond {
+
+// The fused slip step (LIGGGHTS `slip_fused yes`, docs/liggghts.md "Fused slip step"): the step
+// of slipStep(BondRecord&) above, bit for bit, run on the bond's packed state where the engine
+// keeps it (hc: the state table's values at history::offset, as in the contact history), without
+// unpacking it into a record, with a small per-bond cache next to it (fc, fusedslip::kDoubles
+// values): whether the bond lies in one grain, and that grain's orientation matrix, made at the
+// bond's first slip step from grainA, grainB (the bits toRotationMatrix gives, so the same
+// numbers as computing them every step) and valid while the grains stay (the engine zeroes the
+// cache where it writes the Slip block: formation, re-forming, a new neighbour bond); and the
+// set the bond's last plastic step was accepted on (slip.hpp detail::setKey), the warm start of
+// its next projection when warmStart (results: the projection, to round-off; not bit for bit
+// against the cold start, which may accept another of the equivalent sets at a degenerate
+// vertex).
+namespace fusedslip {
+	enum : int { set = 0, grain = 1, Qa = 2, kDoubles = 11 }; // grain: 0 not made yet, 1 one grain, -1 grain boundary
+}
+
+CRYSTAL_BOND_FLATTEN inline SlipProjection slipStepPacked(double* hc, double* fc, const Mat3& sigmaMean, const Mat3& R, bool warmStart)
+{
+	namespace o = history::offset;
+	Hardening h; // r.hardening()
+	h.law    = static_cast<HardeningLaw>(static_cast<int>(hc[o::hardeningLaw]));
+	h.tau0   = hc[o::tau0];
+	h.h0     = hc[o::h0];
+	h.tauSat = hc[o::tauSat];
+	if (belowAnySchmidLimit(sigmaMean, h.tauC(hc[o::slipGamma]))) return SlipProjection{};
+	const CubicConstants cc{ hc[o::crystalConstants], hc[o::crystalConstants + 1], hc[o::crystalConstants + 2] };
+	SlipBondState        st{ Vec3(hc[o::plasticDisp], hc[o::plasticDisp + 1], hc[o::plasticDisp + 2]), hc[o::slipGamma] };
+	const Vec3           l0 = Vec3(hc[o::armA], hc[o::armA + 1], hc[o::armA + 2]) - Vec3(hc[o::armB], hc[o::armB + 1], hc[o::armB + 2]);
+	const Quat           qa(hc[o::grainA], hc[o::grainA + 1], hc[o::grainA + 2], hc[o::grainA + 3]);
+	const Quat           qb(hc[o::grainB], hc[o::grainB + 1], hc[o::grainB + 2], hc[o::grainB + 3]);
+	Mat3                 Qa;
+	if (fc[fusedslip::grain] == 0) { // first slip step of this bond (or its grains changed)
+		Qa = qa.toRotationMatrix();
+		fc[fusedslip::grain] = oneGrainBond(Qa, qb.toRotationMatrix()) ? 1 : -1;
+		history::detail::put(Qa, fc + fusedslip::Qa);
+	} else
+		history::detail::get(fc + fusedslip::Qa, Qa);
+	const uint64_t       warm = warmStart ? static_cast<uint64_t>(fc[fusedslip::set]) : 0;
+	const SlipProjection p    = fc[fusedslip::grain] > 0
+	                                ? crystalFrameSlipStep(st, rotatedStressVoigt(sigmaMean, R * Qa), Qa, crystalSlipBasis(cc), h, l0, warm)
+	                                : grainBoundarySlipStep(st, R.transpose() * sigmaMean * R, Qa, qb.toRotationMatrix(), cc,
+	                                                        h, l0, warm);
+	history::detail::put(st.plasticDisp, hc + o::plasticDisp);
+	hc[o::slipGamma] = st.Gamma;
+	if (warmStart && !p.elastic) fc[fusedslip::set] = static_cast<double>(p.set);
+	return p;
+}
+
+} // namespace crystal_bond

@@ -180,6 +180,8 @@ public:
 		settings.registerYesNo("check_timestep", checkTimestep_, true);
 		settings.registerDoubleSetting("volume_factor", volumeFactor_, 1.0);
 		settings.registerDoubleSetting("neighbour_distance", neighbourDistance_, 0.0); // new neighbours (block at the end)
+		settings.registerYesNo("slip_fused", slipFused_, false);            // the fused slip step (slipFused below)
+		settings.registerYesNo("slip_warm_start", slipWarmStart_, false);   // its warm start on the bond's last active set
 	}
 
 	// Slip (a fix crystal/material type with tau0 > 0, defined before the pair style): the
@@ -208,13 +210,15 @@ public:
 		neighbor->pgsize = neighbor->old_pgsize = static_cast<int>(need);
 	}
 
-	void postSettings(IContactHistorySetup*, ContactModelBase*)
+	void postSettings(IContactHistorySetup* hsetup, ContactModelBase*)
 	{
 		if (isWall_) return;
+		fusedPostSettings(hsetup); // the fused slip step's per-bond cache (before the pages are sized)
 		ensureHistoryPages(false);
 		FixCrystalMaterial* mat = static_cast<FixCrystalMaterial*>(modify->find_fix_style("crystal/material", 0));
 		failureActive_ = failureLayout_;
 		lean_          = !slipLayout_ && !failureLayout_;
+		fusedLean_     = slipFused_ && !failureLayout_;
 		slipActive_ = mat && mat->anySlip();
 		neighboursPostSettings(); // new neighbours (block at the end)
 		if (!slipActive_) return;
@@ -292,6 +296,7 @@ public:
 	{
 		energyC_ = static_cast<ComputeAnisoBondEnergy*>(modify->find_compute_style_strict("aniso_bond/energy", 0));
 		lean_    = !slipLayout_ && !failureLayout_ && !energyC_;
+		fusedLean_ = slipFused_ && !failureLayout_ && !energyC_;
 		if (!energyC_) return;
 		if ((slipLayout_ || failureLayout_) && !energyMemory_)
 			error->all(FLERR, "compute aniso_bond/energy: this scene slips or fails, and the energy bookkeeping needs a per-bond memory: "
@@ -705,6 +710,79 @@ private:
 		history::detail::put(bs.slipGamma, h + kCore + history::offset::slipGamma);
 	}
 
+	// --- The fused slip step (issue 8 "Speed"; docs/liggghts.md "Fused slip step") ---------------
+	// pair_style ... slip_fused yes: the slip step of step n, which this model already runs in the
+	// force pass of step n+1 (before the bond's force, from the stresses of step n and the
+	// rotations of step n: the contract's order), is run on the bond's history in place
+	// (crystal_bond::slipStepPacked) instead of through a record, with a per-bond cache of 11
+	// values after the other history blocks (crystal_bond::fusedslip: one grain or not, the
+	// grain's orientation matrix, the last accepted active set), and in a scene without the
+	// Failure block or the energy compute the force is evaluated from a view of the history
+	// (SlipForceView) instead of the record. The same numbers bit for bit as slip_fused no (same
+	// core functions on the same values in the same order); slip_warm_start yes (needs
+	// slip_fused) starts each bond's projection at the set its last plastic step was accepted on
+	// (the projection to round-off, not bit for bit). A restart file of a fused run has the
+	// cache in its history: read it with the same pair_style line.
+	bool slipFused_ = false, slipWarmStart_ = false;
+	bool fusedLean_ = false; // the force from SlipForceView (slip_fused, no Failure block, no energy compute)
+	int  fusedAt_   = -1;    // history index of the cache block (relative to histOffset_)
+	void fusedPostSettings(IContactHistorySetup* hsetup)
+	{
+		if (slipWarmStart_ && !slipFused_) error->all(FLERR, "cohesion model aniso_bond: slip_warm_start yes needs slip_fused yes");
+		if (!slipFused_) return;
+		if (!slipLayout_)
+			error->all(FLERR, "cohesion model aniso_bond: slip_fused yes needs slip: a fix crystal/material type with tau0 > 0, "
+			                  "defined before the pair_style line");
+		if (fusedAt_ >= 0) return; // (settings parsed again)
+		const char* names[crystal_bond::fusedslip::kDoubles] = { "abond_fused_set", "abond_fused_grain", "abond_fused_Qa0", "abond_fused_Qa1",
+		                                                        "abond_fused_Qa2", "abond_fused_Qa3", "abond_fused_Qa4", "abond_fused_Qa5",
+		                                                        "abond_fused_Qa6", "abond_fused_Qa7", "abond_fused_Qa8" };
+		for (int k = 0; k < crystal_bond::fusedslip::kDoubles; ++k) {
+			const int off = hsetup->add_history_value(names[k], "0") - histOffset_;
+			if (k == 0) fusedAt_ = off;
+			else if (off != fusedAt_ + k) error->all(FLERR, "cohesion model aniso_bond: contact history offsets of the fused slip cache are not contiguous");
+		}
+	}
+	void resetFused(double* h)
+	{
+		if (fusedAt_ < 0) return;
+		for (int k = 0; k < crystal_bond::fusedslip::kDoubles; ++k) h[fusedAt_ + k] = 0;
+	}
+	// a 3x3 stored row-major in the history, read as the record's (column-major) Mat3 is: the
+	// core's scalar evaluation takes the storage order from Flags for its order of summation
+	// (bond.hpp scalar::m3), so this gives the record's bits
+	struct RowStoredAsRecord {
+		const double* p;
+		enum { Flags = 0 };
+		double operator()(int r, int c) const { return p[3 * r + c]; }
+	};
+	// the fields evaluateForces reads for a slipping bond, as a view of the history (ForceView
+	// plus d_p, the stiffness read as the record's)
+	struct SlipForceView {
+		RowStoredAsRecord                   stiffness;
+		Eigen::Map<const crystal_bond::Vec3> armA, armB, normal0, plasticDisp;
+		double                               kBend, kTwist;
+		explicit SlipForceView(const double* c)
+		    : stiffness{ c + crystal_bond::history::offset::stiffness }, armA(c + crystal_bond::history::offset::armA),
+		      armB(c + crystal_bond::history::offset::armB), normal0(c + crystal_bond::history::offset::normal0),
+		      plasticDisp(c + crystal_bond::history::offset::plasticDisp), kBend(c[crystal_bond::history::offset::kBend]),
+		      kTwist(c[crystal_bond::history::offset::kTwist]) {}
+	};
+	// the fused slip step of the bond in history h: d_p and Gamma in the history and d_p in bs
+	// (what the rest of the pass reads of it)
+	void slipFusedStep(double* h, crystal_bond::BondRecord& bs, int a, int b, const crystal_bond::Quat& Da, const crystal_bond::Quat& Db)
+	{
+		using namespace crystal_bond;
+		double** s = fixStress_->array_atom;
+		const Mat3 sigma = 0.5 * (stressOf(s[a]) + stressOf(s[b]));
+		try {
+			slipStepPacked(h + kCore, h + fusedAt_, sigma, midRotationMatrix(Da, Db), slipWarmStart_);
+		} catch (const std::exception& e) {
+			fail(atom->tag[a], atom->tag[b], e.what());
+		}
+		history::detail::get(h + kCore + history::offset::plasticDisp, bs.plasticDisp);
+	}
+
 	void fail(int ta, int tb, const char* what)
 	{
 		char msg[1200];
@@ -811,6 +889,7 @@ private:
 	__attribute__((noinline)) void reformBond(double* h, crystal_bond::BondRecord& bs, int a, int b, crystal_bond::Quat& Da, crystal_bond::Quat& Db)
 	{
 		using namespace crystal_bond;
+		if (slipFused_) history::unpackGroup<history::Slip>(h + kCore, bs); // the fused step left it in the history only
 		double** x = atom->x;
 		double** v = atom->v;
 		const double dt = update->dt;
@@ -838,6 +917,7 @@ private:
 		history::packGroup<history::Force>(bs, h + kCore);
 		history::packGroup<history::Slip>(bs, h + kCore);
 		history::packGroupAt<history::Failure>(bs, h + failAt_);
+		resetFused(h); // new grains: the fused step's cache is made again
 		if (creepLayout_) { // creep (issue 10): s and Gamma inherited, creep and dashpot parts restart (creep_record.hpp)
 			history::unpackGroupAt<history::Creep>(h + creepAt_, bs);
 			creepOnReform(bs);
@@ -881,6 +961,7 @@ private:
 				                  fixMat_->crystalConstants(type[b]), checkedOrientation(Qa, "a"), checkedOrientation(Qb, "b"));
 				history::packGroup<history::Force>(r, h + kCore);
 				if (slipLayout_) history::packGroup<history::Slip>(r, h + kCore);
+				resetFused(h);
 				if (creepLayout_) history::packGroupAt<history::Creep>(r, h + creepAt_); // creep state from zero
 				if (failureLayout_) {
 					setFailureParameters(r, fixMat_->failure(type[a]), fixMat_->failure(type[b]), fixMat_->reformDistance(type[a]),
@@ -908,7 +989,7 @@ private:
 		// bs is only filled for a bound pass
 		const double layout = h[kCore + history::offset::layout];
 		if (layout != kLayoutVersion) failLayout(tag[a], tag[b], layout);
-		if (!lean_ || boundPass_) history::unpackGroup<history::Force, history::Fixed>(h + kCore, bs);
+		if (!(lean_ || fusedLean_) || boundPass_) history::unpackGroup<history::Force, history::Fixed>(h + kCore, bs);
 		if (slipLayout_) history::detail::get(h + kCore + history::offset::plasticDisp, bs.plasticDisp); // else stays 0
 		if (failureLayout_) history::unpackGroupAt<history::Failure>(h + failAt_, bs); // else plasticRot stays 0
 		Quat Da = history::unpackQuat(h + kCore + history::kRotA), Db = history::unpackQuat(h + kCore + history::kRotB);
@@ -927,7 +1008,8 @@ private:
 			// (as YADE's AnisoBondSlip after that step's forces): d_p for this step's force
 			if (slipPass_ && h[kCore + history::offset::tau0] > 0) {
 				const Vec3 dp0 = bs.plasticDisp;
-				slip(h, bs, a, b, Da, Db);
+				if (slipFused_) slipFusedStep(h, bs, a, b, Da, Db);
+				else slip(h, bs, a, b, Da, Db);
 				if (energyC_) dDp_ = bs.plasticDisp - dp0;
 				if (failureLayout_ && bs.reformDistance > 0 && needsReform(bs)) reformBond(h, bs, a, b, Da, Db);
 			}
@@ -948,6 +1030,8 @@ private:
 		BondResponse out;
 		if (lean_) {
 			evaluateForces(ForceView(h + kCore), vec(x[a]), vec(x[b]), Da, Db, out); // the same template, no copy
+		} else if (fusedLean_) {
+			evaluateForces(SlipForceView(h + kCore), vec(x[a]), vec(x[b]), Da, Db, out); // the record's bits, no copy
 		} else if (!failureLayout_) {
 			if (!energyC_) evaluateForces(bs, vec(x[a]), vec(x[b]), Da, Db, out); // force, torques only: no diagnostics needed here
 			else {
@@ -1131,7 +1215,8 @@ private:
 			dDp_.setZero();
 			if (h[kCore + history::offset::tau0] > 0) {
 				const Vec3 dp0 = bs.plasticDisp;
-				slip(h, bs, a, b, Da, Db);
+				if (slipFused_) slipFusedStep(h, bs, a, b, Da, Db);
+				else slip(h, bs, a, b, Da, Db);
 				if (energyC_) dDp_ = bs.plasticDisp - dp0;
 				if (bs.reformDistance > 0 && needsReform(bs)) {
 					reformBond(h, bs, a, b, Da, Db);
@@ -1257,6 +1342,7 @@ private:
 			history::packGroup<history::Force>(r, h + kCore);
 			history::packGroup<history::Slip>(r, h + kCore);
 			history::packGroupAt<history::Failure>(r, h + failAt_);
+			resetFused(h);
 			h[kFlag] = kBonded;
 			h[kStep] = now;
 			if (energyMemory_) { // the force the pair applied in step n, in the bond's convention (reform.hpp)

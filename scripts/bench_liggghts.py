@@ -3,8 +3,9 @@
   * --slip: only the cost of slip and of failure in LIGGGHTS per bond-step (slip_box.in, [001]
     single crystal pulled past yield, so every bond slips): elastic (tau0 0), slip active
     (tau0 100 MPa), slip + failure state active (strengths too high to break: the failure step,
-    the full response and the Failure block are paid, nothing breaks), interleaved, best of
-    --repeat;
+    the full response and the Failure block are paid, nothing breaks), and the fused slip step
+    (slip_fused yes), with its warm start (slip_warm_start yes), also with the failure state,
+    interleaved, best of --repeat;
   * LIGGGHTS: aniso_bond vs pair gran hooke/tangential history on the same FCC packing
     (scripts/liggghts_decks/bench_pair.in), serial and mpirun -np 2, --repeat rounds; in each
     round the two styles run back to back (interleaved, so both see the same machine load) and
@@ -48,10 +49,16 @@ def slip_bench():
     import crosscheck as cc
     cells, steps = 4, 1000
     bonds = 6 * 4 * cells ** 3
+    fail = "tensileStrength 1e12 bendingStrength 1e12 twistingStrength 1e12"
     cases = {"elastic": dict(tau0="0"), "slip": dict(tau0="100e6"),
-             "slip+failure": dict(tau0="100e6", matextra="tensileStrength 1e12 bendingStrength 1e12 twistingStrength 1e12")}
+             "slip+failure": dict(tau0="100e6", matextra=fail),
+             # the fused slip step (pair_style ... slip_fused yes; docs/liggghts.md "Fused slip step"), and with its warm start
+             "slip fused": dict(tau0="100e6", pairextra="slip_fused yes"),
+             "slip fused+warm": dict(tau0="100e6", pairextra="slip_fused yes slip_warm_start yes"),
+             "slip+failure fused+warm": dict(tau0="100e6", matextra=fail, pairextra="slip_fused yes slip_warm_start yes")}
     builds = {"new": None} if not a.ab else {"new": None, "old": a.ab}
-    runs = [(bld, k) for k in cases for bld in builds]
+    # an old build (--ab) knows no slip_fused: it runs the other cases
+    runs = [(bld, k) for k in cases for bld in builds if bld == "new" or "pairextra" not in cases[k]]
     best = {r: 1e30 for r in runs}
     rounds = []
     for rnd in range(a.repeat):
@@ -76,9 +83,10 @@ def slip_bench():
         print(f"  round {rnd + 1}/{a.repeat}: " + "  ".join(f"{b_}/{k} {1e9 * t / (steps * bonds):.0f}" for (b_, k), t in t_round.items()) + " ns/bond-step", flush=True)
     res = dict(cells=cells, steps=steps, bonds=bonds, repeat=a.repeat, ab=a.ab)
     for bld in builds:
-        ns = {k: 1e9 * best[(bld, k)] / (steps * bonds) for k in cases}
+        ks = [k for k in cases if (bld, k) in best]
+        ns = {k: 1e9 * best[(bld, k)] / (steps * bonds) for k in ks}
         res[f"{bld}_best_ns_per_bond_step"] = ns
-        for k in cases:
+        for k in ks:
             if k == "elastic":
                 continue
             r = sorted(t[(bld, k)] / t[(bld, "elastic")] for t in rounds)
@@ -86,7 +94,7 @@ def slip_bench():
             print(f"LIGGGHTS {bld} {k:14s} best {ns[k]:8.1f} ns per bond-step (elastic {ns['elastic']:.1f}); "
                   f"x{np.median(r):.2f} [{r[0]:.2f}-{r[-1]:.2f}] the elastic law, per round")
     if a.ab:
-        for k in cases:
+        for k in [k for k in cases if ("old", k) in best]:
             r = sorted(t[("new", k)] / t[("old", k)] for t in rounds)
             res[f"new_over_old_{k}"] = dict(median=float(np.median(r)), min=r[0], max=r[-1])
             print(f"A/B {k:14s} new / old loop time x{np.median(r):.3f} [{r[0]:.3f}-{r[-1]:.3f}]")

@@ -407,3 +407,123 @@ TEST(SlipReturn, CachedFaceOperatorsGiveTheFullSolversProjection)
 		EXPECT_LE(basis.ops.size(), detail::FaceOperators::kMaxEntries);
 	}
 }
+
+// The warm start of the guessed active set (slip.hpp detail::guessActiveSet, LIGGGHTS
+// slip_warm_start): a bond whose stress moves a little from step to step starts its projection
+// at the set its last step was accepted on. Accepted only by the full Kuhn-Tucker check, so the
+// result must be the full solver's projection whatever the warm set (the bond's last one, or a
+// wrong one), for the stress-space basis of one-grain bonds (12 systems, cached operators) and
+// the y-space faces of grain-boundary bonds (24 systems, factorised per set); and a warm set
+// equal to the set the cold start ends on gives the cold start's bits. Measured and printed:
+// the face solves per projection with and without the warm start (what it saves).
+namespace {
+// counts BasisFaces' solves (each a set look-up, m x m and (n - m) x m multiply-adds)
+struct CountingFaces : detail::BasisFaces {
+	int solves = 0;
+	void solve(const int* idx, int m, const double* sgn, double* v)
+	{
+		++solves;
+		detail::BasisFaces::solve(idx, m, sgn, v);
+	}
+};
+} // namespace
+
+TEST(SlipReturn, WarmStartGivesTheFullSolversProjection)
+{
+	std::mt19937                     g(33);
+	std::normal_distribution<double> N;
+	std::uniform_int_distribution<int> bit(0, 11);
+	const Mat6       Cv = cubicVoigt(221e9, 145e9, 102e9);
+	SlipSet          set;
+	set.addFcc(Mat3::Identity());
+	SlipBasis        basis(set, Cv);
+	const Mat6       L = basis.L;
+	double           dWarm = 0, dWrong = 0;
+	long             coldSolves = 0, warmSolves = 0, same = 0, steps = 0;
+	for (int bond = 0; bond < 300; ++bond) {
+		// a bond's stress path: near <001>, <111>, <123> or a random axis, 1.001-1.3x past yield,
+		// moving by 1e-4 of itself per step (a slipping crystal's stress on its plateau)
+		const Vec3 ax[4] = { Vec3(0, 0, 1), Vec3(1, 1, 1), Vec3(1, 2, 3), Vec3(N(g), N(g), N(g)) };
+		const Vec3 d     = (ax[bond % 4] + 0.02 * Vec3(N(g), N(g), N(g))).normalized();
+		Vec6       s     = uniaxial(d, kTau0 / maxSchmidFactor(d) * (1.001 + 0.3 * (bond % 5) / 4.0));
+		uint64_t   last  = 0;
+		for (int step = 0; step < 20; ++step) {
+			for (int i = 0; i < 6; ++i) s[i] += 1e-4 * kTau0 * N(g);
+			BasisTrial tr;
+			resolveTrial(basis, s, tr);
+			if (tr.tmax <= kTau0) continue;
+			++steps;
+			CountingFaces  fc{ { basis, tr.tau, kTau0 } }, fw{ { basis, tr.tau, kTau0 } };
+			detail::GuessedSet gc, gw;
+			const bool okC = detail::guessActiveSet(fc, tr.tau, set.n, kTau0, 0, gc);
+			const bool okW = detail::guessActiveSet(fw, tr.tau, set.n, kTau0, last, gw);
+			coldSolves += fc.solves, warmSolves += fw.solves;
+			const SlipProjection rc = detail::projectBasis(tr, basis, kTau0, true, 0);
+			const SlipProjection rw = detail::projectBasis(tr, basis, kTau0, true, last);
+			ASSERT_EQ(okC, rc.set != 0);
+			ASSERT_EQ(okW, rw.set != 0);
+			const Vec6                        yTr = L.triangularView<Eigen::Lower>().solve(s);
+			Vec6                              yF;
+			std::array<double, SlipSet::kMax> lF{};
+			int                               nF = 0, it = 0;
+			detail::projectPolytope(yTr, basis.a, set.n, kTau0, yF, lF, nF, it);
+			const double scale = (s - L * yF).norm();
+			dWarm              = std::max(dWarm, (rw.stress - L * yF).norm() / scale);
+			if (last && rw.set == last && rc.set == last) { // both ended on the bond's last set: the same bits
+				++same;
+				for (int i = 0; i < 6; ++i) ASSERT_EQ(rw.stress[i], rc.stress[i]);
+			}
+			// a wrong warm set (random systems and signs) changes nothing but the cost
+			uint64_t wrong = 0;
+			for (int k = 0; k < 3; ++k) wrong |= (uint64_t(1) << bit(g)) | (uint64_t(N(g) < 0) << (SlipSet::kMax + bit(g)));
+			const SlipProjection rx = detail::projectBasis(tr, basis, kTau0, true, wrong);
+			dWrong = std::max(dWrong, (rx.stress - L * yF).norm() / scale);
+			last   = rw.set;
+		}
+	}
+	std::printf("warm start: %ld plastic steps, face solves per projection %.2f cold, %.2f warm; %ld ended on the bond's last set both ways; "
+	            "stress vs full solver %.2e (warm), %.2e (wrong warm set), of the relaxation\n",
+	            steps, double(coldSolves) / steps, double(warmSolves) / steps, same, dWarm, dWrong);
+	EXPECT_GT(steps, 4000);
+	EXPECT_LT(dWarm, 1e-12);
+	EXPECT_LT(dWrong, 1e-12);
+	EXPECT_LT(warmSolves, coldSolves); // it saves solves (measured figure printed above)
+
+	// grain-boundary bonds: the 24 systems of two grains in y-space (projectGuessed, the same
+	// algorithm on YFaces), warm-started on the last set
+	double dGb = 0;
+	int    gbSteps = 0, gbWarm = 0;
+	for (int bond = 0; bond < 60; ++bond) {
+		const Mat3             Qa = randomRotation(g), Qb = randomRotation(g);
+		SlipSet                gb;
+		gb.addFcc(Qa);
+		gb.addFcc(Qb);
+		const Eigen::LLT<Mat6> C(0.5 * (cubicVoigt(221e9, 145e9, 102e9, Qa) + cubicVoigt(221e9, 145e9, 102e9, Qb)));
+		const Mat6             Lg = C.matrixL();
+		std::array<Vec6, SlipSet::kMax> a;
+		for (int j = 0; j < gb.n; ++j) a[j] = Lg.transpose() * gb.p[j];
+		const Vec3 d = Vec3(N(g), N(g), N(g)).normalized();
+		Vec6       s = uniaxial(d, 1.2 * kTau0 / 0.4);
+		uint64_t   last = 0;
+		for (int step = 0; step < 10; ++step) {
+			for (int i = 0; i < 6; ++i) s[i] += 1e-4 * kTau0 * N(g);
+			if (maxTau(gb, s) <= kTau0) continue;
+			const Vec6                        yTr = Lg.triangularView<Eigen::Lower>().solve(s);
+			Vec6                              yF, yW;
+			std::array<double, SlipSet::kMax> lF{}, lW{};
+			int                               nF = 0, it = 0, nW = 0;
+			uint64_t                          key = 0;
+			detail::projectPolytope(yTr, a, gb.n, kTau0, yF, lF, nF, it);
+			++gbSteps;
+			if (detail::projectGuessed(yTr, a, gb.n, kTau0, yW, lW, nW, last, &key)) {
+				gbWarm += last != 0;
+				dGb = std::max(dGb, (yW - yF).norm() / (yTr - yF).norm());
+				EXPECT_LT(key, uint64_t(1) << 48);
+			}
+			last = key;
+		}
+	}
+	std::printf("grain-boundary bonds: %d plastic steps, %d warm-started; y vs full solver %.2e of the relaxation\n", gbSteps, gbWarm, dGb);
+	EXPECT_GT(gbWarm, 100);
+	EXPECT_LT(dGb, 1e-11);
+}
