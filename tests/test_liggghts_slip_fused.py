@@ -89,22 +89,29 @@ def test_fused_slip_box_is_the_unfused_bit_for_bit(boxes):
 
 
 def test_warm_start_gives_the_same_plateau(boxes):
-    """With the warm start the run is the projection to round-off; this scene amplifies round-off
-    to 1e-3 of szz (docs/performance.md "Slip in stress space": runs that differ by one ulp of
-    the time step differ by up to 1.5e-3 of szz, their plateaus by 4e-4). Measured here: see the
-    printed figures; asserted: plateau within 1e-3 of the unfused one and of tau0 / m."""
-    cu, _, _ = boxes["unfused"]
+    """With the warm start the run is the projection to round-off, and this undamped crystal at
+    yield amplifies round-off about tenfold per 20 steps (docs/performance.md "Slip in stress
+    space"). Measured 2026-12-15: the stress curve is identical bits until step 260 (slip began
+    around step 200), 4.0e-15 apart at step 280, then growing by about 10x per block (3.6e-10 at
+    340, 5.6e-6 at 420) to the servo's noise (5e-3 at 500-600): a round-off difference, not a
+    change of the law (that would show at once, at the size of the slip increments). Asserted:
+    the first block that differs differs by less than 1e-13 of szz and comes after slip began on
+    every bond, and the plateau (last 20 %) is within 1 % of tau0 / m as the unfused one
+    (test_liggghts_slip.py's bar)."""
+    cu, bu, _ = boxes["unfused"]
     cw, bw, _ = boxes["warm"]
     size = cc.history_layout(True, False)["_size"]
     sets = np.array([v["hist"][size] for v in bw.values()])
     assert np.all(sets > 0) and np.all(sets < 2.0 ** 48) and np.all(sets == np.floor(sets))  # every bond keeps its last set
+    diff = [abs(a["szz"] - b["szz"]) / abs(a["szz"]) for a, b in zip(cu, cw)]
+    first = next((k for k, d in enumerate(diff) if d > 0), None)
+    print("warm start vs cold start, relative szz difference per block: " + " ".join(f"{cu[k]['step']}:{d:.1e}" for k, d in enumerate(diff) if d > 0))
+    if first is not None:
+        assert diff[first] < 1e-13, (cu[first]["step"], diff[first])
+        assert cu[first]["step"] > 200  # slip started on every bond by step ~200 (plastic steps warm-started)
     tail = lambda c: np.mean([x["szz"] for x in c[int(0.8 * len(c)):]])
-    pu, pw = tail(cu), tail(cw)
-    dmax = max(abs(a["szz"] - b["szz"]) for a, b in zip(cu, cw)) / pu
-    print(f"warm start: plateau {pw / 1e6:.4f} MPa vs {pu / 1e6:.4f} (unfused), largest szz difference {dmax:.2e} of the plateau; "
-          f"identical curve: {cu == cw}")
-    assert abs(pw / pu - 1) < 1e-3
-    assert abs(pw / (ts.TAU0 / ts.SCHMID["001"]) - 1) < 5e-3
+    for c in (cu, cw):
+        assert abs(tail(c) * ts.SCHMID["001"] / ts.TAU0 - 1) < 1e-2
     assert len(bw) == 648
 
 
