@@ -288,8 +288,11 @@ namespace detail {
 	// minimum-norm multipliers, a valid choice of slips.
 	// warm (a setKey, 0: none): a first guess of its own before the violated systems, e.g. the
 	// set the bond's last step ended on (LIGGGHTS slip_warm_start); it is accepted only by the
-	// same Kuhn-Tucker check, so the result is still the projection, and when its corrections do
-	// not end on an accepted set the cold start follows as without it.
+	// same Kuhn-Tucker check, so the result is still the projection. It gets one attempt, no
+	// corrections: when it is not accepted as it is, the cold start follows as without it. (A
+	// first version corrected a rejected warm set as the cold start does, up to 4 attempts: the
+	// slip_box scene ran 1.6x slower than the cold start, docs/performance.md "Fused slip step":
+	// the corrections from a stale set visit sets no cold start meets, each a new factorisation.)
 	// Faces: solve(idx, m, sgn, v) the signed slips v of the set; prepareCheck(idx, m, v) then
 	// shear(j) the resolved shear of system j at that point; reachable(idx, m, sgn) whether the
 	// point lies on every face of the set. tau: the trial's resolved shears, T the strength (the
@@ -310,7 +313,7 @@ namespace detail {
 					in[j] = std::abs(tau[j]) > T;
 				k += in[j];
 			}
-			for (int attempt = 0; attempt < 4 && k > 0; ++attempt) {
+			for (int attempt = 0; attempt < (pass == 0 ? 1 : 4) && k > 0; ++attempt) {
 				int* const    idx = out.idx;
 				double* const v   = out.v;
 				int           m   = 0;
