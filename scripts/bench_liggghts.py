@@ -60,9 +60,10 @@ def slip_bench():
     # an old build (--ab) knows no slip_fused: it runs the other cases
     runs = [(bld, k) for k in cases for bld in builds if bld == "new" or "pairextra" not in cases[k]]
     best = {r: 1e30 for r in runs}
-    rounds = []
+    rounds, rounds_cpu = [], []
+    import resource
     for rnd in range(a.repeat):
-        t_round = {}
+        t_round, c_round = {}, {}
         for bld, k in (runs if rnd % 2 == 0 else runs[::-1]):  # interleaved: every case sees the same machine load
             v = cases[k]
             d = tempfile.mkdtemp(prefix="bench-slip-")
@@ -71,7 +72,12 @@ def slip_bench():
             deck = ["-in", os.path.join(ROOT, "scripts", "liggghts_decks", "slip_box.in"),
                     "-var", "cells", str(cells), "-var", "steps", str(steps), "-var", "strain", "0.004", "-var", "out", "b.json"] + args
             cmd = [os.path.join(ROOT, "scripts", "liggghts")] if builds[bld] is None else [builds[bld]]
+            ru0 = resource.getrusage(resource.RUSAGE_CHILDREN)
             out = subprocess.run(cmd + deck, capture_output=True, text=True, env=env, cwd=d, stdin=subprocess.DEVNULL).stdout
+            ru1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            # the process' CPU time (user + system, the whole run: setup too, the same in every
+            # case): less sensitive than the loop's wall time to a machine shared by other jobs
+            c_round[(bld, k)] = (ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime)
             # the deck runs in blocks of "run N pre no post no" (no per-block pair timing): the
             # loop times of all blocks (pair + neighbour + communication + the servo, the same in every case)
             t = sum(float(x) for x in re.findall(r"^Loop time of ([0-9.eE+-]+)", out, re.M))
@@ -80,6 +86,7 @@ def slip_bench():
             t_round[(bld, k)] = t
             best[(bld, k)] = min(best[(bld, k)], t)
         rounds.append(t_round)
+        rounds_cpu.append(c_round)
         print(f"  round {rnd + 1}/{a.repeat}: " + "  ".join(f"{b_}/{k} {1e9 * t / (steps * bonds):.0f}" for (b_, k), t in t_round.items()) + " ns/bond-step", flush=True)
     res = dict(cells=cells, steps=steps, bonds=bonds, repeat=a.repeat, ab=a.ab)
     for bld in builds:
@@ -91,8 +98,11 @@ def slip_bench():
                 continue
             r = sorted(t[(bld, k)] / t[(bld, "elastic")] for t in rounds)
             res[f"{bld}_ratio_{k}"] = dict(median=float(np.median(r)), min=r[0], max=r[-1], all=r)
+            rc = sorted(t[(bld, k)] / t[(bld, "elastic")] for t in rounds_cpu)
+            res[f"{bld}_cpu_ratio_{k}"] = dict(median=float(np.median(rc)), min=rc[0], max=rc[-1], all=rc)
             print(f"LIGGGHTS {bld} {k:14s} best {ns[k]:8.1f} ns per bond-step (elastic {ns['elastic']:.1f}); "
-                  f"x{np.median(r):.2f} [{r[0]:.2f}-{r[-1]:.2f}] the elastic law, per round")
+                  f"x{np.median(r):.2f} [{r[0]:.2f}-{r[-1]:.2f}] the elastic law, per round (loop wall time); "
+                  f"process CPU time x{np.median(rc):.2f} [{rc[0]:.2f}-{rc[-1]:.2f}]")
     if a.ab:
         for k in [k for k in cases if ("old", k) in best]:
             r = sorted(t[("new", k)] / t[("old", k)] for t in rounds)

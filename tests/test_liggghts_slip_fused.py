@@ -91,9 +91,9 @@ def test_fused_slip_box_is_the_unfused_bit_for_bit(boxes):
 def test_warm_start_gives_the_same_plateau(boxes):
     """With the warm start the run is the projection to round-off, and this undamped crystal at
     yield amplifies round-off about tenfold per 20 steps (docs/performance.md "Slip in stress
-    space"). Measured 2026-12-15: the stress curve is identical bits until step 260 (slip began
-    around step 200), 4.0e-15 apart at step 280, then growing by about 10x per block (3.6e-10 at
-    340, 5.6e-6 at 420) to the servo's noise (5e-3 at 500-600): a round-off difference, not a
+    space"). Measured 2026-12-15: the stress curve is identical bits until step 280 (slip began
+    around step 200), 3.9e-15 apart at step 300, then growing by about 10x per block (2.0e-11 at
+    340, 4.5e-7 at 420) to the servo's noise (5e-3 at 500-600): a round-off difference, not a
     change of the law (that would show at once, at the size of the slip increments). Asserted:
     the first block that differs differs by less than 1e-13 of szz and comes after slip began on
     every bond, and the plateau (last 20 %) is within 1 % of tau0 / m as the unfused one
@@ -207,7 +207,8 @@ def test_fused_np2_equals_np1(paths, path):
 def test_warm_start_on_prescribed_paths_is_the_projection(paths, path):
     """On a prescribed path nothing amplifies round-off: with the warm start the per-bond force,
     d_p and Gamma equal the cold start's to round-off (bar 1e-12 of the largest; the crosscheck
-    with YADE accepts 1e-9 and measured 5.7e-14 on the slip path)."""
+    with YADE accepts 1e-9 and measured 5.7e-14 on the slip path). Measured 2026-12-15: force,
+    d_p, Gamma 7.0e-15, 1.1e-14, 5.7e-15 (slip path), 3.5e-15, 1.9e-15, 1.2e-15 (fail path)."""
     ru, rw = paths[(path, "unfused")][0], paths[(path, "warm")][0]
     if path == "fail":
         e, state, lost, extra = cc.compare_fail(cc.liggghts_fail_bonds(ru), cc.liggghts_fail_bonds(rw), keys=("force", "dp", "gamma"))
@@ -226,7 +227,8 @@ def test_restart_of_a_fused_run_continues(tmp_path):
     stresses in their fix): the same bars as the unfused restart test there (positions 5e-15 of
     a diameter, bond forces, d_p, Gamma 5e-12; LIGGGHTS sums atom forces in neighbour-list order,
     which a restart changes), and the state right after read_restart is bit for bit the one
-    written."""
+    written. Measured 2026-12-15: positions 4.3e-16, bond forces 1.7e-13, d_p 6.1e-14, Gamma
+    2.8e-14, atom forces 2.2e-13."""
     d = tmp_path
     p = cc.fcc_packing(cells=3, R=0.5e-3, periodic=True, seed=4)
     rng = np.random.default_rng(9)

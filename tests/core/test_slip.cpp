@@ -438,7 +438,7 @@ TEST(SlipReturn, WarmStartGivesTheFullSolversProjection)
 	set.addFcc(Mat3::Identity());
 	SlipBasis        basis(set, Cv);
 	const Mat6       L = basis.L;
-	double           dWarm = 0, dWrong = 0;
+	double           dWarm = 0, dWrong = 0, dCold = 0;
 	long             coldSolves = 0, warmSolves = 0, same = 0, steps = 0;
 	for (int bond = 0; bond < 300; ++bond) {
 		// a bond's stress path: near <001>, <111>, <123> or a random axis, 1.001-1.3x past yield,
@@ -467,8 +467,10 @@ TEST(SlipReturn, WarmStartGivesTheFullSolversProjection)
 			std::array<double, SlipSet::kMax> lF{};
 			int                               nF = 0, it = 0;
 			detail::projectPolytope(yTr, basis.a, set.n, kTau0, yF, lF, nF, it);
-			const double scale = (s - L * yF).norm();
+			// of the trial stress (the relaxation itself is only 1e-3 of it at 1.001x past yield)
+			const double scale = s.norm();
 			dWarm              = std::max(dWarm, (rw.stress - L * yF).norm() / scale);
+			dCold              = std::max(dCold, (rc.stress - L * yF).norm() / scale);
 			if (last && rw.set == last && rc.set == last) { // both ended on the bond's last set: the same bits
 				++same;
 				for (int i = 0; i < 6; ++i) ASSERT_EQ(rw.stress[i], rc.stress[i]);
@@ -482,11 +484,12 @@ TEST(SlipReturn, WarmStartGivesTheFullSolversProjection)
 		}
 	}
 	std::printf("warm start: %ld plastic steps, face solves per projection %.2f cold, %.2f warm; %ld ended on the bond's last set both ways; "
-	            "stress vs full solver %.2e (warm), %.2e (wrong warm set), of the relaxation\n",
-	            steps, double(coldSolves) / steps, double(warmSolves) / steps, same, dWarm, dWrong);
+	            "stress vs full solver %.2e (warm), %.2e (wrong warm set), %.2e (cold), of the trial stress\n",
+	            steps, double(coldSolves) / steps, double(warmSolves) / steps, same, dWarm, dWrong, dCold);
+	// measured 2026-12-15: 6000 steps, 1.19 / 1.01 solves, 5672 on the last set, 1.5e-15 for all three
 	EXPECT_GT(steps, 4000);
-	EXPECT_LT(dWarm, 1e-12);
-	EXPECT_LT(dWrong, 1e-12);
+	EXPECT_LT(dWarm, 1e-13);
+	EXPECT_LT(dWrong, 1e-13);
 	EXPECT_LT(warmSolves, coldSolves); // it saves solves (measured figure printed above)
 
 	// grain-boundary bonds: the 24 systems of two grains in y-space (projectGuessed, the same
