@@ -486,7 +486,7 @@ TEST(SlipReturn, WarmStartGivesTheFullSolversProjection)
 	std::printf("warm start: %ld plastic steps, face solves per projection %.2f cold, %.2f warm; %ld ended on the bond's last set both ways; "
 	            "stress vs full solver %.2e (warm), %.2e (wrong warm set), %.2e (cold), of the trial stress\n",
 	            steps, double(coldSolves) / steps, double(warmSolves) / steps, same, dWarm, dWrong, dCold);
-	// measured 2026-12-15: 6000 steps, 1.19 / 1.01 solves, 5672 on the last set, 1.5e-15 for all three
+	// measured 2026-12-15: 6000 steps, 1.19 / 1.01 solves, 5672 on the last set, 6.3e-16 for all three
 	EXPECT_GT(steps, 4000);
 	EXPECT_LT(dWarm, 1e-13);
 	EXPECT_LT(dWrong, 1e-13);
