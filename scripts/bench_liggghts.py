@@ -3,8 +3,9 @@
   * --slip: only the cost of slip and of failure in LIGGGHTS per bond-step (slip_box.in, [001]
     single crystal pulled past yield, so every bond slips): elastic (tau0 0), slip active
     (tau0 100 MPa), slip + failure state active (strengths too high to break: the failure step,
-    the full response and the Failure block are paid, nothing breaks), interleaved, best of
-    --repeat;
+    the full response and the Failure block are paid, nothing breaks), and the fused slip step
+    (slip_fused yes), with its warm start (slip_warm_start yes), also with the failure state,
+    interleaved, best of --repeat;
   * LIGGGHTS: aniso_bond vs pair gran hooke/tangential history on the same FCC packing
     (scripts/liggghts_decks/bench_pair.in), serial and mpirun -np 2, --repeat rounds; in each
     round the two styles run back to back (interleaved, so both see the same machine load) and
@@ -48,14 +49,21 @@ def slip_bench():
     import crosscheck as cc
     cells, steps = 4, 1000
     bonds = 6 * 4 * cells ** 3
+    fail = "tensileStrength 1e12 bendingStrength 1e12 twistingStrength 1e12"
     cases = {"elastic": dict(tau0="0"), "slip": dict(tau0="100e6"),
-             "slip+failure": dict(tau0="100e6", matextra="tensileStrength 1e12 bendingStrength 1e12 twistingStrength 1e12")}
+             "slip+failure": dict(tau0="100e6", matextra=fail),
+             # the fused slip step (pair_style ... slip_fused yes; docs/liggghts.md "Fused slip step"), and with its warm start
+             "slip fused": dict(tau0="100e6", pairextra="slip_fused yes"),
+             "slip fused+warm": dict(tau0="100e6", pairextra="slip_fused yes slip_warm_start yes"),
+             "slip+failure fused+warm": dict(tau0="100e6", matextra=fail, pairextra="slip_fused yes slip_warm_start yes")}
     builds = {"new": None} if not a.ab else {"new": None, "old": a.ab}
-    runs = [(bld, k) for k in cases for bld in builds]
+    # an old build (--ab) knows no slip_fused: it runs the other cases
+    runs = [(bld, k) for k in cases for bld in builds if bld == "new" or "pairextra" not in cases[k]]
     best = {r: 1e30 for r in runs}
-    rounds = []
+    rounds, rounds_cpu = [], []
+    import resource
     for rnd in range(a.repeat):
-        t_round = {}
+        t_round, c_round = {}, {}
         for bld, k in (runs if rnd % 2 == 0 else runs[::-1]):  # interleaved: every case sees the same machine load
             v = cases[k]
             d = tempfile.mkdtemp(prefix="bench-slip-")
@@ -64,7 +72,12 @@ def slip_bench():
             deck = ["-in", os.path.join(ROOT, "scripts", "liggghts_decks", "slip_box.in"),
                     "-var", "cells", str(cells), "-var", "steps", str(steps), "-var", "strain", "0.004", "-var", "out", "b.json"] + args
             cmd = [os.path.join(ROOT, "scripts", "liggghts")] if builds[bld] is None else [builds[bld]]
+            ru0 = resource.getrusage(resource.RUSAGE_CHILDREN)
             out = subprocess.run(cmd + deck, capture_output=True, text=True, env=env, cwd=d, stdin=subprocess.DEVNULL).stdout
+            ru1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            # the process' CPU time (user + system, the whole run: setup too, the same in every
+            # case): less sensitive than the loop's wall time to a machine shared by other jobs
+            c_round[(bld, k)] = (ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime)
             # the deck runs in blocks of "run N pre no post no" (no per-block pair timing): the
             # loop times of all blocks (pair + neighbour + communication + the servo, the same in every case)
             t = sum(float(x) for x in re.findall(r"^Loop time of ([0-9.eE+-]+)", out, re.M))
@@ -73,20 +86,25 @@ def slip_bench():
             t_round[(bld, k)] = t
             best[(bld, k)] = min(best[(bld, k)], t)
         rounds.append(t_round)
+        rounds_cpu.append(c_round)
         print(f"  round {rnd + 1}/{a.repeat}: " + "  ".join(f"{b_}/{k} {1e9 * t / (steps * bonds):.0f}" for (b_, k), t in t_round.items()) + " ns/bond-step", flush=True)
     res = dict(cells=cells, steps=steps, bonds=bonds, repeat=a.repeat, ab=a.ab)
     for bld in builds:
-        ns = {k: 1e9 * best[(bld, k)] / (steps * bonds) for k in cases}
+        ks = [k for k in cases if (bld, k) in best]
+        ns = {k: 1e9 * best[(bld, k)] / (steps * bonds) for k in ks}
         res[f"{bld}_best_ns_per_bond_step"] = ns
-        for k in cases:
+        for k in ks:
             if k == "elastic":
                 continue
             r = sorted(t[(bld, k)] / t[(bld, "elastic")] for t in rounds)
             res[f"{bld}_ratio_{k}"] = dict(median=float(np.median(r)), min=r[0], max=r[-1], all=r)
+            rc = sorted(t[(bld, k)] / t[(bld, "elastic")] for t in rounds_cpu)
+            res[f"{bld}_cpu_ratio_{k}"] = dict(median=float(np.median(rc)), min=rc[0], max=rc[-1], all=rc)
             print(f"LIGGGHTS {bld} {k:14s} best {ns[k]:8.1f} ns per bond-step (elastic {ns['elastic']:.1f}); "
-                  f"x{np.median(r):.2f} [{r[0]:.2f}-{r[-1]:.2f}] the elastic law, per round")
+                  f"x{np.median(r):.2f} [{r[0]:.2f}-{r[-1]:.2f}] the elastic law, per round (loop wall time); "
+                  f"process CPU time x{np.median(rc):.2f} [{rc[0]:.2f}-{rc[-1]:.2f}]")
     if a.ab:
-        for k in cases:
+        for k in [k for k in cases if ("old", k) in best]:
             r = sorted(t[("new", k)] / t[("old", k)] for t in rounds)
             res[f"new_over_old_{k}"] = dict(median=float(np.median(r)), min=r[0], max=r[-1])
             print(f"A/B {k:14s} new / old loop time x{np.median(r):.3f} [{r[0]:.3f}-{r[-1]:.3f}]")
