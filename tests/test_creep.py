@@ -292,9 +292,15 @@ def test_polycrystal_time_scaling_convergence(tmp_path):
     # the bound really halved the steps (measured 77, 129, 254 cycles: x1.68, x1.97; at the coarsest
     # bound the clock's other limit, at most twice the last step, takes some steps)
     assert b["cycles"] > 1.5 * a["cycles"] and c["cycles"] > 1.8 * b["cycles"], (a["cycles"], b["cycles"], c["cycles"])
-    # halving the bound from 6.4e-4 changes the minimum rate by less than 1e-4 (measured 2.0e-5;
-    # the 500-sphere default specimen: docs/validation.md "The polycrystal as the default specimen")
-    assert abs(b["min_rate"] / c["min_rate"] - 1) < 1e-4, (b["min_rate"], c["min_rate"])
+    # halving the bound from 6.4e-4 changes the minimum rate by less than 6e-4, below the 500-sphere
+    # default specimen's documented 1.1e-3 (docs/validation.md "The polycrystal as the default
+    # specimen"). The bar is the noise of the estimator, not the clock: the minimum of this flat
+    # curve (its time moves between 1536 and 1693 h) measured at bounds 1.28e-3 ... 8e-5 with the
+    # rate constant on the mean of six seeds (lead, 2026-12-15) is 1.00170, 1.00229, 1.00200,
+    # 1.00202, 1.00217e-9 1/s: no trend, spread 5.9e-4, b/c +2.9e-4 (with the single-seed constant
+    # +4.6e-5, before the Verlet default +2.0e-5). The inelastic strain's minimum rate is smoother
+    # (1.00861-1.00869e-9 over the same five bounds) and keeps the tight bar below.
+    assert abs(b["min_rate"] / c["min_rate"] - 1) < 6e-4, (b["min_rate"], c["min_rate"])
     assert abs(b["inelastic_min_rate"] / c["inelastic_min_rate"] - 1) < 1e-4, (b, c)
     # the strain curve converges: the second halving changes it much less than the first
     # (measured 15 x less at 100 h, 30 x at 300 h; first order, as the single crystal's primary
