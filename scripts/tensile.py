@@ -10,6 +10,7 @@ import json
 import math
 import os
 import sys
+import time
 
 import numpy as np
 
@@ -217,8 +218,10 @@ try:
                             neighbour_distance=args.neighbours, dt_estimate=args.dt_estimate)
 except ValueError as e:
     fail(e.args[0])
+cpu0 = time.process_time()  # CPU of the whole process (every OpenMP thread): the comparable cost on a shared machine
 rec = tensile.run_tension(spec, strain=args.strain, dstrain=args.dstrain, vtk_dir=args.vtk,
                           sphere_data=dict(grain=grain_ids) if grain_ids is not None else None)
+rec["cpu_s"] = time.process_time() - cpu0
 res = tensile.analyse(rec)
 
 # reference values
@@ -243,7 +246,8 @@ elif args.material == "ni_600C" and args.grains is not None:
             verdict += " (Rm not reached: the maximum is the last point; run to larger strain)"
         lines.append(f"  {k:5s} {('%.1f' % (v / 1e6)) if v else '  n/a':>8s} MPa   600 C band {rng[0]:.0f}-{rng[1]:.0f} MPa "
                      f"(estimate): {verdict}")
-print(f"\nresult ({spec.orientation_kind}, {spec.n} spheres, {rec['steps']} steps, {rec['wall_s']:.0f} s"
+print(f"\nresult ({spec.orientation_kind}, {spec.n} spheres, {rec['steps']} steps, {rec['wall_s']:.0f} s wall, "
+      f"{rec['cpu_s']:.0f} s CPU"
       + (f", grain-boundary rule {spec.gb_rule}" if args.grains is not None else "") + "):")
 print(f"  E     {res['E'] / 1e9:8.1f} GPa")
 for k in ("Rp02", "Rp05"):
@@ -263,7 +267,7 @@ out = dict(material=args.material, crystal=crystal.tolist(), specimen=kind, orie
            contact=contact, grain_boundary_rule=spec.gb_rule, damping=args.damping, dt=spec.dt,
            dt_estimate=spec.dt_estimate, neighbour_distance=spec.neighbour_distance, **res, curve={k: v for k, v in rec.items()
                                                                             if isinstance(v, (list, dict))},
-           failed=rec["failed"], steps=rec["steps"], wall_s=rec["wall_s"], rate=rec["rate"], dstrain=rec["dstrain"],
+           failed=rec["failed"], steps=rec["steps"], wall_s=rec["wall_s"], cpu_s=rec["cpu_s"], rate=rec["rate"], dstrain=rec["dstrain"],
            schmid_factor=tensile.schmid_factor(axis) if args.grains is None else None)
 os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
 json.dump(out, open(args.out, "w"), indent=1)
