@@ -41,8 +41,22 @@ from tensile_considere import considere_point  # noqa: E402
 
 CACHE = os.path.join(ROOT, "results", "rate")
 QUANTITIES = ("Rp02", "Rp05", "s10", "s15", "s20", "first_max", "largest")
+CRITERION = ("Rp02", "Rp05", "s10", "s15", "first_max", "largest")
 LABELS = dict(Rp02="Rp0.2", Rp05="Rp0.5", s10="s at 10 %", s15="s at 15 %", s20="s at 20 %",
               first_max="first max (theta = sigma)", largest="largest to end")
+
+
+# The sixth session's runs of the same RVE (seed 1, ni_600C, tauSat 311, damping 0.2, Gershgorin step;
+# docs/validation.md "tauSat on the mean of two seeds ..." item 3): their JSONs were not kept
+# (results/ is not committed), so their printed figures stand in for them (CPU with two threads).
+DOCUMENTED = [
+    dict(damping=0.2, dstrain=8e-6, Rp02=207.7, Rp05=228.7, s10=485.1, s15=491.7, s20=482.5, first_max=498.9,
+         first_max_at=0.129, largest=502.5, largest_at=0.127, steps=22791, cpu_s=146.0, wall_s=271.0, dt=2.8618e-08,
+         rate=8e-6 / 2.8618e-08, file="docs/validation.md (sixth session, -j2)"),
+    dict(damping=0.2, dstrain=4e-6, Rp02=205.5, Rp05=227.3, s10=483.4, s15=482.4, s20=459.9, first_max=491.2,
+         first_max_at=0.128, largest=494.9, largest_at=0.135, steps=45581, cpu_s=268.0, wall_s=417.0, dt=2.8618e-08,
+         rate=4e-6 / 2.8618e-08, file="docs/validation.md (sixth session, -j2)"),
+]
 
 
 def options(a, dstrain, damping, seed=None, tauSat=None, strain=None):
@@ -72,7 +86,7 @@ def measures(d, half_width=0.025):
     s = np.array(c["s_eng"]) / 1e6
     eps = np.array(c["eps_true"])
     sig = np.array(c["sigma_true"])
-    at = {f"s{int(round(100 * x))}": float(np.interp(x, e, s)) if e[-1] >= x - 1e-6 else None for x in (0.10, 0.15, 0.20)}
+    at = {f"s{int(round(100 * x))}": float(np.interp(x, e, s)) if e[-1] >= x - 1e-3 else None for x in (0.10, 0.15, 0.20)}
     cp = considere_point(eps, sig, half_width=half_width)
     k = int(np.argmax(s))
     m = dict(Rp02=(d["Rp02"] or 0) / 1e6, Rp05=(d["Rp05"] or 0) / 1e6, **at,
@@ -110,6 +124,10 @@ def load_all(a):
         m = measures(d)
         m["file"] = os.path.relpath(os.path.join(CACHE, f), ROOT)
         rows.append(m)
+    if a.seed == 1 and a.material == "ni_600C" and a.tauSat == 311 and a.strain == 0.2 and a.dt_estimate == "gershgorin":
+        for doc in DOCUMENTED:
+            if not any(r["damping"] == doc["damping"] and r["dstrain"] == doc["dstrain"] for r in rows):
+                rows.append(dict(doc))
     rows.sort(key=lambda r: (r["damping"], -r["dstrain"]))
     return rows
 
@@ -173,18 +191,22 @@ def main(argv=None):
                 f"{LABELS[q]} {v:.1f} ({100 * (v / ref[q][0] - 1):+.2f} % against damping {a.limit_from:g}) "
                 f"[{r:.2f}{'' if ok else ', first order'}]" for q, (v, r, ok) in lim.items() if q in ref))
     hdr = ("| damping | dstrain | dt (s) | rate (1/s) | steps | CPU (s) | " + " | ".join(LABELS[q] for q in QUANTITIES)
-           + " | first max at | worst error |")
+           + " | first max at | worst error up to the first maximum |")
     print("\n" + hdr)
     print("|" + "---|" * (hdr.count("|") - 1))
     table = []
     for r in rows:
         errs = {q: 100 * (r[q] / ref[q][0] - 1) for q in QUANTITIES if q in ref and r[q] is not None}
-        worst = max(errs.values(), key=abs) if errs else float("nan")
+        # the criterion: the quantities up to and at the first maximum (what decides Rm as the first
+        # Considere point); the stress at 20 % lies past the maximum, on the softening branch, and
+        # converges only at first order: reported, not in the criterion
+        crit = [v for q, v in errs.items() if q in CRITERION]
+        worst = max(crit, key=abs) if crit else float("nan")
         cells = [f"{r[q]:.1f} ({errs[q]:+.1f} %)" if q in errs else ("n/a" if r[q] is None else f"{r[q]:.1f}")
                  for q in QUANTITIES]
         print(f"| {r['damping']:g} | {r['dstrain']:g} | {r['dt']:.3e} | {r['rate']:.0f} | {r['steps']} | "
               f"{r['cpu_s'] if r['cpu_s'] is not None else float('nan'):.0f} | " + " | ".join(cells)
-              + f" | {100 * r['first_max_at']:.1f} % |" if r["first_max_at"] else " | n/a |", end="")
+              + (f" | {100 * r['first_max_at']:.1f} % |" if r["first_max_at"] else " | n/a |"), end="")
         print(f" {worst:+.2f} % |")
         table.append(dict(r, errors_percent=errs, worst_error_percent=worst))
     if a.json:
@@ -212,17 +234,15 @@ def main(argv=None):
             ax.set_ylabel("largest |error| of the table's quantities (%)")
             ax.legend(fontsize=7)
         ax = axs[2]
-        for g in dampings:
-            for t in table:
-                if t["damping"] == g and abs(t["dstrain"] - min(u["dstrain"] for u in table if u["damping"] == g)) < 1e-12:
-                    d = json.load(open(os.path.join(ROOT, t["file"])))
-                    ax.plot(100 * np.array(d["curve"]["e_eng"]), np.array(d["curve"]["s_eng"]) / 1e6,
-                            label=f"damping {g:g}, dstrain {t['dstrain']:g}")
+        styles = {}
         for t in table:
-            if t["damping"] == a.limit_from and t["dstrain"] == max(u["dstrain"] for u in table):
-                d = json.load(open(os.path.join(ROOT, t["file"])))
-                ax.plot(100 * np.array(d["curve"]["e_eng"]), np.array(d["curve"]["s_eng"]) / 1e6, "k:",
-                        label=f"damping {a.limit_from:g}, dstrain {t['dstrain']:g}")
+            if not t["file"].endswith(".json"):
+                continue  # a documented run without its curve
+            d = json.load(open(os.path.join(ROOT, t["file"])))
+            ls = styles.setdefault(t["dstrain"], ["-", "--", ":", "-."][len(styles) % 4])
+            ax.plot(100 * np.array(d["curve"]["e_eng"]), np.array(d["curve"]["s_eng"]) / 1e6, ls,
+                    color=f"C{dampings.index(t['damping'])}", lw=1,
+                    label=f"damping {t['damping']:g}, dstrain {t['dstrain']:g}")
         ax.axhline(ref["largest"][0], color="gray", lw=0.8, ls="--", label="slow limit of the largest stress")
         ax.set_xlabel("engineering strain (%)")
         ax.set_ylabel("engineering stress (MPa)")

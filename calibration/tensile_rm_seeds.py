@@ -28,6 +28,9 @@ sys.path.insert(0, os.path.join(ROOT, "python"))
 from crystal_dem import reference  # noqa: E402
 from crystal_dem.sweeps import run_tensile_cached  # noqa: E402
 
+sys.path.insert(0, os.path.join(ROOT, "calibration"))
+from tensile_considere import considere_point  # noqa: E402
+
 ap = argparse.ArgumentParser()
 ap.add_argument("--material", default="ni_600C", choices=["ni_rt", "ni_600C"])
 ap.add_argument("--tauSat", required=True, help="comma-separated Voce saturation stresses [MPa]")
@@ -35,6 +38,10 @@ ap.add_argument("--in-sample", default="1,2")
 ap.add_argument("--held-out", default="", help="seeds checked at the last --tauSat (or --check)")
 ap.add_argument("--check", type=float, help="tauSat [MPa] of the held-out runs (default: the last --tauSat)")
 ap.add_argument("--dstrain", type=float, default=1.6e-5)
+ap.add_argument("--damping", type=float, default=0.2,
+                help="NewtonIntegrator local damping (0.2 before 2026-12-15 seventh session; docs/validation.md "
+                     "'The tensile test at a converged rate')")
+ap.add_argument("--strain", type=float, default=0.45, help="final engineering strain of the runs")
 ap.add_argument("--run", action="store_true", help="run missing cases (else only the cached ones are read)")
 ap.add_argument("--png", help="figure: the engineering curves of every run read, with the band")
 a = ap.parse_args()
@@ -50,14 +57,19 @@ else:
 
 
 def case(ts, seed):
-    tag = f"{a.material}_ts{ts:g}_s{seed}" + ("" if a.dstrain == 1.6e-5 else f"_d{a.dstrain:g}")
+    tag = (f"{a.material}_ts{ts:g}_s{seed}" + ("" if a.dstrain == 1.6e-5 else f"_d{a.dstrain:g}")
+           + ("" if a.damping == 0.2 else f"_g{a.damping:g}") + ("" if a.strain == 0.45 else f"_e{a.strain:g}"))
     out = os.path.join(CACHE, tag + ".json")
     if not os.path.exists(out) and not a.run:
         return None
     opts = ["--material", a.material, "--grains", "50", "--n", "500", "--seed", str(seed), "--reform", "0.1",
-            "--tauSat", f"{ts:g}", "--strain", "0.45", "--dstrain", f"{a.dstrain:g}", "--dt-estimate", "gershgorin"]
+            "--tauSat", f"{ts:g}", "--strain", f"{a.strain:g}", "--dstrain", f"{a.dstrain:g}", "--damping", f"{a.damping:g}",
+            "--dt-estimate", "gershgorin"]
     d = run_tensile_cached(opts, out)
-    return dict(tauSat=ts, seed=seed, Rm=d["Rm"] / 1e6, at=d["uniform_elongation"], at_end=d["Rm_at_end"],
+    c = d["curve"]
+    cp = considere_point(c["eps_true"], c["sigma_true"], half_width=0.025)  # the first maximum (theta = sigma)
+    return dict(first_max=cp["sigma"] * np.exp(-cp["eps"]) / 1e6 if cp else None,
+                first_max_at=float(np.expm1(cp["eps"])) if cp else None, cpu_s=d.get("cpu_s"),tauSat=ts, seed=seed, Rm=d["Rm"] / 1e6, at=d["uniform_elongation"], at_end=d["Rm_at_end"],
                 Rp02=d["Rp02"] / 1e6, Rp05=(d["Rp05"] or float("nan")) / 1e6, wall_s=d["wall_s"], steps=d["steps"],
                 file=os.path.relpath(out, ROOT))
 
@@ -66,7 +78,9 @@ def line(r, label):
     inside = band[0] <= r["Rm"] <= band[1]
     return (f"  seed {r['seed']} ({label}): Rp0.2 {r['Rp02']:.1f}  Rp0.5 {r['Rp05']:.1f}  Rm {r['Rm']:.1f} MPa at "
             f"{100 * r['at']:.1f} %{' (end)' if r['at_end'] else ' (Considere maximum)'}  {100 * (r['Rm'] / target - 1):+.1f} % "
-            f"of {target:.0f}: {'inside' if inside else 'OUTSIDE'} {band[0]:.0f}-{band[1]:.0f}  [{r['wall_s']:.0f} s]")
+            f"of {target:.0f}: {'inside' if inside else 'OUTSIDE'} {band[0]:.0f}-{band[1]:.0f}; first maximum "
+            + (f"{r['first_max']:.1f} MPa at {100 * r['first_max_at']:.1f} %" if r["first_max"] else "none")
+            + f"  [{r['wall_s']:.0f} s wall" + (f", {r['cpu_s']:.0f} s CPU]" if r.get("cpu_s") else "]"))
 
 
 ins = [int(s) for s in a.in_sample.split(",") if s]
