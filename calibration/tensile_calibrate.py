@@ -44,6 +44,9 @@ ap.add_argument("--grains", default="50", help="Voronoi grains (default 50), or 
                                               "the first calibration of 2026-12-14)")
 ap.add_argument("--gb-rule", default="dominant", help="grain-boundary rule (docs/theory.md: dominant is the default)")
 ap.add_argument("--dstrain", type=float, default=2e-6, help="true-strain increment per step (docs/validation.md: rate study)")
+ap.add_argument("--damping", type=float, default=0.2,
+                help="NewtonIntegrator damping (0.2: the calibrations of docs/validation.md; scripts/tensile.py's default "
+                     "is 0.8 since 2026-12-15 seventh session, Rp0.2 within 0.15 %% of it at 4e-6)")
 ap.add_argument("--jobs", type=int, default=1)
 args = ap.parse_args()
 
@@ -69,10 +72,12 @@ def run(tau0, h0):
                h0=round(h0, 3), tauSat=args.tauSat)
     if args.grains != "spheres" or args.dstrain != 2e-6:  # keys of the 2026-12-14 runs unchanged
         key.update(grains=args.grains, gb_rule=args.gb_rule, dstrain=args.dstrain)
+    if args.damping != 0.2:
+        key.update(damping=args.damping)
     name = hashlib.sha1(json.dumps(key, sort_keys=True).encode()).hexdigest()[:12]
     out = os.path.join(CACHE, f"{args.material}-{name}.json")
     opts = ["--material", args.material, "--grains", args.grains, "--n", str(args.n), "--seed", str(args.seed),
-            "--gb-rule", args.gb_rule, "--dstrain", str(args.dstrain),
+            "--gb-rule", args.gb_rule, "--dstrain", str(args.dstrain), "--damping", f"{args.damping:g}", "--dstrain-late", "0",
             "--tau0", f"{tau0:.3f}", "--hardening", "voce", "--h0", f"{h0:.3f}", "--tauSat", f"{args.tauSat}",
             "--reform", "0", "--strain", str(args.strain)]
     d = run_tensile_cached(opts, out)

@@ -50,7 +50,8 @@ def opts_of(d):
     """scripts/tensile.py options that rebuild the reference's RVE and settings (not its law)."""
     p = d["plastic"]
     o = ["--material", d["material"], "--n", str(d["n"]), "--seed", str(d["seed"]), "--strain", f"{d['curve']['e_eng'][-1]:.4g}",
-         "--dstrain", f"{d['dstrain']:g}", "--damping", f"{d['damping']:g}", "--reform", f"{p.get('reformDistance', 0):g}",
+         "--dstrain", f"{d['dstrain']:g}", "--damping", f"{d['damping']:g}",
+         "--dstrain-late", f"{(d.get('late') or {}).get('dstrain', 0):g}", "--late-from", f"{(d.get('late') or {}).get('from_strain', 0.01):g}", "--reform", f"{p.get('reformDistance', 0):g}",
          "--neighbours", f"{d.get('neighbour_distance', 0):g}", "--gb-rule", d["grain_boundary_rule"]]
     # the reference's volumetric term and time-step estimate: re-forming runs made before 2026-12-15
     # ran without the term (lambdaV 0 in their JSON's contact); --reform alone now keeps it on

@@ -62,7 +62,7 @@ DOCUMENTED = [
 def options(a, dstrain, damping, seed=None, tauSat=None, strain=None):
     return ["--material", a.material, "--grains", "50", "--n", "500", "--seed", str(seed or a.seed), "--reform", "0.1",
             "--tauSat", f"{tauSat or a.tauSat:g}", "--strain", f"{strain or a.strain:g}", "--dstrain", f"{dstrain:g}",
-            "--damping", f"{damping:g}", "--dt-estimate", a.dt_estimate, "--no-plot"]
+            "--damping", f"{damping:g}", "--dstrain-late", "0", "--dt-estimate", a.dt_estimate, "--no-plot"]
 
 
 def out_path(a, dstrain, damping, seed=None, tauSat=None, strain=None):
@@ -217,23 +217,23 @@ def main(argv=None):
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
-        fig, axs = plt.subplots(1, 3, figsize=(14, 4.2))
-        for g in dampings:
-            rr = [t for t in table if t["damping"] == g]
-            for ax, x in ((axs[0], "steps"), (axs[1], "cpu_s")):
-                xs = [t[x] for t in rr]
-                ax.plot(xs, [abs(t["worst_error_percent"]) for t in rr], "o-", label=f"damping {g:g}")
+        fig, axs = plt.subplots(1, 4, figsize=(18, 4.2))
+        panels = ((axs[0], "steps", lambda t: t["errors_percent"].get("largest"), "|error| of the first maximum (largest to 20 %) (%)"),
+                  (axs[1], "steps", lambda t: t["worst_error_percent"], "largest |error| up to the first maximum (%)"),
+                  (axs[2], "cpu_s", lambda t: t["worst_error_percent"], "largest |error| up to the first maximum (%)"))
+        for ax, x, f, ylab in panels:
+            for g in dampings:
+                rr = [t for t in table if t["damping"] == g and f(t) is not None and t[x]]
+                ax.plot([t[x] for t in rr], [abs(f(t)) for t in rr], "o-", color=f"C{dampings.index(g)}", label=f"damping {g:g}")
                 for t in rr:
-                    ax.annotate(f"{t['dstrain']:g}", (t[x], abs(t["worst_error_percent"])), fontsize=6,
-                                xytext=(3, 3), textcoords="offset points")
-        for ax, x in ((axs[0], "steps to 20 %"), (axs[1], "CPU to 20 % (s, shared machine)")):
+                    ax.annotate(f"{t['dstrain']:g}", (t[x], abs(f(t))), fontsize=6, xytext=(3, 3), textcoords="offset points")
             ax.axhline(1.0, color="gray", lw=0.8, ls="--")
             ax.set_xscale("log")
             ax.set_yscale("log")
-            ax.set_xlabel(x)
-            ax.set_ylabel("largest |error| of the table's quantities (%)")
+            ax.set_xlabel("steps to 20 %" if x == "steps" else "CPU to 20 % (s, one core, shared machine)")
+            ax.set_ylabel(ylab, fontsize=8)
             ax.legend(fontsize=7)
-        ax = axs[2]
+        ax = axs[3]
         styles = {}
         for t in table:
             if not t["file"].endswith(".json"):

@@ -64,7 +64,7 @@ def case(ts, seed):
         return None
     opts = ["--material", a.material, "--grains", "50", "--n", "500", "--seed", str(seed), "--reform", "0.1",
             "--tauSat", f"{ts:g}", "--strain", f"{a.strain:g}", "--dstrain", f"{a.dstrain:g}", "--damping", f"{a.damping:g}",
-            "--dt-estimate", "gershgorin"]
+            "--dstrain-late", "0", "--dt-estimate", "gershgorin"]
     d = run_tensile_cached(opts, out)
     c = d["curve"]
     cp = considere_point(c["eps_true"], c["sigma_true"], half_width=0.025)  # the first maximum (theta = sigma)

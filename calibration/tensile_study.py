@@ -52,7 +52,7 @@ os.makedirs(CACHE, exist_ok=True)
 
 def run(seed, dstrain):
     opts = ["--material", a.material, "--n", str(a.n), "--grains", a.grains, "--seed", str(seed), "--strain", str(a.strain),
-            "--dstrain", f"{dstrain:g}"] + a.extra.split()
+            "--dstrain", f"{dstrain:g}", "--damping", "0.2", "--dstrain-late", "0"] + a.extra.split()  # the documented configuration
     # the key holds the plastic parameter file's content too: a recalibration must not reuse old runs
     pfile = os.path.join(ROOT, "calibration", "params", f"{a.material}_plastic.json")
     pkey = hashlib.sha1(open(pfile, "rb").read()).hexdigest()[:8] if os.path.exists(pfile) else ""

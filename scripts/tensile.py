@@ -2,7 +2,7 @@
 #   scripts/yade scripts/tensile.py [--material ni_600C|ni_rt] [--axis 001|011|111|123|h,k,l]
 #        [--orientation w,x,y,z] [--grains N|spheres] [--specimen lattice|packing] [--cells 3] [--n 1000]
 #        [--seed S] [--plastic FILE] [--tau0 MPa] [--hardening perfect|linear|voce] [--h0 MPa] [--tauSat MPa]
-#        [--reform F] [--neighbours D] [--no-volumetric] [--tensile-strength MPa] [--strain 0.45] [--dstrain 2e-6] [--damping 0.2]
+#        [--reform F] [--neighbours D] [--no-volumetric] [--tensile-strength MPa] [--strain 0.45] [--dstrain 4e-6] [--dstrain-late 8e-6] [--late-from 0.01] [--damping 0.8]
 #        [--vtk DIR] [--out results/tensile.json] [--no-plot]
 # Library and procedure: python/crystal_dem/tensile.py; usage: docs/usage.md ("Tensile virtual test").
 import argparse
@@ -56,9 +56,17 @@ ap.add_argument("--grain-seed", type=int, help="seed of the Voronoi grain seeds 
 ap.add_argument("--untextured", action="store_true",
                 help="polycrystal: remove the degree-4 texture of the random orientation set (crystal_dem.polycrystal.untextured)")
 ap.add_argument("--strain", type=float, default=0.45, help="final engineering strain")
-ap.add_argument("--dstrain", type=float, default=2e-6,
-                help="true-strain increment per time step (rate = dstrain/dt); quasi-static check: docs/validation.md")
-ap.add_argument("--damping", type=float, default=0.2, help="NewtonIntegrator local damping")
+ap.add_argument("--dstrain", type=float, default=4e-6,
+                help="true-strain increment per time step up to --late-from (rate = dstrain/dt; default 4e-6, 2e-6 before "
+                     "2026-12-15 seventh session): Rp0.2 and Rp0.5 within 0.6 %% of the slow limit (docs/validation.md, "
+                     "'The tensile test at a converged rate')")
+ap.add_argument("--dstrain-late", type=float, default=8e-6,
+                help="true-strain increment per step from --late-from on (default 8e-6; 0 = --dstrain throughout): with "
+                     "damping 0.8 the first maximum is within 1 %% of the slow limit at half the steps of 4e-6")
+ap.add_argument("--late-from", type=float, default=0.01, help="engineering strain where --dstrain-late takes over (default 0.01)")
+ap.add_argument("--damping", type=float, default=0.8,
+                help="NewtonIntegrator local damping (default 0.8, 0.2 before 2026-12-15 seventh session; the slow limit is "
+                     "the same, docs/validation.md)")
 ap.add_argument("--vtk", help="directory for VTK snapshots (spheres and bonds) at a few strains, for ParaView")
 ap.add_argument("--out", default=os.path.join(ROOT, "results", "tensile.json"))
 ap.add_argument("--no-plot", action="store_true")
@@ -103,6 +111,12 @@ if args.strain <= 0 or not math.isfinite(args.strain):
     fail(f"--strain {args.strain}: must be > 0")
 if not 0 < args.dstrain < 1e-3:
     fail(f"--dstrain {args.dstrain}: must be in (0, 1e-3)")
+if not 0 <= args.dstrain_late < 1e-3 or not math.isfinite(args.dstrain_late):
+    fail(f"--dstrain-late {args.dstrain_late}: must be in [0, 1e-3) (0 = --dstrain throughout)")
+if not args.late_from > 0 or not math.isfinite(args.late_from):
+    fail(f"--late-from {args.late_from}: must be > 0")
+if not 0 <= args.damping < 1:
+    fail(f"--damping {args.damping}: must be in [0, 1)")
 if args.n < 8:
     fail(f"--n {args.n}: a packing needs at least 8 spheres")
 if args.cells < 1:
@@ -220,7 +234,8 @@ except ValueError as e:
     fail(e.args[0])
 cpu0 = time.process_time()  # CPU of the whole process (every OpenMP thread): the comparable cost on a shared machine
 rec = tensile.run_tension(spec, strain=args.strain, dstrain=args.dstrain, vtk_dir=args.vtk,
-                          sphere_data=dict(grain=grain_ids) if grain_ids is not None else None)
+                          sphere_data=dict(grain=grain_ids) if grain_ids is not None else None,
+                          dstrain_late=args.dstrain_late or None, late_from=args.late_from)
 rec["cpu_s"] = time.process_time() - cpu0
 res = tensile.analyse(rec)
 
@@ -267,7 +282,7 @@ out = dict(material=args.material, crystal=crystal.tolist(), specimen=kind, orie
            contact=contact, grain_boundary_rule=spec.gb_rule, damping=args.damping, dt=spec.dt,
            dt_estimate=spec.dt_estimate, neighbour_distance=spec.neighbour_distance, **res, curve={k: v for k, v in rec.items()
                                                                             if isinstance(v, (list, dict))},
-           failed=rec["failed"], steps=rec["steps"], wall_s=rec["wall_s"], cpu_s=rec["cpu_s"], rate=rec["rate"], dstrain=rec["dstrain"],
+           failed=rec["failed"], steps=rec["steps"], wall_s=rec["wall_s"], cpu_s=rec["cpu_s"], rate=rec["rate"], dstrain=rec["dstrain"], late=rec.get("late"),
            schmid_factor=tensile.schmid_factor(axis) if args.grains is None else None)
 os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
 json.dump(out, open(args.out, "w"), indent=1)

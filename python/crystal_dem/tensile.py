@@ -240,7 +240,7 @@ class Specimen:
 
 def run_tension(spec, strain=0.45, dstrain=2e-6, block=10, record_every=None, progress_every=30.0, vtk_dir=None,
                 vtk_strains=(0.002, 0.01, 0.05, 0.1, 0.2, 0.3, 0.45), fail_fraction=0.05, count_every=20, sphere_data=None,
-                log=print):
+                log=print, dstrain_late=None, late_from=None):
     """Pull the specimen along z at the constant true strain rate dstrain / dt to the true
     strain ln(1 + strain) (strain is engineering). Returns the recorded curve (dict of lists).
 
@@ -248,14 +248,29 @@ def run_tension(spec, strain=0.45, dstrain=2e-6, block=10, record_every=None, pr
     The test stops early when the specimen has failed: after the maximum, the engineering
     stress falls below fail_fraction of it (bonds broken through).
     sphere_data: {name: per-sphere array} written to the VTK snapshots (e.g. grain ids).
+    dstrain_late, late_from: a second, larger strain per step from the engineering strain
+    late_from on (None: one rate throughout). Why two: the yield (Rp0.2, Rp0.5) converges
+    with the strain per stress-wave transit, which damping does not shorten, while the flow
+    stress and the first maximum converge with how far the network relaxes between
+    increments, which damping speeds up (docs/validation.md "The tensile test at a converged
+    rate": 4e-6 to 1 %, then 8e-6 with damping 0.8, each within 1 % of the slow limit).
     """
     dt = O.dt
     rate = dstrain / dt
     eps_end = math.log1p(strain)
-    total_steps = int(math.ceil(eps_end / dstrain))
+    two_rates = dstrain_late is not None and late_from is not None and dstrain_late != dstrain and 0 < late_from < strain
+    if two_rates:
+        if not 0 < dstrain_late < 1e-3:
+            raise ValueError(f"dstrain_late {dstrain_late}: must be in (0, 1e-3)")
+        # on a servo call (every `block` steps), which is where the rate is set
+        steps_early = int(math.ceil(math.log1p(late_from) / dstrain / block)) * block
+        steps_late = int(math.ceil((eps_end - steps_early * dstrain) / dstrain_late))
+        total_steps = steps_early + steps_late
+    else:
+        steps_early = total_steps = int(math.ceil(eps_end / dstrain))
     record_every = record_every or max(block, (total_steps // 400) // block * block)
     M = 0.7 * spec.crystal[0]  # servo modulus scale (case_slip.py: 150 GPa for Ni 600 C)
-    state = dict(integral=np.zeros((3, 3)), calls=0)
+    state = dict(integral=np.zeros((3, 3)), calls=0, rate=rate)
     rec = {k: [] for k in ("step", "eps_true", "sigma_true", "e_eng", "s_eng", "lateral", "slipping", "reformed")}
     # bond counts need a Python loop over the interactions (slow): every count_every records
     counts = {k: [] for k in ("e_eng", "intact", "broken", "slipping", "reformed", "gamma_mean", "coordination",
@@ -342,7 +357,7 @@ def run_tension(spec, strain=0.45, dstrain=2e-6, block=10, record_every=None, pr
         s = spec.stress()
         state["integral"] -= 0.05 * s
         L = (-0.5 * s + state["integral"]) / (M * block * dt)
-        L[2, 2] = rate
+        L[2, 2] = state["rate"]
         L = 0.5 * (L + L.T)
         O.cell.velGrad = _m3(L)
         state["calls"] += 1
@@ -355,12 +370,17 @@ def run_tension(spec, strain=0.45, dstrain=2e-6, block=10, record_every=None, pr
     O.engines = O.engines + [PyRunner(command="import __main__; __main__._tensile_servo()", iterPeriod=block,
                                       label="tensile_servo")]
     log(f"tension to engineering strain {strain} (true {eps_end:.4f}) at true strain rate {rate:.3e} 1/s "
-        f"({dstrain:.1e} per step, {total_steps} steps), damping {spec.damping}")
+        f"({dstrain:.1e} per step, {steps_early} steps" + (f"; from engineering strain {late_from:g} on "
+                                                           f"{dstrain_late / dt:.3e} 1/s, {dstrain_late:.1e} per step, "
+                                                           f"{total_steps - steps_early} steps" if two_rates else "")
+        + f"), damping {spec.damping}")
     record(spec.stress(), final=True)
     steps = 0
     chunk = record_every * 10
     while steps < total_steps and failed[0] is None:
-        n = min(chunk, total_steps - steps)
+        if two_rates and steps == steps_early:
+            state["rate"] = dstrain_late / dt
+        n = min(chunk, (steps_early if steps < steps_early else total_steps) - steps)
         O.run(n, True)
         steps += n
     record(spec.stress(), final=True)
@@ -373,6 +393,8 @@ def run_tension(spec, strain=0.45, dstrain=2e-6, block=10, record_every=None, pr
     rec["steps"] = steps
     rec["rate"] = rate
     rec["dstrain"] = dstrain
+    if two_rates:
+        rec["late"] = dict(dstrain=dstrain_late, rate=dstrain_late / dt, from_strain=late_from, from_step=steps_early)
     return rec
 
 
