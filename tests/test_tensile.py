@@ -109,6 +109,31 @@ def test_cli_json_plot_and_vtk(tmp_path):
     assert bnd["lines"] == 648 and {"state", "slipGamma", "force"} <= set(bnd["arrays"])
 
 
+def test_default_two_rates_strain_the_cell_at_each_rate(tmp_path):
+    # the default of scripts/tensile.py since 2026-12-15 (docs/validation.md "The tensile test at a
+    # converged rate"): damping 0.8, 4e-6 per step to --late-from, then 8e-6. The true strain is
+    # ln(l/l0) and the cell is stretched by L_zz dt per step, so its slope against the step is
+    # ln(1 + dstrain) exactly: 4e-6 and 8e-6 within 2e-6 and 4e-6 relative (measured -2.0e-6
+    # before the switch; the switch lies on a servo call, so no step runs at a rate in between)
+    import numpy as np
+    stdout, r = _tensile_cli(tmp_path, "--axis", "001", "--tau0", "100", "--hardening", "linear", "--h0", "500",
+                             "--strain", "0.012", "--late-from", "0.005", "--no-plot")
+    assert r["damping"] == 0.8 and r["dstrain"] == 4e-6 and r["late"]["dstrain"] == 8e-6, (r["damping"], r["late"])
+    fs = r["late"]["from_step"]
+    assert fs % 10 == 0 and abs(np.expm1(fs * 4e-6) - 0.005) < 4e-5, fs
+    st, ep = np.array(r["curve"]["step"]), np.array(r["curve"]["eps_true"])
+    per_step = np.diff(ep) / np.diff(st)  # between records (every 10 steps, at the servo calls)
+    a, b = st[:-2], st[1:-1]  # without the final record (taken after the last step, off the servo grid)
+    per_step = per_step[:-1]
+    for m, ds in (((a >= 21) & (b <= fs), 4e-6), (a >= fs + 10, 8e-6)):  # the first block runs at rest
+        assert m.sum() > 50 and np.abs(per_step[m] / ds - 1).max() < 1e-5, (ds, per_step[m].min(), per_step[m].max())
+    assert r["steps"] == fs + int(np.ceil((np.log1p(0.012) - fs * 4e-6) / 8e-6))
+    assert abs(r["curve"]["e_eng"][-1] - 0.012) < 1e-4  # the first servo block (10 steps at rest) is the deficit
+    # yield lies before the switch (about 0.3 %): Rp0.2 on the closed form, as in the single-rate runs
+    assert abs(r["Rp02"] / ((100e6 + 500e6 * 0.002 / 0.40825) / 0.40825) - 1) < 1.2e-2, r["Rp02"]
+    assert "8.0e-06 per step" in stdout
+
+
 def test_specimen_failure_stops_with_a_message(tmp_path):
     # bonds far weaker in tension (30 MPa) than the slip strength: they break in the elastic
     # range, the cracks run through the block and the test stops (measured: at 0.04 %
