@@ -46,7 +46,7 @@ ap.add_argument("--gb-rule", default="dominant", help="grain-boundary rule (docs
 ap.add_argument("--dstrain", type=float, default=2e-6, help="true-strain increment per step (docs/validation.md: rate study)")
 ap.add_argument("--damping", type=float, default=0.2,
                 help="NewtonIntegrator damping (0.2: the calibrations of docs/validation.md; scripts/tensile.py's default "
-                     "is 0.8 since 2026-12-15 seventh session, Rp0.2 within 0.15 %% of it at 4e-6)")
+                     "is 0.2 as well; 0.8 moves Rp0.2 by 0.15 %% at 4e-6, docs/validation.md)")
 ap.add_argument("--jobs", type=int, default=1)
 args = ap.parse_args()
 

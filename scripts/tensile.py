@@ -2,7 +2,7 @@
 #   scripts/yade scripts/tensile.py [--material ni_600C|ni_rt] [--axis 001|011|111|123|h,k,l]
 #        [--orientation w,x,y,z] [--grains N|spheres] [--specimen lattice|packing] [--cells 3] [--n 1000]
 #        [--seed S] [--plastic FILE] [--tau0 MPa] [--hardening perfect|linear|voce] [--h0 MPa] [--tauSat MPa]
-#        [--reform F] [--neighbours D] [--no-volumetric] [--tensile-strength MPa] [--strain 0.45] [--dstrain 4e-6] [--dstrain-late 8e-6] [--late-from 0.01] [--damping 0.8]
+#        [--reform F] [--neighbours D] [--no-volumetric] [--tensile-strength MPa] [--strain 0.45] [--dstrain 2e-6] [--dstrain-late 0] [--late-from 0.01] [--damping 0.2]
 #        [--vtk DIR] [--out results/tensile.json] [--no-plot]
 # Library and procedure: python/crystal_dem/tensile.py; usage: docs/usage.md ("Tensile virtual test").
 import argparse
@@ -56,17 +56,17 @@ ap.add_argument("--grain-seed", type=int, help="seed of the Voronoi grain seeds 
 ap.add_argument("--untextured", action="store_true",
                 help="polycrystal: remove the degree-4 texture of the random orientation set (crystal_dem.polycrystal.untextured)")
 ap.add_argument("--strain", type=float, default=0.45, help="final engineering strain")
-ap.add_argument("--dstrain", type=float, default=4e-6,
-                help="true-strain increment per time step up to --late-from (rate = dstrain/dt; default 4e-6, 2e-6 before "
-                     "2026-12-15 seventh session): Rp0.2 and Rp0.5 within 0.6 %% of the slow limit (docs/validation.md, "
-                     "'The tensile test at a converged rate')")
-ap.add_argument("--dstrain-late", type=float, default=8e-6,
-                help="true-strain increment per step from --late-from on (default 8e-6; 0 = --dstrain throughout): with "
-                     "damping 0.8 the first maximum is within 1 %% of the slow limit at half the steps of 4e-6")
+ap.add_argument("--dstrain", type=float, default=2e-6,
+                help="true-strain increment per time step up to --late-from (rate = dstrain/dt); quasi-static check: "
+                     "docs/validation.md (4e-6: Rp0.2 and the first maximum within 0.7 %% of the slow limit on 500 spheres)")
+ap.add_argument("--dstrain-late", type=float, default=0.0,
+                help="true-strain increment per step from --late-from on (default 0 = --dstrain throughout); the cheap "
+                     "large-strain setting of docs/validation.md 'The tensile test at a converged rate': --dstrain 4e-6 "
+                     "--dstrain-late 8e-6 --damping 0.8, first maximum +0.3 to +2.1 %% of the slow limit at 1.9x fewer steps")
 ap.add_argument("--late-from", type=float, default=0.01, help="engineering strain where --dstrain-late takes over (default 0.01)")
-ap.add_argument("--damping", type=float, default=0.8,
-                help="NewtonIntegrator local damping (default 0.8, 0.2 before 2026-12-15 seventh session; the slow limit is "
-                     "the same, docs/validation.md)")
+ap.add_argument("--damping", type=float, default=0.2,
+                help="NewtonIntegrator local damping (default 0.2; 0.8 shortens the flow-stress transient, the slow limit "
+                     "is the same within 0.5 %%: docs/validation.md)")
 ap.add_argument("--vtk", help="directory for VTK snapshots (spheres and bonds) at a few strains, for ParaView")
 ap.add_argument("--out", default=os.path.join(ROOT, "results", "tensile.json"))
 ap.add_argument("--no-plot", action="store_true")

@@ -109,15 +109,16 @@ def test_cli_json_plot_and_vtk(tmp_path):
     assert bnd["lines"] == 648 and {"state", "slipGamma", "force"} <= set(bnd["arrays"])
 
 
-def test_default_two_rates_strain_the_cell_at_each_rate(tmp_path):
-    # the default of scripts/tensile.py since 2026-12-15 (docs/validation.md "The tensile test at a
-    # converged rate"): damping 0.8, 4e-6 per step to --late-from, then 8e-6. The true strain is
+def test_two_rates_strain_the_cell_at_each_rate(tmp_path):
+    # the cheap large-strain setting of docs/validation.md "The tensile test at a converged rate":
+    # damping 0.8, 4e-6 per step to --late-from, then 8e-6. The true strain is
     # ln(l/l0) and the cell is stretched by L_zz dt per step, so its slope against the step is
     # ln(1 + dstrain) exactly: 4e-6 and 8e-6 within 2e-6 and 4e-6 relative (measured -2.0e-6
     # before the switch; the switch lies on a servo call, so no step runs at a rate in between)
     import numpy as np
     stdout, r = _tensile_cli(tmp_path, "--axis", "001", "--tau0", "100", "--hardening", "linear", "--h0", "500",
-                             "--strain", "0.012", "--late-from", "0.005", "--no-plot")
+                             "--strain", "0.012", "--dstrain", "4e-6", "--dstrain-late", "8e-6", "--late-from", "0.005",
+                             "--damping", "0.8", "--no-plot")
     assert r["damping"] == 0.8 and r["dstrain"] == 4e-6 and r["late"]["dstrain"] == 8e-6, (r["damping"], r["late"])
     fs = r["late"]["from_step"]
     assert fs % 10 == 0 and abs(np.expm1(fs * 4e-6) - 0.005) < 4e-5, fs

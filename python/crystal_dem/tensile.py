@@ -250,10 +250,10 @@ def run_tension(spec, strain=0.45, dstrain=2e-6, block=10, record_every=None, pr
     sphere_data: {name: per-sphere array} written to the VTK snapshots (e.g. grain ids).
     dstrain_late, late_from: a second, larger strain per step from the engineering strain
     late_from on (None: one rate throughout). Why two: the yield (Rp0.2, Rp0.5) converges
-    with the strain per stress-wave transit, which damping does not shorten, while the flow
-    stress and the first maximum converge with how far the network relaxes between
-    increments, which damping speeds up (docs/validation.md "The tensile test at a converged
-    rate": 4e-6 to 1 %, then 8e-6 with damping 0.8, each within 1 % of the slow limit).
+    with the strain per step (slip's lag at the onset of yield), which damping does not
+    shorten, while the flow stress and the first maximum converge with how far the network
+    relaxes between increments, which damping speeds up (docs/validation.md "The tensile test at a converged
+    rate": 4e-6 to 1 %, then 8e-6 with damping 0.8: Rp0.2 within 0.6 %, the first maximum +0.3 to +2.1 %).
     """
     dt = O.dt
     rate = dstrain / dt
