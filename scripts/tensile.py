@@ -2,7 +2,7 @@
 #   scripts/yade scripts/tensile.py [--material ni_600C|ni_rt] [--axis 001|011|111|123|h,k,l]
 #        [--orientation w,x,y,z] [--grains N|spheres] [--specimen lattice|packing] [--cells 3] [--n 1000]
 #        [--seed S] [--plastic FILE] [--tau0 MPa] [--hardening perfect|linear|voce] [--h0 MPa] [--tauSat MPa]
-#        [--reform F] [--neighbours D] [--no-volumetric] [--tensile-strength MPa] [--strain 0.45] [--dstrain 2e-6] [--damping 0.2]
+#        [--reform F] [--neighbours D] [--no-volumetric] [--tensile-strength MPa] [--strain 0.45] [--dstrain 2e-6] [--dstrain-late 0] [--late-from 0.01] [--damping 0.2]
 #        [--collider-every-step]
 #        [--vtk DIR] [--out results/tensile.json] [--no-plot]
 # Library and procedure: python/crystal_dem/tensile.py; usage: docs/usage.md ("Tensile virtual test").
@@ -11,6 +11,7 @@ import json
 import math
 import os
 import sys
+import time
 
 import numpy as np
 
@@ -57,8 +58,16 @@ ap.add_argument("--untextured", action="store_true",
                 help="polycrystal: remove the degree-4 texture of the random orientation set (crystal_dem.polycrystal.untextured)")
 ap.add_argument("--strain", type=float, default=0.45, help="final engineering strain")
 ap.add_argument("--dstrain", type=float, default=2e-6,
-                help="true-strain increment per time step (rate = dstrain/dt); quasi-static check: docs/validation.md")
-ap.add_argument("--damping", type=float, default=0.2, help="NewtonIntegrator local damping")
+                help="true-strain increment per time step up to --late-from (rate = dstrain/dt); quasi-static check: "
+                     "docs/validation.md (4e-6: Rp0.2 and the first maximum within 0.7 %% of the slow limit on 500 spheres)")
+ap.add_argument("--dstrain-late", type=float, default=0.0,
+                help="true-strain increment per step from --late-from on (default 0 = --dstrain throughout); the cheap "
+                     "large-strain setting of docs/validation.md 'The tensile test at a converged rate': --dstrain 4e-6 "
+                     "--dstrain-late 8e-6 --damping 0.8, first maximum +0.3 to +2.1 %% of the slow limit at 1.9x fewer steps")
+ap.add_argument("--late-from", type=float, default=0.01, help="engineering strain where --dstrain-late takes over (default 0.01)")
+ap.add_argument("--damping", type=float, default=0.2,
+                help="NewtonIntegrator local damping (default 0.2; 0.8 shortens the flow-stress transient, the slow limit "
+                     "is the same within 0.5 %%: docs/validation.md)")
 ap.add_argument("--collider-every-step", action="store_true",
                 help="YADE's own collider test (every step while the cell is pulled) instead of PeriCollideTrigger "
                      "(docs/performance.md, 'The tensile test's step'; the same results to round-off)")
@@ -106,6 +115,12 @@ if args.strain <= 0 or not math.isfinite(args.strain):
     fail(f"--strain {args.strain}: must be > 0")
 if not 0 < args.dstrain < 1e-3:
     fail(f"--dstrain {args.dstrain}: must be in (0, 1e-3)")
+if not 0 <= args.dstrain_late < 1e-3 or not math.isfinite(args.dstrain_late):
+    fail(f"--dstrain-late {args.dstrain_late}: must be in [0, 1e-3) (0 = --dstrain throughout)")
+if not args.late_from > 0 or not math.isfinite(args.late_from):
+    fail(f"--late-from {args.late_from}: must be > 0")
+if not 0 <= args.damping < 1:
+    fail(f"--damping {args.damping}: must be in [0, 1)")
 if args.n < 8:
     fail(f"--n {args.n}: a packing needs at least 8 spheres")
 if args.cells < 1:
@@ -222,8 +237,11 @@ try:
                             collider_trigger=not args.collider_every_step)
 except ValueError as e:
     fail(e.args[0])
+cpu0 = time.process_time()  # CPU of the whole process (every OpenMP thread): the comparable cost on a shared machine
 rec = tensile.run_tension(spec, strain=args.strain, dstrain=args.dstrain, vtk_dir=args.vtk,
-                          sphere_data=dict(grain=grain_ids) if grain_ids is not None else None)
+                          sphere_data=dict(grain=grain_ids) if grain_ids is not None else None,
+                          dstrain_late=args.dstrain_late or None, late_from=args.late_from)
+rec["cpu_s"] = time.process_time() - cpu0
 res = tensile.analyse(rec)
 
 # reference values
@@ -248,7 +266,8 @@ elif args.material == "ni_600C" and args.grains is not None:
             verdict += " (Rm not reached: the maximum is the last point; run to larger strain)"
         lines.append(f"  {k:5s} {('%.1f' % (v / 1e6)) if v else '  n/a':>8s} MPa   600 C band {rng[0]:.0f}-{rng[1]:.0f} MPa "
                      f"(estimate): {verdict}")
-print(f"\nresult ({spec.orientation_kind}, {spec.n} spheres, {rec['steps']} steps, {rec['wall_s']:.0f} s"
+print(f"\nresult ({spec.orientation_kind}, {spec.n} spheres, {rec['steps']} steps, {rec['wall_s']:.0f} s wall, "
+      f"{rec['cpu_s']:.0f} s CPU"
       + (f", grain-boundary rule {spec.gb_rule}" if args.grains is not None else "") + "):")
 print(f"  E     {res['E'] / 1e9:8.1f} GPa")
 for k in ("Rp02", "Rp05"):
@@ -269,7 +288,7 @@ out = dict(material=args.material, crystal=crystal.tolist(), specimen=kind, orie
            dt_estimate=spec.dt_estimate, neighbour_distance=spec.neighbour_distance, collider_trigger=spec.trigger is not None,
            **res, curve={k: v for k, v in rec.items()
                                                                             if isinstance(v, (list, dict))},
-           failed=rec["failed"], steps=rec["steps"], wall_s=rec["wall_s"], rate=rec["rate"], dstrain=rec["dstrain"],
+           failed=rec["failed"], steps=rec["steps"], wall_s=rec["wall_s"], cpu_s=rec["cpu_s"], rate=rec["rate"], dstrain=rec["dstrain"], late=rec.get("late"),
            schmid_factor=tensile.schmid_factor(axis) if args.grains is None else None)
 os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
 json.dump(out, open(args.out, "w"), indent=1)
