@@ -1,6 +1,7 @@
 // The bond law (YADE adapter; the physics is crystal_bond::evaluate, failureStep, contactStep).
 #include "BondRegistry.hpp"
 #include "CubicCrystal.hpp"
+#include "FusedSlip.hpp"
 
 #include <core/Scene.hpp>
 #include <pkg/common/Sphere.hpp>
@@ -67,6 +68,12 @@ bool aniso_bond::lawBondStep(Law2_ScGeom6D_AnisoBondPhys_AnisoBond& law, Interac
 		if (scene->trackEnergy) scene->energy->add(r.energy, "bondElastic", law.bondElasticIx, /*reset*/ true);
 	} else {
 		auto* pp = static_cast<AnisoPlasticBondPhys*>(phys);
+		// AnisoBondSlip.fused: this bond's slip step of the last step (its dipole's step) waits
+		// for this pass; run it before the force, as the default order did after the last pass
+		if (law.pendingSlip) {
+			aniso_bond::PendingSlip& P = *law.pendingSlip;
+			if (P.iter >= 0 && pp->lawDipoleIter == P.iter) aniso_bond::runPendingSlip(scene, *I, *pp, P, law.reformIx);
+		}
 		bondResponse(scene, *I, *pp, r);
 		const Vector3r         psiP0 = pp->plasticRot;
 		crystal_bond::BondMode mode  = crystal_bond::BondMode::Intact;

@@ -30,6 +30,25 @@ struct FrequencySite; // crystal_bond/timestep.hpp (included by Engines.cpp only
 
 namespace yade {
 
+// --- fused slip step (AnisoBondSlip.fused; FusedSlip.hpp, docs/theory.md "In the engines: the order of a step") ---
+namespace aniso_bond {
+	struct PendingSlip;      // the slip steps AnisoBondSlip left to the law's next force pass (FusedSlip.hpp)
+	bool   fusedSlipDefault(); // AnisoBondSlip.fused's default: CRYSTAL_DEM_SLIP_FUSED=1 in the environment (Engines.cpp)
+	// what a bond's slip step reads that changes only when the bond forms or re-forms (both bump
+	// the bond generation): AnisoBondSlip keeps it per bond, the fused law computes it from the
+	// phys (aniso_bond::slipConstants, Engines.cpp: one function, so the same numbers)
+	struct SlipConstants {
+		Matrix3r                     Qa, Qb; // crystal frames at formation, invOriA0^-1, invOriB0^-1
+		Quaternionr                  invOriA0, invOriB0;
+		Vector3r                     l0;     // armA - armB
+		Vector3r                     plasticDisp0;
+		Real                         reformLimit; // reformDistance * bond radius; 0: never re-forms
+		crystal_bond::CubicConstants cc;
+		crystal_bond::Hardening      h;
+	};
+}
+// --- end fused slip step ---
+
 class CubicCrystalMat : public Material {
 public:
 	void postLoad(CubicCrystalMat&); // validates, so bad constants fail at construction
@@ -268,6 +287,9 @@ public:
 	int bondElasticIx = -1, contactElasticIx = -1, slipIx = -1, bendingIx = -1, twistingIx = -1, breakageIx = -1, frictionIx = -1;
 	// --- end energy bookkeeping ---
 	int reformIx = -1; // "reformDissip": bonds released when the particles' neighbourhood changed (new neighbours, issue 8)
+	// AnisoBondSlip.fused: the slip steps that engine deferred, run by this law's next pass on
+	// each bond before its force (set by the engine; null: nothing deferred, nothing to check)
+	shared_ptr<aniso_bond::PendingSlip> pendingSlip;
 };
 REGISTER_SERIALIZABLE(Law2_ScGeom6D_AnisoBondPhys_AnisoBond);
 
@@ -351,21 +373,26 @@ class AnisoBondSlip : public GlobalEngine {
 		const AnisoBondPhys*  phys;
 		const Interaction*    I;
 		AnisoPlasticBondPhys* pp; // can slip (tauC > 0): its law step left the dipole (lawDipole)
+		long                  rec; // its index in records (pp non-null), else -1
 	};
 	struct SlipRecord {         // a bond that can slip: what the slip step reads that changes only
 		Body::id_t            id1, id2; // when the bond forms or re-forms (both bump the generation)
 		AnisoPlasticBondPhys* pp;
 		Interaction*          I;
-		Real                  tauC;     // = pp->tauC (written only here and at formation)
-		bool                  slipping; // = pp->slipping (likewise)
-		Matrix3r              Qa, Qb;   // crystal frames at formation, invOriA0^-1, invOriB0^-1
-		Quaternionr           invOriA0, invOriB0;
-		Vector3r              l0;       // armA - armB
-		Vector3r              plasticDisp0;
-		Real                  reformLimit; // reformDistance * bond radius; 0: never re-forms
-		crystal_bond::CubicConstants cc;
-		crystal_bond::Hardening      h;
+		Real                  tauC;     // = pp->tauC (written only by the slip step and at formation)
+		bool                  slipping; // = pp->slipping (likewise; fused: see mirrorsStale)
+		aniso_bond::SlipConstants c;
 	};
+	// --- fused slip step (fused = true; FusedSlip.hpp) ---
+	shared_ptr<aniso_bond::PendingSlip> pending;          // what the law's next pass needs to run this step's slip steps
+	bool                                mirrorsStale = false; // the law changed tauC / slipping behind the records' mirrors
+	std::vector<long>                   unstepped;        // records the law did not step in this iteration (slipped here)
+	std::vector<char>                   stamped;          // per line: its dipole came from the law (parallel sum)
+	bool                                anyReforms = false; // some record has a re-forming distance
+	Law2_ScGeom6D_AnisoBondPhys_AnisoBond* fusedLaw() const; // the scene's law, or nullptr
+	bool                                deferThisStep() const;
+	void                                collectPending();  // the law's counts and error of the pending steps it ran
+	// --- end fused slip step ---
 	std::vector<BondLine>    lines;
 	std::vector<SlipRecord>  records;
 	std::vector<Matrix3r>    sig, dip;        // per particle, per bond (scratch, kept between steps)
@@ -379,6 +406,9 @@ class AnisoBondSlip : public GlobalEngine {
 public:
 	void action() override;
 	void postLoad(AnisoBondSlip&); // validates neighbourDistance
+	void preSave(AnisoBondSlip&);  // O.save: flush() first (engines are written before the interactions)
+	void flush();                  // run the slip steps deferred to the next force pass now
+	virtual ~AnisoBondSlip();
 	// clang-format off
 	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(AnisoBondSlip,GlobalEngine,"Crystallographic slip of :yref:`AnisoBondPhys` bonds whose material has tau0 > 0 (engine-neutral core: crystal_bond/bond_slip.hpp, slip.hpp). Each step: the Love-Weber stress of every particle from its bonds' forces (sigma_i = (1/V_i) sum 1/2 D_b, D_b = -sym(f_b (x) l_b)), the mean of the two particles' stresses as the bond's local stress, the return mapping onto the Schmid polyhedron of the bond's grain(s) (rate-independent, implicit hardening), and the plastic displacement eps_p l0 it implies; the law uses it from the next step on. Put it after the InteractionLoop and before :yref:`AnisoBondGuard`.",
 		((Real,volumeFactor,1.0,,"V_i = volumeFactor * 4/3 pi r_i^3 in the particles' Love-Weber stress (1/solid fraction in a packing, so that sum V_i is the volume)"))
@@ -387,8 +417,12 @@ public:
 		((Real,neighbourDistance,0,Attr::triggerPostLoad,"new neighbours (bonds between particles that become neighbours under large strain): when a particle re-forms one of its bonds, its bonds whose centres are now farther apart than neighbourDistance (r1+r2) are released and its unbonded pairs within it (not broken bonds) are bonded, stress-free in shear, carrying the contact's normal force, with the mean slip of the particles' bonds (docs/theory.md, 'New neighbours'). < 0: the interactionDetectionFactor of the scene's Ig2 (the distance the first bonds were formed within); 0 (default): off (re-forming keeps each pair; the plastic calibrations in calibration/params were made so); > 0: this factor. Costs nothing in a step without re-forming"))
 		((long,newBondCount,0,Attr::readonly,"bonds formed between new neighbours since the engine was created"))
 		((long,releasedCount,0,Attr::readonly,"bonds released because their pair left the bonding distance, since the engine was created"))
+		((bool,fused,false,,"fused slip step (a speed option; forces bit for bit those of the default order): the slip step of step n (return mapping, hardening, re-forming) runs in the law's force pass of step n+1, on each bond just before its force, with the particles' stresses and orientations of step n kept by this engine, instead of in a second pass over the bonds. So between steps the bonds' plasticDisp, slipGamma, tauC, slipping and reformCount (and slippingCount, reformedCount, O.energy's reformDissip) may be those of step n-1: a step is deferred only inside O.run(n) (not its last step, not O.step(), not an unbounded O.run()), never before a periodic engine (PyRunner ...) runs, and O.save flushes; otherwise call :yref:`flush<AnisoBondSlip.flush>`. Scenes with creep (AnisoBondCreep) or new neighbours (neighbourDistance != 0) run the default order (docs/theory.md, 'In the engines: the order of a step'). Default False (True when CRYSTAL_DEM_SLIP_FUSED=1 is set in the environment, to run a test suite fused)"))
+		((long,deferredCount,0,Attr::readonly,"steps whose slip steps were deferred to the next force pass (fused) since the engine was created"))
 		,
+		fused = aniso_bond::fusedSlipDefault();
 		,
+		.def("flush",&AnisoBondSlip::flush,"Fused mode: run now the slip steps deferred to the next force pass, so that the bonds' slip state is that of the last step (a no-op when nothing is deferred). Called by O.save.")
 	);
 	// clang-format on
 	DECLARE_LOGGER;

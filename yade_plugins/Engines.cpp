@@ -3,6 +3,7 @@
 #include "BondRegistry.hpp"
 #include "CubicCrystal.hpp"
 #include "Creep.hpp" // aniso_bond::lastCreepStepIter (creep with re-forming)
+#include "FusedSlip.hpp"
 
 #include <crystal_bond/timestep.hpp>
 #include <core/InteractionLoop.hpp>
@@ -11,12 +12,14 @@
 #include <pkg/common/Sphere.hpp>
 #include <pkg/dem/Ig2_Sphere_Sphere_ScGeom.hpp>
 #include <pkg/dem/NewtonIntegrator.hpp>
+#include <pkg/common/PeriodicEngines.hpp>
 
 #ifdef YADE_OPENMP
 #include <omp.h>
 #endif
 #include <algorithm>
 #include <cstdint>
+#include <cstdlib>
 #include <sstream>
 #include <map>
 #include <tuple>
@@ -361,12 +364,13 @@ void AnisoBondSlip::gatherBonds()
 	bonds.clear();
 	lines.clear();
 	records.clear();
+	anyReforms = false;
 	start.clear(); // the parallel sum's incidence lists, built when first needed
 	for (const FormedBondRef& f : sortedFormedBonds(scene)) {
 		AnisoPlasticBondPhys* pp = f.phys->plastic ? static_cast<AnisoPlasticBondPhys*>(f.phys) : nullptr;
 		if (pp && !(pp->tauC > 0)) pp = nullptr;
 		bonds.push_back({ f.I, f.phys, pp });
-		lines.push_back({ f.I->getId1(), f.I->getId2(), f.phys, f.I.get(), pp });
+		lines.push_back({ f.I->getId1(), f.I->getId2(), f.phys, f.I.get(), pp, pp ? (long)records.size() : -1 });
 		if (!pp) continue;
 		SlipRecord r;
 		r.id1          = f.I->getId1();
@@ -375,26 +379,174 @@ void AnisoBondSlip::gatherBonds()
 		r.I            = f.I.get();
 		r.tauC         = pp->tauC;
 		r.slipping     = pp->slipping;
-		r.Qa           = pp->invOriA0.conjugate().toRotationMatrix();
-		r.Qb           = pp->invOriB0.conjugate().toRotationMatrix();
-		r.invOriA0     = pp->invOriA0;
-		r.invOriB0     = pp->invOriB0;
-		r.l0           = pp->armA - pp->armB;
-		r.plasticDisp0 = pp->plasticDisp0;
-		r.reformLimit  = pp->reformDistance > 0 ? pp->reformDistance * std::sqrt(pp->area / M_PI) : 0;
-		r.cc           = crystal_bond::CubicConstants{ pp->crystalConstants[0], pp->crystalConstants[1], pp->crystalConstants[2] };
-		r.h.law        = static_cast<crystal_bond::HardeningLaw>(pp->hardeningLaw);
-		r.h.tau0       = pp->hardeningParams[0];
-		r.h.h0         = pp->hardeningParams[1];
-		r.h.tauSat     = pp->hardeningParams[2];
+		r.c            = aniso_bond::slipConstants(*pp);
 		records.push_back(r);
+		if (r.c.reformLimit > 0) anyReforms = true;
 	}
 	builtGeneration = aniso_bond::bondGeneration();
+	mirrorsStale    = false; // read from the phys just now
+}
+
+aniso_bond::SlipConstants aniso_bond::slipConstants(const AnisoPlasticBondPhys& pp)
+{
+	SlipConstants c;
+	c.Qa           = pp.invOriA0.conjugate().toRotationMatrix();
+	c.Qb           = pp.invOriB0.conjugate().toRotationMatrix();
+	c.invOriA0     = pp.invOriA0;
+	c.invOriB0     = pp.invOriB0;
+	c.l0           = pp.armA - pp.armB;
+	c.plasticDisp0 = pp.plasticDisp0;
+	c.reformLimit  = pp.reformDistance > 0 ? pp.reformDistance * std::sqrt(pp.area / M_PI) : 0;
+	c.cc           = crystal_bond::CubicConstants{ pp.crystalConstants[0], pp.crystalConstants[1], pp.crystalConstants[2] };
+	c.h.law        = static_cast<crystal_bond::HardeningLaw>(pp.hardeningLaw);
+	c.h.tau0       = pp.hardeningParams[0];
+	c.h.h0         = pp.hardeningParams[1];
+	c.h.tauSat     = pp.hardeningParams[2];
+	return c;
+}
+
+aniso_bond::SlipOutcome aniso_bond::slipBond(Scene* scene, Interaction& I, AnisoPlasticBondPhys& pp, const SlipConstants& c, const Matrix3r* sig,
+                                             const Quaternionr* oris, const Vector3r* pos, const Matrix3r& hSize, bool periodic, long iter,
+                                             bool trackEnergy, int& reformIx)
+{
+	const Body::id_t         id1 = I.getId1(), id2 = I.getId2();
+	AnisoPlasticBondPhys*    phys = &pp;
+	SlipOutcome              out;
+	const crystal_bond::Quat R  = crystal_bond::midRotation(oris[id1] * c.invOriA0, oris[id2] * c.invOriB0);
+	const Matrix3r           Rm = R.toRotationMatrix();
+	const Matrix3r           sr = Rm.transpose() * (0.5 * (sig[id1] + sig[id2])) * Rm;
+	crystal_bond::SlipBondState st{ phys->plasticDisp, phys->slipGamma };
+	const auto                  r = crystal_bond::bondSlipStep(st, sr, c.Qa, c.Qb, c.cc, c.h, c.l0);
+	if (trackEnergy) phys->slipSinceLaw += st.plasticDisp - phys->plasticDisp; // charged by the next law step (energy.hpp)
+	phys->plasticDisp = st.plasticDisp;
+	phys->slipGamma   = st.Gamma;
+	phys->tauC        = c.h.tauC(st.Gamma);
+	phys->slipping    = !r.elastic;
+	out.slipped       = phys->slipping;
+	// re-form a bond that slipped past its re-forming distance (reform.hpp), at the bodies'
+	// positions and orientations of step iter
+	if (c.reformLimit > 0 && (phys->plasticDisp - c.plasticDisp0).norm() > c.reformLimit) {
+		const shared_ptr<Body>& b1 = Body::byId(id1, scene);
+		const shared_ptr<Body>& b2 = Body::byId(id2, scene);
+		Vector3r                x1, x2;
+		if (pos) x1 = pos[id1], x2 = pos[id2];
+		else x1 = b1->state->pos, x2 = b2->state->pos;
+		if (periodic) x2 += hSize * I.cellDist.cast<Real>(); // = Cell::intrShiftPos
+		const Quaternionr&         q1 = oris[id1];
+		const Quaternionr&         q2 = oris[id2];
+		crystal_bond::BondResponse resp;
+		crystal_bond::evaluate(*phys, x1, x2, q1 * phys->invOriA0, q2 * phys->invOriB0, resp); // = bondResponse at that step
+		const Real r1 = static_cast<const Sphere*>(b1->shape.get())->radius, r2 = static_cast<const Sphere*>(b2->shape.get())->radius;
+		crystal_bond::BondGeometryOptions opt;
+		opt.radiusFactor = std::sqrt(phys->area / M_PI) * (r1 + r2) / (2 * r1 * r2); // the bond's own
+		const crystal_bond::BondState nb = crystal_bond::formBond(aniso_bond::coreMaterial(static_cast<const CubicCrystalMat&>(*b1->material)),
+		                                                          aniso_bond::coreMaterial(static_cast<const CubicCrystalMat&>(*b2->material)), x1,
+		                                                          x2, r1, r2, q1, q2, opt);
+		Vector3r dp, pr;
+		crystal_bond::carryOver(nb, resp.force, resp.moment, dp, pr);
+		if (trackEnergy) {
+			// the energy change of swapping the old bond for the new one that carries its
+			// force, and this step's slip as seen from the new bond (charged by the next law step)
+			double swap = resp.energy - crystal_bond::carriedEnergy(nb, resp.force, resp.moment, dp), correction = 0;
+			if (phys->energyMemory.step == iter)
+				phys->slipSinceLaw = crystal_bond::carryEnergyMemory(*phys, nb, resp.rotation, phys->slipSinceLaw, phys->energyMemory, correction);
+			scene->energy->add(swap - correction, "reformDissip", reformIx, false);
+		}
+		aniso_bond::storeBond(*phys, nb, q1, q2);
+		phys->plasticDisp  = dp;
+		phys->plasticDisp0 = dp;
+		phys->plasticRot   = pr;
+		++phys->reformCount;
+		out.reformed = true;
+		aniso_bond::bumpBondGeneration(); // the records of this bond are rebuilt before the next step's use
+	}
+	return out;
+}
+
+void aniso_bond::runPendingSlip(Scene* scene, Interaction& I, AnisoPlasticBondPhys& pp, PendingSlip& P, int& reformIx)
+{
+	const Body::id_t id1 = I.getId1(), id2 = I.getId2();
+	// the screen of AnisoBondSlip::action, on the same stress
+	if (crystal_bond::belowAnySchmidLimit(0.5 * (P.sig[id1] + P.sig[id2]), pp.tauC)) {
+		if (pp.slipping) pp.slipping = false;
+		return;
+	}
+	try {
+		const SlipConstants c = slipConstants(pp);
+		const SlipOutcome   o = slipBond(scene, I, pp, c, P.sig.data(), P.oris.data(), P.pos.empty() ? nullptr : P.pos.data(), P.hSize, P.periodic,
+                                       P.iter, P.trackEnergy, reformIx);
+		if (o.slipped) P.slipped += 1;
+		if (o.reformed) P.reformed += 1;
+	} catch (const std::exception& e) {
+		std::lock_guard<std::mutex> lock(P.errorMutex);
+		if (P.error.empty()) P.error = "bond #" + std::to_string(id1) + "+#" + std::to_string(id2) + ": " + e.what();
+	}
+}
+
+bool aniso_bond::fusedSlipDefault()
+{
+	const char* v = std::getenv("CRYSTAL_DEM_SLIP_FUSED");
+	return v && std::string(v) == "1";
+}
+
+AnisoBondSlip::~AnisoBondSlip() = default;
+
+// Whether this step's slip steps may wait for the next force pass (fused): only inside a run of
+// known length that continues (O.run(n): not its last step; O.step() and an unbounded O.run()
+// leave stopAtIter at or below the next iteration), so that the state seen from Python after
+// a run is that of its last step; never when a periodic engine (PyRunner, recorders) may run
+// before the next force pass (it would read the state of the step before); never with creep
+// (AnisoBondCreep moves d_p between the force pass and this engine, and its crept bonds'
+// re-forming check is made here) nor with new neighbours (their bonds form, serially, between
+// the re-formings of this step and the next force pass).
+bool AnisoBondSlip::deferThisStep() const
+{
+	if (!fused || neighbourDistance != 0) return false;
+	const long iter = scene->iter;
+	if (!(scene->stopAtIter > iter + 1)) return false;
+	if (scene->stopAtTime > 0 && scene->time + scene->dt >= scene->stopAtTime) return false;
+	for (const auto& e : scene->engines) {
+		if (!e || e.get() == this || e->dead) continue;
+		if (dynamic_cast<const AnisoBondCreep*>(e.get())) return false;
+		const auto* pe = dynamic_cast<const PeriodicEngine*>(e.get());
+		if (!pe) continue;
+		if (pe->nDo >= 0 && pe->nDone >= pe->nDo) continue; // done for good
+		if (pe->firstIterRun > 0 && pe->nDone == 0) {         // runs first at firstIterRun
+			if (pe->firstIterRun == iter || pe->firstIterRun == iter + 1) return false;
+			continue;
+		}
+		if (pe->nDone == 0) return false; // its first call (initRun)
+		if (pe->realPeriod > 0) return false;
+		if (pe->iterPeriod > 0 && iter + 1 - pe->iterLast >= pe->iterPeriod) return false;
+		if (pe->virtPeriod > 0 && scene->time + scene->dt - pe->virtLast >= pe->virtPeriod) return false;
+	}
+	return true;
+}
+
+// the law ran the slip steps this engine deferred last time (in this step's force pass): its
+// counts, and its first error, raised here as the engine's own would have been
+void AnisoBondSlip::collectPending()
+{
+	if (!pending || pending->iter < 0) return;
+	pending->iter = -1;
+	reformedCount += pending->reformed.get();
+	slippingCount = pending->slipped.get();
+	pending->slipped.reset();
+	pending->reformed.reset();
+	mirrorsStale = true;
+	if (!pending->error.empty()) {
+		const std::string e = pending->error;
+		pending->error.clear();
+		throw std::runtime_error("AnisoBondSlip: " + e);
+	}
 }
 
 void AnisoBondSlip::action()
 {
+	collectPending(); // fused: the slip steps deferred last step ran in this step's force pass
 	if (builtGeneration != aniso_bond::bondGeneration()) gatherBonds();
+	Law2_ScGeom6D_AnisoBondPhys_AnisoBond* law   = fused ? fusedLaw() : nullptr;
+	const bool                             defer = law && deferThisStep();
 	// 1. Love-Weber stress of every particle from the forces the law computed this step. A bond
 	// that can slip brings its dipole from the law's own pass (lawDipole, stamped with the step);
 	// any other (elastic, or a bond the law did not step this time) is computed here, the same way.
@@ -402,22 +554,26 @@ void AnisoBondSlip::action()
 	sig.assign(nBodies, Matrix3r::Zero());
 	const std::vector<Real> invV = inverseParticleVolumes(scene, volumeFactor);
 	const long              iter = scene->iter;
-	auto dipoleOf = [this, iter](const BondLine& b) -> Matrix3r {
+	auto dipoleOf = [this, iter](const BondLine& b, Matrix3r& D) -> bool {
 		if (b.pp && b.pp->lawDipoleIter == iter) {
 			const Real* d = b.pp->lawDipole;
-			Matrix3r    D;
 			D << d[0], d[3], d[4], d[3], d[1], d[5], d[4], d[5], d[2];
-			return D;
+			return true;
 		}
-		return crystal_bond::bondDipole(b.phys->normalForce + b.phys->shearForce, bondBranch(scene, *b.I));
+		D = crystal_bond::bondDipole(b.phys->normalForce + b.phys->shearForce, bondBranch(scene, *b.I));
+		return false;
 	};
+	// fused: the bonds that can slip but whose dipole is not the law's (the law did not step
+	// them in this iteration, so it will not run their slip step either): slipped here
+	unstepped.clear();
 	int threads = 1;
 #ifdef YADE_OPENMP
 	threads = omp_get_max_threads();
 #endif
 	if (threads == 1 || lines.size() < 1024) {
+		Matrix3r D;
 		for (const BondLine& b : lines) {
-			const Matrix3r D = dipoleOf(b);
+			if (!dipoleOf(b, D) && defer && b.rec >= 0) unstepped.push_back(b.rec);
 			sig[b.id1] += 0.5 * invV[b.id1] * D;
 			sig[b.id2] += 0.5 * invV[b.id2] * D;
 		}
@@ -437,15 +593,66 @@ void AnisoBondSlip::action()
 			for (long k = 0; k < nb; ++k) inc[fill[lines[k].id1]++] = k, inc[fill[lines[k].id2]++] = k;
 		}
 		dip.resize(nb);
+		stamped.resize(nb);
 #ifdef YADE_OPENMP
 #pragma omp parallel for schedule(static)
 #endif
-		for (long k = 0; k < nb; ++k) dip[k] = dipoleOf(lines[k]);
+		for (long k = 0; k < nb; ++k) stamped[k] = dipoleOf(lines[k], dip[k]);
 #ifdef YADE_OPENMP
 #pragma omp parallel for schedule(static)
 #endif
 		for (long i = 0; i < nBodies; ++i)
 			for (long c = start[i]; c < start[i + 1]; ++c) sig[i] += 0.5 * invV[i] * dip[inc[c]];
+		if (defer)
+			for (long k = 0; k < nb; ++k)
+				if (!stamped[k] && lines[k].rec >= 0) unstepped.push_back(lines[k].rec);
+	}
+	const bool trackEnergy = scene->trackEnergy;
+	if (defer) {
+		// fused: keep this step's stresses, orientations (and positions and cell, for
+		// re-forming) for the law's next pass, which runs every stamped bond's slip step
+		if (!pending) pending = boost::make_shared<aniso_bond::PendingSlip>();
+		aniso_bond::PendingSlip& P = *pending;
+		P.sig.swap(sig);
+		P.oris.resize(nBodies);
+		if (anyReforms) P.pos.resize(nBodies);
+		else P.pos.clear();
+		for (const auto& b : *scene->bodies)
+			if (b) {
+				P.oris[b->id] = b->state->ori;
+				if (anyReforms) P.pos[b->id] = b->state->pos;
+			}
+		P.hSize       = scene->cell->hSize;
+		P.periodic    = scene->isPeriodic;
+		P.trackEnergy = trackEnergy;
+		P.iter        = iter;
+		law->pendingSlip = pending;
+		++deferredCount;
+		// the few the law did not step (none in the scenes measured): their slip step now
+		long count = 0, reformed = 0;
+		for (long k : unstepped) {
+			SlipRecord& rec = records[k];
+			if (crystal_bond::belowAnySchmidLimit(0.5 * (P.sig[rec.id1] + P.sig[rec.id2]), rec.pp->tauC)) {
+				if (rec.pp->slipping) rec.pp->slipping = false;
+				continue;
+			}
+			try {
+				const aniso_bond::SlipOutcome o = aniso_bond::slipBond(
+				        scene, *rec.I, *rec.pp, rec.c, P.sig.data(), P.oris.data(), nullptr, P.hSize, P.periodic, iter, trackEnergy, reformIx);
+				count += o.slipped;
+				reformed += o.reformed;
+			} catch (const std::exception& e) {
+				throw std::runtime_error("AnisoBondSlip: bond #" + std::to_string(rec.id1) + "+#" + std::to_string(rec.id2) + ": " + e.what());
+			}
+		}
+		slippingCount += count; // the law's count of the last step's slip (collectPending) and these
+		reformedCount += reformed;
+		mirrorsStale = true;
+		return;
+	}
+	if (mirrorsStale) { // the law stepped the bonds since the records were read
+		for (SlipRecord& rec : records) rec.tauC = rec.pp->tauC, rec.slipping = rec.pp->slipping;
+		mirrorsStale = false;
 	}
 	// bonds that may slip: those whose local stress passes the frame-free screen (slip.hpp,
 	// belowAnySchmidLimit); the others are elastic this step whatever their orientation
@@ -459,7 +666,7 @@ void AnisoBondSlip::action()
 		SlipRecord& rec = records[k];
 		if (crystal_bond::belowAnySchmidLimit(0.5 * (sig[rec.id1] + sig[rec.id2]), rec.tauC)) {
 			if (rec.slipping) rec.pp->slipping = rec.slipping = false;
-			if (!(crept && rec.reformLimit > 0 && (rec.pp->plasticDisp - rec.plasticDisp0).norm() > rec.reformLimit)) continue;
+			if (!(crept && rec.c.reformLimit > 0 && (rec.pp->plasticDisp - rec.c.plasticDisp0).norm() > rec.c.reformLimit)) continue;
 		}
 		slipList.push_back(k);
 	}
@@ -469,74 +676,37 @@ void AnisoBondSlip::action()
 		for (const auto& b : *scene->bodies)
 			if (b) oris[b->id] = b->state->ori;
 	}
-	// 2. return mapping of each slipping bond in its reference frame
+	// 2. return mapping of each slipping bond in its reference frame, and 3. re-forming
+	// (aniso_bond::slipBond, FusedSlip.hpp: the same function the fused law runs)
 	long count = 0;
 	// Bonds are independent here (each writes only its own phys and record; the stresses are read
 	// only), so the loop runs in parallel and gives the same numbers for any thread count. An
 	// error cannot leave the parallel region: the first is kept and raised after it.
-	std::string error;
-	long        reformed = 0;
-	const bool  trackEnergy = scene->trackEnergy;
+	std::string    error;
+	long           reformed = 0;
+	const Matrix3r hSize    = scene->cell->hSize;
+	const bool     periodic = scene->isPeriodic;
 	reformedAt.assign(slipList.size(), 0); // written by bond k only
 #ifdef YADE_OPENMP
 #pragma omp parallel for schedule(dynamic, 64) reduction(+ : count, reformed)
 #endif
 	for (long k = 0; k < (long)slipList.size(); ++k) {
-		SlipRecord&                 rec  = records[slipList[k]];
-		Interaction* const          I    = rec.I;
-		AnisoPlasticBondPhys* const phys = rec.pp;
+		SlipRecord& rec = records[slipList[k]];
 		try {
-		const crystal_bond::Quat R = crystal_bond::midRotation(oris[rec.id1] * rec.invOriA0, oris[rec.id2] * rec.invOriB0);
-		const Matrix3r   Rm = R.toRotationMatrix();
-		const Matrix3r   sr = Rm.transpose() * (0.5 * (sig[rec.id1] + sig[rec.id2])) * Rm;
-		crystal_bond::SlipBondState st{ phys->plasticDisp, phys->slipGamma };
-		const auto r = crystal_bond::bondSlipStep(st, sr, rec.Qa, rec.Qb, rec.cc, rec.h, rec.l0);
-		if (trackEnergy) phys->slipSinceLaw += st.plasticDisp - phys->plasticDisp; // charged by the next law step (energy.hpp)
-		phys->plasticDisp = st.plasticDisp;
-		phys->slipGamma   = st.Gamma;
-		phys->tauC = rec.tauC = rec.h.tauC(st.Gamma);
-		phys->slipping = rec.slipping = !r.elastic;
-		count += phys->slipping;
-		// 3. re-form a bond that slipped past its re-forming distance (reform.hpp)
-		if (rec.reformLimit > 0 && (phys->plasticDisp - rec.plasticDisp0).norm() > rec.reformLimit) {
-			const shared_ptr<Body>& b1 = Body::byId(I->getId1(), scene);
-			const shared_ptr<Body>& b2 = Body::byId(I->getId2(), scene);
-			const State*            s1 = b1->state.get();
-			const State*            s2 = b2->state.get();
-			Vector3r                x2 = s2->pos;
-			if (scene->isPeriodic) x2 += scene->cell->intrShiftPos(I->cellDist);
-			crystal_bond::BondResponse resp;
-			bondResponse(scene, *I, *phys, resp);
-			const Real r1 = static_cast<const Sphere*>(b1->shape.get())->radius, r2 = static_cast<const Sphere*>(b2->shape.get())->radius;
-			crystal_bond::BondGeometryOptions opt;
-			opt.radiusFactor = std::sqrt(phys->area / M_PI) * (r1 + r2) / (2 * r1 * r2); // the bond's own
-			const crystal_bond::BondState nb = crystal_bond::formBond(
-			        aniso_bond::coreMaterial(static_cast<const CubicCrystalMat&>(*b1->material)),
-			        aniso_bond::coreMaterial(static_cast<const CubicCrystalMat&>(*b2->material)), s1->pos, x2, r1, r2, s1->ori, s2->ori, opt);
-			Vector3r dp, pr;
-			crystal_bond::carryOver(nb, resp.force, resp.moment, dp, pr);
-			if (trackEnergy) {
-				// the energy change of swapping the old bond for the new one that carries its
-				// force, and this step's slip as seen from the new bond (charged by the next law step)
-				double swap = resp.energy - crystal_bond::carriedEnergy(nb, resp.force, resp.moment, dp), correction = 0;
-				if (phys->energyMemory.step == scene->iter)
-					phys->slipSinceLaw = crystal_bond::carryEnergyMemory(*phys, nb, resp.rotation, phys->slipSinceLaw, phys->energyMemory, correction);
-				scene->energy->add(swap - correction, "reformDissip", reformIx, false);
+			const aniso_bond::SlipOutcome o = aniso_bond::slipBond(
+			        scene, *rec.I, *rec.pp, rec.c, sig.data(), oris.data(), nullptr, hSize, periodic, iter, trackEnergy, reformIx);
+			rec.tauC     = rec.pp->tauC;
+			rec.slipping = o.slipped;
+			count += o.slipped;
+			if (o.reformed) {
+				++reformed;
+				reformedAt[k] = 1;
 			}
-			aniso_bond::storeBond(*phys, nb, s1->ori, s2->ori);
-			phys->plasticDisp  = dp;
-			phys->plasticDisp0 = dp;
-			phys->plasticRot   = pr;
-			++phys->reformCount;
-			++reformed;
-			reformedAt[k] = 1;
-			aniso_bond::bumpBondGeneration(); // the records of this bond are rebuilt before the next step's use
-		}
 		} catch (const std::exception& e) {
 #ifdef YADE_OPENMP
 #pragma omp critical(aniso_slip_error)
 #endif
-			if (error.empty()) error = "bond #" + std::to_string(I->getId1()) + "+#" + std::to_string(I->getId2()) + ": " + e.what();
+			if (error.empty()) error = "bond #" + std::to_string(rec.id1) + "+#" + std::to_string(rec.id2) + ": " + e.what();
 		}
 	}
 	if (!error.empty()) throw std::runtime_error("AnisoBondSlip: " + error);
@@ -551,6 +721,35 @@ void AnisoBondSlip::action()
 		updateNeighbourhoods(ids);
 	}
 }
+
+Law2_ScGeom6D_AnisoBondPhys_AnisoBond* AnisoBondSlip::fusedLaw() const
+{
+	for (const auto& e : scene->engines)
+		if (const auto* l = dynamic_cast<const InteractionLoop*>(e.get()))
+			for (const auto& f : l->lawDispatcher->functors)
+				if (auto* law = dynamic_cast<Law2_ScGeom6D_AnisoBondPhys_AnisoBond*>(f.get())) return law;
+	return nullptr;
+}
+
+// Fused: run the deferred slip steps now, as the law's next pass would (the same function on
+// the same inputs), so that the slip state is that of the last step.
+void AnisoBondSlip::flush()
+{
+	if (!pending || pending->iter < 0) return;
+	if (builtGeneration != aniso_bond::bondGeneration()) gatherBonds();
+	aniso_bond::PendingSlip& P  = *pending;
+	const long               it = P.iter;
+#ifdef YADE_OPENMP
+#pragma omp parallel for schedule(dynamic, 64)
+#endif
+	for (long k = 0; k < (long)records.size(); ++k) {
+		SlipRecord& rec = records[k];
+		if (rec.pp->lawDipoleIter == it) aniso_bond::runPendingSlip(scene, *rec.I, *rec.pp, P, reformIx);
+	}
+	collectPending();
+}
+
+void AnisoBondSlip::preSave(AnisoBondSlip&) { flush(); }
 
 void AnisoBondSlip::postLoad(AnisoBondSlip&) { crystal_bond::validateNeighbourDistance(neighbourDistance, "AnisoBondSlip"); }
 
