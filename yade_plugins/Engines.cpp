@@ -494,8 +494,9 @@ AnisoBondSlip::~AnisoBondSlip() = default;
 // Whether this step's slip steps may wait for the next force pass (fused): only inside a run of
 // known length that continues (O.run(n): not its last step; O.step() and an unbounded O.run()
 // leave stopAtIter at or below the next iteration), so that the state seen from Python after
-// a run is that of its last step; never when a periodic engine (PyRunner, recorders) may run
-// before the next force pass (it would read the state of the step before); never with creep
+// a run is that of its last step; never when a periodic engine (PyRunner, recorders) after this
+// engine or before the InteractionLoop may run before the next force pass (it would read the
+// state of the step before); never with creep
 // (AnisoBondCreep moves d_p between the force pass and this engine, and its crept bonds'
 // re-forming check is made here) nor with new neighbours (their bonds form, serially, between
 // the re-formings of this step and the next force pass).
@@ -505,11 +506,20 @@ bool AnisoBondSlip::deferThisStep() const
 	const long iter = scene->iter;
 	if (!(scene->stopAtIter > iter + 1)) return false;
 	if (scene->stopAtTime > 0 && scene->time + scene->dt >= scene->stopAtTime) return false;
+	// a periodic engine between the InteractionLoop and this engine sees the same state in both
+	// orders (the law's pass of this step done, this step's slip not yet): it does not count
+	bool afterLoop = false, afterThis = false;
 	for (const auto& e : scene->engines) {
-		if (!e || e.get() == this || e->dead) continue;
+		if (!e) continue;
+		if (e.get() == this) {
+			afterThis = true;
+			continue;
+		}
+		if (dynamic_cast<const InteractionLoop*>(e.get())) afterLoop = true;
+		if (e->dead) continue;
 		if (dynamic_cast<const AnisoBondCreep*>(e.get())) return false;
 		const auto* pe = dynamic_cast<const PeriodicEngine*>(e.get());
-		if (!pe) continue;
+		if (!pe || (afterLoop && !afterThis)) continue;
 		if (pe->nDo >= 0 && pe->nDone >= pe->nDo) continue; // done for good
 		if (pe->firstIterRun > 0 && pe->nDone == 0) {         // runs first at firstIterRun
 			if (pe->firstIterRun == iter || pe->firstIterRun == iter + 1) return false;

@@ -10,8 +10,8 @@
 # on the same inputs). Then the state between steps: the fused copy is paused inside a long
 # O.run (its slip state then lags one step), compared with the default copy one step earlier and
 # at the same step before and after AnisoBondSlip.flush(); a second pause is flushed by O.save.
-# Arguments: "steps=N" (blocks until about N steps; default 300), "j2" (only record, the
-# InteractionLoop's guided schedule makes -j2 sums differ from run to run).
+# Arguments: "steps=N" (blocks until about N steps; default 300), "j2" (for -j2: the blocks only,
+# with a second copy in the default order, since -j2 runs differ from run to run).
 import os
 import sys
 import tempfile
@@ -90,11 +90,28 @@ def diff(a, b):
 
 
 scenes = {}
-for k, fused in enumerate((False, True)):
-    sc = 0 if k == 0 else O.addScene()
-    O.switchToScene(sc)
-    nb, _ = build(fused)
-    scenes[fused] = sc
+if "j2" not in args:
+    for k, fused in enumerate((False, True)):
+        sc = 0 if k == 0 else O.addScene()
+        O.switchToScene(sc)
+        nb, _ = build(fused)
+        scenes[fused] = sc
+else:
+    # -j2 runs differ from run to run (the InteractionLoop's guided schedule sums the forces of
+    # each thread's share of the interactions), and this undamped crystal amplifies round-off
+    # about 1e7-fold in 40 steps: the copies start from one saved state taken once bonds
+    # re-form (warm=N steps in the default order), and a second default copy shows the noise
+    nb, _ = build(False)
+    O.run(int(args.get("warm", 240)), True)
+    saved = os.path.join(tempfile.mkdtemp(), "warm.yade.gz")
+    O.save(saved)
+    reformed0 = engine().reformedCount
+    for k, fused in enumerate((False, True, "again")):
+        sc = 0 if k == 0 else O.addScene()
+        O.switchToScene(sc)
+        O.load(saved)
+        engine().fused = fused is True
+        scenes[fused] = sc
 
 blocks, pattern, done = [], (2, 3, 5, 7, 11), 0
 while done < STEPS:
@@ -108,9 +125,15 @@ while done < STEPS:
         st[fused] = state()
     done += n
     blocks.append({"steps": done, "diff": diff(st[False], st[True])})
+    if "again" in st:
+        blocks[-1]["noise"] = diff(st[False], st["again"])
 O.switchToScene(scenes[True])
 fusedEngine = engine()
-res = {"bonds": nb, "blocks": blocks, "deferred": fusedEngine.deferredCount, "iter": O.iter,
+if "j2" in args:
+    res0 = {"reformed_in_blocks": int(st[True]["counters"][1]) - reformed0}
+else:
+    res0 = {}
+res = {**res0, "bonds": nb, "blocks": blocks, "deferred": fusedEngine.deferredCount, "iter": O.iter,
        "reformed": int(st[True]["counters"][1]), "slipping_last": int(st[True]["counters"][0]),
        "slipGamma_max": float(st[True]["slipGamma"].max()), "energy_keys": sorted(O.energy.keys())}
 
