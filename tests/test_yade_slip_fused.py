@@ -6,8 +6,16 @@ pass of step n+1, on each bond just before its force, with the particles' stress
 bodies' orientations (and positions, for re-forming) of step n kept by the engine. It is the
 same function on the same inputs, so every step's forces must be bit for bit those of the
 default order. tests/yade/case_slip_fused.py runs both orders on two copies of one scene in one
-process (108 spheres, 432 bonds... slip with linear hardening and re-forming, sheared by the
-cell, O.trackEnergy) in blocks of 2-11 steps and writes the largest differences after every block.
+process (108 spheres, 647 bonds, slip with linear hardening and re-forming, sheared by the cell,
+O.trackEnergy) in blocks of 2-11 steps and writes the largest differences after every block.
+Measured 2026-12-15 (-j1, two runs): every quantity equal (0.0) after every block but the
+reformDissip tally, which the two orders sum over the re-forming bonds in different orders
+(the engine's bond order, the law's interaction order): at most 8.4e-16 of it (bar 1e-14).
+-j2 (from one saved state, 45 steps, 24 re-formings): the two orders 3.3e-12 apart at most
+(angular velocities; forces 2.2e-12), a second default copy 1.1e-12 from the first: YADE's
+guided schedule varies each thread's force sums and this undamped crystal amplifies the
+round-off ~1e7-fold in 40 steps; bar 1e-10 (a race would show O(1)), counts exactly equal.
+Runtime about 25 s.
 """
 import numpy as np
 import pytest
@@ -15,6 +23,7 @@ import pytest
 from conftest import run_yade
 
 STATE = ("pos", "vel", "angVel", "pairs", "force", "moment", "plasticDisp", "slipGamma", "tauC", "reformCount", "counters", "energy")
+COUNTS = ("pairs", "reformCount", "counters")
 SLIP = ("plasticDisp", "slipGamma", "tauC", "reformCount")
 
 
@@ -35,6 +44,7 @@ def test_fused_forces_are_bit_for_bit_those_of_the_default_order(serial):
     for b in r["blocks"]:
         for k in STATE:
             assert b["diff"][k] == 0.0, (b["steps"], k, b["diff"][k])
+        assert b["diff"]["reformDissip"] < 1e-14, (b["steps"], b["diff"]["reformDissip"])
 
 
 @pytest.mark.parametrize("how", ["flush", "save"])
@@ -52,3 +62,16 @@ def test_state_between_steps_lags_one_step_until_flushed(serial, how):
     for k in STATE:
         assert r["flushed_vs_same_step"][k] == 0.0, (k, r["flushed_vs_same_step"])
         assert r["after"][k] == 0.0, (k, r["after"])
+    assert r["flushed_vs_same_step"]["reformDissip"] < 1e-14
+
+
+def test_fused_with_two_threads_agrees_to_round_off(tmp_path):
+    r = run_yade("tests/yade/case_slip_fused.py", tmp_path, args=("steps=40", "j2"), threads=2)
+    assert r["reformed_in_blocks"] > 5, r["reformed_in_blocks"]  # re-forming inside the parallel law pass
+    assert r["deferred"] > 20, r["deferred"]
+    for b in r["blocks"]:
+        for k in STATE + ("reformDissip",):
+            if k in COUNTS:
+                assert b["diff"][k] == 0.0, (b["steps"], k, b["diff"][k])
+            else:
+                assert b["diff"][k] < 1e-10, (b["steps"], k, b["diff"][k], b["noise"][k])

@@ -8,7 +8,7 @@
 # two copies of the positions, velocities, every bond's force, moment, d_p, Gamma, tau_c,
 # re-forming count, the engine's counters and O.energy (bit for bit expected: the same slip step
 # on the same inputs). Then the state between steps: the fused copy is paused inside a long
-# O.run (its slip state then lags one step), compared with the default copy one step earlier and
+# O.run by a PyRunner (its slip state then lags one step), compared with the default copy one step earlier and
 # at the same step before and after AnisoBondSlip.flush(); a second pause is flushed by O.save.
 # Arguments: "steps=N" (blocks until about N steps; default 300), "j2" (for -j2: the blocks only,
 # with a second copy in the default order, since -j2 runs differ from run to run).
@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 from common import *
-from yade import AnisoBondSlip, Matrix3
+from yade import AnisoBondSlip, Matrix3, PyRunner
 
 args = dict(a.split("=", 1) if "=" in a else (a, "1") for a in sys.argv[1:])
 STEPS = int(args.get("steps", 300))
@@ -139,18 +139,22 @@ res = {**res0, "bonds": nb, "blocks": blocks, "deferred": fusedEngine.deferredCo
 
 
 def pause_inside_run(n):
-    """O.run(n) without waiting, paused after about a third of it: the iteration it stopped at."""
-    it0 = O.iter
+    """O.run(n) without waiting, paused by a PyRunner after a third of it: the iteration it
+    stopped at. The PyRunner sits between the InteractionLoop and AnisoBondSlip, where it sees
+    the same state in both orders, so it does not stop the deferral; O.pause() inside a step lets
+    that step finish (O.iter is incremented last) and starts no other."""
+    eng = list(O.engines)
+    k = next(i for i, e in enumerate(eng) if isinstance(e, AnisoBondSlip))
+    stop = O.iter + n // 3
+    O.engines = eng[:k] + [PyRunner(iterPeriod=1, command=f"O.pause() if O.iter == {stop} else None")] + eng[k:]
     O.run(n)
     t0 = time.time()
-    while O.iter < it0 + n // 3 and time.time() - t0 < 60:
+    while O.iter < stop + 1 and time.time() - t0 < 600:
         time.sleep(0.002)
-    O.pause()
-    while True:  # the loop stops after its current step
-        m = O.iter
-        time.sleep(0.05)
-        if O.iter == m:
-            return m
+    time.sleep(0.1)
+    assert O.iter == stop + 1, (O.iter, stop)
+    O.engines = eng
+    return O.iter
 
 
 if "j2" not in args:
