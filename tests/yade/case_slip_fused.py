@@ -161,7 +161,7 @@ if "j2" not in args:
     for how in ("flush", "save"):
         O.switchToScene(scenes[True])
         d0 = fusedEngine.deferredCount
-        m = pause_inside_run(600)
+        m = pause_inside_run(450)
         stale = state()
         if how == "flush":
             fusedEngine.flush()
