@@ -15,7 +15,7 @@ reformDissip tally, which the two orders sum over the re-forming bonds in differ
 (angular velocities; forces 2.2e-12), a second default copy 1.1e-12 from the first: YADE's
 guided schedule varies each thread's force sums and this undamped crystal amplifies the
 round-off ~1e7-fold in 40 steps; bar 1e-10 (a race would show O(1)), counts exactly equal.
-Runtime about 30 s (-j1 case 19 s, -j2 case 10 s at load 4).
+Runtime 20 s (4 tests, 2026-12-15 15:12, load 5).
 """
 import numpy as np
 import pytest
