@@ -29,14 +29,8 @@ a0 = 2 * np.sqrt(2) * R
 vf = (a0 ** 3 / 4) / (4.0 / 3.0 * np.pi * R ** 3)
 
 O.reset()
-O.periodic = True
-O.cell.setBox(3 * a0, 3 * a0, 3 * a0)
-mat = O.materials.append(ys.material(*NI600, tau0=TAU0, hardening="linear", h0=2e9, crystalConstants=NI600, reformDistance=REFORM))
-rng = np.random.default_rng(11)
-q = random_quat(rng)
-ys.fcc_lattice(3, a0, R, mat, orientation=q)
-pert = 0.02 * R * rng.normal(size=(len(O.bodies), 3))
-spheres = [(Vector3(b.state.pos) + Vector3(*pert[b.id]), Quaternion(b.state.ori)) for b in O.bodies]
+mat, spheres = perturbed_fcc_crystal(TAU0, REFORM, a0)
+spheres = [(Vector3(*x), qq) for x, qq in spheres]
 if REVERSE:
     spheres = spheres[::-1]
 O.bodies.clear()

@@ -29,15 +29,9 @@ vf = (a0 ** 3 / 4) / (4.0 / 3.0 * np.pi * R ** 3)
 
 
 def build(fused):
-    O.periodic = True
-    O.cell.setBox(3 * a0, 3 * a0, 3 * a0)
-    mat = O.materials.append(ys.material(*NI600, tau0=TAU0, hardening="linear", h0=2e9, crystalConstants=NI600, reformDistance=REFORM))
-    rng = np.random.default_rng(11)
-    q = random_quat(rng)
-    ys.fcc_lattice(3, a0, R, mat, orientation=q)
-    pert = 0.02 * R * rng.normal(size=(len(O.bodies), 3))
+    mat, spheres = perturbed_fcc_crystal(TAU0, REFORM, a0)
     for b in O.bodies:
-        b.state.pos = Vector3(b.state.pos) + Vector3(*pert[b.id])
+        b.state.pos = Vector3(*spheres[b.id][0])
     slip = AnisoBondSlip(volumeFactor=vf, label="slip")
     slip.fused = fused
     O.engines = ys.engines(detection=1.05, extra=[slip])

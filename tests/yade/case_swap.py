@@ -36,14 +36,7 @@ vf = (a0 ** 3 / 4) / (4.0 / 3.0 * np.pi * R ** 3)
 
 def run(reverse=False, ulp=False, ulp_all=False):
     O.reset()
-    O.periodic = True
-    O.cell.setBox(3 * a0, 3 * a0, 3 * a0)
-    mat = O.materials.append(ys.material(*NI600, tau0=TAU0, hardening="linear", h0=2e9, crystalConstants=NI600, reformDistance=REFORM))
-    rng = np.random.default_rng(11)
-    q = random_quat(rng)
-    ys.fcc_lattice(3, a0, R, mat, orientation=q)
-    pert = 0.02 * R * rng.normal(size=(len(O.bodies), 3))
-    spheres = [(np.array(vec(b.state.pos)) + pert[b.id], Quaternion(b.state.ori)) for b in O.bodies]
+    mat, spheres = perturbed_fcc_crystal(TAU0, REFORM, a0)
     if ulp:
         spheres[5][0][0] = np.nextafter(spheres[5][0][0], np.inf)
     if ulp_all:  # every coordinate of every sphere one ulp up or down (seeded)

@@ -213,3 +213,23 @@ def bonded_cluster(A, positions, quats, extra=()):
     O.engines = ys.engines(detection=1.01, extra=list(extra))
     O.dt = 1e-12
     return ys.bond_now()
+
+
+def perturbed_fcc_crystal(tau0, reform, a0, seed=11, cells=3, perturbation=0.02):
+    """The periodic FCC single crystal of the slip and re-forming cases (case_reform_neighbours,
+    case_swap, case_slip_fused): a cell of `cells` lattice constants a0, spheres of radius R
+    (4 cells^3 of them) with one random orientation drawn from `seed`, the Ni 600 C constants,
+    tau0 [Pa] with linear hardening (h0 2 GPa) and re-forming at `reform` of the bond radius.
+    Builds the lattice into the current (reset) scene and returns (mat, spheres): spheres =
+    [(x, q)] in id order, x the lattice position (numpy) plus `perturbation` R times a normal
+    draw from the same generator, q the orientation. The bodies are left at the lattice
+    positions: each case places them (in order, reversed, moved by an ulp)."""
+    O.periodic = True
+    O.cell.setBox(cells * a0, cells * a0, cells * a0)
+    mat = O.materials.append(ys.material(*NI600, tau0=tau0, hardening="linear", h0=2e9, crystalConstants=NI600,
+                                         reformDistance=reform))
+    rng = np.random.default_rng(seed)
+    q = random_quat(rng)
+    ys.fcc_lattice(cells, a0, R, mat, orientation=q)
+    pert = perturbation * R * rng.normal(size=(len(O.bodies), 3))
+    return mat, [(np.array(vec(b.state.pos)) + pert[b.id], Quaternion(b.state.ori)) for b in O.bodies]
