@@ -193,7 +193,7 @@ class Specimen:
         # collider_trigger: YADE runs its collider in every step in which the cell's edge moves
         # faster than 1 m/s (every step of this test on 10,000 spheres); PeriCollideTrigger runs it
         # only when the Verlet margin requires it (docs/performance.md, "The tensile test's step").
-        # False: YADE's own test (the runs before 2026-12-15 16:00; results differ by round-off).
+        # False: YADE's own test (every tensile run made before PeriCollideTrigger landed, 2026-12-15 14:17 UTC; results differ by round-off).
         self.trigger = None
         if collider_trigger:
             self.trigger = PeriCollideTrigger(label="collider_trigger")
