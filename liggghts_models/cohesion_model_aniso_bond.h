@@ -358,7 +358,7 @@ public:
 		if (slipPass_) {
 			fixStress_->do_forward_comm();
 			const int nlocal = atom->nlocal, nall = nlocal + atom->nghost;
-			contrib_.clear();
+			nContrib_ = 0;
 			invV_.resize(nall);
 			for (int k = 0; k < nall; ++k) {
 				const double r = atom->radius[k];
@@ -419,7 +419,7 @@ public:
 			// of a sort of every contribution per step: 14 % of a slipping step, docs/performance.md).
 			// The sums are those of the sorted contributions, as before, bit for bit.
 			slipPass_ = false;
-			const size_t n = contrib_.size();
+			const size_t n = nContrib_;
 			bool         same = orderKeys_.size() == n;
 			for (size_t k = 0; same && k < n; ++k) same = orderKeys_[k].atom == contrib_[k].atom && orderKeys_[k].partner == contrib_[k].partner;
 			if (!same) {
@@ -442,7 +442,7 @@ public:
 				const Contribution& x = contrib_[k];
 				for (int c = 0; c < 6; ++c) s[x.atom][c] += x.s[c];
 			}
-			contrib_.clear();
+			nContrib_ = 0;
 		}
 		if (failureActive_ && timePass_ && update->ntimestep == update->laststep) reportCounts();
 		if (!boundPass_) return;
@@ -517,7 +517,8 @@ private:
 		int    atom, partner; // local index, partner's tag
 		double s[6];          // D_b / (2 V_atom), xx yy zz yz xz xy
 	};
-	std::vector<Contribution> contrib_;          // this step's stress contributions to local atoms
+	std::vector<Contribution> contrib_;          // this step's stress contributions to local atoms: [0, nContrib_)
+	size_t                    nContrib_ = 0;     // (the vector only grows: no per-pass clear or push_back)
 	struct ContributionKey {
 		int atom, partner;
 	};
@@ -670,11 +671,19 @@ private:
 		const double D[6] = { -0.5 * (f0 * l0 + f0 * l0), -0.5 * (f1 * l1 + f1 * l1), -0.5 * (f2 * l2 + f2 * l2),
 		                      -0.5 * (f1 * l2 + f2 * l1), -0.5 * (f0 * l2 + f2 * l0), -0.5 * (f0 * l1 + f1 * l0) };
 		const int    nlocal = atom->nlocal;
-		for (const int k : { a, b }) {
-			if (k >= nlocal) continue;
-			const double w = 0.5 * invV_[k];
-			contrib_.push_back({ k, atom->tag[k == a ? b : a], { w * D[0], w * D[1], w * D[2], w * D[3], w * D[4], w * D[5] } });
-		}
+		// each record written field by field in place (issue 8 "Speed", 2026-12-15 eighth session:
+		// push_back of a braced temporary stored the six products on the stack and copied them
+		// as 16-byte packets, a failed store forwarding per packet: half of addStress' samples)
+		if (a < nlocal) putContribution(a, atom->tag[b], 0.5 * invV_[a], D);
+		if (b < nlocal) putContribution(b, atom->tag[a], 0.5 * invV_[b], D);
+	}
+	inline void putContribution(int k, int partner, double w, const double* D)
+	{
+		if (nContrib_ == contrib_.size()) contrib_.resize(2 * nContrib_ + 64);
+		Contribution& c = contrib_[nContrib_++];
+		c.atom          = k;
+		c.partner       = partner;
+		for (int i = 0; i < 6; ++i) c.s[i] = w * D[i];
 	}
 
 	__attribute__((noinline, cold)) void failLayout(int ta, int tb, double layout)
@@ -685,10 +694,18 @@ private:
 		fail(ta, tb, what);
 	}
 
-	static crystal_bond::Mat3 stressOf(const double* s)
+	// the mean sigma = (sigma_a + sigma_b) / 2 of two atoms' Love-Weber stresses (xx yy zz yz xz
+	// xy), component by component: the bits of the Eigen expression 0.5 * (A + B) it replaces
+	// (one rounding each; that expression was an out-of-line Eigen loop, 3.6 % of a fused slip
+	// run's samples, issue 8 "Speed" 2026-12-15 eighth session)
+	static crystal_bond::Mat3 meanStress(const double* sa, const double* sb)
 	{
+		const double xx = 0.5 * (sa[0] + sb[0]), yy = 0.5 * (sa[1] + sb[1]), zz = 0.5 * (sa[2] + sb[2]);
+		const double yz = 0.5 * (sa[3] + sb[3]), xz = 0.5 * (sa[4] + sb[4]), xy = 0.5 * (sa[5] + sb[5]);
 		crystal_bond::Mat3 m;
-		m << s[0], s[5], s[4], s[5], s[1], s[3], s[4], s[3], s[2];
+		m(0, 0) = xx, m(1, 0) = xy, m(2, 0) = xz;
+		m(0, 1) = xy, m(1, 1) = yy, m(2, 1) = yz;
+		m(0, 2) = xz, m(1, 2) = yz, m(2, 2) = zz;
 		return m;
 	}
 
@@ -700,7 +717,7 @@ private:
 		using namespace crystal_bond;
 		history::unpackGroup<history::Slip>(h + kCore, bs);
 		double** s = fixStress_->array_atom;
-		const Mat3 sigma = 0.5 * (stressOf(s[a]) + stressOf(s[b]));
+		const Mat3 sigma = meanStress(s[a], s[b]);
 		try {
 			slipStep(bs, sigma, midRotationMatrix(Da, Db)); // (bond.hpp: R of the normalised mid-quaternion, to round-off)
 		} catch (const std::exception& e) {
@@ -774,7 +791,7 @@ private:
 	{
 		using namespace crystal_bond;
 		double** s = fixStress_->array_atom;
-		const Mat3 sigma = 0.5 * (stressOf(s[a]) + stressOf(s[b]));
+		const Mat3 sigma = meanStress(s[a], s[b]);
 		try {
 			slipStepPacked(h + kCore, h + fusedAt_, sigma, midRotationMatrix(Da, Db), slipWarmStart_);
 		} catch (const std::exception& e) {

@@ -5,7 +5,9 @@
     (tau0 100 MPa), slip + failure state active (strengths too high to break: the failure step,
     the full response and the Failure block are paid, nothing breaks), and the fused slip step
     (slip_fused yes), with its warm start (slip_warm_start yes), also with the failure state,
-    interleaved, best of --repeat;
+    interleaved, best of --repeat; --np 1,2 runs every case serially and with mpirun -np 2
+    (default 1), --cases a subset (ratios: median, interquartile range and range over the rounds,
+    of the loop's wall time and of the process CPU time);
   * LIGGGHTS: aniso_bond vs pair gran hooke/tangential history on the same FCC packing
     (scripts/liggghts_decks/bench_pair.in), serial and mpirun -np 2, --repeat rounds; in each
     round the two styles run back to back (interleaved, so both see the same machine load) and
@@ -30,7 +32,8 @@ ap.add_argument("--steps", type=int, default=300)
 ap.add_argument("--repeat", type=int, default=3)
 ap.add_argument("--out", default=os.path.join(ROOT, "results", "bench_liggghts.json"))
 ap.add_argument("--slip", action="store_true", help="only the slip / failure cost in LIGGGHTS (slip_box.in)")
-ap.add_argument("--np", default="1,2", help="process counts of the LIGGGHTS pair benchmark (default 1,2)")
+ap.add_argument("--np", default=None, help="process counts of the LIGGGHTS pair benchmark (default 1,2) or of --slip (default 1)")
+ap.add_argument("--cases", default=None, help="--slip: a comma-separated subset of the cases (elastic is always run)")
 ap.add_argument("--no-yade", action="store_true", help="skip the YADE runs")
 ap.add_argument("--ab", metavar="OLD_LMP", help="A/B of the aniso_bond pair time: this lmp binary against the current build")
 a = ap.parse_args()
@@ -56,60 +59,84 @@ def slip_bench():
              "slip fused": dict(tau0="100e6", pairextra="slip_fused yes"),
              "slip fused+warm": dict(tau0="100e6", pairextra="slip_fused yes slip_warm_start yes"),
              "slip+failure fused+warm": dict(tau0="100e6", matextra=fail, pairextra="slip_fused yes slip_warm_start yes")}
+    if a.cases:
+        want = {"elastic"} | {c.strip() for c in a.cases.split(",")}
+        unknown = want - set(cases)
+        if unknown:
+            raise SystemExit(f"--cases: unknown {sorted(unknown)}; known: {list(cases)}")
+        cases = {k: v for k, v in cases.items() if k in want}
     builds = {"new": None} if not a.ab else {"new": None, "old": a.ab}
-    # an old build (--ab) knows no slip_fused: it runs the other cases
-    runs = [(bld, k) for k in cases for bld in builds if bld == "new" or "pairextra" not in cases[k]]
+    nps = [int(x) for x in (a.np or "1").split(",")]
+    # (build, case, processes); with --ab the old build runs every case (a build of before
+    # slip_fused existed would stop on the keyword: leave those out with --cases)
+    runs = [(bld, k, n) for n in nps for k in cases for bld in builds]
     best = {r: 1e30 for r in runs}
     rounds, rounds_cpu = [], []
     import resource
     for rnd in range(a.repeat):
         t_round, c_round = {}, {}
-        for bld, k in (runs if rnd % 2 == 0 else runs[::-1]):  # interleaved: every case sees the same machine load
+        for bld, k, nproc in (runs if rnd % 2 == 0 else runs[::-1]):  # interleaved: every case sees the same machine load
             v = cases[k]
             d = tempfile.mkdtemp(prefix="bench-slip-")
             cc.bond_dump_include(d, slip=float(v["tau0"]) > 0, failure="matextra" in v)
             args = sum((["-var", key, val] for key, val in v.items()), [])
             deck = ["-in", os.path.join(ROOT, "scripts", "liggghts_decks", "slip_box.in"),
                     "-var", "cells", str(cells), "-var", "steps", str(steps), "-var", "strain", "0.004", "-var", "out", "b.json"] + args
-            cmd = [os.path.join(ROOT, "scripts", "liggghts")] if builds[bld] is None else [builds[bld]]
+            if builds[bld] is None:
+                cmd = [os.path.join(ROOT, "scripts", "liggghts"), "-np", str(nproc)]
+            else:
+                cmd = [builds[bld]] if nproc == 1 else ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(nproc), builds[bld]]
             ru0 = resource.getrusage(resource.RUSAGE_CHILDREN)
             out = subprocess.run(cmd + deck, capture_output=True, text=True, env=env, cwd=d, stdin=subprocess.DEVNULL).stdout
             ru1 = resource.getrusage(resource.RUSAGE_CHILDREN)
             # the process' CPU time (user + system, the whole run: setup too, the same in every
             # case): less sensitive than the loop's wall time to a machine shared by other jobs
-            c_round[(bld, k)] = (ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime)
+            c_round[(bld, k, nproc)] = (ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime)
             # the deck runs in blocks of "run N pre no post no" (no per-block pair timing): the
             # loop times of all blocks (pair + neighbour + communication + the servo, the same in every case)
             t = sum(float(x) for x in re.findall(r"^Loop time of ([0-9.eE+-]+)", out, re.M))
             if not t > 0:
                 raise SystemExit(f"no loop time from {cmd[0]} ({k}): {out[-2000:]}")
-            t_round[(bld, k)] = t
-            best[(bld, k)] = min(best[(bld, k)], t)
+            t_round[(bld, k, nproc)] = t
+            best[(bld, k, nproc)] = min(best[(bld, k, nproc)], t)
         rounds.append(t_round)
         rounds_cpu.append(c_round)
-        print(f"  round {rnd + 1}/{a.repeat}: " + "  ".join(f"{b_}/{k} {1e9 * t / (steps * bonds):.0f}" for (b_, k), t in t_round.items()) + " ns/bond-step", flush=True)
-    res = dict(cells=cells, steps=steps, bonds=bonds, repeat=a.repeat, ab=a.ab)
-    for bld in builds:
-        ks = [k for k in cases if (bld, k) in best]
-        ns = {k: 1e9 * best[(bld, k)] / (steps * bonds) for k in ks}
-        res[f"{bld}_best_ns_per_bond_step"] = ns
-        for k in ks:
-            if k == "elastic":
-                continue
-            r = sorted(t[(bld, k)] / t[(bld, "elastic")] for t in rounds)
-            res[f"{bld}_ratio_{k}"] = dict(median=float(np.median(r)), min=r[0], max=r[-1], all=r)
-            rc = sorted(t[(bld, k)] / t[(bld, "elastic")] for t in rounds_cpu)
-            res[f"{bld}_cpu_ratio_{k}"] = dict(median=float(np.median(rc)), min=rc[0], max=rc[-1], all=rc)
-            print(f"LIGGGHTS {bld} {k:14s} best {ns[k]:8.1f} ns per bond-step (elastic {ns['elastic']:.1f}); "
-                  f"x{np.median(r):.2f} [{r[0]:.2f}-{r[-1]:.2f}] the elastic law, per round (loop wall time); "
-                  f"process CPU time x{np.median(rc):.2f} [{rc[0]:.2f}-{rc[-1]:.2f}]")
-    if a.ab:
-        for k in [k for k in cases if ("old", k) in best]:
-            r = sorted(t[("new", k)] / t[("old", k)] for t in rounds)
-            res[f"new_over_old_{k}"] = dict(median=float(np.median(r)), min=r[0], max=r[-1])
-            print(f"A/B {k:14s} new / old loop time x{np.median(r):.3f} [{r[0]:.3f}-{r[-1]:.3f}]")
+        print(f"  round {rnd + 1}/{a.repeat}: " + "  ".join(f"{b_}/{k}/np{n_} {1e9 * t / (steps * bonds):.0f}" for (b_, k, n_), t in t_round.items())
+              + " ns/bond-step (loop wall time x processes would be CPU)", flush=True)
+    res = dict(cells=cells, steps=steps, bonds=bonds, repeat=a.repeat, ab=a.ab, np=nps)
+
+    def stats(r):
+        """median, interquartile range (numpy's linear quartiles) and range of a list of ratios"""
+        r = sorted(r)
+        return dict(median=float(np.median(r)), q1=float(np.percentile(r, 25)), q3=float(np.percentile(r, 75)), min=r[0], max=r[-1], all=r)
+
+    def fmt(st):
+        return f"x{st['median']:.3f} [IQR {st['q1']:.3f}-{st['q3']:.3f}; {st['min']:.3f}-{st['max']:.3f}]"
+
+    for nproc in nps:
+        sfx = "" if nproc == 1 else f"_np{nproc}"  # np 1: the keys of before
+        for bld in builds:
+            ks = [k for k in cases if (bld, k, nproc) in best]
+            ns = {k: 1e9 * best[(bld, k, nproc)] / (steps * bonds) for k in ks}
+            res[f"{bld}_best_ns_per_bond_step{sfx}"] = ns
+            for k in ks:
+                if k == "elastic":
+                    continue
+                st = stats([t[(bld, k, nproc)] / t[(bld, "elastic", nproc)] for t in rounds])
+                res[f"{bld}_ratio_{k}{sfx}"] = st
+                sc = stats([t[(bld, k, nproc)] / t[(bld, "elastic", nproc)] for t in rounds_cpu])
+                res[f"{bld}_cpu_ratio_{k}{sfx}"] = sc
+                print(f"LIGGGHTS np{nproc} {bld} {k:24s} best {ns[k]:7.1f} ns per bond-step (elastic {ns['elastic']:.1f}); "
+                      f"/ elastic: loop wall {fmt(st)}, process CPU {fmt(sc)}")
+        if a.ab:
+            for k in [k for k in cases if ("old", k, nproc) in best]:
+                st = stats([t[("new", k, nproc)] / t[("old", k, nproc)] for t in rounds])
+                sc = stats([t[("new", k, nproc)] / t[("old", k, nproc)] for t in rounds_cpu])
+                res[f"new_over_old_{k}{sfx}"] = st
+                res[f"new_over_old_cpu_{k}{sfx}"] = sc
+                print(f"A/B np{nproc} {k:24s} new / old: loop wall {fmt(st)}, process CPU {fmt(sc)}")
     # the figures of the first version of this benchmark: best ns per bond-step of the current build
-    res["slip_ns_per_bond_step"] = res["new_best_ns_per_bond_step"]
+    res["slip_ns_per_bond_step"] = res.get("new_best_ns_per_bond_step", res.get(f"new_best_ns_per_bond_step_np{nps[0]}"))
     os.makedirs(os.path.dirname(a.out), exist_ok=True)
     json.dump(res, open(a.out.replace(".json", "_slip.json"), "w"), indent=1)
 
@@ -160,7 +187,7 @@ def ratio_stats(rounds, num, den):
 import numpy as np  # noqa: E402
 
 res = dict(cells=a.cells, steps=a.steps, repeat=a.repeat, pairs=pairs)
-nps = [int(x) for x in a.np.split(",")]
+nps = [int(x) for x in (a.np or "1,2").split(",")]
 if a.ab:
     for np_ in nps:
         best, rounds = interleaved({"new": ("aniso", None), "old": ("aniso", a.ab)}, np_)
