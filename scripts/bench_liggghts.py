@@ -15,6 +15,10 @@
     rounds are reported (and the best pair and loop time of each style, per bond-step);
   * YADE on the same scene (scripts/bench_fcc_yade.py), 1 and 2 OpenMP threads (--no-yade: skip).
     /usr/bin/python3 scripts/bench_liggghts.py [--cells 12] [--steps 300] [--repeat 3] [--np 1,2]
+  * --replay: the slip step by stage (scripts/bench_slip_replay.cpp, compiled with LIGGGHTS' flags
+    against crystal_bond/): slip_box fused run to --replay-steps (default 400,700,1000), each
+    snapshot's atoms' stresses and bonds' histories dumped, and the next slip step of every bond
+    replayed from them (exactly the inputs the next time step would use), timed by stage;
   * --ab OLD_LMP: instead, A/B of two builds of aniso_bond (OLD_LMP against the current
     build), interleaved the same way: the ratio new / old of the pair time (with --slip: every
     slip case with both binaries, ratios to the elastic law per build and new / old per case).
@@ -36,6 +40,9 @@ ap.add_argument("--np", default=None, help="process counts of the LIGGGHTS pair 
 ap.add_argument("--cases", default=None, help="--slip: a comma-separated subset of the cases (elastic is always run)")
 ap.add_argument("--no-yade", action="store_true", help="skip the YADE runs")
 ap.add_argument("--ab", metavar="OLD_LMP", help="A/B of the aniso_bond pair time: this lmp binary against the current build")
+ap.add_argument("--lmp", metavar="NEW_LMP", help="--slip: this lmp binary as the current build (e.g. a copy, so the cache can be rebuilt meanwhile)")
+ap.add_argument("--replay", action="store_true", help="the slip step by stage, replayed from slip_box snapshots (bench_slip_replay.cpp)")
+ap.add_argument("--replay-steps", default="400,700,1000", help="--replay: the snapshots' steps (slip_box at the --slip bench's rate)")
 a = ap.parse_args()
 env = dict(os.environ, CRYSTAL_DEM_NO_BUILD="1")
 
@@ -65,7 +72,7 @@ def slip_bench():
         if unknown:
             raise SystemExit(f"--cases: unknown {sorted(unknown)}; known: {list(cases)}")
         cases = {k: v for k, v in cases.items() if k in want}
-    builds = {"new": None} if not a.ab else {"new": None, "old": a.ab}
+    builds = {"new": a.lmp} if not a.ab else {"new": a.lmp, "old": a.ab}
     nps = [int(x) for x in (a.np or "1").split(",")]
     # (build, case, processes); with --ab the old build runs every case (a build of before
     # slip_fused existed would stop on the keyword: leave those out with --cases)
@@ -141,6 +148,57 @@ def slip_bench():
     json.dump(res, open(a.out.replace(".json", "_slip.json"), "w"), indent=1)
 
 
+def replay_bench():
+    """--replay: snapshots of slip_box (the --slip bench's 4^3 cells and strain rate, slip_fused
+    yes) at the given steps; per snapshot the atoms' Love-Weber stresses and the bonds' histories
+    (Force, Slip, the fused cache) are dumped and joined per bond (a = the lower tag, as the
+    adapter), then bench_slip_replay.cpp replays and times the next slip step of every bond."""
+    import shutil
+    import sys
+    import tempfile
+    sys.path.insert(0, os.path.join(ROOT, "scripts"))
+    import crosscheck as cc
+    lay = cc.history_layout(True, False)
+    ncache = 11  # crystal_bond::fusedslip::kDoubles (checked by the replay: it reads them after the Slip block)
+    n = 9 + lay["_size"] + ncache
+    d = tempfile.mkdtemp(prefix="bench-replay-")
+    exe = os.path.join(d, "bench_slip_replay")
+    flags = ["-O2", "-funroll-loops", "-fstrict-aliasing", "-std=c++17", "-I/usr/include/eigen3", "-I" + ROOT]  # engines/liggghts.sh CCFLAGS
+    subprocess.run(["g++"] + flags + [os.path.join(ROOT, "scripts", "bench_slip_replay.cpp"), "-o", exe], check=True)
+    lmp = [a.lmp] if a.lmp else [os.path.join(ROOT, "scripts", "liggghts")]
+    for steps in [int(x) for x in a.replay_steps.split(",")]:
+        sd = os.path.join(d, f"s{steps}")
+        os.makedirs(sd)
+        cols = " ".join(f"c_bonds[{k}]" for k in range(1, n + 1))
+        fmt = " ".join(["%.17g"] * n)
+        stress = " ".join(f"f_aniso_bond_stress[{k}]" for k in range(1, 7))
+        open(os.path.join(sd, "bonddump.in"), "w").write(
+            f'write_dump all local ${{bname}} {cols} modify format "{fmt}"\n'
+            f'write_dump all custom atoms.dump id {stress} modify format "%d{" %.17g" * 6}"\n')
+        deck = ["-in", os.path.join(ROOT, "scripts", "liggghts_decks", "slip_box.in"), "-var", "cells", "4", "-var", "steps", str(steps),
+                "-var", "strain", repr(0.004 * steps / 1000), "-var", "out", "b.json", "-var", "tau0", "100e6", "-var", "pairextra", "slip_fused yes"]
+        out = subprocess.run(lmp + deck, capture_output=True, text=True, env=env, cwd=sd, stdin=subprocess.DEVNULL)
+        if not os.path.exists(os.path.join(sd, "atoms.dump")):
+            raise SystemExit(f"slip_box to step {steps} failed: {out.stdout[-2000:]}{out.stderr[-2000:]}")
+        lines = open(os.path.join(sd, "atoms.dump")).read().splitlines()
+        k0 = next(i for i, l in enumerate(lines) if l.startswith("ITEM: ATOMS")) + 1
+        at = {int(l.split()[0]): l.split()[1:7] for l in lines[k0:]}
+        rows = []
+        for b in cc.read_dump(os.path.join(sd, "b.json.bonds")):
+            i, j = int(b[0]), int(b[1])
+            h = b[9:]
+            rows.append(" ".join(at[min(i, j)] + at[max(i, j)] + [repr(float(x)) for x in h[2:]]))
+        open(os.path.join(sd, "replay.txt"), "w").write("\n".join(rows) + "\n")
+        r = subprocess.run([exe, os.path.join(sd, "replay.txt")], capture_output=True, text=True)
+        if r.returncode != 0:
+            raise SystemExit(f"bench_slip_replay failed: {r.stderr}")
+        print(f"slip_box, fused, step {steps}: " + r.stdout, flush=True)
+    shutil.rmtree(d)
+
+
+if a.replay:
+    replay_bench()
+    raise SystemExit(0)
 if a.slip:
     slip_bench()
     raise SystemExit(0)

@@ -275,3 +275,37 @@ def test_fused_keywords_are_refused_where_they_do_not_apply(tmp_path, pair, tau0
             "-var", "tau0", str(tau0), "-var", "pairextra", pair]
     rc, out = ts.lmp(args, d, expect_ok=False)
     assert rc != 0 and msg in out, out[-1500:]
+
+
+BASELINE = os.environ.get("CRYSTAL_DEM_BASELINE_LMP")  # another build's lmp binary, e.g. main's
+
+
+@pytest.mark.skipif(not BASELINE, reason="set CRYSTAL_DEM_BASELINE_LMP to another build's lmp binary (e.g. main's) to compare with it")
+@pytest.mark.parametrize("mode", ["unfused", "fused"])
+def test_same_bits_as_the_baseline_build(boxes, tmp_path, mode):
+    """A change of the adapter that must not change results (issue 8 "Speed", eighth session:
+    the Love-Weber records and the mean stress, on the fused and the unfused path alike) against
+    the build it replaces: slip_box [001] run by CRYSTAL_DEM_BASELINE_LMP with the same deck and
+    pair_style extras; the stress curve and every bond's force, torque and whole history (the
+    fused cache included) after 600 steps are identical bits. (On by hand: CI has one build.)"""
+    d = str(tmp_path / mode)
+    os.makedirs(d)
+    n = 9 + cc.history_layout(True, False)["_size"] + (NCACHE if MODES[mode] else 0)
+    cols = " ".join(f"c_bonds[{k}]" for k in range(1, n + 1))
+    open(os.path.join(d, "bonddump.in"), "w").write(f'write_dump all local ${{bname}} {cols} modify format "{" ".join(["%.17g"] * n)}"\n')
+    args = ["-in", os.path.join(ROOT, "scripts", "liggghts_decks", "slip_box.in"), "-var", "out", "box.json",
+            "-var", "cells", "3", "-var", "steps", "600", "-var", "strain", "0.003"]
+    if MODES[mode]:
+        args += ["-var", "pairextra", MODES[mode]]
+    import subprocess
+    p = subprocess.run([BASELINE, *args, "-log", "none"], cwd=d, capture_output=True, text=True, errors="replace", timeout=900,
+                       stdin=subprocess.DEVNULL)
+    assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-2000:]
+    curve = [json.loads(l) for l in open(os.path.join(d, "box.json"))]
+    bonds = cc.canonical_bonds(cc.read_dump(os.path.join(d, "box.json.bonds")))
+    c, b, _ = boxes[mode]
+    assert curve == c
+    assert set(bonds) == set(b) and len(b) == 648
+    for k, v in b.items():
+        assert np.array_equal(v["force"], bonds[k]["force"]) and np.array_equal(v["torque_i"], bonds[k]["torque_i"]), k
+        assert np.array_equal(v["hist"], bonds[k]["hist"]), k
