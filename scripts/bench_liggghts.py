@@ -109,7 +109,7 @@ def slip_bench():
         rounds.append(t_round)
         rounds_cpu.append(c_round)
         print(f"  round {rnd + 1}/{a.repeat}: " + "  ".join(f"{b_}/{k}/np{n_} {1e9 * t / (steps * bonds):.0f}" for (b_, k, n_), t in t_round.items())
-              + " ns/bond-step (loop wall time x processes would be CPU)", flush=True)
+              + " ns per bond-step (loop wall time)", flush=True)
     res = dict(cells=cells, steps=steps, bonds=bonds, repeat=a.repeat, ab=a.ab, np=nps)
 
     def stats(r):
