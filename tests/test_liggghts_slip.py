@@ -171,9 +171,11 @@ ADUMP = ('run 0\nwrite_dump   all custom {name}.atoms id x y z fx fy fz tqx tqy 
          '"%d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g" sort id\nvariable bname string {name}.bonds\ninclude bonddump.in\n')
 
 
-@pytest.fixture(scope="module")
-def restart_runs(tmp_path_factory):
-    d = tmp_path_factory.mktemp("sliprestart")
+def write_restart_scene(d):
+    """The restart tests' crystal (here and in test_liggghts_slip_fused.py): 3^3 FCC cells, two
+    grains, random velocities and spins, linear hardening; d/pre/disp.in displaces it after
+    formation (random displacements of 2 um, bond strains up to 0.4 %: far past yield). Returns
+    the packing."""
     p = cc.fcc_packing(cells=3, R=0.5e-3, periodic=True, seed=4)
     rng = np.random.default_rng(9)
     x0 = np.asarray(p["pos"])
@@ -181,12 +183,27 @@ def restart_runs(tmp_path_factory):
     omega = rng.normal(scale=100.0, size=x0.shape)
     mat = dict(C11=221e9, C12=145e9, C44=102e9, tau0=50e6, hardening="linear", h0=2e9)
     cc.write_liggghts_inputs(p, mat, str(d), vel=vel, omega=omega)
-    out = {}
-    # runs A, B, B2: pulled by fix deform; runs PA, PB, PB2: no box change, the crystal starts
-    # pre-strained (random displacements of 2 um, bond strains up to 0.4 %: far past yield) and
-    # slips while it vibrates
     os.makedirs(d / "pre", exist_ok=True)
     cc.write_liggghts_inputs(p, mat, str(d / "pre"), newpos=x0 + 2e-6 * np.random.default_rng(3).uniform(-1, 1, size=x0.shape), vel=vel, omega=omega)
+    return p
+
+
+def read_restart_results(d, runs):
+    """Final atoms and bonds of each run, and the stress and bonds at step 100 (the restart)."""
+    res = {}
+    for k in runs:
+        res[k] = dict(atoms=np.loadtxt(d / f"{k}.atoms", skiprows=9), bonds=cc.canonical_bonds(cc.read_dump(str(d / f"{k}.bonds"))))
+        res[k + "100"] = dict(stress=np.loadtxt(d / f"{k}100.stress", skiprows=9), bonds=cc.canonical_bonds(cc.read_dump(str(d / f"{k}100.bonds"))))
+    return res
+
+
+@pytest.fixture(scope="module")
+def restart_runs(tmp_path_factory):
+    d = tmp_path_factory.mktemp("sliprestart")
+    p = write_restart_scene(d)
+    out = {}
+    # runs A, B, B2: pulled by fix deform; runs PA, PB, PB2: no box change, the crystal starts
+    # pre-strained (d/pre/disp.in) and slips while it vibrates
     for tag, neigh, deform in (("", "delay 0", DEFORM), ("P", "delay 0", "")):
         if tag == "P":
             for f in ("scene.in", "orient.in", "disp.in"):  # the same scene; displaced after formation
@@ -199,11 +216,7 @@ def restart_runs(tmp_path_factory):
         _, out[tag + "B"] = lmp(["-in", f"{tag}B.in"], d)
         (d / f"{tag}B2.in").write_text(RESTARTED.format(neigh=neigh, deform=deform, state=SDUMP.format(name=f"{tag}B2100")).replace("r.100", f"r{tag}.100") + ADUMP.format(name=f"{tag}B2"))
         _, out[tag + "B2"] = lmp(["-in", f"{tag}B2.in"], d, np_=2)
-    res = {}
-    for k in ("A", "B", "B2", "PA", "PB", "PB2"):
-        res[k] = dict(atoms=np.loadtxt(d / f"{k}.atoms", skiprows=9), bonds=cc.canonical_bonds(cc.read_dump(str(d / f"{k}.bonds"))))
-    for k in ("A100", "B100", "B2100", "PA100", "PB100", "PB2100"):
-        res[k] = dict(stress=np.loadtxt(d / f"{k}.stress", skiprows=9), bonds=cc.canonical_bonds(cc.read_dump(str(d / f"{k}.bonds"))))
+    res = read_restart_results(d, ("A", "B", "B2", "PA", "PB", "PB2"))
     return dict(d=d, out=out, res=res, nb=len(p["bonds"]))
 
 

@@ -230,15 +230,7 @@ def test_restart_of_a_fused_run_continues(tmp_path):
     written. Measured 2026-12-15: positions 4.3e-16, bond forces 1.7e-13, d_p 6.1e-14, Gamma
     2.8e-14, atom forces 2.2e-13."""
     d = tmp_path
-    p = cc.fcc_packing(cells=3, R=0.5e-3, periodic=True, seed=4)
-    rng = np.random.default_rng(9)
-    x0 = np.asarray(p["pos"])
-    vel = rng.normal(scale=0.05, size=x0.shape)
-    omega = rng.normal(scale=100.0, size=x0.shape)
-    mat = dict(C11=221e9, C12=145e9, C44=102e9, tau0=50e6, hardening="linear", h0=2e9)
-    cc.write_liggghts_inputs(p, mat, str(d), vel=vel, omega=omega)
-    os.makedirs(d / "pre", exist_ok=True)
-    cc.write_liggghts_inputs(p, mat, str(d / "pre"), newpos=x0 + 2e-6 * np.random.default_rng(3).uniform(-1, 1, size=x0.shape), vel=vel, omega=omega)
+    ts.write_restart_scene(d)
     (d / "post.in").write_text((d / "pre" / "disp.in").read_text())
     pair = ts.PAIR + " " + WARM
     fresh = ts.FRESH.replace(ts.PAIR, pair).format(n1=100, neigh="delay 0", deform="", post="include post.in")
@@ -247,11 +239,7 @@ def test_restart_of_a_fused_run_continues(tmp_path):
     restarted = ts.RESTARTED.replace(ts.PAIR, pair).format(neigh="delay 0", deform="", state=ts.SDUMP.format(name="B100"))
     (d / "B.in").write_text(restarted + ts.ADUMP.format(name="B"))
     ts.lmp(["-in", "B.in"], d)
-    res = {}
-    for k in ("A", "B"):
-        res[k] = dict(atoms=np.loadtxt(d / f"{k}.atoms", skiprows=9), bonds=cc.canonical_bonds(cc.read_dump(str(d / f"{k}.bonds"))))
-        s = dict(stress=np.loadtxt(d / f"{k}100.stress", skiprows=9), bonds=cc.canonical_bonds(cc.read_dump(str(d / f"{k}100.bonds"))))
-        res[k + "100"] = s
+    res = ts.read_restart_results(d, ("A", "B"))
     assert np.array_equal(res["A100"]["stress"], res["B100"]["stress"])
     for key, v in res["A100"]["bonds"].items():
         assert np.array_equal(v["hist"], res["B100"]["bonds"][key]["hist"]), key
