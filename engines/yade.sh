@@ -14,13 +14,22 @@ YADE_FLAGS=(-DDISABLE_ALL=ON -DENABLE_OPENMP=ON -DENABLE_LOGGER=ON -DENABLE_GUI=
             -DCMAKE_UNITY_BUILD=ON -DCMAKE_BUILD_TYPE=Release)
 # Build dependencies of that minimal configuration (Debian names). The python ones are
 # imported by YADE's configure (IPython numpy matplotlib pygraphviz Xlib sphinx tkinter).
-YADE_DEPS=(cmake g++ ccache xz-utils libboost-all-dev libeigen3-dev libbz2-dev zlib1g-dev
+YADE_DEPS=(cmake g++ ccache xz-utils patch libboost-all-dev libeigen3-dev libbz2-dev zlib1g-dev
            python3-dev python3-numpy python3-ipython python3-matplotlib python3-pygraphviz
            python3-xlib python3-sphinx python3-tk python3-mpmath python3-pil python3-scipy
            python3-pytest)
 
-KEY=$(printf '%s\n' "$YADE_VERSION" "${YADE_FLAGS[@]}" | sha256sum | cut -c1-10)
+# Small source patches (engines/patches/yade/NN-*.patch, each with a header saying why), applied
+# after extraction. Their text is part of the KEY, so a patched YADE lives in its own cache
+# directory; with no patch the KEY is the one of the unpatched build.
+shopt -s nullglob
+PATCHES=("$REPO_ROOT"/engines/patches/yade/*.patch)
+shopt -u nullglob
+KEY=$( { printf '%s\n' "$YADE_VERSION" "${YADE_FLAGS[@]}"; [ ${#PATCHES[@]} -eq 0 ] || cat "${PATCHES[@]}"; } | sha256sum | cut -c1-10)
 ROOT="$CACHE_ROOT/yade-$YADE_VERSION-$KEY"
+# A symlinked ROOT (a private CRYSTAL_DEM_CACHE pointing at the shared cache) is resolved, so the
+# prefix YADE bakes in is the real directory and survives the private cache.
+if [ -L "$ROOT" ]; then ROOT=$(readlink -f "$ROOT"); fi
 PREFIX="$ROOT/install"
 
 if [ -f "$PREFIX/.complete" ]; then echo "$PREFIX"; exit 0; fi
@@ -33,6 +42,10 @@ mkdir -p "$ROOT"
 if [ ! -f "$ROOT/src/.extracted" ]; then
   rm -rf "$ROOT/src"; mkdir -p "$ROOT/src"
   tar -C "$ROOT/src" --strip-components=1 -xf "$TARBALL"
+  for p in "${PATCHES[@]}"; do
+    log "patch $(basename "$p")"
+    patch -d "$ROOT/src" -p1 -s --no-backup-if-mismatch < "$p" || die "patch $p does not apply"
+  done
   touch "$ROOT/src/.extracted"
 fi
 
