@@ -6,19 +6,25 @@
 #   scripts/yade -j1 scripts/bench_law.py [--n 10000] [--rounds 20] [--block 20] [--out FILE]
 #   scripts/yade -j2 scripts/bench_law.py ...
 #   scripts/yade -j1 scripts/bench_law.py --quick          # smoke check, ~300 spheres
+#   scripts/yade -j1 scripts/bench_law.py --lean ...       # adds the lean bond path (AnisoBondArray)
 #   /usr/bin/python3 scripts/bench_law.py --ab OTHER_ROOT [--threads 1] ...   # A/B of two builds (see ab_driver)
 #
 # Design. One YADE process holds two scenes built from the same packing (O.addScene /
 # O.switchToScene), each with its own engines:
 #   scene "cohfrict": ForceResetter, collider, InteractionLoop(ScGeom6D, CohFrict Ip2/Law2), Newton
 #   scene "ours":     ForceResetter, collider, InteractionLoop(ScGeom6D, our Ip2/Law2), AnisoBondGuard, Newton
+#   scene "lean" (--lean): ForceResetter, AnisoBondArray, collider, InteractionLoop, guard, Newton: the
+#                      lean bond path (issue 11 item 2), the bonds computed outside the interaction container
 # Collider, geometry functor, detection factors, time step and initial velocities are the same.
 # Three variants run in blocks of --block steps:
 #   C  cohfrict        the CohFrict scene
 #   G  ours            our scene as users run it (with the guard)
 #   N  ours_noguard    the same scene with the guard taken out of O.engines for the block, i.e.
 #                      exactly the CohFrict engine list apart from the law (like-for-like whole step)
-# in the sequence C G C N C G ... C (--rounds blocks of each of ours, 2 rounds + 1 of C), so that
+#   L  lean            the lean scene with the guard (--lean)
+#   M  lean_noguard    the lean scene without the guard (--lean)
+# in the sequence C G C N C G ... C (--rounds blocks of each of ours, 2 rounds + 1 of C; with --lean
+# C G C N C L C M C G ..., 4 rounds + 1), so that
 # every block of ours sits between two CohFrict blocks. Each block starts with one untimed
 # step (after a scene switch the caches hold the other scene), then times each of --block steps
 # (O.step() in a loop: the engines run in this thread, OpenMP threads as given by -jN):
@@ -27,6 +33,7 @@
 #   cpu_ns    process CPU time of the whole block / steps (all threads; with -j1 this leaves out
 #             the time the process waited for the CPU while other jobs ran, and it includes the
 #             guard's NaN check every 100 steps, which a median would drop)
+#   array_ns  (lean) AnisoBondArray execTime, median over the steps of the block
 #   *_mean_ns, engines_ns, guard_ns: block means (JSON only)
 # The medians over the steps drop the steps during which the process was descheduled (a
 # preempted step costs several times a normal one on this shared machine). All are per bond.
@@ -134,6 +141,7 @@ ap.add_argument("--rounds", type=int, default=20, help="blocks of each variant o
 ap.add_argument("--block", type=int, default=20, help="timed steps per block")
 ap.add_argument("--formulation", default="imposed", choices=("imposed", "emergent"))
 ap.add_argument("--quick", action="store_true", help="smoke check: 300 spheres, 3 rounds of 5 steps")
+ap.add_argument("--lean", action="store_true", help="add the lean bond path (L, M: AnisoBondArray, issue 11 item 2)")
 ap.add_argument("--out", default=None, help="JSON output (default results/bench_law_j<threads>.json)")
 ap.add_argument("--serve", action="store_true", help="(used by --ab) build the scene of ours, then run a block per 'block' line on stdin")
 args = ap.parse_args(argv)
@@ -172,10 +180,10 @@ def _perturb():
         b.state.vel = tuple(1e-3 * rng.normal(size=3))
 
 
-def build_ours():
+def build_ours(lean=False):
     _common_start()
     mat = O.materials.append(ys.material(46e9, 0, 141e9, formulation=args.formulation, aspectN=2.0, aspectS=0.5))
-    O.engines = ys.engines(detection=GAP)
+    O.engines = ys.engines(detection=GAP, lean=lean)
     _bodies(mat)
     O.dt = 1e-12
     nb = ys.bond_now()
@@ -242,7 +250,12 @@ SC_COH = O.addScene()
 O.switchToScene(SC_COH)
 nb_coh = build_cohfrict()
 SCENES = [SC_OURS, SC_COH]
-print(f"bonds: ours {nb_ours}, CohFrict {nb_coh}; {O.numThreads} thread(s)")
+if args.lean:
+    SC_LEAN = O.addScene()
+    O.switchToScene(SC_LEAN)
+    nb_lean = build_ours(lean=True)
+    SCENES.append(SC_LEAN)
+print(f"bonds: ours {nb_ours}, CohFrict {nb_coh}" + (f", lean {nb_lean}" if args.lean else "") + f"; {O.numThreads} thread(s)")
 
 engines = {}
 for sc in SCENES:
@@ -256,8 +269,13 @@ VARIANTS = {  # name: (scene, engine list, bond count)
     "ours_noguard": (SC_OURS, noguard, nb_ours),
 }
 GUARDS = [guard]
+if args.lean:
+    guard_lean = next(e for e in engines[SC_LEAN] if isinstance(e, AnisoBondGuard))
+    GUARDS.append(guard_lean)
+    VARIANTS["lean"] = (SC_LEAN, engines[SC_LEAN], nb_lean)
+    VARIANTS["lean_noguard"] = (SC_LEAN, [e for e in engines[SC_LEAN] if e is not guard_lean], nb_lean)
 NAMES = list(VARIANTS)
-LETTER = dict(cohfrict="C", ours="G", ours_noguard="N")
+LETTER = dict(cohfrict="C", ours="G", ours_noguard="N", lean="L", lean_noguard="M")
 
 
 def steps(n):
@@ -288,15 +306,17 @@ def block(name):
         e.execTime = 0
         e.execCount = 0
     loop = next(e for e in eng if isinstance(e, InteractionLoop))
-    wall, cpu, lp = np.empty(args.block), np.empty(args.block), np.empty(args.block)
-    t0, c0, l0 = time.perf_counter(), time.process_time(), 0
+    arr = [e for e in eng if type(e).__name__ == "AnisoBondArray"]
+    wall, cpu, lp, ar = np.empty(args.block), np.empty(args.block), np.empty(args.block), np.zeros(args.block)
+    t0, c0, l0, a0 = time.perf_counter(), time.process_time(), 0, 0
     for k in range(args.block):  # per-step times, so that a step during which the process waited
         O.step()                 # for the CPU can be told from the others (median over the block)
         t, c, l = time.perf_counter(), time.process_time(), loop.execTime
-        wall[k], cpu[k], lp[k] = t - t0, c - c0, (l - l0) * 1e-9
-        t0, c0, l0 = t, c, l
+        a = sum(e.execTime for e in arr)
+        wall[k], cpu[k], lp[k], ar[k] = t - t0, c - c0, (l - l0) * 1e-9, (a - a0) * 1e-9
+        t0, c0, l0, a0 = t, c, l, a
     per = 1e9 / nb  # s per step -> ns per bond-step
-    return dict(variant=name, loop_ns=np.median(lp) * per, step_ns=np.median(wall) * per,
+    return dict(variant=name, loop_ns=np.median(lp) * per, array_ns=np.median(ar) * per, step_ns=np.median(wall) * per,
                 cpu_ns=cpu.mean() * per, loop_mean_ns=lp.mean() * per, step_mean_ns=wall.mean() * per,
                 engines_ns=sum(e.execTime for e in eng) * 1e-9 / args.block * per,
                 guard_ns=sum(g.execTime for g in GUARDS if g in eng) * 1e-9 / args.block * per)
@@ -313,6 +333,8 @@ for name in NAMES:
 SEQ = ["cohfrict"]
 for r in range(args.rounds):
     SEQ += ["ours", "cohfrict", "ours_noguard", "cohfrict"]
+    if args.lean:
+        SEQ += ["lean", "cohfrict", "lean_noguard", "cohfrict"]
 blocks = []
 t_start = time.time()
 for name in SEQ:
@@ -329,6 +351,11 @@ finite_coh = bool(all(np.isfinite(list(b.state.pos)).all() for b in O.bodies))
 O.switchToScene(SC_OURS)
 nb_ours_after = len(ys.bonds())
 finite_ours = bool(all(np.isfinite(list(b.state.pos)).all() for b in O.bodies))
+if args.lean:
+    O.switchToScene(SC_LEAN)
+    nb_lean_after = len(ys.bonds())
+    finite_lean = bool(all(np.isfinite(list(b.state.pos)).all() for b in O.bodies))
+    O.switchToScene(SC_OURS)
 
 
 def stats(x):
@@ -337,13 +364,16 @@ def stats(x):
     return dict(median=float(med), min=float(x.min()), max=float(x.max()), q1=float(q1), q3=float(q3), n=int(len(x)))
 
 
-METRICS = ("loop_ns", "step_ns", "cpu_ns", "loop_mean_ns", "step_mean_ns", "engines_ns", "guard_ns")
+METRICS = ("loop_ns", "step_ns", "cpu_ns", "loop_mean_ns", "step_mean_ns", "engines_ns", "guard_ns", "array_ns")
 summary = {name: {m: stats([b[m] for b in blocks if b["variant"] == name]) for m in METRICS} for name in NAMES}
 # ratio of each block of ours to the mean of the two CohFrict blocks around it
 pairs = {name: [] for name in NAMES if name != "cohfrict"}
 for k, b in enumerate(blocks):
     if b["variant"] != "cohfrict":
-        pairs[b["variant"]].append({m: b[m] / (0.5 * (blocks[k - 1][m] + blocks[k + 1][m])) for m in METRICS[:5]})
+        q = {m: b[m] / (0.5 * (blocks[k - 1][m] + blocks[k + 1][m])) for m in METRICS[:5]}
+        # the lean path's AnisoBondArray (its bond work) against CohFrict's InteractionLoop (all of its bond work)
+        q["array_ns"] = b["array_ns"] / (0.5 * (blocks[k - 1]["loop_ns"] + blocks[k + 1]["loop_ns"]))
+        pairs[b["variant"]].append(q)
 ratios = {
     "loop": stats([q["loop_ns"] for q in pairs["ours"]]),
     "loop_noguard_blocks": stats([q["loop_ns"] for q in pairs["ours_noguard"]]),
@@ -355,6 +385,15 @@ ratios = {
     "step_block_mean_with_guard": stats([q["step_mean_ns"] for q in pairs["ours"]]),
     "step_block_mean_without_guard": stats([q["step_mean_ns"] for q in pairs["ours_noguard"]]),
 }
+if args.lean:
+    ratios.update({
+        "lean_loop": stats([q["loop_ns"] for q in pairs["lean"]]),
+        "lean_array": stats([q["array_ns"] for q in pairs["lean"]]),
+        "lean_step_with_guard": stats([q["step_ns"] for q in pairs["lean"]]),
+        "lean_step_without_guard": stats([q["step_ns"] for q in pairs["lean_noguard"]]),
+        "lean_cpu_with_guard": stats([q["cpu_ns"] for q in pairs["lean"]]),
+        "lean_cpu_without_guard": stats([q["cpu_ns"] for q in pairs["lean_noguard"]]),
+    })
 
 def git(*a):
     try:
@@ -364,6 +403,7 @@ def git(*a):
 
 
 GOAL = 1.3
+GOAL_LEAN = 0.6  # issue 11 item 2: the lean path at most 0.6x CohFrict per bond-step
 res = dict(
     benchmark="bench_law interleaved", date=datetime.datetime.now().isoformat(timespec="seconds"),
     commit=git("rev-parse", "HEAD"),
@@ -372,9 +412,10 @@ res = dict(
     command=" ".join(["scripts/yade", f"-j{threads}", "scripts/bench_law.py", *argv]),
     threads=threads, n=args.n, formulation=args.formulation, rounds=args.rounds, block_steps=args.block, dt=DT,
     engines={name: describe(VARIANTS[name][1]) for name in NAMES},
-    bonds=dict(ours=nb_ours, cohfrict=nb_coh, ours_after=nb_ours_after, cohfrict_after=nb_coh_after),
-    finite=dict(ours=finite_ours, cohfrict=finite_coh), elapsed_s=elapsed,
-    summary=summary, ratios=ratios, goal=GOAL, sequence=SEQ, blocks=blocks)
+    bonds=dict(ours=nb_ours, cohfrict=nb_coh, ours_after=nb_ours_after, cohfrict_after=nb_coh_after,
+               **(dict(lean=nb_lean, lean_after=nb_lean_after) if args.lean else {})),
+    finite=dict(ours=finite_ours, cohfrict=finite_coh, **(dict(lean=finite_lean) if args.lean else {})), elapsed_s=elapsed,
+    summary=summary, ratios=ratios, goal=GOAL, goal_lean=GOAL_LEAN, sequence=SEQ, blocks=blocks)
 
 print(f"\n{len(SEQ)} blocks of {args.block} steps ({' '.join(LETTER[n] for n in SEQ[:9])} ... C, {args.rounds} of each of ours), {threads} thread(s), "
       f"{nb_ours} bonds, {elapsed:.0f} s; commit {res['commit'][:10]}"
@@ -392,6 +433,15 @@ for key, label in (("loop", "InteractionLoop"), ("step_with_guard", "whole step 
     s = ratios[key]
     print(f"  {label:32s} x{s['median']:.3f}  [{s['q1']:.3f}-{s['q3']:.3f}]  [{s['min']:.3f}-{s['max']:.3f}]"
           f"  {'meets' if s['median'] <= GOAL else 'MISSES'} goal <= {GOAL}")
+if args.lean:
+    print(f"lean path (AnisoBondArray) / CohFrict, goal <= {GOAL_LEAN}:")
+    for key, label in (("lean_cpu_with_guard", "whole step CPU, with guard"), ("lean_cpu_without_guard", "whole step CPU, without guard"),
+                       ("lean_step_with_guard", "whole step wall, with guard"), ("lean_step_without_guard", "whole step wall, without guard"),
+                       ("lean_array", "AnisoBondArray / CohFrict loop"), ("lean_loop", "InteractionLoop / CohFrict loop")):
+        s = ratios[key]
+        goal = key.startswith(("lean_cpu", "lean_step"))
+        print(f"  {label:32s} x{s['median']:.3f}  [{s['q1']:.3f}-{s['q3']:.3f}]  [{s['min']:.3f}-{s['max']:.3f}]"
+              + (f"  {'meets' if s['median'] <= GOAL_LEAN else 'MISSES'} goal <= {GOAL_LEAN}" if goal else ""))
 os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
 with open(out, "w") as f:
     json.dump(res, f, indent=1)

@@ -1,4 +1,5 @@
 // The bond law (YADE adapter; the physics is crystal_bond::evaluate, failureStep, contactStep).
+#include "BondArray.hpp"
 #include "BondRegistry.hpp"
 #include "CubicCrystal.hpp"
 
@@ -7,20 +8,19 @@
 
 namespace yade {
 
-// The law's two halves (Law2::go below runs one or the other). They were split for a lean bond
-// path (AnisoBondLoop, issue 11 item 2) that ran the same code outside the InteractionLoop;
-// it was measured slower than this path and removed (docs/performance.md, "Lean bond path").
+// The law's two halves (Law2::go below runs one or the other). The lean bond path
+// (AnisoBondArray, BondArray.cpp, issue 11 item 2) runs the same code outside the InteractionLoop.
 namespace aniso_bond {
 	// One step of a formed bond by the law (its scene, energy indices): the response into r,
 	// the phys' forces, failure and energy updated; false when the bond broke in this step
 	// (then no bond force; the pair is a contact from now on). Applies no force: the caller
 	// adds -r.force, r.force, r.torqueA, r.torqueB to bodies 1 and 2.
-	static bool lawBondStep(Law2_ScGeom6D_AnisoBondPhys_AnisoBond& law, Interaction* I, AnisoBondPhys* phys, crystal_bond::BondResponse& r);
+	bool lawBondStep(Law2_ScGeom6D_AnisoBondPhys_AnisoBond& law, Interaction* I, AnisoBondPhys* phys, crystal_bond::BondResponse& r);
 	// The contact law of an unbonded or broken pair with the overlap penetrationDepth
 	// (r1 + r2 - distance, as ScGeom's); adds its forces; false when apart (to be erased).
 	// justBroke: the pair was a bond at the start of this step (its energy hand-over to the
 	// contact is booked by crystal_bond::contactTakeover, energy.hpp).
-	static bool lawContactStep(Law2_ScGeom6D_AnisoBondPhys_AnisoBond& law, Interaction* I, AnisoBondPhys* phys, Real penetrationDepth, bool justBroke = false);
+	bool lawContactStep(Law2_ScGeom6D_AnisoBondPhys_AnisoBond& law, Interaction* I, AnisoBondPhys* phys, Real penetrationDepth, bool justBroke = false);
 } // namespace aniso_bond
 
 YADE_PLUGIN((Law2_ScGeom6D_AnisoBondPhys_AnisoBond));
@@ -170,6 +170,16 @@ Real Law2_ScGeom6D_AnisoBondPhys_AnisoBond::elasticEnergy()
 			E += r.energy;
 		}
 	}
+	// --- lean bond path: the bonds an AnisoBondArray holds outside the container ---
+	if (const auto* held = aniso_bond::arrayBonds(scene))
+		for (const auto& I : *held)
+			if (const auto* phys = formedBond(I)) {
+				crystal_bond::BondResponse r;
+				if (phys->plastic) bondResponse(scene, *I, *static_cast<const AnisoPlasticBondPhys*>(phys), r);
+				else bondResponse(scene, *I, *phys, r);
+				E += r.energy;
+			}
+	// --- end lean bond path ---
 	return E;
 }
 

@@ -12,7 +12,7 @@ get_filename_component(YADE_LIB_DIR "${YADE_CORE_LIB}" DIRECTORY)
 get_filename_component(YADE_LIB_DIR_NAME "${YADE_LIB_DIR}" NAME)           # yade-2026.1.0
 file(RELATIVE_PATH YADE_LIB_REL "${YADE_PREFIX}" "${YADE_LIB_DIR}")      # lib/.../yade-2026.1.0
 
-add_library(crystal_dem_yade SHARED BondFormation.cpp BondLaw.cpp Engines.cpp Creep.cpp)
+add_library(crystal_dem_yade SHARED BondFormation.cpp BondLaw.cpp Engines.cpp Creep.cpp BondArray.cpp)
 target_compile_options(crystal_dem_yade PRIVATE ${YADE_PLUGIN_FLAGS})
 target_link_libraries(crystal_dem_yade PRIVATE crystal_bond
   "${YADE_LIB_DIR}/libpkg_dem.so" "${YADE_LIB_DIR}/libpkg_common.so" "${YADE_CORE_LIB}")

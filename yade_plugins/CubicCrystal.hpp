@@ -160,6 +160,8 @@ inline const AnisoBondPhys* formedBond(const shared_ptr<Interaction>& I)
 // one never compares equal), and shared by all of them. Serial engines only (not thread-safe).
 namespace aniso_bond {
 	long bondGeneration(); // BondRegistry.hpp
+	// lean bond path: the formed bonds an AnisoBondArray holds outside the container (BondArray.cpp)
+	const std::vector<shared_ptr<Interaction>>* arrayBonds(const Scene* scene);
 }
 struct FormedBondRef {
 	shared_ptr<Interaction> I;    // keeps the interaction alive while cached
@@ -178,6 +180,10 @@ inline const std::vector<FormedBondRef>& sortedFormedBonds(const Scene* scene)
 	c.bonds.clear();
 	for (const auto& I : *scene->interactions)
 		if (const AnisoBondPhys* phys = formedBond(I)) c.bonds.push_back({ I, const_cast<AnisoBondPhys*>(phys) });
+	// lean bond path (AnisoBondArray, BondArray.hpp): the bonds it holds outside the container
+	if (const auto* held = aniso_bond::arrayBonds(scene))
+		for (const auto& I : *held)
+			if (const AnisoBondPhys* phys = formedBond(I)) c.bonds.push_back({ I, const_cast<AnisoBondPhys*>(phys) });
 	std::sort(c.bonds.begin(), c.bonds.end(), [](const FormedBondRef& x, const FormedBondRef& y) {
 		return std::make_pair(x.I->getId1(), x.I->getId2()) < std::make_pair(y.I->getId1(), y.I->getId2());
 	});

@@ -695,6 +695,13 @@ Real AnisoBondGuard::computeCriticalDt()
 			bonded[I->getId1()] = bonded[I->getId2()] = 1;
 			++count;
 		}
+	const auto* held = aniso_bond::arrayBonds(scene); // lean bond path: bonds outside the container
+	if (held)
+		for (const auto& I : *held)
+			if (formedBond(I)) {
+				bonded[I->getId1()] = bonded[I->getId2()] = 1;
+				++count;
+			}
 	for (const auto& b : *scene->bodies) {
 		if (!b || !bonded[b->id]) continue;
 		crystal_bond::inverseRootInertia(
@@ -706,6 +713,12 @@ Real AnisoBondGuard::computeCriticalDt()
 		const auto a = I->getId1(), b = I->getId2();
 		crystal_bond::accumulateFrequencyBound(*phys, ism[a], isI[a], ism[b], isI[b], &rows[2 * a], &rows[2 * b]);
 	}
+	if (held)
+		for (const auto& I : *held)
+			if (const AnisoBondPhys* phys = formedBond(I)) {
+				const auto a = I->getId1(), b = I->getId2();
+				crystal_bond::accumulateFrequencyBound(*phys, ism[a], isI[a], ism[b], isI[b], &rows[2 * a], &rows[2 * b]);
+			}
 	for (const auto& e : scene->engines)
 		if (auto* vol = dynamic_cast<AnisoBondVolumetric*>(e.get())) vol->addFrequencyBound(rows, ism);
 	const double w2 = rows.empty() ? 0.0 : *std::max_element(rows.begin(), rows.end());

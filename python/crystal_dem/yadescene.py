@@ -28,16 +28,21 @@ def material(C11, C12, C44, formulation="imposed", density=8400.0, **kw):
     return CubicCrystalMat(C11=C11, C12=C12, C44=C44, formulation=formulation, density=density, **kw)
 
 
-def engines(detection=1.0, damping=0.0, bond_new=False, radius_factor=1.0, extra=()):
+def engines(detection=1.0, damping=0.0, bond_new=False, radius_factor=1.0, extra=(), lean=False):
     """ForceResetter, collider, InteractionLoop (ScGeom6D + our Ip2/Law2),
     extra engines (e.g. AnisoBondVolumetric), guard, Newton.
 
     detection: interaction detection factor (>1 bonds spheres that are not quite touching).
     The guard comes after the extra engines so that its NaN check and time-step bound see
     their forces and stiffness (it refuses to run before an AnisoBondVolumetric).
+    lean: the lean bond path (issue 11 item 2, docs/usage.md): an AnisoBondArray (label
+    "lean") right after ForceResetter owns and computes the formed bonds outside
+    O.interactions (elastic and breaking bonds; it refuses slip, creep and the volumetric term).
+    Needs YADE with engines/patches/yade/01 (the collider's per-pair veto).
     """
     return [
         ForceResetter(),
+        *([_lean_engine()] if lean else []),
         InsertionSortCollider([Bo1_Sphere_Aabb(aabbEnlargeFactor=detection, label="bo1")], label="collider"),
         InteractionLoop(
             [Ig2_Sphere_Sphere_ScGeom6D(interactionDetectionFactor=detection, label="ig2")],
@@ -85,8 +90,19 @@ def bond_now():
     return len(bonds())
 
 
+def _lean_engine():
+    from yade import AnisoBondArray  # only with the lean path (a plugin class of this project)
+    return AnisoBondArray(label="lean")
+
+
 def bonds():
-    return [i for i in O.interactions if i.isReal and i.phys.bonded]
+    """The formed bonds: those in O.interactions and, with the lean path, those the
+    AnisoBondArray holds outside it (its .bonds, sorted by ids)."""
+    held = []
+    for e in O.engines:
+        if type(e).__name__ == "AnisoBondArray":
+            held += [i for i in e.bonds if i.isReal and i.phys.bonded]
+    return [i for i in O.interactions if i.isReal and i.phys.bonded] + held
 
 
 def bond_density():

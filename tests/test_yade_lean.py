@@ -1,0 +1,71 @@
+"""The lean YADE bond path (issue 11 item 2, AnisoBondArray + the collider's per-pair veto):
+the same results as the default InteractionLoop path, bonded pairs kept out of O.interactions
+(also across a forced collider re-initialisation and O.save/O.load), and unsupported engines
+refused. Scenes and figures: tests/yade/case_lean.py."""
+import pytest
+from conftest import run_yade
+
+
+@pytest.fixture(scope="module")
+def lean(tmp_path_factory):
+    return run_yade("tests/yade/case_lean.py", tmp_path_factory.mktemp("lean"))
+
+
+def test_lean_elastic_equals_default_path(lean):
+    r = lean
+    nb_d, nb_l, d_end, l_end, held = r["elastic_bonds"]
+    assert nb_d == nb_l == d_end == l_end == held == 648, r  # 108-sphere periodic FCC, all held by the engine
+    assert r["elastic_disp"] > 1e-7, r  # the bodies did move (sheared cell, random velocities)
+    # only the order of the force sums differs: round-off (measured: see the bars)
+    assert r["elastic_pos"] < BAR["elastic_pos"], r
+    assert r["elastic_force"] < BAR["elastic_force"], r
+    assert r["elastic_torque"] < BAR["elastic_torque"], r
+    assert r["elastic_stress"] < BAR["elastic_stress"], r
+    assert r["elastic_energy_keys"] and r["elastic_energy"] < BAR["elastic_energy"], r
+    assert r["elastic_elasticEnergy"] < BAR["elastic_energy"], r
+
+
+def test_lean_guard_sees_the_bonds(lean):
+    r = lean
+    assert r["guard_bonds"] == [648, 648], r
+    assert r["elastic_criticalDt"] < 1e-12, r
+    assert "exceeds the critical time step" in r["too_large_dt"], r
+
+
+def test_collider_does_not_recreate_vetoed_pairs(lean):
+    c = lean["container"]
+    # the bonds left the container: the lean scene holds exactly 648 interactions fewer
+    assert c["bond_pairs_in_container"] == 0 and c["lean"] == c["default"] - 648, c
+    # a forced re-initialisation offers every overlapping pair to the collider again: none of
+    # the 648 bonded pairs comes back, and no other pair is missing
+    assert c["after_resort_in_container"] == 0 and c["after_resort_lean"] == c["after_resort_default"] - 648, c
+    assert c["vetoed"] == 0, c  # nothing had to be removed after the fact
+
+
+def test_lean_failure_equals_default_path(lean):
+    r = lean
+    nb_d, nb_l, d_end, l_end = r["failure_bonds"]
+    assert nb_d == nb_l and d_end == l_end < nb_d, r  # bonds broke, the same number in both paths
+    b_d, b_l, handed = r["failure_broken"]
+    assert b_d == b_l > 0 and handed >= b_l, r
+    assert r["failure_contacts"][0] == r["failure_contacts"][1] > 0, r  # broken pairs act as contacts
+    assert r["failure_bond_pairs_in_container"] == 0, r
+    assert r["failure_pos"] < BAR["failure_pos"], r
+    assert r["failure_force"] < BAR["failure_force"], r
+    assert r["failure_stress"] < BAR["failure_stress"], r
+    assert r["failure_energy_keys"][0] == r["failure_energy_keys"][1], r
+    assert "breakageRelease" in r["failure_energy_keys"][0], r
+    assert r["failure_energy"] < BAR["failure_energy"], r
+
+
+def test_lean_save_load_continues_bit_for_bit(lean):
+    s = lean["save_load"]
+    assert s["held_saved"] == s["held_loaded"] == 648, s
+    # after O.load the bonds are not in O.interactions, and the new collider (re-initialised)
+    # did not re-create them: the engine set the veto before the collider's first run
+    assert s["in_container_loaded"] == 0 and s["in_container_after"] == 0 and s["vetoed"] == 0, s
+    assert s["max_diff"] == 0.0, s
+
+
+def test_lean_refuses_slip(lean):
+    assert "does not support AnisoBondSlip" in lean["slip_refused"], lean["slip_refused"]
