@@ -5,6 +5,15 @@ refused. Scenes and figures: tests/yade/case_lean.py."""
 import pytest
 from conftest import run_yade
 
+# Measured 2026-12-15 (serial, one run, tests/yade/case_lean.py). The two paths add the same
+# bond forces in another order; that round-off grows along the trajectory (300 and 800 steps).
+# elastic: positions 4.3e-12 of the largest displacement, bond stress 4.2e-14, energies 1.5e-13,
+# net forces 1.6e-10 and torques 5.1e-11 of the largest bond force (and times R): the force of
+# the positions' 4.3e-12 difference through the bond stiffness, not a different law; failure:
+# positions 6.0e-13, forces 2.0e-11, stress 1.7e-12, energies 2.8e-14. Bars about 5x measured.
+BAR = dict(elastic_pos=2e-11, elastic_force=1e-9, elastic_torque=3e-10, elastic_stress=1e-12, elastic_energy=1e-12,
+           failure_pos=5e-12, failure_force=1e-10, failure_stress=1e-11, failure_energy=1e-12)
+
 
 @pytest.fixture(scope="module")
 def lean(tmp_path_factory):
@@ -47,7 +56,7 @@ def test_lean_failure_equals_default_path(lean):
     nb_d, nb_l, d_end, l_end = r["failure_bonds"]
     assert nb_d == nb_l and d_end == l_end < nb_d, r  # bonds broke, the same number in both paths
     b_d, b_l, handed = r["failure_broken"]
-    assert b_d == b_l > 0 and handed >= b_l, r
+    assert b_d == b_l and handed == nb_l - l_end, r  # every break went back into O.interactions
     assert r["failure_contacts"][0] == r["failure_contacts"][1] > 0, r  # broken pairs act as contacts
     assert r["failure_bond_pairs_in_container"] == 0, r
     assert r["failure_pos"] < BAR["failure_pos"], r

@@ -49,11 +49,12 @@ def pairs():
 def snapshot():
     ids = [b.id for b in O.bodies]
     every = pairs()
-    O.forces.sync()
+    O.forces.f(0, sync=True)
     return dict(pos=np.array([vec(O.bodies[i].state.pos) for i in ids]),
                 ori=np.array([list(O.bodies[i].state.ori) for i in ids]),
                 f=np.array([vec(O.forces.f(i)) for i in ids]), t=np.array([vec(O.forces.t(i)) for i in ids]),
                 stress=ys.bond_stress(), bonds=len(ys.bonds()),
+                fbond=max((i.phys.normalForce + i.phys.shearForce).norm() for i in ys.bonds()),
                 energy={k: O.energy[k] for k in O.energy.keys()}, elastic=ys.law().elasticEnergy(),
                 contacts=sum(1 for i in every if i.isReal and not i.phys.bonded),
                 broken=sum(1 for i in every if i.isReal and i.phys.broken))
@@ -122,8 +123,10 @@ d, l = elastic(False), elastic(True)
 out["elastic_bonds"] = [d["nb"], l["nb"], d["bonds"], l["bonds"], l["held"]]
 out["elastic_disp"] = d["disp"]
 out["elastic_pos"] = rel(l["pos"], d["pos"], d["disp"])  # of the largest displacement
-out["elastic_force"] = rel(l["f"], d["f"])
-out["elastic_torque"] = rel(l["t"], d["t"])
+# net forces and torques are small differences of bond forces: relative to the largest bond force
+# (and that force times the sphere radius for torques)
+out["elastic_force"] = rel(l["f"], d["f"], d["fbond"])
+out["elastic_torque"] = rel(l["t"], d["t"], d["fbond"] * R)
 out["elastic_stress"] = rel(l["stress"], d["stress"])
 out["elastic_energy_keys"] = sorted(d["energy"]) == sorted(l["energy"])
 out["elastic_energy"] = energy_diff(l["energy"], d["energy"])
@@ -192,7 +195,7 @@ out["failure_broken"] = [d["broken"], l["broken"], l["handed_back"]]
 out["failure_contacts"] = [d["contacts"], l["contacts"]]
 out["failure_disp"] = d["disp"]
 out["failure_pos"] = rel(l["pos"], d["pos"], d["disp"])
-out["failure_force"] = rel(l["f"], d["f"])
+out["failure_force"] = rel(l["f"], d["f"], d["fbond"])
 out["failure_stress"] = rel(l["stress"], d["stress"])
 out["failure_energy_keys"] = [sorted(d["energy"]), sorted(l["energy"])]
 out["failure_energy"] = energy_diff(l["energy"], d["energy"])
