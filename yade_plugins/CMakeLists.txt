@@ -13,7 +13,29 @@ get_filename_component(YADE_LIB_DIR_NAME "${YADE_LIB_DIR}" NAME)           # yad
 file(RELATIVE_PATH YADE_LIB_REL "${YADE_PREFIX}" "${YADE_LIB_DIR}")      # lib/.../yade-2026.1.0
 
 add_library(crystal_dem_yade SHARED BondFormation.cpp BondLaw.cpp Engines.cpp Creep.cpp
-  ColliderTrigger.cpp) # ColliderTrigger: the collider in a deforming periodic cell (tensile test)
+  ColliderTrigger.cpp # ColliderTrigger: the collider in a deforming periodic cell (tensile test)
+  BondArray.cpp)      # the lean bond path (issue 11 item 2), see CRYSTAL_DEM_LEAN below
+
+# --- lean bond path (issue 11 item 2) ---
+# AnisoBondArray needs the collider's per-pair veto, a YADE patch
+# (engines/patches/yade/01-collider-pair-veto.patch). Against a YADE without it the plugin is
+# built without that engine (BondArray.cpp then only says "no bonds held outside the
+# container"), so the unpatched YADE keeps working; ys.engines(lean=True) then fails with
+# "no AnisoBondArray". The patched YADE is detected from its source header.
+file(STRINGS "${YADE_PREFIX}/yade-plugin-src.txt" _yade_src_dirs)
+list(GET _yade_src_dirs 0 _yade_src)
+set(CRYSTAL_DEM_LEAN OFF)
+if(EXISTS "${_yade_src}/pkg/common/Collider.hpp")
+  file(STRINGS "${_yade_src}/pkg/common/Collider.hpp" _veto REGEX "class PairVeto")
+  if(_veto)
+    set(CRYSTAL_DEM_LEAN ON)
+  endif()
+endif()
+message(STATUS "crystal-dem: lean bond path (AnisoBondArray, YADE with the pair-veto patch): ${CRYSTAL_DEM_LEAN}")
+if(CRYSTAL_DEM_LEAN)
+  target_compile_definitions(crystal_dem_yade PRIVATE CRYSTAL_DEM_LEAN=1)
+endif()
+# --- end lean bond path ---
 target_compile_options(crystal_dem_yade PRIVATE ${YADE_PLUGIN_FLAGS})
 target_link_libraries(crystal_dem_yade PRIVATE crystal_bond
   "${YADE_LIB_DIR}/libpkg_dem.so" "${YADE_LIB_DIR}/libpkg_common.so" "${YADE_CORE_LIB}")
