@@ -22,9 +22,16 @@ YADE_DEPS=(cmake g++ ccache xz-utils patch libboost-all-dev libeigen3-dev libbz2
 # Small source patches (engines/patches/yade/NN-*.patch, each with a header saying why), applied
 # after extraction. Their text is part of the KEY, so a patched YADE lives in its own cache
 # directory; with no patch the KEY is the one of the unpatched build.
-shopt -s nullglob
-PATCHES=("$REPO_ROOT"/engines/patches/yade/*.patch)
-shopt -u nullglob
+# Opt-in: only with CRYSTAL_DEM_LEAN=1 (the lean bond path, issue 11 item 2, needs patch 01);
+# by default YADE is built unpatched (key af52f92b76) and the plugin leaves AnisoBondArray out
+# (yade_plugins/CMakeLists.txt), so an install that does not use the lean path pays nothing
+# (a patched build is a second YADE build: 19 min on a quiet machine, 60 min shared).
+PATCHES=()
+if [ "${CRYSTAL_DEM_LEAN:-0}" = 1 ]; then
+  shopt -s nullglob
+  PATCHES=("$REPO_ROOT"/engines/patches/yade/*.patch)
+  shopt -u nullglob
+fi
 KEY=$( { printf '%s\n' "$YADE_VERSION" "${YADE_FLAGS[@]}"; [ ${#PATCHES[@]} -eq 0 ] || cat "${PATCHES[@]}"; } | sha256sum | cut -c1-10)
 ROOT="$CACHE_ROOT/yade-$YADE_VERSION-$KEY"
 # A symlinked ROOT (a private CRYSTAL_DEM_CACHE pointing at the shared cache) is resolved, so the
