@@ -32,6 +32,12 @@
 #                      exactly the CohFrict engine list apart from the law (like-for-like whole step)
 #   L  lean            the lean scene with the guard (--lean)
 #   M  lean_noguard    the lean scene without the guard (--lean)
+#   W  lean_wb         (--lean-diag) the lean scene, forces written into the phys objects every step
+#                      (AnisoBondArray.deferForces = False, the lean path before 2026-12-15 17:00)
+#   S  lean_nostore    (--lean-diag) diagnostic bound: bonds evaluated, forces applied, stored nowhere
+#                      (debugSkip = 1: wrong physics, cost only)
+#   E  lean_noeval     (--lean-diag) diagnostic bound: no bond evaluated, only the force calls
+#                      (debugSkip = 2): what is left is the floor, the rest of the step
 # in the sequence C G C N C G ... C (--rounds blocks of each of ours, 2 rounds + 1 of C; with --lean
 # C G C N C L C M C G ..., 4 rounds + 1), so that
 # every block of ours sits between two CohFrict blocks. Each block starts with one untimed
@@ -270,6 +276,9 @@ ap.add_argument("--sweep", default=None,
                 help="margins M1,M2,... (fractions of the smallest radius; the last one is the reference): CPU per bond-step "
                      "of our elastic scene and of a scene with slip under tension at each margin, interleaved (see sweep())")
 ap.add_argument("--lean", action="store_true", help="add the lean bond path (L, M: AnisoBondArray, issue 11 item 2)")
+ap.add_argument("--lean-diag", action="store_true",
+                help="with --lean: also the lean scene with write-back every step (W) and the diagnostic bounds "
+                     "without storing the forces (S) and without evaluating any bond (E)")
 ap.add_argument("--out", default=None, help="JSON output (default results/bench_law_j<threads>.json)")
 ap.add_argument("--serve", action="store_true", help="(used by --ab) build the scene of ours, then run a block per 'block' line on stdin")
 args = ap.parse_args(argv)
@@ -566,8 +575,22 @@ if args.lean:
     GUARDS.append(guard_lean)
     VARIANTS["lean"] = (SC_LEAN, engines[SC_LEAN], nb_lean)
     VARIANTS["lean_noguard"] = (SC_LEAN, [e for e in engines[SC_LEAN] if e is not guard_lean], nb_lean)
+# AnisoBondArray attributes per lean variant (set before the block's untimed step); the defaults otherwise
+LEAN_DEFAULT = dict(deferForces=True, debugSkip=0)
+LEAN_ATTRS = {}
+if args.lean and args.lean_diag:
+    for name, attrs in (("lean_wb", dict(deferForces=False)), ("lean_nostore", dict(debugSkip=1)), ("lean_noeval", dict(debugSkip=2))):
+        VARIANTS[name] = (SC_LEAN, engines[SC_LEAN], nb_lean)
+        LEAN_ATTRS[name] = attrs
 NAMES = list(VARIANTS)
-LETTER = dict(cohfrict="C", ours="G", ours_noguard="N", lean="L", lean_noguard="M")
+LETTER = dict(cohfrict="C", ours="G", ours_noguard="N", lean="L", lean_noguard="M", lean_wb="W", lean_nostore="S", lean_noeval="E")
+
+
+def set_lean(name):
+    for e in VARIANTS[name][1]:
+        if type(e).__name__ == "AnisoBondArray":
+            for k, v in dict(LEAN_DEFAULT, **LEAN_ATTRS.get(name, {})).items():
+                setattr(e, k, v)
 
 
 def steps(n):
@@ -593,6 +616,7 @@ def block(name):
     sc, eng, nb = VARIANTS[name]
     O.switchToScene(sc)
     O.engines = eng
+    set_lean(name)
     O.step()  # untimed: refill the caches after the scene switch
     for e in eng:
         e.execTime = 0
@@ -608,7 +632,8 @@ def block(name):
         wall[k], cpu[k], lp[k], ar[k] = t - t0, c - c0, (l - l0) * 1e-9, (a - a0) * 1e-9
         t0, c0, l0, a0 = t, c, l, a
     per = 1e9 / nb  # s per step -> ns per bond-step
-    return dict(variant=name, loop_ns=np.median(lp) * per, array_ns=np.median(ar) * per, step_ns=np.median(wall) * per,
+    return dict(variant=name, loop_ns=np.median(lp) * per, array_ns=np.median(ar) * per, array_mean_ns=ar.mean() * per,
+                step_ns=np.median(wall) * per,
                 cpu_ns=cpu.mean() * per, loop_mean_ns=lp.mean() * per, step_mean_ns=wall.mean() * per,
                 engines_ns=sum(e.execTime for e in eng) * 1e-9 / args.block * per,
                 guard_ns=sum(g.execTime for g in GUARDS if g in eng) * 1e-9 / args.block * per)
@@ -620,6 +645,7 @@ for name in NAMES:
     sc, eng, nb = VARIANTS[name]
     O.switchToScene(sc)
     O.engines = eng
+    set_lean(name)
     steps(max(5, args.block // 2))
 
 SEQ = ["cohfrict"]
@@ -627,11 +653,15 @@ for r in range(args.rounds):
     SEQ += ["ours", "cohfrict", "ours_noguard", "cohfrict"]
     if args.lean:
         SEQ += ["lean", "cohfrict", "lean_noguard", "cohfrict"]
+        for name in LEAN_ATTRS:
+            SEQ += [name, "cohfrict"]
 blocks = []
 t_start = time.time()
 for name in SEQ:
     blocks.append(block(name))
 O.timingEnabled = False
+if args.lean:
+    set_lean("lean")  # the diagnostic attributes off again
 O.switchToScene(SC_OURS)
 O.engines = engines[SC_OURS]
 elapsed = time.time() - t_start
@@ -665,6 +695,8 @@ for k, b in enumerate(blocks):
         q = {m: b[m] / (0.5 * (blocks[k - 1][m] + blocks[k + 1][m])) for m in METRICS[:5]}
         # the lean path's AnisoBondArray (its bond work) against CohFrict's InteractionLoop (all of its bond work)
         q["array_ns"] = b["array_ns"] / (0.5 * (blocks[k - 1]["loop_ns"] + blocks[k + 1]["loop_ns"]))
+        # the rest of the step (whole step CPU less AnisoBondArray's execTime) against CohFrict's whole step CPU
+        q["rest_ns"] = (b["cpu_ns"] - b["array_mean_ns"]) / (0.5 * (blocks[k - 1]["cpu_ns"] + blocks[k + 1]["cpu_ns"]))
         pairs[b["variant"]].append(q)
 ratios = {
     "loop": stats([q["loop_ns"] for q in pairs["ours"]]),
@@ -686,6 +718,26 @@ if args.lean:
         "lean_cpu_with_guard": stats([q["cpu_ns"] for q in pairs["lean"]]),
         "lean_cpu_without_guard": stats([q["cpu_ns"] for q in pairs["lean_noguard"]]),
     })
+    # lean against the default path, block by block: each lean block over the mean of the
+    # default-path (with guard) blocks of the same round (the nearest before and after it)
+    for name in LEAN_ATTRS:
+        ratios.update({
+            f"{name}_cpu": stats([q["cpu_ns"] for q in pairs[name]]),
+            f"{name}_loop": stats([q["loop_ns"] for q in pairs[name]]),
+            f"{name}_array": stats([q["array_ns"] for q in pairs[name]]),
+            # the rest of the step: whole step CPU less the engine's own time, against CohFrict's whole step
+            f"{name}_rest": stats([q["rest_ns"] for q in pairs[name]]),
+        })
+    ratios["lean_rest"] = stats([q["rest_ns"] for q in pairs["lean"]])
+    idx = [k for k, b in enumerate(blocks) if b["variant"] == "ours"]
+    lean_vs_default = []
+    for k, b in enumerate(blocks):
+        if b["variant"] == "lean":
+            before = [j for j in idx if j < k][-1:]
+            after = [j for j in idx if j > k][:1]
+            ref = [blocks[j]["cpu_ns"] for j in before + after]
+            lean_vs_default.append(b["cpu_ns"] / np.mean(ref))
+    ratios["lean_over_default_cpu"] = stats(lean_vs_default)
 
 GOAL = 1.3
 GOAL_LEAN = 0.6  # issue 11 item 2: the lean path at most 0.6x CohFrict per bond-step
@@ -727,6 +779,13 @@ if args.lean:
         goal = key.startswith(("lean_cpu", "lean_step"))
         print(f"  {label:32s} x{s['median']:.3f}  [{s['q1']:.3f}-{s['q3']:.3f}]  [{s['min']:.3f}-{s['max']:.3f}]"
               + (f"  {'meets' if s['median'] <= GOAL_LEAN else 'MISSES'} goal <= {GOAL_LEAN}" if goal else ""))
+    keys = [("lean_rest", "lean: rest of step / CohFrict step"), ("lean_over_default_cpu", "lean / default path, CPU")]
+    for name in LEAN_ATTRS:
+        keys += [(f"{name}_cpu", f"{name}: whole step CPU"), (f"{name}_array", f"{name}: array / CohFrict loop"),
+                 (f"{name}_loop", f"{name}: loop / CohFrict loop"), (f"{name}_rest", f"{name}: rest / CohFrict step")]
+    for key, label in keys:
+        s = ratios[key]
+        print(f"  {label:32s} x{s['median']:.3f}  [{s['q1']:.3f}-{s['q3']:.3f}]  [{s['min']:.3f}-{s['max']:.3f}]")
 os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
 with open(out, "w") as f:
     json.dump(res, f, indent=1)

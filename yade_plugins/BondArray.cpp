@@ -177,8 +177,22 @@ void AnisoBondArray::gather()
 	gatheredFrom       = scene->interactions.get();
 }
 
+void AnisoBondArray::flush()
+{
+	if (!pending) return;
+	for (size_t k = 0; k < slots.size(); ++k)
+		if (!slots[k].plastic && !broke[k]) {
+			AnisoBondPhys& phys = *slots[k].phys;
+			phys.normalForce    = out[k].normalForce;
+			phys.shearForce     = out[k].shearForce;
+			phys.moment         = out[k].moment;
+		}
+	pending = false;
+}
+
 void AnisoBondArray::rebuild()
 {
+	flush(); // out[] is indexed by the slots about to be rebuilt
 	// canonical order: the static schedule then gives the same force sums whatever the
 	// history of the container (O.save / O.load continues bit for bit)
 	std::sort(bonds.begin(), bonds.end(), [](const shared_ptr<Interaction>& x, const shared_ptr<Interaction>& y) {
@@ -200,6 +214,7 @@ void AnisoBondArray::rebuild()
 	// a bond read back unbonded (saved in the step it broke) goes back at the next step
 	broke.assign(slots.size(), 0);
 	for (size_t k = 0; k < slots.size(); ++k) broke[k] = !slots[k].phys->bonded;
+	out.resize(slots.size());
 	vetoStart.assign(maxId + 2, 0);
 	for (const Slot& s : slots) ++vetoStart[s.id1 + 1];
 	for (size_t i = 1; i < vetoStart.size(); ++i) vetoStart[i] += vetoStart[i - 1];
@@ -209,6 +224,7 @@ void AnisoBondArray::rebuild()
 
 void AnisoBondArray::release()
 {
+	flush();
 	if (collider && collider->pairVeto == this) collider->pairVeto = nullptr;
 	collider.reset();
 	if (scene)
@@ -246,7 +262,9 @@ void AnisoBondArray::action()
 	const Matrix3r hSize  = peri ? scene->cell->hSize : Matrix3r::Identity();
 	const bool     energy = scene->trackEnergy;
 	Law2_ScGeom6D_AnisoBondPhys_AnisoBond& lw = *law;
-	bool gone = false;
+	bool       gone  = false;
+	const bool defer = deferForces;
+	const int  skip  = debugSkip; // 0 but in the diagnostic builds of the cost bounds
 	// Each bond writes only its own phys and slot flag; forces go to YADE's per-thread buffers,
 	// summed in thread order: with a static schedule over the sorted array the sums are the same
 	// for a given thread count.
@@ -264,16 +282,29 @@ void AnisoBondArray::action()
 		}
 		crystal_bond::BondResponse r;
 		if (!s.plastic) {
-			// the Law2's elastic bond step (lawBondStep, !plastic: bondResponse) from the arrays
-			const ElasticBond& b  = consts[k];
-			Vector3r           x2 = xs[s.id2];
-			if (peri) x2 += hSize * s.cellDist;
-			crystal_bond::evaluate(b, xs[s.id1], x2, qs[s.id1] * b.invOriA0, qs[s.id2] * b.invOriB0, r);
-			if (energy) scene->energy->add(r.energy, "bondElastic", lw.bondElasticIx, /*reset*/ true);
-			AnisoBondPhys& phys = *s.phys; // the forces users and the stress read
-			phys.normalForce    = r.normalForce;
-			phys.shearForce     = r.shearForce;
-			phys.moment         = r.moment;
+			if (skip == 2) { // diagnostic: no evaluation, only the force calls below
+				r.force = r.torqueA = r.torqueB = Vector3r::Zero();
+			} else {
+				// the Law2's elastic bond step (lawBondStep, !plastic: bondResponse) from the arrays
+				const ElasticBond& b  = consts[k];
+				Vector3r           x2 = xs[s.id2];
+				if (peri) x2 += hSize * s.cellDist;
+				crystal_bond::evaluate(b, xs[s.id1], x2, qs[s.id1] * b.invOriA0, qs[s.id2] * b.invOriB0, r);
+				if (energy) scene->energy->add(r.energy, "bondElastic", lw.bondElasticIx, /*reset*/ true);
+				if (skip == 0) { // the forces users and the stress read
+					if (defer) {
+						BondOut& o     = out[k];
+						o.normalForce  = r.normalForce;
+						o.shearForce   = r.shearForce;
+						o.moment       = r.moment;
+					} else {
+						AnisoBondPhys& phys = *s.phys;
+						phys.normalForce    = r.normalForce;
+						phys.shearForce     = r.shearForce;
+						phys.moment         = r.moment;
+					}
+				}
+			}
 		} else if (!aniso_bond::lawBondStep(lw, s.I, s.phys, r)) {
 			// broke in this step: what the Law2 does with ScGeom's penetration depth (the same
 			// formula as Ig2_Sphere_Sphere_ScGeom): kept while apart, its contact at once if the
@@ -292,6 +323,7 @@ void AnisoBondArray::action()
 		scene->forces.addTorque(s.id1, r.torqueA);
 		scene->forces.addTorque(s.id2, r.torqueB);
 	}
+	pending = defer && skip == 0; // (with !defer every elastic phys was written: nothing pending)
 	if (gone) { // bonds of deleted bodies: dropped (as the InteractionLoop erases such pairs)
 		std::vector<shared_ptr<Interaction>> keep;
 		for (size_t k = 0; k < bonds.size(); ++k) {

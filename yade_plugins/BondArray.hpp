@@ -44,6 +44,15 @@ class AnisoBondArray : public GlobalEngine, public PairVeto {
 		Real        kBend, kTwist;
 		Quaternionr invOriA0, invOriB0;
 	};
+	// The forces of an elastic bond in the last step, kept here (contiguous, written in slot
+	// order) instead of in its scattered phys object, and copied into the phys only when someone
+	// reads them (flush()): writing 41,382 scattered phys objects each step cost about 0.28x
+	// CohFrict's loop on the 10k scene (docs/performance.md, "Lean bond path at the tight margin").
+	struct BondOut {
+		Vector3r normalForce, shearForce, moment;
+	};
+	std::vector<BondOut>     out;          // slots[k]'s forces of the last step (elastic slots, deferForces)
+	bool                     pending = false; // out holds forces the phys objects do not have yet
 	std::vector<Slot>        slots;        // bonds[k] <-> slots[k]
 	std::vector<ElasticBond> consts;       // slots[k]'s reference state (elastic slots)
 	std::vector<Vector3r>    xs;           // per body id, this step: position
@@ -67,6 +76,8 @@ class AnisoBondArray : public GlobalEngine, public PairVeto {
 public:
 	bool vetoPair(Body::id_t id1, Body::id_t id2) const override;
 	void action() override;
+	void flush(); // the elastic bonds' forces of the last step into their phys (see BondOut)
+	void preSave(AnisoBondArray&) { flush(); } // O.save writes the phys objects with the bonds
 	void release(); // every bond back into the container, the veto cleared
 	void postLoad(AnisoBondArray&);
 	virtual ~AnisoBondArray();
@@ -76,8 +87,11 @@ public:
 		((long,bondCount,0,Attr::readonly,"bonds computed by this engine in the last step"))
 		((long,handedBack,0,Attr::readonly,"bonds that broke and were handed back to the interaction container (total)"))
 		((long,vetoed,0,Attr::readonly,"pairs the collider re-created and this engine removed again (total; 0 unless the veto was missing, e.g. right after O.load)"))
+		((bool,deferForces,true,,"keep the elastic bonds' forces (normalForce, shearForce, moment) in this engine's own array and write them into their phys objects only when they are read: :yref:`flush<AnisoBondArray.flush>`, which ys.bonds(), O.save and release() call. False: into the phys objects every step (slower: scattered writes). Reading ``lean.bonds[k].phys.normalForce`` directly needs a flush() first."))
+		((int,debugSkip,0,,"diagnostic only, wrong physics when not 0 (the cost bounds of docs/performance.md): 1 = evaluate the elastic bonds and apply their forces but store them nowhere; 2 = evaluate no elastic bond, only the four force-container calls per bond, of zero forces"))
 		,
 		,
+		.def("flush",&AnisoBondArray::flush,"Write the elastic bonds' forces of the last step into their phys objects (see deferForces); ys.bonds() calls it.")
 		.def("release",&AnisoBondArray::release,"Hand every bond back to the interaction container (the InteractionLoop computes them from the next step) and clear the collider's veto; call it before removing this engine from O.engines.")
 	);
 	// clang-format on

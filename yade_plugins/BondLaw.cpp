@@ -1,5 +1,4 @@
 // The bond law (YADE adapter; the physics is crystal_bond::evaluate, failureStep, contactStep).
-#include "BondArray.hpp"
 #include "BondRegistry.hpp"
 #include "CubicCrystal.hpp"
 #include "FusedSlip.hpp"

@@ -123,6 +123,7 @@ def bonds():
     held = []
     for e in O.engines:
         if type(e).__name__ == "AnisoBondArray":
+            e.flush()  # the engine keeps the last step's forces in its own array (deferForces)
             held += [i for i in e.bonds if i.isReal and i.phys.bonded]
     return [i for i in O.interactions if i.isReal and i.phys.bonded] + held
 
