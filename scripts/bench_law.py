@@ -552,11 +552,9 @@ if args.lean:
     SC_LEAN = O.addScene()
     O.switchToScene(SC_LEAN)
     nb_lean = build_ours(args.verlet, lean=True)
-    n_int_lean = len(O.interactions)  # the idle candidate pairs only: the bonds left the container
     SCENES.append(SC_LEAN)
 print(f"bonds: ours {nb_ours}, CohFrict {nb_coh}" + (f", lean {nb_lean}" if args.lean else "")
-      + f"; interactions: ours {n_int_ours}, CohFrict {n_int_coh}" + (f", lean {n_int_lean}" if args.lean else "")
-      + f"; {O.numThreads} thread(s)")
+      + f"; interactions: ours {n_int_ours}, CohFrict {n_int_coh}; {O.numThreads} thread(s)")
 
 engines = {}
 for sc in SCENES:
@@ -666,6 +664,9 @@ O.switchToScene(SC_OURS)
 O.engines = engines[SC_OURS]
 elapsed = time.time() - t_start
 
+if args.lean:  # the idle candidate pairs only: the bonds left the container at the first step
+    O.switchToScene(SC_LEAN)
+    n_int_lean = len(O.interactions)
 # sanity: bonds intact and state finite in both scenes after the run
 O.switchToScene(SC_COH)
 nb_coh_after = cohfrict_bonds()

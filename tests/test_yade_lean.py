@@ -78,3 +78,19 @@ def test_lean_save_load_continues_bit_for_bit(lean):
 
 def test_lean_refuses_slip(lean):
     assert "does not support AnisoBondSlip" in lean["slip_refused"], lean["slip_refused"]
+
+
+def test_lean_deferred_forces_equal_the_write_every_step(lean):
+    # The engine keeps elastic bonds' forces in its own array and copies them into the phys only
+    # when read (AnisoBondArray.deferForces). Against the copy every step: the same arithmetic, so
+    # the same trajectory and phys forces bit for bit (measured 0.0 for all four, 648 bonds).
+    d = lean["deferred"]
+    assert d["bonds"] == 648, d
+    assert d["pos_diff"] == 0.0, d
+    # deferral is active (the unflushed phys still hold the forces of the bonds' first step, in
+    # the InteractionLoop, on the undeformed lattice: 0; measured 1.0 of the largest force), so
+    # the equalities below test the flushes
+    assert d["stale_before_flush"] > 1e-3, d
+    assert d["saved_diff"] == 0.0, d   # O.save flushed (preSave) without help from Python
+    assert d["loaded_diff"] == 0.0, d  # and O.load gives them back
+    assert d["flushed_diff"] == 0.0, d  # ys.bonds() flushes

@@ -238,6 +238,52 @@ out["save_load"] = dict(held_saved=held_saved, held_loaded=held_loaded, in_conta
                         iter=O.iter)
 print("save_load", out["save_load"], flush=True)
 
+# deferred forces (AnisoBondArray.deferForces, the default): an elastic bond's forces stay in the
+# engine's array and reach the phys only on flush() (ys.bonds(), O.save, release()). The same
+# scene with the forces written into the phys every step (deferForces=False) must give the same
+# trajectory and, once flushed, the same phys forces, bit for bit (only the time of the copy
+# differs); O.save must write the current forces without a flush from Python.
+def deferred_scene(defer, steps=60):
+    O.reset()
+    O.periodic = True
+    O.cell.setBox(3 * a0, 3 * a0, 3 * a0)
+    mat = O.materials.append(ys.material(*NI600))  # elastic bonds: the deferred kind
+    ys.fcc_lattice(3, a0, R, mat, orientation=ys.axis_to_z((2, 1, 3)))
+    O.engines = ys.engines(detection=1.01, lean=True)
+    lean_engine().deferForces = defer
+    O.dt = 1e-12
+    ys.bond_now()
+    ys.set_critical_dt(0.3)
+    rng = np.random.default_rng(5)
+    for b in O.bodies:
+        b.state.vel = Vector3(*(0.05 * rng.normal(size=3)))
+        b.state.angVel = Vector3(*(50.0 * rng.normal(size=3)))
+    O.cell.velGrad = Matrix3(0, 10, 0, 0, 0, 0, 0, 0, -5)
+    O.run(steps, True)
+
+
+def phys_forces(bonds):
+    return np.array([[*vec(i.phys.normalForce), *vec(i.phys.shearForce), *vec(i.phys.moment)] for i in bonds])
+
+
+deferred_scene(False)
+wb_pos = np.array([vec(b.state.pos) for b in O.bodies])
+wb_forces = phys_forces(lean_engine().bonds)
+deferred_scene(True)
+d_pos = np.array([vec(b.state.pos) for b in O.bodies])
+raw = phys_forces(lean_engine().bonds)  # not flushed: the forces of an earlier step
+O.saveTmp("deferred")                   # preSave flushes
+saved = phys_forces(lean_engine().bonds)
+O.loadTmp("deferred")
+loaded = phys_forces(lean_engine().bonds)
+flushed = phys_forces(ys.bonds())
+scale = float(np.abs(wb_forces).max())
+out["deferred"] = dict(bonds=len(wb_forces), pos_diff=float(np.abs(d_pos - wb_pos).max()),
+                       stale_before_flush=float(np.abs(raw - wb_forces).max()) / scale,
+                       saved_diff=float(np.abs(saved - wb_forces).max()), loaded_diff=float(np.abs(loaded - wb_forces).max()),
+                       flushed_diff=float(np.abs(flushed - wb_forces).max()), force_scale=scale)
+print("deferred", out["deferred"], flush=True)
+
 # refused: slip (AnisoBondSlip reads and changes the bonds in O.interactions)
 O.reset()
 O.periodic = True
