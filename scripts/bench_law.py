@@ -49,6 +49,7 @@
 #             the time the process waited for the CPU while other jobs ran, and it includes the
 #             guard's NaN check every 100 steps, which a median would drop)
 #   array_ns  (lean) AnisoBondArray execTime, median over the steps of the block
+#   rest_ns   (lean) wall time of the step less AnisoBondArray's execTime, median over the steps
 #   *_mean_ns, engines_ns, guard_ns: block means (JSON only)
 # The medians over the steps drop the steps during which the process was descheduled (a
 # preempted step costs several times a normal one on this shared machine). All are per bond.
@@ -630,7 +631,7 @@ def block(name):
         wall[k], cpu[k], lp[k], ar[k] = t - t0, c - c0, (l - l0) * 1e-9, (a - a0) * 1e-9
         t0, c0, l0, a0 = t, c, l, a
     per = 1e9 / nb  # s per step -> ns per bond-step
-    return dict(variant=name, loop_ns=np.median(lp) * per, array_ns=np.median(ar) * per, array_mean_ns=ar.mean() * per,
+    return dict(variant=name, loop_ns=np.median(lp) * per, array_ns=np.median(ar) * per, rest_ns=np.median(wall - ar) * per,
                 step_ns=np.median(wall) * per,
                 cpu_ns=cpu.mean() * per, loop_mean_ns=lp.mean() * per, step_mean_ns=wall.mean() * per,
                 engines_ns=sum(e.execTime for e in eng) * 1e-9 / args.block * per,
@@ -696,8 +697,10 @@ for k, b in enumerate(blocks):
         q = {m: b[m] / (0.5 * (blocks[k - 1][m] + blocks[k + 1][m])) for m in METRICS[:5]}
         # the lean path's AnisoBondArray (its bond work) against CohFrict's InteractionLoop (all of its bond work)
         q["array_ns"] = b["array_ns"] / (0.5 * (blocks[k - 1]["loop_ns"] + blocks[k + 1]["loop_ns"]))
-        # the rest of the step (whole step CPU less AnisoBondArray's execTime) against CohFrict's whole step CPU
-        q["rest_ns"] = (b["cpu_ns"] - b["array_mean_ns"]) / (0.5 * (blocks[k - 1]["cpu_ns"] + blocks[k + 1]["cpu_ns"]))
+        # the rest of the step (per step: wall time less AnisoBondArray's execTime, median over the
+        # block) against CohFrict's whole step (wall, median): both wall clocks, so a descheduled
+        # step, which the medians drop, cannot make it negative
+        q["rest_ns"] = b["rest_ns"] / (0.5 * (blocks[k - 1]["step_ns"] + blocks[k + 1]["step_ns"]))
         pairs[b["variant"]].append(q)
 ratios = {
     "loop": stats([q["loop_ns"] for q in pairs["ours"]]),

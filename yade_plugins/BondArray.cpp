@@ -180,19 +180,31 @@ void AnisoBondArray::gather()
 void AnisoBondArray::flush()
 {
 	if (!pending) return;
-	for (size_t k = 0; k < slots.size(); ++k)
-		if (!slots[k].plastic && !broke[k]) {
-			AnisoBondPhys& phys = *slots[k].phys;
-			phys.normalForce    = out[k].normalForce;
-			phys.shearForce     = out[k].shearForce;
-			phys.moment         = out[k].moment;
-		}
-	pending = false;
+	pending       = false;
+	const long n  = slots.size();
+	const long nx = xs.size();
+#ifdef YADE_OPENMP
+#pragma omp parallel for schedule(static)
+#endif
+	for (long k = 0; k < n; ++k) {
+		const Slot& s = slots[k];
+		if (s.plastic || broke[k] || s.id1 >= nx || s.id2 >= nx || !states[s.id1] || !states[s.id2]) continue;
+		// the step's own evaluation (action(), elastic branch) on the inputs it had
+		const ElasticBond& b  = consts[k];
+		Vector3r           x2 = xs[s.id2];
+		if (lastPeri) x2 += lastHSize * s.cellDist;
+		crystal_bond::BondResponse r;
+		crystal_bond::evaluate(b, xs[s.id1], x2, qs[s.id1] * b.invOriA0, qs[s.id2] * b.invOriB0, r);
+		AnisoBondPhys& phys = *s.phys;
+		phys.normalForce    = r.normalForce;
+		phys.shearForce     = r.shearForce;
+		phys.moment         = r.moment;
+	}
 }
 
 void AnisoBondArray::rebuild()
 {
-	flush(); // out[] is indexed by the slots about to be rebuilt
+	flush(); // with the slots, consts and inputs of the last step, before they are rebuilt
 	// canonical order: the static schedule then gives the same force sums whatever the
 	// history of the container (O.save / O.load continues bit for bit)
 	std::sort(bonds.begin(), bonds.end(), [](const shared_ptr<Interaction>& x, const shared_ptr<Interaction>& y) {
@@ -214,7 +226,6 @@ void AnisoBondArray::rebuild()
 	// a bond read back unbonded (saved in the step it broke) goes back at the next step
 	broke.assign(slots.size(), 0);
 	for (size_t k = 0; k < slots.size(); ++k) broke[k] = !slots[k].phys->bonded;
-	out.resize(slots.size());
 	vetoStart.assign(maxId + 2, 0);
 	for (const Slot& s : slots) ++vetoStart[s.id1 + 1];
 	for (size_t i = 1; i < vetoStart.size(); ++i) vetoStart[i] += vetoStart[i - 1];
@@ -291,18 +302,11 @@ void AnisoBondArray::action()
 				if (peri) x2 += hSize * s.cellDist;
 				crystal_bond::evaluate(b, xs[s.id1], x2, qs[s.id1] * b.invOriA0, qs[s.id2] * b.invOriB0, r);
 				if (energy) scene->energy->add(r.energy, "bondElastic", lw.bondElasticIx, /*reset*/ true);
-				if (skip == 0) { // the forces users and the stress read
-					if (defer) {
-						BondOut& o     = out[k];
-						o.normalForce  = r.normalForce;
-						o.shearForce   = r.shearForce;
-						o.moment       = r.moment;
-					} else {
-						AnisoBondPhys& phys = *s.phys;
-						phys.normalForce    = r.normalForce;
-						phys.shearForce     = r.shearForce;
-						phys.moment         = r.moment;
-					}
+				if (!defer && skip == 0) { // the forces users and the stress read (else on flush())
+					AnisoBondPhys& phys = *s.phys;
+					phys.normalForce    = r.normalForce;
+					phys.shearForce     = r.shearForce;
+					phys.moment         = r.moment;
 				}
 			}
 		} else if (!aniso_bond::lawBondStep(lw, s.I, s.phys, r)) {
@@ -323,7 +327,10 @@ void AnisoBondArray::action()
 		scene->forces.addTorque(s.id1, r.torqueA);
 		scene->forces.addTorque(s.id2, r.torqueB);
 	}
-	pending = defer && skip == 0; // (with !defer every elastic phys was written: nothing pending)
+	// with !defer every elastic phys was written: nothing pending
+	pending   = defer && skip == 0;
+	lastHSize = hSize;
+	lastPeri  = peri;
 	if (gone) { // bonds of deleted bodies: dropped (as the InteractionLoop erases such pairs)
 		std::vector<shared_ptr<Interaction>> keep;
 		for (size_t k = 0; k < bonds.size(); ++k) {

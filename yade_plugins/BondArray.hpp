@@ -44,15 +44,15 @@ class AnisoBondArray : public GlobalEngine, public PairVeto {
 		Real        kBend, kTwist;
 		Quaternionr invOriA0, invOriB0;
 	};
-	// The forces of an elastic bond in the last step, kept here (contiguous, written in slot
-	// order) instead of in its scattered phys object, and copied into the phys only when someone
-	// reads them (flush()): writing 41,382 scattered phys objects each step cost about 0.28x
-	// CohFrict's loop on the 10k scene (docs/performance.md, "Lean bond path at the tight margin").
-	struct BondOut {
-		Vector3r normalForce, shearForce, moment;
-	};
-	std::vector<BondOut>     out;          // slots[k]'s forces of the last step (elastic slots, deferForces)
-	bool                     pending = false; // out holds forces the phys objects do not have yet
+	// The forces of an elastic bond are written into its phys object only when someone reads them
+	// (flush()): writing 41,382 scattered phys objects every step cost 0.40x CohFrict's whole
+	// step on the 10k scene, more than evaluating the bonds (docs/performance.md, "Lean bond path at
+	// the tight margin"). Nothing is stored meanwhile: flush() evaluates each elastic bond again
+	// from xs, qs (the positions and orientations of the last step, which the step read) and the
+	// cell of that step, the same function on the same inputs, so the same forces bit for bit.
+	Matrix3r                 lastHSize = Matrix3r::Identity(); // the cell of the last step (periodic)
+	bool                     lastPeri  = false;
+	bool                     pending   = false; // the elastic phys objects lack the last step's forces
 	std::vector<Slot>        slots;        // bonds[k] <-> slots[k]
 	std::vector<ElasticBond> consts;       // slots[k]'s reference state (elastic slots)
 	std::vector<Vector3r>    xs;           // per body id, this step: position
@@ -76,7 +76,7 @@ class AnisoBondArray : public GlobalEngine, public PairVeto {
 public:
 	bool vetoPair(Body::id_t id1, Body::id_t id2) const override;
 	void action() override;
-	void flush(); // the elastic bonds' forces of the last step into their phys (see BondOut)
+	void flush(); // the elastic bonds' forces of the last step into their phys (evaluated again: see lastHSize)
 	void preSave(AnisoBondArray&) { flush(); } // O.save writes the phys objects with the bonds
 	void release(); // every bond back into the container, the veto cleared
 	void postLoad(AnisoBondArray&);
@@ -87,8 +87,8 @@ public:
 		((long,bondCount,0,Attr::readonly,"bonds computed by this engine in the last step"))
 		((long,handedBack,0,Attr::readonly,"bonds that broke and were handed back to the interaction container (total)"))
 		((long,vetoed,0,Attr::readonly,"pairs the collider re-created and this engine removed again (total; 0 unless the veto was missing, e.g. right after O.load)"))
-		((bool,deferForces,true,,"keep the elastic bonds' forces (normalForce, shearForce, moment) in this engine's own array and write them into their phys objects only when they are read: :yref:`flush<AnisoBondArray.flush>`, which ys.bonds(), O.save and release() call. False: into the phys objects every step (slower: scattered writes). Reading ``lean.bonds[k].phys.normalForce`` directly needs a flush() first."))
-		((int,debugSkip,0,,"diagnostic only, wrong physics when not 0 (the cost bounds of docs/performance.md): 1 = evaluate the elastic bonds and apply their forces but store them nowhere; 2 = evaluate no elastic bond, only the four force-container calls per bond, of zero forces"))
+		((bool,deferForces,true,,"write the elastic bonds' forces (normalForce, shearForce, moment) into their phys objects only when they are read: :yref:`flush<AnisoBondArray.flush>` (which ys.bonds(), O.save and release() call) evaluates them again from the positions and orientations of the last step, bit for bit the forces of that step. False: into the phys objects every step (slower: scattered writes). Reading ``lean.bonds[k].phys.normalForce`` directly needs a flush() first."))
+		((int,debugSkip,0,,"diagnostic only, wrong physics when not 0 (the cost bounds of docs/performance.md): 1 = evaluate the elastic bonds and apply their forces but never write them into the phys (not even on flush); 2 = evaluate no elastic bond, only the four force-container calls per bond, of zero forces"))
 		,
 		,
 		.def("flush",&AnisoBondArray::flush,"Write the elastic bonds' forces of the last step into their phys objects (see deferForces); ys.bonds() calls it.")
