@@ -32,12 +32,15 @@
 #                      exactly the CohFrict engine list apart from the law (like-for-like whole step)
 #   L  lean            the lean scene with the guard (--lean)
 #   M  lean_noguard    the lean scene without the guard (--lean)
-#   W  lean_wb         (--lean-diag) the lean scene, forces written into the phys objects every step
-#                      (AnisoBondArray.deferForces = False, the lean path before 2026-12-15 17:00)
+#   W  lean_wb         (--lean-diag) the lean scene as on branch leanyade: forces written into the phys
+#                      objects every step, each bond's forces added to the force container one by one
+#                      (AnisoBondArray.deferForces = perBodySums = False)
+#   F  lean_calls      (--lean-diag) the lean scene with each bond's forces added one by one
+#                      (perBodySums = False), the phys written only when read
 #   S  lean_nostore    (--lean-diag) diagnostic bound: bonds evaluated, forces applied, stored nowhere
 #                      (debugSkip = 1: wrong physics, cost only)
-#   E  lean_noeval     (--lean-diag) diagnostic bound: no bond evaluated, only the force calls
-#                      (debugSkip = 2): what is left is the floor, the rest of the step
+#   E  lean_noeval     (--lean-diag) diagnostic bound: no bond evaluated, only the per-body sums of
+#                      zero forces (debugSkip = 2): what is left is the floor, the rest of the step
 # in the sequence C G C N C G ... C (--rounds blocks of each of ours, 2 rounds + 1 of C; with --lean
 # C G C N C L C M C G ..., 4 rounds + 1), so that
 # every block of ours sits between two CohFrict blocks. Each block starts with one untimed
@@ -575,14 +578,16 @@ if args.lean:
     VARIANTS["lean"] = (SC_LEAN, engines[SC_LEAN], nb_lean)
     VARIANTS["lean_noguard"] = (SC_LEAN, [e for e in engines[SC_LEAN] if e is not guard_lean], nb_lean)
 # AnisoBondArray attributes per lean variant (set before the block's untimed step); the defaults otherwise
-LEAN_DEFAULT = dict(deferForces=True, debugSkip=0)
+LEAN_DEFAULT = dict(deferForces=True, perBodySums=True, debugSkip=0)
 LEAN_ATTRS = {}
 if args.lean and args.lean_diag:
-    for name, attrs in (("lean_wb", dict(deferForces=False)), ("lean_nostore", dict(debugSkip=1)), ("lean_noeval", dict(debugSkip=2))):
+    for name, attrs in (("lean_wb", dict(deferForces=False, perBodySums=False)), ("lean_calls", dict(perBodySums=False)),
+                        ("lean_nostore", dict(debugSkip=1)), ("lean_noeval", dict(debugSkip=2))):
         VARIANTS[name] = (SC_LEAN, engines[SC_LEAN], nb_lean)
         LEAN_ATTRS[name] = attrs
 NAMES = list(VARIANTS)
-LETTER = dict(cohfrict="C", ours="G", ours_noguard="N", lean="L", lean_noguard="M", lean_wb="W", lean_nostore="S", lean_noeval="E")
+LETTER = dict(cohfrict="C", ours="G", ours_noguard="N", lean="L", lean_noguard="M", lean_wb="W", lean_calls="F", lean_nostore="S",
+              lean_noeval="E")
 
 
 def set_lean(name):

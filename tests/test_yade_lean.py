@@ -17,7 +17,10 @@ BAR = dict(elastic_pos=2e-11, elastic_force=1e-9, elastic_torque=3e-10, elastic_
 
 @pytest.fixture(scope="module")
 def lean(tmp_path_factory):
-    return run_yade("tests/yade/case_lean.py", tmp_path_factory.mktemp("lean"))
+    r = run_yade("tests/yade/case_lean.py", tmp_path_factory.mktemp("lean"))
+    if "unavailable" in r:  # a plugin built against the unpatched YADE (the default install)
+        pytest.skip(r["unavailable"])
+    return r
 
 
 def test_lean_elastic_equals_default_path(lean):
@@ -81,9 +84,11 @@ def test_lean_refuses_slip(lean):
 
 
 def test_lean_deferred_forces_equal_the_write_every_step(lean):
-    # The engine keeps elastic bonds' forces in its own array and copies them into the phys only
-    # when read (AnisoBondArray.deferForces). Against the copy every step: the same arithmetic, so
-    # the same trajectory and phys forces bit for bit (measured 0.0 for all four, 648 bonds).
+    # The engine writes elastic bonds' forces into the phys only when read, evaluating them again
+    # from the last step's inputs (AnisoBondArray.deferForces), and sums forces per body before
+    # the force container (perBodySums). Against the leanyade path (phys written every step, one
+    # force call per bond): the same arithmetic, so the same trajectory and phys forces bit for
+    # bit (measured 0.0 for all four, 648 bonds).
     d = lean["deferred"]
     assert d["bonds"] == 648, d
     assert d["pos_diff"] == 0.0, d

@@ -24,6 +24,9 @@
 #include <pkg/common/Sphere.hpp>
 
 #include <algorithm>
+#ifdef YADE_OPENMP
+#include <omp.h>
+#endif
 
 namespace yade {
 
@@ -276,11 +279,38 @@ void AnisoBondArray::action()
 	bool       gone  = false;
 	const bool defer = deferForces;
 	const int  skip  = debugSkip; // 0 but in the diagnostic builds of the cost bounds
-	// Each bond writes only its own phys and slot flag; forces go to YADE's per-thread buffers,
-	// summed in thread order: with a static schedule over the sorted array the sums are the same
-	// for a given thread count.
+	const bool sums  = perBodySums;
+	// Each bond writes only its own phys and slot flag. Forces: each thread sums its bonds' forces
+	// and torques per body in its own arrays (perBodySums), then adds each body's sum once to its
+	// buffer of YADE's force container: 20,000 calls a step instead of 4 per bond (165,528 on the
+	// 10k scene, each an out-of-line call with two omp_get_thread_num()). The buffers are empty
+	// here (ForceResetter ran just before), so the sums are the very additions, in the same order,
+	// of adding each bond's force to the buffer: the same bits as !perBodySums. With a static
+	// schedule over the sorted array the sums are the same for a given thread count.
+	int threads = 1;
 #ifdef YADE_OPENMP
-#pragma omp parallel for schedule(static) reduction(|| : gone)
+	threads = omp_get_max_threads();
+#endif
+	if (static_cast<int>(accF.size()) < threads) {
+		accF.resize(threads);
+		accT.resize(threads);
+	}
+#ifdef YADE_OPENMP
+#pragma omp parallel reduction(|| : gone)
+#endif
+	{
+	int t = 0;
+#ifdef YADE_OPENMP
+	t = omp_get_thread_num();
+#endif
+	std::vector<Vector3r>& F = accF[t];
+	std::vector<Vector3r>& T = accT[t];
+	if (sums) {
+		F.assign(nb, Vector3r::Zero());
+		T.assign(nb, Vector3r::Zero());
+	}
+#ifdef YADE_OPENMP
+#pragma omp for schedule(static) nowait
 #endif
 	for (long k = 0; k < n; ++k) {
 		const Slot& s = slots[k];
@@ -293,7 +323,7 @@ void AnisoBondArray::action()
 		}
 		crystal_bond::BondResponse r;
 		if (!s.plastic) {
-			if (skip == 2) { // diagnostic: no evaluation, only the force calls below
+			if (skip == 2) { // diagnostic: no evaluation, only the force sums below
 				r.force = r.torqueA = r.torqueB = Vector3r::Zero();
 			} else {
 				// the Law2's elastic bond step (lawBondStep, !plastic: bondResponse) from the arrays
@@ -322,11 +352,24 @@ void AnisoBondArray::action()
 			if (pen > 0) aniso_bond::lawContactStep(lw, s.I, s.phys, pen, /*justBroke*/ true);
 			continue;
 		}
-		scene->forces.addForce(s.id1, -r.force);
-		scene->forces.addForce(s.id2, r.force);
-		scene->forces.addTorque(s.id1, r.torqueA);
-		scene->forces.addTorque(s.id2, r.torqueB);
+		if (sums) {
+			F[s.id1] -= r.force;
+			F[s.id2] += r.force;
+			T[s.id1] += r.torqueA;
+			T[s.id2] += r.torqueB;
+		} else {
+			scene->forces.addForce(s.id1, -r.force);
+			scene->forces.addForce(s.id2, r.force);
+			scene->forces.addTorque(s.id1, r.torqueA);
+			scene->forces.addTorque(s.id2, r.torqueB);
+		}
 	}
+	if (sums) // this thread's sums into its own buffer (a body no bond of this thread touched: 0, skipped)
+		for (size_t i = 0; i < nb; ++i) {
+			if (F[i] != Vector3r::Zero()) scene->forces.addForce(static_cast<Body::id_t>(i), F[i]);
+			if (T[i] != Vector3r::Zero()) scene->forces.addTorque(static_cast<Body::id_t>(i), T[i]);
+		}
+	} // omp parallel
 	// with !defer every elastic phys was written: nothing pending
 	pending   = defer && skip == 0;
 	lastHSize = hSize;

@@ -53,6 +53,7 @@ class AnisoBondArray : public GlobalEngine, public PairVeto {
 	Matrix3r                 lastHSize = Matrix3r::Identity(); // the cell of the last step (periodic)
 	bool                     lastPeri  = false;
 	bool                     pending   = false; // the elastic phys objects lack the last step's forces
+	std::vector<std::vector<Vector3r>> accF, accT; // per thread: its bonds' force and torque sums per body
 	std::vector<Slot>        slots;        // bonds[k] <-> slots[k]
 	std::vector<ElasticBond> consts;       // slots[k]'s reference state (elastic slots)
 	std::vector<Vector3r>    xs;           // per body id, this step: position
@@ -88,6 +89,7 @@ public:
 		((long,handedBack,0,Attr::readonly,"bonds that broke and were handed back to the interaction container (total)"))
 		((long,vetoed,0,Attr::readonly,"pairs the collider re-created and this engine removed again (total; 0 unless the veto was missing, e.g. right after O.load)"))
 		((bool,deferForces,true,,"write the elastic bonds' forces (normalForce, shearForce, moment) into their phys objects only when they are read: :yref:`flush<AnisoBondArray.flush>` (which ys.bonds(), O.save and release() call) evaluates them again from the positions and orientations of the last step, bit for bit the forces of that step. False: into the phys objects every step (slower: scattered writes). Reading ``lean.bonds[k].phys.normalForce`` directly needs a flush() first."))
+		((bool,perBodySums,true,,"sum each thread's bond forces per body before adding them to the force container (one call per body instead of four per bond; the same bits); false: every bond's forces added one by one"))
 		((int,debugSkip,0,,"diagnostic only, wrong physics when not 0 (the cost bounds of docs/performance.md): 1 = evaluate the elastic bonds and apply their forces but never write them into the phys (not even on flush); 2 = evaluate no elastic bond, only the four force-container calls per bond, of zero forces"))
 		,
 		,

@@ -13,11 +13,19 @@
 #            collider (every overlapping pair is offered again);
 #   save/load: O.saveTmp mid-run, continue, O.loadTmp, continue: the same trajectory bit for bit;
 #   refused: the slip engine (not supported by the lean path).
+import os
 import sys
 
 import numpy as np
 from common import *
 from yade import Matrix3, AnisoBondSlip, InsertionSortCollider
+
+try:  # built only against the YADE with the collider's pair veto (CRYSTAL_DEM_LEAN=1, engines/yade.sh)
+    from yade import AnisoBondArray  # noqa: F401
+except ImportError:
+    write(dict(unavailable="the plugin was built against a YADE without the pair-veto patch (no AnisoBondArray); "
+                           "build with CRYSTAL_DEM_LEAN=1 bash engines/build.sh"))
+    os._exit(0)
 
 a0 = 2 * np.sqrt(2) * R
 out = {}
@@ -238,11 +246,12 @@ out["save_load"] = dict(held_saved=held_saved, held_loaded=held_loaded, in_conta
                         iter=O.iter)
 print("save_load", out["save_load"], flush=True)
 
-# deferred forces (AnisoBondArray.deferForces, the default): an elastic bond's forces stay in the
-# engine's array and reach the phys only on flush() (ys.bonds(), O.save, release()). The same
-# scene with the forces written into the phys every step (deferForces=False) must give the same
-# trajectory and, once flushed, the same phys forces, bit for bit (only the time of the copy
-# differs); O.save must write the current forces without a flush from Python.
+# deferred forces (AnisoBondArray.deferForces, the default): an elastic bond's forces reach its
+# phys only on flush() (ys.bonds(), O.save, release()), which evaluates the bond again from the
+# last step's inputs; and per-body force sums (perBodySums, the default). The same scene as on
+# branch leanyade (deferForces=perBodySums=False: phys written every step, each bond's forces
+# added one by one) must give the same trajectory and, once flushed, the same phys forces, bit
+# for bit; O.save must write the current forces without a flush from Python.
 def deferred_scene(defer, steps=60):
     O.reset()
     O.periodic = True
@@ -250,7 +259,7 @@ def deferred_scene(defer, steps=60):
     mat = O.materials.append(ys.material(*NI600))  # elastic bonds: the deferred kind
     ys.fcc_lattice(3, a0, R, mat, orientation=ys.axis_to_z((2, 1, 3)))
     O.engines = ys.engines(detection=1.01, lean=True)
-    lean_engine().deferForces = defer
+    lean_engine().deferForces = lean_engine().perBodySums = defer
     O.dt = 1e-12
     ys.bond_now()
     ys.set_critical_dt(0.3)
