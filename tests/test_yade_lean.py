@@ -11,6 +11,10 @@ from conftest import run_yade
 # net forces 1.6e-10 and torques 5.1e-11 of the largest bond force (and times R): the force of
 # the positions' 4.3e-12 difference through the bond stiffness, not a different law; failure:
 # positions 6.0e-13, forces 2.0e-11, stress 1.7e-12, energies 2.8e-14. Bars about 5x measured.
+# Again at main's tight collider margin (0.05 r) with deferred forces and per-body sums
+# (2026-12-15 17:00, branch leanb): elastic positions 4.7e-12, forces 1.6e-10, torques 6.2e-11,
+# stress 3.8e-14, energies 4.1e-14, elasticEnergy 4.9e-14; failure positions 6.4e-13, forces
+# 1.6e-11, stress 1.5e-12, energies 4.0e-14: within the same bars (elastic positions 4.3x under).
 BAR = dict(elastic_pos=2e-11, elastic_force=1e-9, elastic_torque=3e-10, elastic_stress=1e-12, elastic_energy=1e-12,
            failure_pos=5e-12, failure_force=1e-10, failure_stress=1e-11, failure_energy=1e-12)
 
