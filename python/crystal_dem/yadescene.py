@@ -54,7 +54,9 @@ def engines(detection=1.0, damping=0.0, bond_new=False, radius_factor=1.0, extra
     lean: the lean bond path (issue 11 item 2, docs/usage.md): an AnisoBondArray (label
     "lean") right after ForceResetter owns and computes the formed bonds outside
     O.interactions (elastic and breaking bonds; it refuses slip, creep and the volumetric term).
-    Needs YADE with engines/patches/yade/01 (the collider's per-pair veto).
+    Needs YADE with engines/patches/yade/01 (the collider's per-pair veto): build with
+    CRYSTAL_DEM_LEAN=1 bash engines/build.sh (else ImportError: no AnisoBondArray). Elastic bonds'
+    phys forces are written only when read (AnisoBondArray.flush(), which bonds() calls).
     """
     collider = InsertionSortCollider([Bo1_Sphere_Aabb(aabbEnlargeFactor=detection, label="bo1")], label="collider")
     if verlet is not None:
