@@ -42,7 +42,7 @@ def material(C11, C12, C44, formulation="imposed", density=8400.0, **kw):
 VERLET = 0.05
 
 
-def engines(detection=1.0, damping=0.0, bond_new=False, radius_factor=1.0, extra=(), verlet=VERLET):
+def engines(detection=1.0, damping=0.0, bond_new=False, radius_factor=1.0, extra=(), verlet=VERLET, lean=False):
     """ForceResetter, collider, InteractionLoop (ScGeom6D + our Ip2/Law2),
     extra engines (e.g. AnisoBondVolumetric), guard, Newton.
 
@@ -51,6 +51,12 @@ def engines(detection=1.0, damping=0.0, bond_new=False, radius_factor=1.0, extra
     None: YADE's default, 0.5; 0: no margin, the collider runs every step).
     The guard comes after the extra engines so that its NaN check and time-step bound see
     their forces and stiffness (it refuses to run before an AnisoBondVolumetric).
+    lean: the lean bond path (issue 11 item 2, docs/usage.md): an AnisoBondArray (label
+    "lean") right after ForceResetter owns and computes the formed bonds outside
+    O.interactions (elastic and breaking bonds; it refuses slip, creep and the volumetric term).
+    Needs YADE with engines/patches/yade/01 (the collider's per-pair veto): build with
+    CRYSTAL_DEM_LEAN=1 bash engines/build.sh (else ImportError: no AnisoBondArray). Elastic bonds'
+    phys forces are written only when read (AnisoBondArray.flush(), which bonds() calls).
     """
     collider = InsertionSortCollider([Bo1_Sphere_Aabb(aabbEnlargeFactor=detection, label="bo1")], label="collider")
     if verlet is not None:
@@ -60,6 +66,7 @@ def engines(detection=1.0, damping=0.0, bond_new=False, radius_factor=1.0, extra
         collider.verletDist = -float(verlet) if verlet > 0 else 0.0
     return [
         ForceResetter(),
+        *([_lean_engine()] if lean else []),
         collider,
         InteractionLoop(
             [Ig2_Sphere_Sphere_ScGeom6D(interactionDetectionFactor=detection, label="ig2")],
@@ -107,8 +114,20 @@ def bond_now():
     return len(bonds())
 
 
+def _lean_engine():
+    from yade import AnisoBondArray  # only with the lean path (a plugin class of this project)
+    return AnisoBondArray(label="lean")
+
+
 def bonds():
-    return [i for i in O.interactions if i.isReal and i.phys.bonded]
+    """The formed bonds: those in O.interactions and, with the lean path, those the
+    AnisoBondArray holds outside it (its .bonds, sorted by ids)."""
+    held = []
+    for e in O.engines:
+        if type(e).__name__ == "AnisoBondArray":
+            e.flush()  # the engine keeps the last step's forces in its own array (deferForces)
+            held += [i for i in e.bonds if i.isReal and i.phys.bonded]
+    return [i for i in O.interactions if i.isReal and i.phys.bonded] + held
 
 
 def bond_density():
