@@ -26,17 +26,35 @@ namespace aniso_bond {
 
 YADE_PLUGIN((Law2_ScGeom6D_AnisoBondPhys_AnisoBond));
 
-// The slip engine's hook (CubicCrystal.hpp, AnisoPlasticBondPhys::lawDipole): the Love-Weber
-// dipole of a bond that can slip, from the force just computed and the branch of the bodies
-// just read, the same numbers AnisoBondSlip would compute from them (addBondDipole with
-// bondBranch: the same expressions, so the stresses are bit for bit those of the engine's
-// own pass). Only bonds with tauC > 0: elastic bonds and plastic ones that cannot slip pay nothing.
-static inline void lawSlipDipole(Scene* scene, const Interaction& I, AnisoPlasticBondPhys& pp, const crystal_bond::BondResponse& r)
+// bondResponse (CubicCrystal.hpp) of a plastic bond, and its branch x_2 - x_1 as bondBranch
+// computes it ((pos2 - pos1) + shift: the same additions, so the same numbers), with the
+// periodic shift computed once for both.
+__attribute__((flatten)) static inline void plasticBondResponse(Scene* scene, const Interaction& I, const AnisoPlasticBondPhys& phys, crystal_bond::BondResponse& r, Vector3r& branch)
 {
-	const Matrix3r D = crystal_bond::bondDipole(r.normalForce + r.shearForce, bondBranch(scene, I)); // = phys' forces, set below
-	pp.lawDipole[0] = D(0, 0), pp.lawDipole[1] = D(1, 1), pp.lawDipole[2] = D(2, 2);
-	pp.lawDipole[3] = D(0, 1), pp.lawDipole[4] = D(0, 2), pp.lawDipole[5] = D(1, 2);
-	pp.lawDipoleIter = scene->iter;
+	const State* s1 = Body::byId(I.getId1(), scene)->state.get();
+	const State* s2 = Body::byId(I.getId2(), scene)->state.get();
+	Vector3r     x2 = s2->pos;
+	branch          = s2->pos - s1->pos;
+	if (scene->isPeriodic) {
+		const Vector3r shift = scene->cell->intrShiftPos(I.cellDist);
+		x2 += shift;
+		branch += shift;
+	}
+	crystal_bond::evaluate(phys, s1->pos, x2, s1->ori * phys.invOriA0, s2->ori * phys.invOriB0, r);
+}
+
+// The slip engine's hook (CubicCrystal.hpp, aniso_bond::SlipTable): the Love-Weber dipole of a
+// bond that can slip, from the force just computed and the branch of the bodies just read, the
+// same numbers AnisoBondSlip would compute from them (addBondDipole with bondBranch: the same
+// expressions, so the stresses are bit for bit those of the engine's own pass), written into the
+// bond's entry of the engine's table (one cache line, in the engine's order). Only bonds with
+// tauC > 0 and an entry: elastic bonds and plastic ones that cannot slip pay nothing.
+static inline void lawSlipDipole(Scene* scene, aniso_bond::LawDipole& e, const crystal_bond::BondResponse& r, const Vector3r& branch)
+{
+	const Matrix3r D = crystal_bond::bondDipole(r.normalForce + r.shearForce, branch); // = phys' forces, set below
+	e.d[0] = D(0, 0), e.d[1] = D(1, 1), e.d[2] = D(2, 2);
+	e.d[3] = D(0, 1), e.d[4] = D(0, 2), e.d[5] = D(1, 2);
+	e.iter = scene->iter;
 }
 
 bool Law2_ScGeom6D_AnisoBondPhys_AnisoBond::go(shared_ptr<IGeom>& ig, shared_ptr<IPhys>& ip, Interaction* I)
@@ -68,13 +86,17 @@ bool aniso_bond::lawBondStep(Law2_ScGeom6D_AnisoBondPhys_AnisoBond& law, Interac
 		if (scene->trackEnergy) scene->energy->add(r.energy, "bondElastic", law.bondElasticIx, /*reset*/ true);
 	} else {
 		auto* pp = static_cast<AnisoPlasticBondPhys*>(phys);
+		// the bond's entry in AnisoBondSlip's table (bonds that can slip), or nullptr
+		aniso_bond::LawDipole* slipEntry = law.slipTable ? law.slipTable->entry(pp->slipTableId, pp->slipIndex) : nullptr;
 		// AnisoBondSlip.fused: this bond's slip step of the last step (its dipole's step) waits
 		// for this pass; run it before the force, as the default order did after the last pass
-		if (law.pendingSlip) {
+		if (law.pendingSlip && slipEntry) {
 			aniso_bond::PendingSlip& P = *law.pendingSlip;
-			if (P.iter >= 0 && pp->lawDipoleIter == P.iter) aniso_bond::runPendingSlip(scene, *I, *pp, P, law.reformIx);
+			if (P.iter >= 0 && slipEntry->iter == P.iter)
+				aniso_bond::runPendingSlip(scene, *I, *pp, law.slipTable->c[pp->slipIndex], P, law.reformIx);
 		}
-		bondResponse(scene, *I, *pp, r);
+		Vector3r branch;
+		plasticBondResponse(scene, *I, *pp, r, branch);
 		const Vector3r         psiP0 = pp->plasticRot;
 		crystal_bond::BondMode mode  = crystal_bond::BondMode::Intact;
 		// new neighbours (issue 8 item 3): AnisoBondSlip released this bond after the last
@@ -114,7 +136,7 @@ bool aniso_bond::lawBondStep(Law2_ScGeom6D_AnisoBondPhys_AnisoBond& law, Interac
 			aniso_bond::bumpBondGeneration();
 			return false;
 		}
-		if (pp->tauC > 0) lawSlipDipole(scene, *I, *pp, r);
+		if (slipEntry && pp->tauC > 0) lawSlipDipole(scene, *slipEntry, r, branch);
 	}
 	phys->normalForce = r.normalForce;
 	phys->shearForce  = r.shearForce;

@@ -31,21 +31,50 @@ struct FrequencySite; // crystal_bond/timestep.hpp (included by Engines.cpp only
 namespace yade {
 
 // --- fused slip step (AnisoBondSlip.fused; FusedSlip.hpp, docs/theory.md "In the engines: the order of a step") ---
+class AnisoPlasticBondPhys;
 namespace aniso_bond {
 	struct PendingSlip;      // the slip steps AnisoBondSlip left to the law's next force pass (FusedSlip.hpp)
 	bool   fusedSlipDefault(); // AnisoBondSlip.fused's default: CRYSTAL_DEM_SLIP_FUSED=1 in the environment (Engines.cpp)
 	// what a bond's slip step reads that changes only when the bond forms or re-forms (both bump
-	// the bond generation): AnisoBondSlip keeps it per bond, the fused law computes it from the
-	// phys (aniso_bond::slipConstants, Engines.cpp: one function, so the same numbers)
+	// the bond generation): AnisoBondSlip keeps it per bond, in its slip table, which the fused
+	// law reads too (aniso_bond::slipConstants, Engines.cpp, computes it from the phys). What a
+	// one-grain bond's slip step reads comes first (four cache lines), Qb and d_p0 last.
 	struct SlipConstants {
-		Matrix3r                     Qa, Qb; // crystal frames at formation, invOriA0^-1, invOriB0^-1
+		Matrix3r                     Qa;     // crystal frame of grain a at formation, invOriA0^-1
 		Quaternionr                  invOriA0, invOriB0;
 		Vector3r                     l0;     // armA - armB
-		Vector3r                     plasticDisp0;
-		Real                         reformLimit; // reformDistance * bond radius; 0: never re-forms
 		crystal_bond::CubicConstants cc;
 		crystal_bond::Hardening      h;
+		Real                         reformLimit; // reformDistance * bond radius; 0: never re-forms
+		bool                         oneGrain;    // crystal_bond::oneGrainBond(Qa, Qb), decided once
+		Matrix3r                     Qb;          // grain b's frame, invOriB0^-1
+		Vector3r                     plasticDisp0;
 	};
+	// --- per-bond slip table (docs/performance.md "YADE slip: the slip table") ---
+	// A bond that can slip, in AnisoBondSlip's bond order (its record index, the phys'
+	// slipIndex): the law's Love-Weber dipole of the bond, written by the law's pass right
+	// after the force (stores only: whether the entry is the bond's is decided from the phys'
+	// slipTableId, in cache then), and read by the engine's sum in its order, one cache line
+	// after the other, instead of touching every bond's phys a second time.
+	struct alignas(64) LawDipole {
+		Real d[6];      // D_b = -sym(f (x) l): xx, yy, zz, xy, xz, yz (exactly symmetric)
+		long iter = -1; // scene->iter of d; any other value: not this step's
+	};
+	// What the engine shares with the law: the dipoles and the slip constants of every record
+	// (the fused law reads the constants here instead of rebuilding them from the phys).
+	struct SlipTable {
+		long                       id; // unique in the process: a phys' slipTableId from another table never matches
+		std::vector<LawDipole>     dip;
+		std::vector<SlipConstants> c;
+		SlipTable()
+		{
+			static long next = 0; // tables are made by serial engine code only
+			id = ++next;
+		}
+		// the entry of a bond with slipTableId tag and slipIndex k, or nullptr (not in this table)
+		LawDipole* entry(long tag, long k) { return (tag == id && k >= 0 && k < (long)dip.size()) ? &dip[k] : nullptr; }
+	};
+	// --- end per-bond slip table ---
 }
 // --- end fused slip step ---
 
@@ -150,13 +179,13 @@ public:
 	crystal_bond::BondEnergyMemory energyMemory;                    // the law's last force and moment, reference frame
 	Vector3r                       slipSinceLaw = Vector3r::Zero(); // d_p change made by AnisoBondSlip since the law's last step
 	// --- end energy bookkeeping ---
-	// --- slip engine hook (AnisoBondSlip, docs/performance.md "YADE slip: the law's dipole") ---
-	// Transient. A bond that can slip (tauC > 0) gets its Love-Weber dipole D_b = -sym(f (x) l)
-	// from the law's own pass, where its force and both bodies' positions are in cache, with the
-	// step it belongs to; AnisoBondSlip sums it instead of visiting the bond's bodies again.
-	// xx, yy, zz, xy, xz, yz (D_b is exactly symmetric: f_i l_j + f_j l_i is commutative).
-	Real lawDipole[6];
-	long lawDipoleIter = -1; // scene->iter of lawDipole; any other value: not this step's
+	// --- slip engine hook (AnisoBondSlip, docs/performance.md "YADE slip: the slip table") ---
+	// Transient. A bond that can slip (tauC > 0) has an entry in its AnisoBondSlip's slip table
+	// (aniso_bond::SlipTable: its id and the index, set when the engine gathers its bonds; -1:
+	// none yet), where
+	// the law's own pass, with the force and both bodies' positions in cache, leaves the bond's
+	// Love-Weber dipole D_b = -sym(f (x) l) for the engine's sum.
+	long slipIndex = -1, slipTableId = -1;
 	// --- end slip engine hook ---
 };
 REGISTER_SERIALIZABLE(AnisoPlasticBondPhys);
@@ -290,6 +319,8 @@ public:
 	// AnisoBondSlip.fused: the slip steps that engine deferred, run by this law's next pass on
 	// each bond before its force (set by the engine; null: nothing deferred, nothing to check)
 	shared_ptr<aniso_bond::PendingSlip> pendingSlip;
+	// AnisoBondSlip's per-bond table (dipoles, slip constants; set by the engine; null: none)
+	shared_ptr<aniso_bond::SlipTable> slipTable;
 };
 REGISTER_SERIALIZABLE(Law2_ScGeom6D_AnisoBondPhys_AnisoBond);
 
@@ -370,19 +401,23 @@ class AnisoBondSlip : public GlobalEngine {
 	// and both bodies' states; these keep what they read in contiguous arrays, built with the list ---
 	struct BondLine {           // bonds[k]: what the Love-Weber sum reads
 		Body::id_t            id1, id2;
+		long                  rec; // can slip (tauC > 0): its index in records (and the slip table), else -1
 		const AnisoBondPhys*  phys;
 		const Interaction*    I;
-		AnisoPlasticBondPhys* pp; // can slip (tauC > 0): its law step left the dipole (lawDipole)
-		long                  rec; // its index in records (pp non-null), else -1
 	};
-	struct SlipRecord {         // a bond that can slip: what the slip step reads that changes only
-		Body::id_t            id1, id2; // when the bond forms or re-forms (both bump the generation)
-		AnisoPlasticBondPhys* pp;
-		Interaction*          I;
-		Real                  tauC;     // = pp->tauC (written only by the slip step and at formation)
+	struct SlipRecord {         // a bond that can slip: what the screen reads, first (the slip
+		Body::id_t            id1, id2; // constants that change only when the bond forms or re-forms,
+		Real                  tauC;     // which bumps the generation, are in table->c)
 		bool                  slipping; // = pp->slipping (likewise; fused: see mirrorsStale)
-		aniso_bond::SlipConstants c;
+		AnisoPlasticBondPhys* pp;       // tauC = pp->tauC (written only by the slip step and at formation)
+		Interaction*          I;
 	};
+	shared_ptr<aniso_bond::SlipTable> table; // per record: the law's dipoles, the slip constants (shared with the law)
+	// 1/V_i of every body (inverseParticleVolumes' numbers), recomputed for a body only when its
+	// radius (or volumeFactor) changed: the pow per body and step was 1 % of a check step
+	std::vector<Real> invV, invVRadius;
+	Real              invVFactor = -1;
+	void              updateInverseVolumes();
 	// --- fused slip step (fused = true; FusedSlip.hpp) ---
 	shared_ptr<aniso_bond::PendingSlip> pending;          // what the law's next pass needs to run this step's slip steps
 	bool                                mirrorsStale = false; // the law changed tauC / slipping behind the records' mirrors

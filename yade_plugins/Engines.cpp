@@ -5,6 +5,7 @@
 #include "Creep.hpp" // aniso_bond::lastCreepStepIter (creep with re-forming)
 #include "FusedSlip.hpp"
 
+#include <crystal_bond/slip_pending.hpp>
 #include <crystal_bond/timestep.hpp>
 #include <core/InteractionLoop.hpp>
 
@@ -372,25 +373,61 @@ void AnisoBondSlip::gatherBonds()
 	records.clear();
 	anyReforms = false;
 	start.clear(); // the parallel sum's incidence lists, built when first needed
+	// the slip table is built anew; an entry of the old one whose bond stays keeps its dipole and
+	// step (the law may have written this step's dipoles before a re-forming or a break, found
+	// by the fused pass or this step's own, bumped the generation)
+	auto next = boost::make_shared<aniso_bond::SlipTable>();
 	for (const FormedBondRef& f : sortedFormedBonds(scene)) {
 		AnisoPlasticBondPhys* pp = f.phys->plastic ? static_cast<AnisoPlasticBondPhys*>(f.phys) : nullptr;
 		if (pp && !(pp->tauC > 0)) pp = nullptr;
 		bonds.push_back({ f.I, f.phys, pp });
-		lines.push_back({ f.I->getId1(), f.I->getId2(), f.phys, f.I.get(), pp, pp ? (long)records.size() : -1 });
+		const long k = pp ? (long)records.size() : -1;
+		lines.push_back({ f.I->getId1(), f.I->getId2(), k, f.phys, f.I.get() });
 		if (!pp) continue;
 		SlipRecord r;
-		r.id1          = f.I->getId1();
-		r.id2          = f.I->getId2();
-		r.pp           = pp;
-		r.I            = f.I.get();
-		r.tauC         = pp->tauC;
-		r.slipping     = pp->slipping;
-		r.c            = aniso_bond::slipConstants(*pp);
+		r.id1      = f.I->getId1();
+		r.id2      = f.I->getId2();
+		r.pp       = pp;
+		r.I        = f.I.get();
+		r.tauC     = pp->tauC;
+		r.slipping = pp->slipping;
 		records.push_back(r);
-		if (r.c.reformLimit > 0) anyReforms = true;
+		next->c.push_back(aniso_bond::slipConstants(*pp));
+		aniso_bond::LawDipole d;
+		if (const aniso_bond::LawDipole* old = table ? table->entry(pp->slipTableId, pp->slipIndex) : nullptr) d = *old;
+		next->dip.push_back(d);
+		pp->slipIndex   = k;
+		pp->slipTableId = next->id;
+		if (next->c.back().reformLimit > 0) anyReforms = true;
 	}
+	table = next;
+	if (Law2_ScGeom6D_AnisoBondPhys_AnisoBond* law = fusedLaw()) law->slipTable = table;
 	builtGeneration = aniso_bond::bondGeneration();
 	mirrorsStale    = false; // read from the phys just now
+}
+
+// inverseParticleVolumes (the same expression), per body only when its radius changed
+void AnisoBondSlip::updateInverseVolumes()
+{
+	const long n = scene->bodies->size();
+	if (invVFactor != volumeFactor || (long)invV.size() != n) {
+		invV.assign(n, 0.0);
+		invVRadius.assign(n, -1.0); // no radius is negative: every sphere is computed
+		invVFactor = volumeFactor;
+	}
+	const int sphereIndex = Sphere::getClassIndexStatic();
+	for (const auto& b : *scene->bodies) {
+		if (!b) continue;
+		const Shape*  sh  = b->shape.get();
+		const Sphere* sph = (sh && sh->getClassIndex() == sphereIndex) ? static_cast<const Sphere*>(sh) : dynamic_cast<const Sphere*>(sh);
+		if (!sph) {
+			invV[b->id] = 0.0, invVRadius[b->id] = -1.0;
+			continue;
+		}
+		if (sph->radius == invVRadius[b->id]) continue;
+		invVRadius[b->id] = sph->radius;
+		invV[b->id]       = 1.0 / (volumeFactor * 4.0 / 3.0 * M_PI * std::pow(sph->radius, 3));
+	}
 }
 
 aniso_bond::SlipConstants aniso_bond::slipConstants(const AnisoPlasticBondPhys& pp)
@@ -398,6 +435,7 @@ aniso_bond::SlipConstants aniso_bond::slipConstants(const AnisoPlasticBondPhys& 
 	SlipConstants c;
 	c.Qa           = pp.invOriA0.conjugate().toRotationMatrix();
 	c.Qb           = pp.invOriB0.conjugate().toRotationMatrix();
+	c.oneGrain     = crystal_bond::oneGrainBond(c.Qa, c.Qb);
 	c.invOriA0     = pp.invOriA0;
 	c.invOriB0     = pp.invOriB0;
 	c.l0           = pp.armA - pp.armB;
@@ -422,7 +460,7 @@ aniso_bond::SlipOutcome aniso_bond::slipBond(Scene* scene, Interaction& I, Aniso
 	const Matrix3r           Rm = R.toRotationMatrix();
 	const Matrix3r           sr = Rm.transpose() * (0.5 * (sig[id1] + sig[id2])) * Rm;
 	crystal_bond::SlipBondState st{ phys->plasticDisp, phys->slipGamma };
-	const auto                  r = crystal_bond::bondSlipStep(st, sr, c.Qa, c.Qb, c.cc, c.h, c.l0);
+	const auto                  r = crystal_bond::bondSlipStep(st, sr, c.Qa, c.Qb, c.oneGrain, c.cc, c.h, c.l0); // slip_pending.hpp
 	if (trackEnergy) phys->slipSinceLaw += st.plasticDisp - phys->plasticDisp; // charged by the next law step (energy.hpp)
 	phys->plasticDisp = st.plasticDisp;
 	phys->slipGamma   = st.Gamma;
@@ -469,7 +507,7 @@ aniso_bond::SlipOutcome aniso_bond::slipBond(Scene* scene, Interaction& I, Aniso
 	return out;
 }
 
-void aniso_bond::runPendingSlip(Scene* scene, Interaction& I, AnisoPlasticBondPhys& pp, PendingSlip& P, int& reformIx)
+void aniso_bond::runPendingSlip(Scene* scene, Interaction& I, AnisoPlasticBondPhys& pp, const SlipConstants& c, PendingSlip& P, int& reformIx)
 {
 	const Body::id_t id1 = I.getId1(), id2 = I.getId2();
 	// the screen of AnisoBondSlip::action, on the same stress
@@ -478,8 +516,7 @@ void aniso_bond::runPendingSlip(Scene* scene, Interaction& I, AnisoPlasticBondPh
 		return;
 	}
 	try {
-		const SlipConstants c = slipConstants(pp);
-		const SlipOutcome   o = slipBond(scene, I, pp, c, P.sig.data(), P.oris.data(), P.pos.empty() ? nullptr : P.pos.data(), P.hSize, P.periodic,
+		const SlipOutcome o = slipBond(scene, I, pp, c, P.sig.data(), P.oris.data(), P.pos.empty() ? nullptr : P.pos.data(), P.hSize, P.periodic,
                                        P.iter, P.trackEnergy, reformIx);
 		if (o.slipped) P.slipped += 1;
 		if (o.reformed) P.reformed += 1;
@@ -564,15 +601,17 @@ void AnisoBondSlip::action()
 	Law2_ScGeom6D_AnisoBondPhys_AnisoBond* law   = fused ? fusedLaw() : nullptr;
 	const bool                             defer = law && deferThisStep();
 	// 1. Love-Weber stress of every particle from the forces the law computed this step. A bond
-	// that can slip brings its dipole from the law's own pass (lawDipole, stamped with the step);
+	// that can slip brings its dipole from the law's own pass (its slip-table entry, stamped with the step);
 	// any other (elastic, or a bond the law did not step this time) is computed here, the same way.
 	const long nBodies = scene->bodies->size();
 	sig.assign(nBodies, Matrix3r::Zero());
-	const std::vector<Real> invV = inverseParticleVolumes(scene, volumeFactor);
-	const long              iter = scene->iter;
-	auto dipoleOf = [this, iter](const BondLine& b, Matrix3r& D) -> bool {
-		if (b.pp && b.pp->lawDipoleIter == iter) {
-			const Real* d = b.pp->lawDipole;
+	updateInverseVolumes();
+	const long                      iter = scene->iter;
+	const aniso_bond::LawDipole*    tab  = table->dip.data();
+	const aniso_bond::SlipConstants* con = table->c.data();
+	auto dipoleOf = [this, iter, tab](const BondLine& b, Matrix3r& D) -> bool {
+		if (b.rec >= 0 && tab[b.rec].iter == iter) {
+			const Real* d = tab[b.rec].d;
 			D << d[0], d[3], d[4], d[3], d[1], d[5], d[4], d[5], d[2];
 			return true;
 		}
@@ -654,7 +693,7 @@ void AnisoBondSlip::action()
 			}
 			try {
 				const aniso_bond::SlipOutcome o = aniso_bond::slipBond(
-				        scene, *rec.I, *rec.pp, rec.c, P.sig.data(), P.oris.data(), nullptr, P.hSize, P.periodic, iter, trackEnergy, reformIx);
+				        scene, *rec.I, *rec.pp, con[k], P.sig.data(), P.oris.data(), nullptr, P.hSize, P.periodic, iter, trackEnergy, reformIx);
 				count += o.slipped;
 				reformed += o.reformed;
 			} catch (const std::exception& e) {
@@ -682,7 +721,7 @@ void AnisoBondSlip::action()
 		SlipRecord& rec = records[k];
 		if (crystal_bond::belowAnySchmidLimit(0.5 * (sig[rec.id1] + sig[rec.id2]), rec.tauC)) {
 			if (rec.slipping) rec.pp->slipping = rec.slipping = false;
-			if (!(crept && rec.c.reformLimit > 0 && (rec.pp->plasticDisp - rec.c.plasticDisp0).norm() > rec.c.reformLimit)) continue;
+			if (!(crept && con[k].reformLimit > 0 && (rec.pp->plasticDisp - con[k].plasticDisp0).norm() > con[k].reformLimit)) continue;
 		}
 		slipList.push_back(k);
 	}
@@ -710,7 +749,7 @@ void AnisoBondSlip::action()
 		SlipRecord& rec = records[slipList[k]];
 		try {
 			const aniso_bond::SlipOutcome o = aniso_bond::slipBond(
-			        scene, *rec.I, *rec.pp, rec.c, sig.data(), oris.data(), nullptr, hSize, periodic, iter, trackEnergy, reformIx);
+			        scene, *rec.I, *rec.pp, con[slipList[k]], sig.data(), oris.data(), nullptr, hSize, periodic, iter, trackEnergy, reformIx);
 			rec.tauC     = rec.pp->tauC;
 			rec.slipping = o.slipped;
 			count += o.slipped;
@@ -760,7 +799,7 @@ void AnisoBondSlip::flush()
 #endif
 	for (long k = 0; k < (long)records.size(); ++k) {
 		SlipRecord& rec = records[k];
-		if (rec.pp->lawDipoleIter == it) aniso_bond::runPendingSlip(scene, *rec.I, *rec.pp, P, reformIx);
+		if (table->dip[k].iter == it) aniso_bond::runPendingSlip(scene, *rec.I, *rec.pp, table->c[k], P, reformIx);
 	}
 	collectPending();
 }

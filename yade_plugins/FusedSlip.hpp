@@ -56,9 +56,10 @@ namespace aniso_bond {
 	                     const Quaternionr* oris, const Vector3r* pos, const Matrix3r& hSize, bool periodic, long iter, bool trackEnergy,
 	                     int& reformIx);
 
-	// The law's call for a bond whose slip step of P.iter is pending (pp.lawDipoleIter == P.iter):
-	// the screen, then slipBond with P's inputs; counts and errors into P.
-	void runPendingSlip(Scene* scene, Interaction& I, AnisoPlasticBondPhys& pp, PendingSlip& P, int& reformIx);
+	// The law's call for a bond whose slip step of P.iter is pending (its slip-table entry's
+	// dipole is of step P.iter): the screen, then slipBond with P's inputs and the bond's
+	// constants c from the slip table; counts and errors into P.
+	void runPendingSlip(Scene* scene, Interaction& I, AnisoPlasticBondPhys& pp, const SlipConstants& c, PendingSlip& P, int& reformIx);
 
 } // namespace aniso_bond
 } // namespace yade

@@ -37,3 +37,9 @@ gtest_discover_tests(test_bond_eval_novec TEST_PREFIX novec.)
 add_executable(test_volumetric_reform test_volumetric_reform.cpp)
 target_link_libraries(test_volumetric_reform PRIVATE crystal_bond GTest::gtest GTest::gtest_main)
 gtest_discover_tests(test_volumetric_reform)
+
+# the slip step with the one-grain test made once per bond (crystal_bond/slip_pending.hpp, issue 8
+# "Speed"): bondSlipStep bit for bit
+add_executable(test_slip_pending test_slip_pending.cpp)
+target_link_libraries(test_slip_pending PRIVATE crystal_bond GTest::gtest GTest::gtest_main)
+gtest_discover_tests(test_slip_pending)
