@@ -93,7 +93,7 @@ bool aniso_bond::lawBondStep(Law2_ScGeom6D_AnisoBondPhys_AnisoBond& law, Interac
 		if (law.pendingSlip && slipEntry) {
 			aniso_bond::PendingSlip& P = *law.pendingSlip;
 			if (P.iter >= 0 && slipEntry->iter == P.iter)
-				aniso_bond::runPendingSlip(scene, *I, *pp, law.slipTable->c[pp->slipIndex], P, law.reformIx);
+				aniso_bond::runPendingSlip(scene, *I, *pp, P, law.reformIx);
 		}
 		Vector3r branch;
 		plasticBondResponse(scene, *I, *pp, r, branch);

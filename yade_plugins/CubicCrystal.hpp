@@ -61,7 +61,9 @@ namespace aniso_bond {
 		long iter = -1; // scene->iter of d; any other value: not this step's
 	};
 	// What the engine shares with the law: the dipoles and the slip constants of every record
-	// (the fused law reads the constants here instead of rebuilding them from the phys).
+	// (the engine's slip loop reads the constants here in its order; the fused law rebuilds them
+	// from the phys it has in cache: reading this table there cost two to three cache misses
+	// per bond, more than the conversions, docs/performance.md "YADE slip: the slip table").
 	struct SlipTable {
 		long                       id; // unique in the process: a phys' slipTableId from another table never matches
 		std::vector<LawDipole>     dip;
@@ -186,6 +188,10 @@ public:
 	// the law's own pass, with the force and both bodies' positions in cache, leaves the bond's
 	// Love-Weber dipole D_b = -sym(f (x) l) for the engine's sum.
 	long slipIndex = -1, slipTableId = -1;
+	// crystal_bond::oneGrainBond of the bond's formation frames, set when AnisoBondSlip gathers
+	// its bonds (-1: not known, e.g. just re-formed): the fused law then builds only the frame it
+	// needs from the phys (in cache there), which measured cheaper than reading the engine's table
+	signed char slipOneGrain = -1;
 	// --- end slip engine hook ---
 };
 REGISTER_SERIALIZABLE(AnisoPlasticBondPhys);

@@ -396,8 +396,9 @@ void AnisoBondSlip::gatherBonds()
 		aniso_bond::LawDipole d;
 		if (const aniso_bond::LawDipole* old = table ? table->entry(pp->slipTableId, pp->slipIndex) : nullptr) d = *old;
 		next->dip.push_back(d);
-		pp->slipIndex   = k;
-		pp->slipTableId = next->id;
+		pp->slipIndex    = k;
+		pp->slipTableId  = next->id;
+		pp->slipOneGrain = next->c.back().oneGrain;
 		if (next->c.back().reformLimit > 0) anyReforms = true;
 	}
 	table = next;
@@ -449,6 +450,30 @@ aniso_bond::SlipConstants aniso_bond::slipConstants(const AnisoPlasticBondPhys& 
 	return c;
 }
 
+void aniso_bond::lawSlipConstants(const AnisoPlasticBondPhys& pp, SlipConstants& c)
+{
+	// slipConstants' expressions, so the same numbers
+	c.Qa = pp.invOriA0.conjugate().toRotationMatrix();
+	if (pp.slipOneGrain >= 0) {
+		c.oneGrain = pp.slipOneGrain;
+		if (c.oneGrain) c.Qb = c.Qa;
+		else c.Qb = pp.invOriB0.conjugate().toRotationMatrix();
+	} else {
+		c.Qb       = pp.invOriB0.conjugate().toRotationMatrix();
+		c.oneGrain = crystal_bond::oneGrainBond(c.Qa, c.Qb);
+	}
+	c.invOriA0     = pp.invOriA0;
+	c.invOriB0     = pp.invOriB0;
+	c.l0           = pp.armA - pp.armB;
+	c.plasticDisp0 = pp.plasticDisp0;
+	c.reformLimit  = pp.reformDistance > 0 ? pp.reformDistance * std::sqrt(pp.area / M_PI) : 0;
+	c.cc           = crystal_bond::CubicConstants{ pp.crystalConstants[0], pp.crystalConstants[1], pp.crystalConstants[2] };
+	c.h.law        = static_cast<crystal_bond::HardeningLaw>(pp.hardeningLaw);
+	c.h.tau0       = pp.hardeningParams[0];
+	c.h.h0         = pp.hardeningParams[1];
+	c.h.tauSat     = pp.hardeningParams[2];
+}
+
 aniso_bond::SlipOutcome aniso_bond::slipBond(Scene* scene, Interaction& I, AnisoPlasticBondPhys& pp, const SlipConstants& c, const Matrix3r* sig,
                                              const Quaternionr* oris, const Vector3r* pos, const Matrix3r& hSize, bool periodic, long iter,
                                              bool trackEnergy, int& reformIx)
@@ -497,6 +522,7 @@ aniso_bond::SlipOutcome aniso_bond::slipBond(Scene* scene, Interaction& I, Aniso
 			scene->energy->add(swap - correction, "reformDissip", reformIx, false);
 		}
 		aniso_bond::storeBond(*phys, nb, q1, q2);
+		phys->slipOneGrain = -1; // new frames: decided again at the next gather
 		phys->plasticDisp  = dp;
 		phys->plasticDisp0 = dp;
 		phys->plasticRot   = pr;
@@ -507,7 +533,7 @@ aniso_bond::SlipOutcome aniso_bond::slipBond(Scene* scene, Interaction& I, Aniso
 	return out;
 }
 
-void aniso_bond::runPendingSlip(Scene* scene, Interaction& I, AnisoPlasticBondPhys& pp, const SlipConstants& c, PendingSlip& P, int& reformIx)
+void aniso_bond::runPendingSlip(Scene* scene, Interaction& I, AnisoPlasticBondPhys& pp, PendingSlip& P, int& reformIx)
 {
 	const Body::id_t id1 = I.getId1(), id2 = I.getId2();
 	// the screen of AnisoBondSlip::action, on the same stress
@@ -516,6 +542,8 @@ void aniso_bond::runPendingSlip(Scene* scene, Interaction& I, AnisoPlasticBondPh
 		return;
 	}
 	try {
+		SlipConstants c;
+		lawSlipConstants(pp, c);
 		const SlipOutcome o = slipBond(scene, I, pp, c, P.sig.data(), P.oris.data(), P.pos.empty() ? nullptr : P.pos.data(), P.hSize, P.periodic,
                                        P.iter, P.trackEnergy, reformIx);
 		if (o.slipped) P.slipped += 1;
@@ -598,7 +626,11 @@ void AnisoBondSlip::action()
 {
 	collectPending(); // fused: the slip steps deferred last step ran in this step's force pass
 	if (builtGeneration != aniso_bond::bondGeneration()) gatherBonds();
-	Law2_ScGeom6D_AnisoBondPhys_AnisoBond* law   = fused ? fusedLaw() : nullptr;
+	// the scene's law writes the dipoles into this engine's table (a law put in after the last
+	// gather, e.g. new O.engines, gets it here; it has written none this step: computed below)
+	Law2_ScGeom6D_AnisoBondPhys_AnisoBond* sceneLaw = fusedLaw();
+	if (sceneLaw && sceneLaw->slipTable != table) sceneLaw->slipTable = table;
+	Law2_ScGeom6D_AnisoBondPhys_AnisoBond* law   = fused ? sceneLaw : nullptr;
 	const bool                             defer = law && deferThisStep();
 	// 1. Love-Weber stress of every particle from the forces the law computed this step. A bond
 	// that can slip brings its dipole from the law's own pass (its slip-table entry, stamped with the step);
@@ -777,6 +809,7 @@ void AnisoBondSlip::action()
 	}
 }
 
+// the scene's bond law (the fused mode runs the slip steps in it; both modes share the slip table)
 Law2_ScGeom6D_AnisoBondPhys_AnisoBond* AnisoBondSlip::fusedLaw() const
 {
 	for (const auto& e : scene->engines)
@@ -799,7 +832,7 @@ void AnisoBondSlip::flush()
 #endif
 	for (long k = 0; k < (long)records.size(); ++k) {
 		SlipRecord& rec = records[k];
-		if (table->dip[k].iter == it) aniso_bond::runPendingSlip(scene, *rec.I, *rec.pp, table->c[k], P, reformIx);
+		if (table->dip[k].iter == it) aniso_bond::runPendingSlip(scene, *rec.I, *rec.pp, P, reformIx);
 	}
 	collectPending();
 }

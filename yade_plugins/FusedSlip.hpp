@@ -40,6 +40,9 @@ namespace aniso_bond {
 
 	// the bond's slip constants from its phys (the same numbers AnisoBondSlip keeps per bond)
 	SlipConstants slipConstants(const AnisoPlasticBondPhys& pp);
+	// the same for the fused law: with pp.slipOneGrain known, a one-grain bond's Qb is not built
+	// (Qb = Qa then, a placeholder: only the grain-boundary branch of the slip step reads Qb)
+	void lawSlipConstants(const AnisoPlasticBondPhys& pp, SlipConstants& c);
 
 	struct SlipOutcome {
 		bool slipped  = false;
@@ -58,8 +61,8 @@ namespace aniso_bond {
 
 	// The law's call for a bond whose slip step of P.iter is pending (its slip-table entry's
 	// dipole is of step P.iter): the screen, then slipBond with P's inputs and the bond's
-	// constants c from the slip table; counts and errors into P.
-	void runPendingSlip(Scene* scene, Interaction& I, AnisoPlasticBondPhys& pp, const SlipConstants& c, PendingSlip& P, int& reformIx);
+	// constants (lawSlipConstants); counts and errors into P.
+	void runPendingSlip(Scene* scene, Interaction& I, AnisoPlasticBondPhys& pp, PendingSlip& P, int& reformIx);
 
 } // namespace aniso_bond
 } // namespace yade
