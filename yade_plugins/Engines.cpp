@@ -5,6 +5,7 @@
 #include "Creep.hpp" // aniso_bond::lastCreepStepIter (creep with re-forming)
 #include "FusedSlip.hpp"
 
+#include <crystal_bond/slip_pending.hpp>
 #include <crystal_bond/timestep.hpp>
 #include <core/InteractionLoop.hpp>
 
@@ -372,25 +373,62 @@ void AnisoBondSlip::gatherBonds()
 	records.clear();
 	anyReforms = false;
 	start.clear(); // the parallel sum's incidence lists, built when first needed
+	// the slip table is built anew; an entry of the old one whose bond stays keeps its dipole and
+	// step (the law may have written this step's dipoles before a re-forming or a break, found
+	// by the fused pass or this step's own, bumped the generation)
+	auto next = boost::make_shared<aniso_bond::SlipTable>();
 	for (const FormedBondRef& f : sortedFormedBonds(scene)) {
 		AnisoPlasticBondPhys* pp = f.phys->plastic ? static_cast<AnisoPlasticBondPhys*>(f.phys) : nullptr;
 		if (pp && !(pp->tauC > 0)) pp = nullptr;
 		bonds.push_back({ f.I, f.phys, pp });
-		lines.push_back({ f.I->getId1(), f.I->getId2(), f.phys, f.I.get(), pp, pp ? (long)records.size() : -1 });
+		const long k = pp ? (long)records.size() : -1;
+		lines.push_back({ f.I->getId1(), f.I->getId2(), k, f.phys, f.I.get() });
 		if (!pp) continue;
 		SlipRecord r;
-		r.id1          = f.I->getId1();
-		r.id2          = f.I->getId2();
-		r.pp           = pp;
-		r.I            = f.I.get();
-		r.tauC         = pp->tauC;
-		r.slipping     = pp->slipping;
-		r.c            = aniso_bond::slipConstants(*pp);
+		r.id1      = f.I->getId1();
+		r.id2      = f.I->getId2();
+		r.pp       = pp;
+		r.I        = f.I.get();
+		r.tauC     = pp->tauC;
+		r.slipping = pp->slipping;
 		records.push_back(r);
-		if (r.c.reformLimit > 0) anyReforms = true;
+		next->c.push_back(aniso_bond::slipConstants(*pp));
+		aniso_bond::LawDipole d;
+		if (const aniso_bond::LawDipole* old = table ? table->entry(pp->slipTableId, pp->slipIndex) : nullptr) d = *old;
+		next->dip.push_back(d);
+		pp->slipIndex    = k;
+		pp->slipTableId  = next->id;
+		pp->slipOneGrain = next->c.back().oneGrain;
+		if (next->c.back().reformLimit > 0) anyReforms = true;
 	}
+	table = next;
+	if (Law2_ScGeom6D_AnisoBondPhys_AnisoBond* law = fusedLaw()) law->slipTable = table;
 	builtGeneration = aniso_bond::bondGeneration();
 	mirrorsStale    = false; // read from the phys just now
+}
+
+// inverseParticleVolumes (the same expression), per body only when its radius changed
+void AnisoBondSlip::updateInverseVolumes()
+{
+	const long n = scene->bodies->size();
+	if (invVFactor != volumeFactor || (long)invV.size() != n) {
+		invV.assign(n, 0.0);
+		invVRadius.assign(n, -1.0); // no radius is negative: every sphere is computed
+		invVFactor = volumeFactor;
+	}
+	const int sphereIndex = Sphere::getClassIndexStatic();
+	for (const auto& b : *scene->bodies) {
+		if (!b) continue;
+		const Shape*  sh  = b->shape.get();
+		const Sphere* sph = (sh && sh->getClassIndex() == sphereIndex) ? static_cast<const Sphere*>(sh) : dynamic_cast<const Sphere*>(sh);
+		if (!sph) {
+			invV[b->id] = 0.0, invVRadius[b->id] = -1.0;
+			continue;
+		}
+		if (sph->radius == invVRadius[b->id]) continue;
+		invVRadius[b->id] = sph->radius;
+		invV[b->id]       = 1.0 / (volumeFactor * 4.0 / 3.0 * M_PI * std::pow(sph->radius, 3));
+	}
 }
 
 aniso_bond::SlipConstants aniso_bond::slipConstants(const AnisoPlasticBondPhys& pp)
@@ -398,6 +436,7 @@ aniso_bond::SlipConstants aniso_bond::slipConstants(const AnisoPlasticBondPhys& 
 	SlipConstants c;
 	c.Qa           = pp.invOriA0.conjugate().toRotationMatrix();
 	c.Qb           = pp.invOriB0.conjugate().toRotationMatrix();
+	c.oneGrain     = crystal_bond::oneGrainBond(c.Qa, c.Qb);
 	c.invOriA0     = pp.invOriA0;
 	c.invOriB0     = pp.invOriB0;
 	c.l0           = pp.armA - pp.armB;
@@ -411,6 +450,30 @@ aniso_bond::SlipConstants aniso_bond::slipConstants(const AnisoPlasticBondPhys& 
 	return c;
 }
 
+void aniso_bond::lawSlipConstants(const AnisoPlasticBondPhys& pp, SlipConstants& c)
+{
+	// slipConstants' expressions, so the same numbers
+	c.Qa = pp.invOriA0.conjugate().toRotationMatrix();
+	if (pp.slipOneGrain >= 0) {
+		c.oneGrain = pp.slipOneGrain;
+		if (c.oneGrain) c.Qb = c.Qa;
+		else c.Qb = pp.invOriB0.conjugate().toRotationMatrix();
+	} else {
+		c.Qb       = pp.invOriB0.conjugate().toRotationMatrix();
+		c.oneGrain = crystal_bond::oneGrainBond(c.Qa, c.Qb);
+	}
+	c.invOriA0     = pp.invOriA0;
+	c.invOriB0     = pp.invOriB0;
+	c.l0           = pp.armA - pp.armB;
+	c.plasticDisp0 = pp.plasticDisp0;
+	c.reformLimit  = pp.reformDistance > 0 ? pp.reformDistance * std::sqrt(pp.area / M_PI) : 0;
+	c.cc           = crystal_bond::CubicConstants{ pp.crystalConstants[0], pp.crystalConstants[1], pp.crystalConstants[2] };
+	c.h.law        = static_cast<crystal_bond::HardeningLaw>(pp.hardeningLaw);
+	c.h.tau0       = pp.hardeningParams[0];
+	c.h.h0         = pp.hardeningParams[1];
+	c.h.tauSat     = pp.hardeningParams[2];
+}
+
 aniso_bond::SlipOutcome aniso_bond::slipBond(Scene* scene, Interaction& I, AnisoPlasticBondPhys& pp, const SlipConstants& c, const Matrix3r* sig,
                                              const Quaternionr* oris, const Vector3r* pos, const Matrix3r& hSize, bool periodic, long iter,
                                              bool trackEnergy, int& reformIx)
@@ -422,7 +485,7 @@ aniso_bond::SlipOutcome aniso_bond::slipBond(Scene* scene, Interaction& I, Aniso
 	const Matrix3r           Rm = R.toRotationMatrix();
 	const Matrix3r           sr = Rm.transpose() * (0.5 * (sig[id1] + sig[id2])) * Rm;
 	crystal_bond::SlipBondState st{ phys->plasticDisp, phys->slipGamma };
-	const auto                  r = crystal_bond::bondSlipStep(st, sr, c.Qa, c.Qb, c.cc, c.h, c.l0);
+	const auto                  r = crystal_bond::bondSlipStep(st, sr, c.Qa, c.Qb, c.oneGrain, c.cc, c.h, c.l0); // slip_pending.hpp
 	if (trackEnergy) phys->slipSinceLaw += st.plasticDisp - phys->plasticDisp; // charged by the next law step (energy.hpp)
 	phys->plasticDisp = st.plasticDisp;
 	phys->slipGamma   = st.Gamma;
@@ -459,6 +522,7 @@ aniso_bond::SlipOutcome aniso_bond::slipBond(Scene* scene, Interaction& I, Aniso
 			scene->energy->add(swap - correction, "reformDissip", reformIx, false);
 		}
 		aniso_bond::storeBond(*phys, nb, q1, q2);
+		phys->slipOneGrain = -1; // new frames: decided again at the next gather
 		phys->plasticDisp  = dp;
 		phys->plasticDisp0 = dp;
 		phys->plasticRot   = pr;
@@ -478,8 +542,9 @@ void aniso_bond::runPendingSlip(Scene* scene, Interaction& I, AnisoPlasticBondPh
 		return;
 	}
 	try {
-		const SlipConstants c = slipConstants(pp);
-		const SlipOutcome   o = slipBond(scene, I, pp, c, P.sig.data(), P.oris.data(), P.pos.empty() ? nullptr : P.pos.data(), P.hSize, P.periodic,
+		SlipConstants c;
+		lawSlipConstants(pp, c);
+		const SlipOutcome o = slipBond(scene, I, pp, c, P.sig.data(), P.oris.data(), P.pos.empty() ? nullptr : P.pos.data(), P.hSize, P.periodic,
                                        P.iter, P.trackEnergy, reformIx);
 		if (o.slipped) P.slipped += 1;
 		if (o.reformed) P.reformed += 1;
@@ -561,18 +626,24 @@ void AnisoBondSlip::action()
 {
 	collectPending(); // fused: the slip steps deferred last step ran in this step's force pass
 	if (builtGeneration != aniso_bond::bondGeneration()) gatherBonds();
-	Law2_ScGeom6D_AnisoBondPhys_AnisoBond* law   = fused ? fusedLaw() : nullptr;
+	// the scene's law writes the dipoles into this engine's table (a law put in after the last
+	// gather, e.g. new O.engines, gets it here; it has written none this step: computed below)
+	Law2_ScGeom6D_AnisoBondPhys_AnisoBond* sceneLaw = fusedLaw();
+	if (sceneLaw && sceneLaw->slipTable != table) sceneLaw->slipTable = table;
+	Law2_ScGeom6D_AnisoBondPhys_AnisoBond* law   = fused ? sceneLaw : nullptr;
 	const bool                             defer = law && deferThisStep();
 	// 1. Love-Weber stress of every particle from the forces the law computed this step. A bond
-	// that can slip brings its dipole from the law's own pass (lawDipole, stamped with the step);
+	// that can slip brings its dipole from the law's own pass (its slip-table entry, stamped with the step);
 	// any other (elastic, or a bond the law did not step this time) is computed here, the same way.
 	const long nBodies = scene->bodies->size();
 	sig.assign(nBodies, Matrix3r::Zero());
-	const std::vector<Real> invV = inverseParticleVolumes(scene, volumeFactor);
-	const long              iter = scene->iter;
-	auto dipoleOf = [this, iter](const BondLine& b, Matrix3r& D) -> bool {
-		if (b.pp && b.pp->lawDipoleIter == iter) {
-			const Real* d = b.pp->lawDipole;
+	updateInverseVolumes();
+	const long                      iter = scene->iter;
+	const aniso_bond::LawDipole*    tab  = table->dip.data();
+	const aniso_bond::SlipConstants* con = table->c.data();
+	auto dipoleOf = [this, iter, tab](const BondLine& b, Matrix3r& D) -> bool {
+		if (b.rec >= 0 && tab[b.rec].iter == iter) {
+			const Real* d = tab[b.rec].d;
 			D << d[0], d[3], d[4], d[3], d[1], d[5], d[4], d[5], d[2];
 			return true;
 		}
@@ -654,7 +725,7 @@ void AnisoBondSlip::action()
 			}
 			try {
 				const aniso_bond::SlipOutcome o = aniso_bond::slipBond(
-				        scene, *rec.I, *rec.pp, rec.c, P.sig.data(), P.oris.data(), nullptr, P.hSize, P.periodic, iter, trackEnergy, reformIx);
+				        scene, *rec.I, *rec.pp, con[k], P.sig.data(), P.oris.data(), nullptr, P.hSize, P.periodic, iter, trackEnergy, reformIx);
 				count += o.slipped;
 				reformed += o.reformed;
 			} catch (const std::exception& e) {
@@ -682,7 +753,7 @@ void AnisoBondSlip::action()
 		SlipRecord& rec = records[k];
 		if (crystal_bond::belowAnySchmidLimit(0.5 * (sig[rec.id1] + sig[rec.id2]), rec.tauC)) {
 			if (rec.slipping) rec.pp->slipping = rec.slipping = false;
-			if (!(crept && rec.c.reformLimit > 0 && (rec.pp->plasticDisp - rec.c.plasticDisp0).norm() > rec.c.reformLimit)) continue;
+			if (!(crept && con[k].reformLimit > 0 && (rec.pp->plasticDisp - con[k].plasticDisp0).norm() > con[k].reformLimit)) continue;
 		}
 		slipList.push_back(k);
 	}
@@ -710,7 +781,7 @@ void AnisoBondSlip::action()
 		SlipRecord& rec = records[slipList[k]];
 		try {
 			const aniso_bond::SlipOutcome o = aniso_bond::slipBond(
-			        scene, *rec.I, *rec.pp, rec.c, sig.data(), oris.data(), nullptr, hSize, periodic, iter, trackEnergy, reformIx);
+			        scene, *rec.I, *rec.pp, con[slipList[k]], sig.data(), oris.data(), nullptr, hSize, periodic, iter, trackEnergy, reformIx);
 			rec.tauC     = rec.pp->tauC;
 			rec.slipping = o.slipped;
 			count += o.slipped;
@@ -738,6 +809,7 @@ void AnisoBondSlip::action()
 	}
 }
 
+// the scene's bond law (the fused mode runs the slip steps in it; both modes share the slip table)
 Law2_ScGeom6D_AnisoBondPhys_AnisoBond* AnisoBondSlip::fusedLaw() const
 {
 	for (const auto& e : scene->engines)
@@ -760,7 +832,7 @@ void AnisoBondSlip::flush()
 #endif
 	for (long k = 0; k < (long)records.size(); ++k) {
 		SlipRecord& rec = records[k];
-		if (rec.pp->lawDipoleIter == it) aniso_bond::runPendingSlip(scene, *rec.I, *rec.pp, P, reformIx);
+		if (table->dip[k].iter == it) aniso_bond::runPendingSlip(scene, *rec.I, *rec.pp, P, reformIx);
 	}
 	collectPending();
 }

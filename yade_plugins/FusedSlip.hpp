@@ -40,6 +40,9 @@ namespace aniso_bond {
 
 	// the bond's slip constants from its phys (the same numbers AnisoBondSlip keeps per bond)
 	SlipConstants slipConstants(const AnisoPlasticBondPhys& pp);
+	// the same for the fused law: with pp.slipOneGrain known, a one-grain bond's Qb is not built
+	// (Qb = Qa then, a placeholder: only the grain-boundary branch of the slip step reads Qb)
+	void lawSlipConstants(const AnisoPlasticBondPhys& pp, SlipConstants& c);
 
 	struct SlipOutcome {
 		bool slipped  = false;
@@ -56,8 +59,9 @@ namespace aniso_bond {
 	                     const Quaternionr* oris, const Vector3r* pos, const Matrix3r& hSize, bool periodic, long iter, bool trackEnergy,
 	                     int& reformIx);
 
-	// The law's call for a bond whose slip step of P.iter is pending (pp.lawDipoleIter == P.iter):
-	// the screen, then slipBond with P's inputs; counts and errors into P.
+	// The law's call for a bond whose slip step of P.iter is pending (its slip-table entry's
+	// dipole is of step P.iter): the screen, then slipBond with P's inputs and the bond's
+	// constants (lawSlipConstants); counts and errors into P.
 	void runPendingSlip(Scene* scene, Interaction& I, AnisoPlasticBondPhys& pp, PendingSlip& P, int& reformIx);
 
 } // namespace aniso_bond
