@@ -33,6 +33,7 @@
 #include <Eigen/QR>
 
 #include <cstdint>
+#include <limits>
 #include <unordered_map>
 #include <vector>
 
@@ -384,6 +385,36 @@ namespace detail {
 				if (std::abs(sgn[idx[i]] * a[idx[i]].dot(yh) - 1) > 1e-11) return false;
 			return true;
 		}
+		// hardening on a set (detail::hardenOnSet): yTrAbs, nSys: the trial (absolute units) and the
+		// number of systems, set by the caller; the faces at another strength t; the strength in the
+		// faces' units (1) and the factor from solve's slips to absolute ones (t)
+		Vec6   yTrAbs = Vec6::Zero();
+		int    nSys   = 0;
+		void   setStrength(double t)
+		{
+			yt = yTrAbs / t;
+			for (int j = 0; j < nSys; ++j) tau[j] = a[j].dot(yt);
+		}
+		const double* shears() const { return tau; }
+		static double faceUnits(double) { return 1.0; }
+		static double slipScale(double t) { return t; }
+		// a set's slips at any strength t, absolute: lambda = t v = v0 - t w with
+		// v0 = D G^+ D (a . yTr), w = D G^+ D 1 (D = diag(sgn); the same minimum-norm
+		// multipliers as solve), both from one factorisation
+		void slopes(const int* idx, int m, const double* sgn, double* v0, double* w) const
+		{
+			using MatK = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, SlipSet::kMax, SlipSet::kMax>;
+			Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, SlipSet::kMax> N(6, m);
+			for (int i = 0; i < m; ++i) N.col(i) = sgn[idx[i]] * a[idx[i]];
+			Eigen::Matrix<double, Eigen::Dynamic, 2, 0, SlipSet::kMax, 2> rhs(m, 2), mu(m, 2);
+			for (int i = 0; i < m; ++i) rhs(i, 0) = sgn[idx[i]] * a[idx[i]].dot(yTrAbs), rhs(i, 1) = 1;
+			if (m == 1) mu = rhs / N.col(0).squaredNorm();
+			else {
+				const MatK G = N.transpose() * N;
+				mu           = G.completeOrthogonalDecomposition().solve(rhs);
+			}
+			for (int i = 0; i < m; ++i) v0[i] = sgn[idx[i]] * mu(i, 0), w[i] = sgn[idx[i]] * mu(i, 1);
+		}
 	};
 
 	// guessActiveSet on one bond's systems in y-space (see YFaces): y the returned point,
@@ -550,7 +581,101 @@ namespace detail {
 			return x;
 		}
 		bool reachable(const int*, int, const double*) const { return op->reachable; }
+		// hardening on a set (detail::hardenOnSet): the faces at another strength t, the shears
+		// (which do not depend on it), the strength in the faces' units (t), the factor from
+		// solve's slips to absolute ones (1); a set's slips at any strength t, v0 - t w with
+		// v0 = H_set^+ tau_set, w = H_set^+ sgn_set (its cached operator)
+		void          setStrength(double t_) { t = t_; }
+		const double* shears() const { return tau; }
+		static double faceUnits(double t_) { return t_; }
+		static double slipScale(double) { return 1.0; }
+		void          slopes(const int* idx_, int m_, const double* sgn, double* v0, double* w)
+		{
+			const FaceOperators::Op& o = b.ops.get(idx_, m_, sgn, b.H.data(), b.set.n);
+			const double*            S = o.S.data();
+			for (int i = 0; i < m_; ++i) {
+				double x = 0, y = 0;
+				for (int c = 0; c < m_; ++c) x += S[i * m_ + c] * tau[idx_[c]], y += S[i * m_ + c] * sgn[idx_[c]];
+				v0[i] = x, w[i] = y;
+			}
+		}
 	};
+
+	// Implicit hardening on one set of faces (slipReturn): on a set accepted by guessActiveSet
+	// the slips are linear in the strength, v(t) = v0 - t w (slopes), and sgn_i v_i >= 0, so
+	// the accumulated slip of the step is sum |dgamma| = A - B t with A = sgn . v0,
+	// B = sgn . w >= 0 (w = H_set^+ sgn, H^+ positive semi-definite), and the strength at the
+	// end of the step solves t = tauC(Gamma0 + A - B t). Linear hardening: in closed form.
+	// Voce: g(t) = tauC(Gamma0 + A - B t) - t decreases and is concave in t, g(tLo) > 0 at the
+	// strength the step started from, so Newton's first step lands at or right of the root and
+	// the next ones descend onto it (bracketed, to round-off). Returns NaN when g(tLo) <= 0 on
+	// this set (the caller then falls back to the general iteration).
+	inline double strengthOnSet(const Hardening& h, double GA, double B, double tLo)
+	{
+		if (h.law == HardeningLaw::Linear) {
+			const double t = (h.tau0 + h.h0 * GA) / (1 + h.h0 * B);
+			return t > tLo ? t : std::numeric_limits<double>::quiet_NaN();
+		}
+		const double span = h.tauSat - h.tau0; // > 0: tauSat = tau0 never gets here (no hardening)
+		const double hb   = h.h0 * B;
+		double       t = tLo, lo = tLo, hi = std::numeric_limits<double>::infinity();
+		for (int k = 0; k < 100; ++k) {
+			const double e = std::exp(-h.h0 * (GA - B * t) / span);
+			const double g = h.tauSat - span * e - t;
+			if (g == 0) return t;
+			if (g > 0) lo = t;
+			else {
+				if (k == 0) return std::numeric_limits<double>::quiet_NaN();
+				hi = t;
+			}
+			const double gp = 1 + hb * e; // -g'
+			double       tn = t + g / gp;
+			// Newton's error after the step: |g''| / (2 |g'|) (tn - t)^2, g'' = -hb^2 e / span; |g''|
+			// grows with t, so from the right of the root (every step but the first) this bounds it
+			if (k > 0 && 0.5 * hb * hb * e / span / gp * (tn - t) * (tn - t) <= 1e-17 * t) return tn;
+			if (!(tn > lo && tn < hi)) {
+				if (!(hi - lo > 4e-16 * t)) return tn > lo && tn < hi ? tn : 0.5 * (lo + hi);
+				tn = 0.5 * (lo + hi);
+			}
+			t = tn;
+		}
+		return t;
+	}
+
+	// The hardening step on guessed sets: the set accepted at the starting strength t0, then the
+	// strength on it (strengthOnSet), then the same Kuhn-Tucker acceptance at that strength
+	// (guessActiveSet warm-started on the set: one attempt; when the set has changed, the cold
+	// guess at that strength and the strength on the new set, a few times). An accepted point
+	// is the projection at a strength that satisfies the hardening law on it, i.e. the solution
+	// of the implicit return mapping (unique), to round-off: what slipReturnWith's iteration
+	// over whole projections converges to, in one or two projections instead of four to eight.
+	// false: no set found (the caller runs slipReturnWith). g: the set, its slips in the faces'
+	// units at the strength t.
+	template <class Faces>
+	bool hardenedGuess(Faces& f, int n, const Hardening& h, double Gamma0, double t0, uint64_t warm, GuessedSet& g, double& t)
+	{
+		if (!guessActiveSet(f, f.shears(), n, f.faceUnits(t0), warm, g)) return false;
+		double G = 0;
+		for (int i = 0; i < g.m; ++i) G += std::abs(g.v[i]);
+		G *= f.slipScale(t0);
+		t = t0;
+		if (h.tauC(Gamma0 + G) - t0 <= 1e-14 * t0) return true; // slipReturnWith's exit: no hardening to speak of
+		for (int pass = 0; pass < 4; ++pass) {
+			double v0[SlipSet::kMax], w[SlipSet::kMax], A = 0, B = 0;
+			f.slopes(g.idx, g.m, g.sgn, v0, w);
+			for (int i = 0; i < g.m; ++i) A += g.sgn[g.idx[i]] * v0[i], B += g.sgn[g.idx[i]] * w[i];
+			const double tn = strengthOnSet(h, Gamma0 + A, B, t0);
+			if (!(tn > t0) || !std::isfinite(tn)) return false;
+			f.setStrength(tn);
+			const uint64_t key = g.key;
+			if (!guessActiveSet(f, f.shears(), n, f.faceUnits(tn), key, g)) return false;
+			if (g.key == key) {
+				t = tn;
+				return true;
+			}
+		}
+		return false;
+	}
 
 	// guessActiveSet on a prepared basis, in stress space (BasisFaces): the slips into out
 	inline bool projectBasisGuessed(const BasisTrial& tr, SlipBasis& b, double t, SlipProjection& out, uint64_t warm = 0)
@@ -649,20 +774,71 @@ namespace detail {
 // [tauC(Gamma0), tauC(Gamma0 + slip at tauC(Gamma0))]: Illinois regula falsi on it.
 // warm: the guessed-set warm start of every projection tried (detail::guessActiveSet); the
 // result's .set is the set it was accepted on.
+// With hardening (linear, Voce) the strength is found on the guessed set itself
+// (detail::hardenedGuess: one or two projections); slipReturnWith's iteration over whole
+// projections remains the fallback when no guessed set is accepted. Perfect plasticity: one
+// projection, as before.
 inline SlipProjection slipReturn(const Vec6& sigmaTrial, const Eigen::LLT<Mat6>& C, const SlipSet& set, const Hardening& h, double Gamma0,
                                  uint64_t warm = 0)
 {
 	const Mat6                      L = C.matrixL();
 	std::array<Vec6, SlipSet::kMax> a;
 	for (int j = 0; j < set.n; ++j) a[j] = L.transpose() * set.p[j];
-	return detail::slipReturnWith([&](double t) { return detail::projectSchmidPrepared(sigmaTrial, set, L, a, t, warm); }, h, Gamma0);
+	const auto general = [&] {
+		return detail::slipReturnWith([&](double t) { return detail::projectSchmidPrepared(sigmaTrial, set, L, a, t, warm); }, h, Gamma0);
+	};
+	if (h.law == HardeningLaw::Perfect || h.h0 == 0) return general();
+	const double t0   = h.tauC(Gamma0);
+	double       tmax = 0;
+	for (int j = 0; j < set.n; ++j) tmax = std::max(tmax, std::abs(set.p[j].dot(sigmaTrial)));
+	if (tmax <= t0) return general(); // elastic
+	const Vec6     yTr = L.triangularView<Eigen::Lower>().solve(sigmaTrial);
+	detail::YFaces f{ a, yTr / t0, Vec6::Zero(), {} };
+	f.yTrAbs = yTr, f.nSys = set.n;
+	for (int j = 0; j < set.n; ++j) f.tau[j] = a[j].dot(f.yt);
+	detail::GuessedSet g;
+	double             t = t0;
+	if (!detail::hardenedGuess(f, set.n, h, Gamma0, t0, warm, g, t)) return general();
+	SlipProjection out;
+	out.tauC    = t;
+	out.elastic = false;
+	out.set     = g.key;
+	for (int i = 0; i < g.m; ++i) {
+		out.dGamma[g.idx[i]] = t * g.v[i];
+		if (g.sgn[g.idx[i]] * g.v[i] > 0) ++out.active;
+	}
+	out.stress = L * (t * f.yh);
+	for (int j = 0; j < set.n; ++j) out.dGammaSum += std::abs(out.dGamma[j]);
+	return out;
 }
 
 // the same with a prepared basis (cached face operators): the trial is resolved once for all
 // the strengths tried; wantStress false: out.stress is left at the trial (slips only)
 inline SlipProjection slipReturn(const BasisTrial& tr, SlipBasis& b, const Hardening& h, double Gamma0, bool wantStress = true, uint64_t warm = 0)
 {
-	return detail::slipReturnWith([&](double t) { return detail::projectBasis(tr, b, t, wantStress, warm); }, h, Gamma0);
+	const auto general = [&] { return detail::slipReturnWith([&](double t) { return detail::projectBasis(tr, b, t, wantStress, warm); }, h, Gamma0); };
+	if (h.law == HardeningLaw::Perfect || h.h0 == 0) return general();
+	const double t0 = h.tauC(Gamma0);
+	if (tr.tmax <= t0) return general(); // elastic
+	detail::BasisFaces f{ b, tr.tau, t0 };
+	detail::GuessedSet g;
+	double             t = t0;
+	if (!detail::hardenedGuess(f, b.set.n, h, Gamma0, t0, warm, g, t)) return general();
+	SlipProjection out;
+	out.tauC    = t;
+	out.stress  = tr.stress;
+	out.elastic = false;
+	out.set     = g.key;
+	for (int i = 0; i < g.m; ++i) {
+		out.dGamma[g.idx[i]] = g.v[i];
+		if (g.sgn[g.idx[i]] * g.v[i] > 0) ++out.active;
+	}
+	if (wantStress)
+		for (int j = 0; j < b.set.n; ++j)
+			if (out.dGamma[j] != 0)
+				for (int i = 0; i < 6; ++i) out.stress[i] -= out.dGamma[j] * b.Cp[j][i];
+	for (int j = 0; j < b.set.n; ++j) out.dGammaSum += std::abs(out.dGamma[j]);
+	return out;
 }
 inline SlipProjection slipReturn(const Vec6& sigmaTrial, SlipBasis& b, const Hardening& h, double Gamma0)
 {
