@@ -85,6 +85,32 @@ inline Mat6 rotatedCubicVoigt(const CubicConstants& c, const Mat3& Q)
 	return M * voigt(c) * M.transpose();
 }
 
+// The mean of two grains' rotated moduli, (C(Qa) + C(Qb)) / 2 (= rotatedCubicVoigt's, to
+// round-off), from the cubic form C(Q) = C12 1 (x) 1 + 2 C44 I + A sum_k n_k (x) n_k (x) n_k (x) n_k,
+// A = C11 - C12 - 2 C44, n_k = Q e_k the crystal axes: in Voigt the isotropic part plus
+// (A / 2) sum over both grains' six axes of w w^T, w = (n1^2, n2^2, n3^2, n2 n3, n1 n3, n1 n2).
+// A grain-boundary bond needs it every slip step; six rank-one terms instead of four 6 x 6 products.
+inline Mat6 meanRotatedCubicVoigt(const CubicConstants& c, const Mat3& Qa, const Mat3& Qb)
+{
+	Mat6         C = Mat6::Zero();
+	const double A = 0.5 * (c.C11 - c.C12 - 2 * c.C44);
+	for (const Mat3* Q : { &Qa, &Qb })
+		for (int k = 0; k < 3; ++k) {
+			const double n0 = (*Q)(0, k), n1 = (*Q)(1, k), n2 = (*Q)(2, k);
+			const double w[6] = { n0 * n0, n1 * n1, n2 * n2, n1 * n2, n0 * n2, n0 * n1 };
+			for (int I = 0; I < 6; ++I)
+				for (int J = I; J < 6; ++J) C(I, J) += A * w[I] * w[J];
+		}
+	for (int I = 0; I < 3; ++I) {
+		C(I, I) += c.C12 + 2 * c.C44;
+		C(I + 3, I + 3) += c.C44;
+		for (int J = I + 1; J < 3; ++J) C(I, J) += c.C12;
+	}
+	for (int I = 0; I < 6; ++I)
+		for (int J = 0; J < I; ++J) C(I, J) = C(J, I);
+	return C;
+}
+
 // The 12 FCC systems in the crystal frame with the crystal's moduli: the same for every
 // one-grain bond of a crystal, so prepared once per thread and crystal (SlipBasis, slip.hpp:
 // Cholesky factor, transformed systems, cached face operators of the active sets met). A
@@ -128,7 +154,7 @@ CRYSTAL_BOND_COLD inline SlipProjection grainBoundarySlipStep(SlipBondState& st,
 	SlipSet set;
 	set.addFcc(Qa);
 	set.addFcc(Qb);
-	const Eigen::LLT<Mat6> C(0.5 * (rotatedCubicVoigt(crystal, Qa) + rotatedCubicVoigt(crystal, Qb)));
+	const Eigen::LLT<Mat6> C(meanRotatedCubicVoigt(crystal, Qa, Qb));
 	return slipStep(st, stressToVoigt(sigmaRef), C, set, h, l0, warm);
 }
 

@@ -12,7 +12,7 @@
 // Gamma0 uniform in [0, 0.5].
 // Timed per bond (ns), the current core against main's (tests/bench/slip_main_ref.hpp, the same
 // code as main at dd43865, compiled into this process), interleaved block by block with the
-// order alternating, so the load of a shared machine cancels in the ratios:
+// order alternating, so the load of a shared machine cancels in the ratios (thread CPU time):
 //   screen      belowAnySchmidLimit (the frame-free elastic screen: unchanged, for scale)
 //   resolution  the stress into the crystal frame and its 12 resolved shears
 //   projection  slipReturn on the resolved trial (hardening included)
@@ -28,7 +28,7 @@
 #include <crystal_bond/bond_slip.hpp>
 
 #include <algorithm>
-#include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <random>
@@ -80,9 +80,12 @@ std::vector<Bond> makeBonds(int k, int n, const Hardening& h, std::mt19937& g)
 	return b;
 }
 
+// the thread's CPU time (ns): a block preempted by other jobs on a shared machine is not charged
 double now()
 {
-	return std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now().time_since_epoch()).count();
+	timespec ts;
+	clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+	return 1e9 * ts.tv_sec + ts.tv_nsec;
 }
 
 double median(std::vector<double> v)

@@ -37,3 +37,12 @@ gtest_discover_tests(test_bond_eval_novec TEST_PREFIX novec.)
 add_executable(test_volumetric_reform test_volumetric_reform.cpp)
 target_link_libraries(test_volumetric_reform PRIVATE crystal_bond GTest::gtest GTest::gtest_main)
 gtest_discover_tests(test_volumetric_reform)
+
+# the cheaper slip step (issue 8 "Speed"): the fast paths against the Lawson-Hanson reference and
+# against main's code before the change (tests/bench/slip_main_ref.hpp), and its micro-benchmark
+# (figures, not a test: build/tests/core/bench_slip_core, docs/performance.md)
+add_executable(test_slip_fast test_slip_fast.cpp)
+target_link_libraries(test_slip_fast PRIVATE crystal_bond GTest::gtest GTest::gtest_main)
+gtest_discover_tests(test_slip_fast)
+add_executable(bench_slip_core ${CMAKE_SOURCE_DIR}/tests/bench/bench_slip_core.cpp)
+target_link_libraries(bench_slip_core PRIVATE crystal_bond)
