@@ -18,6 +18,8 @@ ap.add_argument("--law", default="perfect", choices=("perfect", "voce"))
 ap.add_argument("--grains", type=int, default=1, choices=(1, 2))
 ap.add_argument("--steps", type=int, default=200)
 ap.add_argument("--cells", type=int, default=6)
+ap.add_argument("--load-steps", type=int, default=1000, help="steps of the 0.2 %% loading (fewer: stop inside it)")
+ap.add_argument("--ulp", action="store_true", help="time step one ulp larger (how far round-off alone moves this scene)")
 ap.add_argument("--out")
 ap.add_argument("--compare", nargs=2)
 a = ap.parse_args()
@@ -60,14 +62,17 @@ O.engines = ys.engines(detection=1.01, extra=[AnisoBondSlip(volumeFactor=(A0 ** 
 O.dt = 1e-12
 nb = ys.bond_now()
 ys.set_critical_dt(0.5)
+if a.ulp:
+    O.dt = float(np.nextafter(O.dt, 1.0))
 O.cell.velGrad = Matrix3(0, 0, 0, 0, 0, 0, 0, 0, 2e-3 / (1000 * O.dt))
 it0 = O.iter
-O.run(1000, True)
+O.run(a.load_steps, True)
 O.cell.velGrad = Matrix3(0, 0, 0, 0, 0, 0, 0, 0, 1e-5 / (1000 * O.dt))
 c0 = time.process_time()
-O.run(a.steps, True)
+if a.steps:
+    O.run(a.steps, True)
 cpu = time.process_time() - c0
-assert O.iter == it0 + 1000 + a.steps, "the run stopped early (a worker thread threw?)"
+assert O.iter == it0 + a.load_steps + a.steps, "the run stopped early (a worker thread threw?)"
 rows = sorted((i.id1, i.id2, i) for i in O.interactions if i.isReal and i.phys.bonded)
 res = {"iter": O.iter, "law": a.law, "grains": a.grains, "keys": [[r[0], r[1]] for r in rows],
        "force": [list(r[2].phys.normalForce + r[2].phys.shearForce) for r in rows],
@@ -75,7 +80,7 @@ res = {"iter": O.iter, "law": a.law, "grains": a.grains, "keys": [[r[0], r[1]] f
        "slipGamma": [r[2].phys.slipGamma for r in rows],
        "slipping": int(sum(r[2].phys.slipping for r in rows)),
        "gb": int(sum(r[2].phys.misorientation > 0 for r in rows)),
-       "cpu_ns_per_bond_step": cpu / a.steps / len(rows) * 1e9}
+       "cpu_ns_per_bond_step": cpu / max(a.steps, 1) / len(rows) * 1e9}
 print(f"{len(rows)} bonds ({res['gb']} grain-boundary), {res['slipping']} slipping at step {O.iter}; "
       f"{res['cpu_ns_per_bond_step']:.0f} ns CPU per bond-step over the last {a.steps} steps")
 with open(a.out, "w") as f:
