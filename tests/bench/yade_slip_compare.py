@@ -35,6 +35,7 @@ if a.compare:
         out[k] = float(np.max(np.abs(x - y)) / np.max(np.abs(x)))
     out["slipping"] = [A["slipping"], B["slipping"]]
     out["cpu_ns_per_bond_step"] = [A.get("cpu_ns_per_bond_step"), B.get("cpu_ns_per_bond_step")]
+    out["cpu_load_ns_per_bond_step"] = [A.get("cpu_load_ns_per_bond_step"), B.get("cpu_load_ns_per_bond_step")]
     print(json.dumps(out))
     sys.exit(0)
 
@@ -66,7 +67,9 @@ if a.ulp:
     O.dt = float(np.nextafter(O.dt, 1.0))
 O.cell.velGrad = Matrix3(0, 0, 0, 0, 0, 0, 0, 0, 2e-3 / (1000 * O.dt))
 it0 = O.iter
+c0 = time.process_time()
 O.run(a.load_steps, True)
+cpuLoad = time.process_time() - c0
 O.cell.velGrad = Matrix3(0, 0, 0, 0, 0, 0, 0, 0, 1e-5 / (1000 * O.dt))
 c0 = time.process_time()
 if a.steps:
@@ -80,8 +83,10 @@ res = {"iter": O.iter, "law": a.law, "grains": a.grains, "keys": [[r[0], r[1]] f
        "slipGamma": [r[2].phys.slipGamma for r in rows],
        "slipping": int(sum(r[2].phys.slipping for r in rows)),
        "gb": int(sum(r[2].phys.misorientation > 0 for r in rows)),
-       "cpu_ns_per_bond_step": cpu / max(a.steps, 1) / len(rows) * 1e9}
+       "cpu_ns_per_bond_step": cpu / max(a.steps, 1) / len(rows) * 1e9,
+       "cpu_load_ns_per_bond_step": cpuLoad / max(a.load_steps, 1) / len(rows) * 1e9}
 print(f"{len(rows)} bonds ({res['gb']} grain-boundary), {res['slipping']} slipping at step {O.iter}; "
-      f"{res['cpu_ns_per_bond_step']:.0f} ns CPU per bond-step over the last {a.steps} steps")
+      f"{res['cpu_ns_per_bond_step']:.0f} ns CPU per bond-step over the last {a.steps} steps, "
+      f"{res['cpu_load_ns_per_bond_step']:.0f} over the {a.load_steps} loading steps")
 with open(a.out, "w") as f:
     json.dump(res, f)
