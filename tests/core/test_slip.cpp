@@ -323,7 +323,7 @@ TEST(SlipReturn, GuessedActiveSetAgreesWithTheFullSolver)
 	}
 	std::printf("guessed active set accepted: uniaxial %d / %d, random %d / %d\n", uniAccepted, uniTried, accepted - uniAccepted, tried - uniTried);
 	EXPECT_GE(uniAccepted, 270); // measured 272 of 300
-	EXPECT_GT(accepted - uniAccepted, 30); // random trials: measured 39 of 232
+	EXPECT_GT(accepted - uniAccepted, 30); // random trials: measured 39 of 232, 45 since the 24-system (grain-boundary) guesses get 12 corrections (2026-12-15)
 }
 
 // The frame-free screen never calls a stress elastic that some system of some grain would
