@@ -168,8 +168,9 @@ TEST(SlipFast, ReturnMappingIsTheFullSolversProjectionOnThousandsOfCases)
 			EXPECT_GT(w.plastic, cases * 8 / 10);
 			// measured 2026-12-15 over the 8 groups: stress up to 7.8e-16, plastic strain up to
 			// 1.1e-15, hardening law up to 1.0e-13 (the cases that fall back to the iteration over
-			// whole projections, which stops at |g| <= 1e-13 of the strength; on a guessed set the
-			// root is exact to a few 1e-16), against main's up to 1.4e-13 (main's iteration)
+			// whole projections, which stops at |g| <= 1e-13 of the strength, mostly the random
+			// stresses far past yield; on a guessed set up to 7.5e-15, with the reference's slip),
+			// against main's up to 1.4e-13 (main's iteration)
 			EXPECT_LT(w.stress, 1e-14);
 			EXPECT_LT(w.strain, 1e-14);
 			EXPECT_LT(w.law, 3e-13);
