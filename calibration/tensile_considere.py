@@ -69,6 +69,19 @@ def considere_point(eps, sigma, half_width=0.01, eps_min=0.02):
     return dict(eps=float(eps[k] + t * (eps[k + 1] - eps[k])), sigma=float(sigma[k] + t * (sigma[k + 1] - sigma[k])))
 
 
+RM_HALF_WIDTH = 0.025  # the Rm definition's window: the curve has +/-5 MPa steps, over +/-0.01 theta scatters by +/-500 MPa
+
+
+def first_maximum(eps, sigma, half_width=RM_HALF_WIDTH):
+    """Rm of the model (scripts/tensile.py, tensile_rm_seeds.py): the engineering stress
+    sigma e^-eps at the first Considere point, with its engineering strain; None if there is none."""
+    cp = considere_point(eps, sigma, half_width=half_width)
+    if cp is None:
+        return dict(Rm_first=None, Rm_first_at=None, Rm_half_width=half_width)
+    return dict(Rm_first=float(cp["sigma"] * math.exp(-cp["eps"])), Rm_first_at=float(math.expm1(cp["eps"])),
+                Rm_half_width=half_width)
+
+
 def voce_tau(gamma, tau0, tauSat, h0):
     gamma = np.asarray(gamma, float)
     if tauSat <= tau0:

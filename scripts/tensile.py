@@ -92,8 +92,13 @@ def reference_bands(material, grains):
     return {}
 
 
+sys.path.insert(0, os.path.join(ROOT, "calibration"))
+from tensile_considere import RM_HALF_WIDTH, first_maximum  # noqa: E402
+
 if args.replot:
     d = json.load(open(args.replot))
+    if "Rm_first" not in d:  # runs made before the first maximum was reported
+        d.update(first_maximum(d["curve"]["eps_true"], d["curve"]["sigma_true"]))
     png = os.path.splitext(args.out if "--out" in argv else args.replot)[0] + ".png"
     tensile.plot(d["curve"], d, png, title=f"{d['material']}, {d['orientation']}, {d['n']} spheres"
                  + (f", new neighbours {d['neighbour_distance']:g}" if d.get("neighbour_distance") else ""),
@@ -243,37 +248,64 @@ rec = tensile.run_tension(spec, strain=args.strain, dstrain=args.dstrain, vtk_di
                           dstrain_late=args.dstrain_late or None, late_from=args.late_from)
 rec["cpu_s"] = time.process_time() - cpu0
 res = tensile.analyse(rec)
+# Rm of this model is the FIRST Considere maximum (theta = d sigma/d eps falls to sigma, slopes
+# over +/-0.025 of true strain): it converges with the rate and a real specimen necks there; the
+# largest engineering stress to the end (res["Rm"], kept under that key for the older tables) is on
+# polycrystals the fixed network's late rise, which is not converged at any affordable rate
+# (docs/validation.md, "The tensile test at a converged rate"). One definition for the script and the
+# calibrations: calibration/tensile_considere.py first_maximum.
+res.update(first_maximum(rec["eps_true"], rec["sigma_true"]))
 
 # reference values
 ref_plot = reference_bands(args.material, args.grains)
+
+
+def largest_note(r):
+    if r["Rm_at_end"]:
+        return "(the last point of the run)"
+    if r["Rm_first"] and r["uniform_elongation"] > r["Rm_first_at"] + 0.01:
+        return "(not Rm: past the first maximum, the network's late rise, not converged with the rate)"
+    return "(at the first maximum)"
+
+
 ref = reference.load()["tensile"]
 lines = []
 if args.material == "ni_rt" and args.grains is not None:
     c = ref["nimonic75_rt_bcr661"]
     for k, key, unc in (("Rp02", "Rp02", c["Rp02_unc"]), ("Rp05", "Rp05", c["Rp05_unc"]), ("Rm", "Rm", 0.05 * c["Rm"])):
         t = c[key]
-        v = res[k]
+        v = res["Rm_first"] if k == "Rm" else res[k]
         lines.append(f"  {k:5s} {('%.1f' % (v / 1e6)) if v else '  n/a':>8s} MPa   BCR-661 {t:.0f} +/- {unc:.0f} MPa"
                      + (f"   error {100 * (v / 1e6 / t - 1):+.1f} %" if v else "")
-                     + ("   (Rm not reached: the maximum is the last point)" if k == "Rm" and res["Rm_at_end"] else ""))
+                     + ("   (the first Considere maximum)" if k == "Rm" and v else "")
+                     + ("   (no Considere maximum before the end of the run)" if k == "Rm" and not v else ""))
+    lines.append(f"  largest engineering stress to the end {res['Rm'] / 1e6:.1f} MPa at {100 * res['uniform_elongation']:.1f} %: "
+                 f"error {100 * (res['Rm'] / 1e6 / c['Rm'] - 1):+.1f} % " + largest_note(res))
 elif args.material == "ni_600C" and args.grains is not None:
     c = ref["nimonic75_600C"]
     for k, rng in (("Rp02", c["Rp02_range"]), ("Rm", c["Rm_range"])):
-        v = res[k]
+        v = res["Rm_first"] if k == "Rm" else res[k]
         inside = v is not None and rng[0] <= v / 1e6 <= rng[1]
         verdict = "inside" if inside else "OUTSIDE"
-        if k == "Rm" and res["Rm_at_end"]:
-            verdict += " (Rm not reached: the maximum is the last point; run to larger strain)"
+        if k == "Rm":
+            verdict += " (the first Considere maximum)" if v else " (no Considere maximum before the end: run to larger strain)"
         lines.append(f"  {k:5s} {('%.1f' % (v / 1e6)) if v else '  n/a':>8s} MPa   600 C band {rng[0]:.0f}-{rng[1]:.0f} MPa "
                      f"(estimate): {verdict}")
+    lines.append(f"  largest engineering stress to the end {res['Rm'] / 1e6:.1f} MPa at {100 * res['uniform_elongation']:.1f} % "
+                 + largest_note(res))
 print(f"\nresult ({spec.orientation_kind}, {spec.n} spheres, {rec['steps']} steps, {rec['wall_s']:.0f} s wall, "
       f"{rec['cpu_s']:.0f} s CPU"
       + (f", grain-boundary rule {spec.gb_rule}" if args.grains is not None else "") + "):")
 print(f"  E     {res['E'] / 1e9:8.1f} GPa")
 for k in ("Rp02", "Rp05"):
     print(f"  {k:5s} {('%.1f' % (res[k] / 1e6)) if res[k] else '  n/a':>8s} MPa")
-print(f"  Rm    {res['Rm'] / 1e6:8.1f} MPa at engineering strain {res['uniform_elongation']:.4f}"
-      + ("  (the maximum is the last point: Rm not reached)" if res["Rm_at_end"] else "  (Considere point)"))
+if res["Rm_first"]:
+    print(f"  Rm    {res['Rm_first'] / 1e6:8.1f} MPa at engineering strain {res['Rm_first_at']:.4f}  (the first Considere "
+          f"maximum: theta = sigma, slopes over +/-{RM_HALF_WIDTH:g} of true strain)")
+else:
+    print(f"  Rm        n/a      (no Considere maximum before the end: theta stays above sigma)")
+print(f"  largest engineering stress {res['Rm'] / 1e6:.1f} MPa at engineering strain {res['uniform_elongation']:.4f}"
+      + ("  (the last point)" if res["Rm_at_end"] else ""))
 if kind == "lattice":
     m = tensile.schmid_factor(axis)
     if res["Rp02"]:

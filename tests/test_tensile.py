@@ -229,3 +229,34 @@ def test_considere_split_adds_up_to_the_hardening_rate():
     assert (s["theta_net"][k] / s["theta"][k]).max() > 0.3
     assert np.allclose(s["M"], M, rtol=1e-9)
     assert np.allclose(s["dGamma_deps"][k], 2.8, rtol=1e-6)
+
+
+def test_rm_is_the_first_considere_maximum_not_the_late_rise():
+    # Rm of scripts/tensile.py and tensile_rm_seeds.py (2026-12-15, eighth session): the FIRST
+    # maximum of the engineering stress (theta = sigma, slopes over +/-0.025 of true strain), not
+    # the largest value, which on the polycrystal is the fixed network's late rise. A Voce
+    # aggregate (constant M up to 25 % true strain: closed form voce_aggregate_considere) whose
+    # M then rises as the network's does (+12 % by the end) has a larger stress at the end;
+    # first_maximum must return the closed form's maximum.
+    import math
+
+    import numpy as np
+    c = _considere_module()
+    assert c.RM_HALF_WIDTH == 0.025
+    eps = np.linspace(0.0, math.log(1.45), 400)
+    tau0, ts, h0 = 124.6e6, 470e6, 1350e6  # the room-temperature set's magnitudes
+    M = 2.3 + 20 * np.maximum(eps - 0.25, 0) ** 2
+    sig = M * c.voce_tau(2.8 * eps, tau0, ts, h0)
+    cf = c.voce_aggregate_considere(tau0, ts, h0, 2.3, 2.8)
+    fm = c.first_maximum(eps, sig)
+    # measured -3.4e-6 in Rm (the maximum is flat) and +7.5e-4 in strain (window bias + records)
+    assert abs(fm["Rm_first"] / cf["Rm"] - 1) < 2e-5, (fm, cf)
+    assert abs(fm["Rm_first_at"] - cf["e_u"]) < 2e-3, (fm, cf)
+    se = sig * np.exp(-eps)
+    assert se.max() > 1.02 * fm["Rm_first"] and np.argmax(se) == len(se) - 1  # the late rise is larger (measured 1.023)
+    # Hollomon sigma = K eps^n: Rm = K n^n e^-n at engineering strain e^n - 1 (measured within 3.5e-6 and 9.5e-4)
+    for n in (0.12, 0.24):
+        fm = c.first_maximum(eps, 1.2e9 * np.maximum(eps, 1e-6) ** n)
+        assert abs(fm["Rm_first"] / (1.2e9 * n ** n * math.exp(-n)) - 1) < 2e-5 and abs(fm["Rm_first_at"] - math.expm1(n)) < 2e-3
+    # a curve that keeps hardening faster than the stress has no Rm: None, not its last point
+    assert c.first_maximum(eps, 3e8 * np.exp(1.5 * eps))["Rm_first"] is None

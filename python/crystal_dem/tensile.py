@@ -24,8 +24,11 @@ Procedure:
 
 Results (analyse): E from the elastic part, Rp0.2 and Rp0.5 by the offset method
 (intersection of the curve with E (e - offset), engineering values as in a tensile test),
-Rm = the largest engineering stress (the Considere point: d sigma_true / d eps_true =
-sigma_true), the uniform elongation (engineering strain at Rm), bond counts against strain.
+Rm = the largest engineering stress, the uniform elongation (engineering strain at Rm), bond
+counts against strain. scripts/tensile.py adds the first Considere maximum (d sigma_true /
+d eps_true = sigma_true, calibration/tensile_considere.py first_maximum) as Rm_first: on
+polycrystals that is the model's Rm (docs/validation.md), the largest stress being the fixed
+network's late rise.
 """
 import math
 import os
@@ -458,8 +461,16 @@ def plot(rec, res, png, title="", ref=None):
         if res.get(k):
             ax.axhline(res[k] / 1e6, color="gray", lw=0.5)
             ax.plot([], [], mk, label=f"{k.replace('Rp0', 'Rp0.')} = {res[k] / 1e6:.0f} MPa")
-    ax.plot(100 * res["uniform_elongation"], res["Rm"] / 1e6, "r^",
-            label=f"Rm = {res['Rm'] / 1e6:.0f} MPa" + (" (at end: not reached)" if res["Rm_at_end"] else ""))
+    if res.get("Rm_first"):  # Rm: the first Considere maximum (scripts/tensile.py); the largest stress beside it
+        ax.plot(100 * res["Rm_first_at"], res["Rm_first"] / 1e6, "rv", ms=8,
+                label=f"Rm = {res['Rm_first'] / 1e6:.0f} MPa (first Considere maximum)")
+        if res["uniform_elongation"] > res["Rm_first_at"] + 0.01:
+            ax.plot(100 * res["uniform_elongation"], res["Rm"] / 1e6, "k^", mfc="none",
+                    label=f"largest {res['Rm'] / 1e6:.0f} MPa" + (" (at end)" if res["Rm_at_end"] else ""))
+    else:
+        ax.plot(100 * res["uniform_elongation"], res["Rm"] / 1e6, "r^",
+                label=(f"largest {res['Rm'] / 1e6:.0f} MPa, no Considere maximum" if "Rm_first" in res else
+                       f"Rm = {res['Rm'] / 1e6:.0f} MPa") + (" (at end: not reached)" if res["Rm_at_end"] else ""))
     if ref:
         for name, (lo, hi) in ref.items():
             ax.axhspan(lo, hi, alpha=0.15, color="C3" if "Rm" in name else "C2", label=f"reference {name}")
