@@ -101,6 +101,9 @@ def test_cli_json_plot_and_vtk(tmp_path):
     assert c["counts"]["intact"][-1] == 648 and c["counts"]["broken"][-1] == 0
     assert c["counts"]["gamma_mean"][-1] > 0 and not r["failed"]
     assert "Rp02" in stdout and "Schmid factor 0.4666" in stdout
+    # still hardening at 0.4 %: no Considere maximum, so no Rm (not the last point relabelled)
+    assert r["Rm_first"] is None and r["Rm_at_end"] and "Rm        n/a" in stdout
+    assert "largest engineering stress" in stdout
     assert (tmp_path / "tensile.png").stat().st_size > 10000
     sph = _read_legacy_vtk(vtk / "tensile-spheres-00000000.vtk")
     bnd = _read_legacy_vtk(vtk / "tensile-intrs-00000000.vtk")
