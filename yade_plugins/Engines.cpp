@@ -431,12 +431,9 @@ void AnisoBondSlip::updateInverseVolumes()
 	}
 }
 
-aniso_bond::SlipConstants aniso_bond::slipConstants(const AnisoPlasticBondPhys& pp)
+// The members of SlipConstants that do not depend on the grain frames (both builders below).
+static void slipConstantsBesidesFrames(const AnisoPlasticBondPhys& pp, aniso_bond::SlipConstants& c)
 {
-	SlipConstants c;
-	c.Qa           = pp.invOriA0.conjugate().toRotationMatrix();
-	c.Qb           = pp.invOriB0.conjugate().toRotationMatrix();
-	c.oneGrain     = crystal_bond::oneGrainBond(c.Qa, c.Qb);
 	c.invOriA0     = pp.invOriA0;
 	c.invOriB0     = pp.invOriB0;
 	c.l0           = pp.armA - pp.armB;
@@ -447,6 +444,15 @@ aniso_bond::SlipConstants aniso_bond::slipConstants(const AnisoPlasticBondPhys& 
 	c.h.tau0       = pp.hardeningParams[0];
 	c.h.h0         = pp.hardeningParams[1];
 	c.h.tauSat     = pp.hardeningParams[2];
+}
+
+aniso_bond::SlipConstants aniso_bond::slipConstants(const AnisoPlasticBondPhys& pp)
+{
+	SlipConstants c;
+	c.Qa       = pp.invOriA0.conjugate().toRotationMatrix();
+	c.Qb       = pp.invOriB0.conjugate().toRotationMatrix();
+	c.oneGrain = crystal_bond::oneGrainBond(c.Qa, c.Qb);
+	slipConstantsBesidesFrames(pp, c);
 	return c;
 }
 
@@ -462,16 +468,7 @@ void aniso_bond::lawSlipConstants(const AnisoPlasticBondPhys& pp, SlipConstants&
 		c.Qb       = pp.invOriB0.conjugate().toRotationMatrix();
 		c.oneGrain = crystal_bond::oneGrainBond(c.Qa, c.Qb);
 	}
-	c.invOriA0     = pp.invOriA0;
-	c.invOriB0     = pp.invOriB0;
-	c.l0           = pp.armA - pp.armB;
-	c.plasticDisp0 = pp.plasticDisp0;
-	c.reformLimit  = pp.reformDistance > 0 ? pp.reformDistance * std::sqrt(pp.area / M_PI) : 0;
-	c.cc           = crystal_bond::CubicConstants{ pp.crystalConstants[0], pp.crystalConstants[1], pp.crystalConstants[2] };
-	c.h.law        = static_cast<crystal_bond::HardeningLaw>(pp.hardeningLaw);
-	c.h.tau0       = pp.hardeningParams[0];
-	c.h.h0         = pp.hardeningParams[1];
-	c.h.tauSat     = pp.hardeningParams[2];
+	slipConstantsBesidesFrames(pp, c);
 }
 
 aniso_bond::SlipOutcome aniso_bond::slipBond(Scene* scene, Interaction& I, AnisoPlasticBondPhys& pp, const SlipConstants& c, const Matrix3r* sig,
