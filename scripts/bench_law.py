@@ -402,14 +402,8 @@ def build_gas(margin):
     every sphere flying at 1 m/s in a random direction, dt 2e-5 s: each sphere moves 0.02 r
     per step, so the collider re-runs every few steps at a tight margin. The worst case of a
     tight margin (broken pieces, granular flow). Costs are per sphere-step ("bonds" = spheres)."""
-    from yade import Vector3
     _common_start()
-    mat = O.materials.append(ys.material(4.6e7, 0, 1.41e8, aspectN=2.0, aspectS=0.5, friction=0.3))
-    rng = np.random.default_rng(7)
-    for p, r in zip(pos, radii):
-        b = utils.sphere(tuple(p), 0.9 * r, material=mat)
-        b.state.vel = Vector3(*rng.normal(size=3) / np.sqrt(3))
-        O.bodies.append(b)
+    ys.flying_gas(pos, radii)
     O.engines = ys.engines(detection=1.0, verlet=margin)
     O.dt = 2e-5
     O.step()

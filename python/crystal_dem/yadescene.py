@@ -154,6 +154,21 @@ def bond_stress():
     return 0.5 * (S + S.T) / O.cell.volume
 
 
+def flying_gas(pos, radii, seed=7):
+    """Unbonded spheres at 90 % of the packing's radii with soft contact-level constants
+    (k_n ~ 1e4 N/m: a 1 m/s collision overlaps ~0.06 r), each flying at 1 m/s in a random
+    direction: the worst case of a tight collider margin (broken pieces, granular flow).
+    The scene of scripts/bench_law.py's margin sweep and of tests/yade/case_verlet.py.
+    Returns the number of spheres."""
+    mat = O.materials.append(material(4.6e7, 0, 1.41e8, aspectN=2.0, aspectS=0.5, friction=0.3))
+    rng = np.random.default_rng(seed)
+    for p, r in zip(pos, radii):
+        b = utils.sphere(tuple(p), 0.9 * r, material=mat)
+        b.state.vel = Vector3(*rng.normal(size=3) / np.sqrt(3))
+        O.bodies.append(b)
+    return len(pos)
+
+
 def fcc_lattice(cells, a0, radius, material, orientation=None):
     """Spheres on an FCC lattice of cells^3 unit cells (offset by a0/4), as LIGGGHTS'
     `lattice fcc a0 origin 0.25 0.25 0.25` + `create_atoms` lays them out; returns ids."""

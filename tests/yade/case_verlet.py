@@ -24,13 +24,7 @@ def run(verlet):
     O.reset()
     O.periodic = True
     O.cell.setBox(box, box, box)
-    # soft contact-level constants: k_n ~ 1e4 N/m, a 1 m/s collision overlaps ~0.06 R
-    mat = O.materials.append(ys.material(4.6e7, 0, 1.41e8, aspectN=2.0, aspectS=0.5, friction=0.3))
-    rng = np.random.default_rng(7)
-    for p, r in zip(pos, radii):
-        b = utils.sphere(tuple(p), 0.9 * r, material=mat)
-        b.state.vel = Vector3(*rng.normal(size=3) / np.sqrt(3))
-        O.bodies.append(b)
+    ys.flying_gas(pos, radii)  # soft contacts: a 1 m/s collision overlaps ~0.06 R
     O.engines = ys.engines(detection=1.0, **({} if verlet == "default" else dict(verlet=verlet)))
     O.dt = 2e-5
     col = next(e for e in O.engines if isinstance(e, InsertionSortCollider))
