@@ -41,11 +41,11 @@ def test_usage_example_slips_hardens_reforms_and_breaks(tmp_path):
     ratio = [r["s_xz"] / (np.sqrt(6) * np.mean(r["tau_c"])) for r in shear[-len(shear) // 5:]]
     assert abs(np.mean(ratio) - 1) < 0.015, ratio
     # Voce hardening of every bond, from its own accumulated slip (kept through re-forming):
-    # measured 2e-16 of tauSat over all records
+    # measured 2e-16 of tauSat over all records (the same formula in numpy: round-off only)
     t0, ts, h0 = 100e6, 150e6, 1e9
     err = max(abs(tc - (ts - (ts - t0) * np.exp(-h0 * g / (ts - t0)))) / ts
               for r in c for tc, g in zip(r["tau_c"], r["gamma"]))
-    assert err < 1e-12, err
+    assert err < 1e-14, err
     # it hardened (the plateau's tau_c is past 95 % of the way to tauSat) and every bond slipped
     assert np.mean(shear[-1]["tau_c"]) > t0 + 0.95 * (ts - t0)
     assert shear[-1]["slipping"] == 648
@@ -56,6 +56,7 @@ def test_usage_example_slips_hardens_reforms_and_breaks(tmp_path):
     # intact bond ever holds a normal traction above the tensile strength (1.2 GPa)
     assert c[-1]["broken"] > 100
     assert max(r["max_sigma_n"] for r in c) <= 1.2e9 * (1 + 1e-9)
-    # the tension built up to near the strength before the first break (measured 0.99 of it)
+    # the tension built up to the strength before the first break (measured 0.990 of it: the
+    # largest intact traction over the records before the first break; records are 25 steps apart)
     first = next(k for k, r in enumerate(c) if r["broken"] > 0)
-    assert max(r["max_sigma_n"] for r in c[:first]) > 0.8 * 1.2e9
+    assert max(r["max_sigma_n"] for r in c[:first]) > 0.95 * 1.2e9
