@@ -180,7 +180,7 @@ public:
 		settings.registerYesNo("check_timestep", checkTimestep_, true);
 		settings.registerDoubleSetting("volume_factor", volumeFactor_, 1.0);
 		settings.registerDoubleSetting("neighbour_distance", neighbourDistance_, 0.0); // new neighbours (block at the end)
-		settings.registerYesNo("slip_fused", slipFused_, false);            // the fused slip step (slipFused below)
+		settings.registerYesNo("slip_fused", slipFusedOpt_, true);          // the fused slip step (slipFused below; default yes)
 		settings.registerYesNo("slip_warm_start", slipWarmStart_, false);   // its warm start on the bond's last active set
 	}
 
@@ -740,16 +740,25 @@ private:
 	// slip_fused) starts each bond's projection at the set its last plastic step was accepted on
 	// (the projection to round-off, not bit for bit). A restart file of a fused run has the
 	// cache in its history: read it with the same pair_style line.
-	bool slipFused_ = false, slipWarmStart_ = false;
+	// Default yes since 2026-12-15 (ninth session, issue 8 "Speed"): the same forces as
+	// slip_fused no and cheaper. It applies only where a type slips (tau0 > 0): a scene without
+	// slip (elastic, or creep without tau0) gets no cache and runs as before, so slip_fused
+	// says nothing there; slip_fused no keeps the record path (and the 11 fewer history values
+	// a restart file of an unfused run has).
+	bool slipFusedOpt_ = true;   // the pair_style keyword
+	bool slipFused_ = false, slipWarmStart_ = false; // slipFused_: the keyword, where some type slips
 	bool fusedLean_ = false; // the force from SlipForceView (slip_fused, no Failure block, no energy compute)
 	int  fusedAt_   = -1;    // history index of the cache block (relative to histOffset_)
 	void fusedPostSettings(IContactHistorySetup* hsetup)
 	{
-		if (slipWarmStart_ && !slipFused_) error->all(FLERR, "cohesion model aniso_bond: slip_warm_start yes needs slip_fused yes");
-		if (!slipFused_) return;
-		if (!slipLayout_)
-			error->all(FLERR, "cohesion model aniso_bond: slip_fused yes needs slip: a fix crystal/material type with tau0 > 0, "
+		FixCrystalMaterial* mat = static_cast<FixCrystalMaterial*>(modify->find_fix_style("crystal/material", 0));
+		const bool slips = slipLayout_ && mat && mat->anySlip();
+		if (slipWarmStart_ && !slips)
+			error->all(FLERR, "cohesion model aniso_bond: slip_warm_start yes needs slip: a fix crystal/material type with tau0 > 0, "
 			                  "defined before the pair_style line");
+		if (slipWarmStart_ && !slipFusedOpt_) error->all(FLERR, "cohesion model aniso_bond: slip_warm_start yes needs slip_fused yes (the default)");
+		slipFused_ = slipFusedOpt_ && slips;
+		if (!slipFused_) return;
 		if (fusedAt_ >= 0) return; // (settings parsed again)
 		const char* names[crystal_bond::fusedslip::kDoubles] = { "abond_fused_set", "abond_fused_grain", "abond_fused_Qa0", "abond_fused_Qa1",
 		                                                        "abond_fused_Qa2", "abond_fused_Qa3", "abond_fused_Qa4", "abond_fused_Qa5",

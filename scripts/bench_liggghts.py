@@ -60,8 +60,10 @@ def slip_bench():
     cells, steps = 4, 1000
     bonds = 6 * 4 * cells ** 3
     fail = "tensileStrength 1e12 bendingStrength 1e12 twistingStrength 1e12"
-    cases = {"elastic": dict(tau0="0"), "slip": dict(tau0="100e6"),
-             "slip+failure": dict(tau0="100e6", matextra=fail),
+    # "slip" and "slip+failure" run the default order explicitly (slip_fused no): slip_fused
+    # yes is the default since 2026-12-15 (ninth session); "slip fused" is what users get
+    cases = {"elastic": dict(tau0="0"), "slip": dict(tau0="100e6", pairextra="slip_fused no"),
+             "slip+failure": dict(tau0="100e6", matextra=fail, pairextra="slip_fused no"),
              # the fused slip step (pair_style ... slip_fused yes; docs/liggghts.md "Fused slip step"), and with its warm start
              "slip fused": dict(tau0="100e6", pairextra="slip_fused yes"),
              "slip fused+warm": dict(tau0="100e6", pairextra="slip_fused yes slip_warm_start yes"),

@@ -39,23 +39,24 @@ ts = _load("test_liggghts_slip_mod", os.path.join(ROOT, "tests", "test_liggghts_
 
 FUSED = "slip_fused yes"
 WARM = "slip_fused yes slip_warm_start yes"
-MODES = {"unfused": "", "fused": FUSED, "warm": WARM}
+# each mode explicit: slip_fused yes is the default since 2026-12-15 (ninth session)
+MODES = {"unfused": "slip_fused no", "fused": FUSED, "warm": WARM}
 
 
 NCACHE = 11  # crystal_bond::fusedslip::kDoubles, after the Force and Slip blocks (52 values)
 
 
 def box(d, mode, steps=600, strain=0.003):
-    """slip_box.in [001] (3^3 cells) with the pair_style extras of mode; the bond dump also holds
-    the fused step's cache (the last 11 history values) in a fused run"""
+    """slip_box.in [001] (3^3 cells) with the pair_style extras of mode (mode "default": none);
+    the bond dump also holds the fused step's cache (the last 11 history values) in a fused run"""
     os.makedirs(d, exist_ok=True)
-    n = 9 + cc.history_layout(True, False)["_size"] + (NCACHE if MODES[mode] else 0)
+    n = 9 + cc.history_layout(True, False)["_size"] + (NCACHE if mode != "unfused" else 0)
     cols = " ".join(f"c_bonds[{k}]" for k in range(1, n + 1))
     fmt = " ".join(["%.17g"] * n)
     open(os.path.join(d, "bonddump.in"), "w").write(f'write_dump all local ${{bname}} {cols} modify format "{fmt}"\n')
     args = ["-in", os.path.join(ROOT, "scripts", "liggghts_decks", "slip_box.in"), "-var", "out", "box.json",
             "-var", "cells", "3", "-var", "steps", str(steps), "-var", "strain", str(strain)]
-    if MODES[mode]:
+    if MODES.get(mode):
         args += ["-var", "pairextra", MODES[mode]]
     _, stdout = ts.lmp(args, d)
     curve = [json.loads(l) for l in open(os.path.join(d, "box.json"))]
@@ -253,8 +254,8 @@ def test_restart_of_a_fused_run_continues(tmp_path):
 
 
 @pytest.mark.parametrize("pair,tau0,msg", [
-    ("slip_fused yes", 0, "slip_fused yes needs slip"),
-    ("slip_warm_start yes", 100e6, "slip_warm_start yes needs slip_fused yes"),
+    ("slip_warm_start yes", 0, "slip_warm_start yes needs slip"),
+    ("slip_fused no slip_warm_start yes", 100e6, "slip_warm_start yes needs slip_fused yes"),
 ])
 def test_fused_keywords_are_refused_where_they_do_not_apply(tmp_path, pair, tau0, msg):
     d = str(tmp_path)
@@ -278,13 +279,12 @@ def test_same_bits_as_the_baseline_build(boxes, tmp_path, mode):
     fused cache included) after 600 steps are identical bits. (On by hand: CI has one build.)"""
     d = str(tmp_path / mode)
     os.makedirs(d)
-    n = 9 + cc.history_layout(True, False)["_size"] + (NCACHE if MODES[mode] else 0)
+    n = 9 + cc.history_layout(True, False)["_size"] + (NCACHE if mode != "unfused" else 0)
     cols = " ".join(f"c_bonds[{k}]" for k in range(1, n + 1))
     open(os.path.join(d, "bonddump.in"), "w").write(f'write_dump all local ${{bname}} {cols} modify format "{" ".join(["%.17g"] * n)}"\n')
     args = ["-in", os.path.join(ROOT, "scripts", "liggghts_decks", "slip_box.in"), "-var", "out", "box.json",
             "-var", "cells", "3", "-var", "steps", "600", "-var", "strain", "0.003"]
-    if MODES[mode]:
-        args += ["-var", "pairextra", MODES[mode]]
+    args += ["-var", "pairextra", MODES[mode]]  # every mode has its keyword
     import subprocess
     p = subprocess.run([BASELINE, *args, "-log", "none"], cwd=d, capture_output=True, text=True, errors="replace", timeout=900,
                        stdin=subprocess.DEVNULL)
@@ -297,3 +297,26 @@ def test_same_bits_as_the_baseline_build(boxes, tmp_path, mode):
     for k, v in b.items():
         assert np.array_equal(v["force"], bonds[k]["force"]) and np.array_equal(v["torque_i"], bonds[k]["torque_i"]), k
         assert np.array_equal(v["hist"], bonds[k]["hist"]), k
+
+
+def test_default_is_fused_and_elastic_scenes_are_untouched(boxes, tmp_path):
+    """slip_fused yes is the default (2026-12-15, ninth session): slip_box [001] with no
+    slip_fused keyword has the fused step's cache in its history (every bond's, made at its
+    first slip step) and the fused run's bits; without slip (tau0 0) the keyword is accepted and
+    changes nothing: the same stress curve bit for bit with slip_fused yes, no and without it
+    (until then slip_fused yes was refused there)."""
+    c, b, _ = box(str(tmp_path / "default"), "default")
+    cd, bd, _ = boxes["fused"]
+    assert c == cd and set(b) == set(bd)
+    for k, v in bd.items():
+        assert np.array_equal(v["hist"], b[k]["hist"]), k
+    curves = {}
+    for name, extra in (("none", ""), ("yes", "slip_fused yes"), ("no", "slip_fused no")):
+        d = str(tmp_path / f"elastic-{name}")
+        os.makedirs(d)
+        cc.bond_dump_include(d, slip=False)
+        args = ["-in", os.path.join(ROOT, "scripts", "liggghts_decks", "slip_box.in"), "-var", "out", "e.json", "-var", "cells", "3",
+                "-var", "steps", "40", "-var", "tau0", "0"] + (["-var", "pairextra", extra] if extra else [])
+        ts.lmp(args, d)
+        curves[name] = [json.loads(l) for l in open(os.path.join(d, "e.json"))]
+    assert curves["none"] == curves["yes"] == curves["no"] and len(curves["none"]) >= 2
