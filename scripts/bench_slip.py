@@ -4,7 +4,9 @@
 # rotation so that machine noise cancels out of the ratios:
 #   elastic : no slip parameters, no AnisoBondSlip (what an elastic scene pays)
 #   check   : tau0 far above the stress: AnisoBondSlip runs, every bond stays elastic
-#   active  : tau0 = 1 MPa, strained into the plastic range: most bonds slip every step
+#   active  : tau0 = 1 MPa, strained into the plastic range: most bonds slip every step, in
+#             the default order (AnisoBondSlip.fused = False, set explicitly: fused is the
+#             default since 2026-12-15; check runs the default order too)
 #   fused   : the active scene with AnisoBondSlip.fused = True (the slip step of each bond run
 #             in the law's next force pass; the same forces bit for bit), unless --no-fused
 # Each block is one O.run(block, True) (in fused mode all its steps but the last are deferred).
@@ -40,8 +42,8 @@ def build(tau0, fused=False):
     mat = O.materials.append(ys.material(*NI600, **({"tau0": tau0} if tau0 else {})))
     ys.fcc_lattice(a.cells, A0, R, mat)
     extra = [AnisoBondSlip(volumeFactor=(A0 ** 3 / 4) / (4 / 3 * np.pi * R ** 3), label="slip")] if tau0 else []
-    if fused:
-        extra[0].fused = True
+    if extra and hasattr(extra[0], "fused"):  # each scene's order explicit (fused is the default since 2026-12-15)
+        extra[0].fused = fused
     O.engines = ys.engines(detection=1.01, extra=extra)
     O.dt = 1e-12
     nb = ys.bond_now()

@@ -25,21 +25,12 @@ namespace aniso_bond {
 
 YADE_PLUGIN((Law2_ScGeom6D_AnisoBondPhys_AnisoBond));
 
-// bondResponse (CubicCrystal.hpp) of a plastic bond, and its branch x_2 - x_1 as bondBranch
-// computes it ((pos2 - pos1) + shift: the same additions, so the same numbers), with the
-// periodic shift computed once for both.
+// bondResponse (CubicCrystal.hpp) of a plastic bond with its branch, every call inside inlined
+// (flatten: measured for this path by the eighth session's slip-table work; the elastic path
+// calls bondResponse as it is)
 __attribute__((flatten)) static inline void plasticBondResponse(Scene* scene, const Interaction& I, const AnisoPlasticBondPhys& phys, crystal_bond::BondResponse& r, Vector3r& branch)
 {
-	const State* s1 = Body::byId(I.getId1(), scene)->state.get();
-	const State* s2 = Body::byId(I.getId2(), scene)->state.get();
-	Vector3r     x2 = s2->pos;
-	branch          = s2->pos - s1->pos;
-	if (scene->isPeriodic) {
-		const Vector3r shift = scene->cell->intrShiftPos(I.cellDist);
-		x2 += shift;
-		branch += shift;
-	}
-	crystal_bond::evaluate(phys, s1->pos, x2, s1->ori * phys.invOriA0, s2->ori * phys.invOriB0, r);
+	bondResponse(scene, I, phys, r, &branch);
 }
 
 // The slip engine's hook (CubicCrystal.hpp, aniso_bond::SlipTable): the Love-Weber dipole of a

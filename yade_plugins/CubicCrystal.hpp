@@ -34,7 +34,7 @@ namespace yade {
 class AnisoPlasticBondPhys;
 namespace aniso_bond {
 	struct PendingSlip;      // the slip steps AnisoBondSlip left to the law's next force pass (FusedSlip.hpp)
-	bool   fusedSlipDefault(); // AnisoBondSlip.fused's default: CRYSTAL_DEM_SLIP_FUSED=1 in the environment (Engines.cpp)
+	bool   fusedSlipDefault(); // AnisoBondSlip.fused's default: true, false with CRYSTAL_DEM_SLIP_FUSED=0 in the environment (Engines.cpp)
 	// what a bond's slip step reads that changes only when the bond forms or re-forms (both bump
 	// the bond generation): AnisoBondSlip keeps it per bond, in its slip table, which the fused
 	// law reads too (aniso_bond::slipConstants, Engines.cpp, computes it from the phys). What a
@@ -269,14 +269,21 @@ inline void addBondDipole(std::vector<Matrix3r>& sig, const std::vector<Real>& i
 // The core's response of one formed bond from the current state of its two bodies (body 2
 // shifted by the periodic cell when the bond crosses it). Phys is AnisoBondPhys (elastic: no
 // plastic members, the core's zero path) or AnisoPlasticBondPhys (the core subtracts its
-// plasticDisp and plasticRot). Used by the law and by re-forming.
+// plasticDisp and plasticRot). Used by the law and by re-forming. branch (optional): also the
+// branch x_2 - x_1 as bondBranch computes it ((pos2 - pos1) + shift: the same additions, so the
+// same numbers), with the periodic shift computed once for both (the law's slip dipole).
 template <class Phys>
-void bondResponse(Scene* scene, const Interaction& I, const Phys& phys, crystal_bond::BondResponse& r)
+void bondResponse(Scene* scene, const Interaction& I, const Phys& phys, crystal_bond::BondResponse& r, Vector3r* branch = nullptr)
 {
 	const State* s1 = Body::byId(I.getId1(), scene)->state.get();
 	const State* s2 = Body::byId(I.getId2(), scene)->state.get();
 	Vector3r     x2 = s2->pos;
-	if (scene->isPeriodic) x2 += scene->cell->intrShiftPos(I.cellDist);
+	if (branch) *branch = s2->pos - s1->pos;
+	if (scene->isPeriodic) {
+		const Vector3r shift = scene->cell->intrShiftPos(I.cellDist);
+		x2 += shift;
+		if (branch) *branch += shift;
+	}
 	crystal_bond::evaluate(phys, s1->pos, x2, s1->ori * phys.invOriA0, s2->ori * phys.invOriB0, r);
 }
 
@@ -464,7 +471,7 @@ public:
 		((Real,neighbourDistance,0,Attr::triggerPostLoad,"new neighbours (bonds between particles that become neighbours under large strain): when a particle re-forms one of its bonds, its bonds whose centres are now farther apart than neighbourDistance (r1+r2) are released and its unbonded pairs within it (not broken bonds) are bonded, stress-free in shear, carrying the contact's normal force, with the mean slip of the particles' bonds (docs/theory.md, 'New neighbours'). < 0: the interactionDetectionFactor of the scene's Ig2 (the distance the first bonds were formed within); 0 (default): off (re-forming keeps each pair; the plastic calibrations in calibration/params were made so); > 0: this factor. Costs nothing in a step without re-forming"))
 		((long,newBondCount,0,Attr::readonly,"bonds formed between new neighbours since the engine was created"))
 		((long,releasedCount,0,Attr::readonly,"bonds released because their pair left the bonding distance, since the engine was created"))
-		((bool,fused,false,,"fused slip step (a speed option; forces bit for bit those of the default order): the slip step of step n (return mapping, hardening, re-forming) runs in the law's force pass of step n+1, on each bond just before its force, with the particles' stresses and orientations of step n kept by this engine, instead of in a second pass over the bonds. So between steps the bonds' plasticDisp, slipGamma, tauC, slipping and reformCount (and slippingCount, reformedCount, O.energy's reformDissip) may be those of step n-1: a step is deferred only inside O.run(n) (not its last step, not O.step(), not an unbounded O.run()), never before a periodic engine (PyRunner ...) placed after this engine or before the InteractionLoop runs (one between the two sees the same state in either order), and O.save flushes; otherwise call :yref:`flush<AnisoBondSlip.flush>`. Scenes with creep (AnisoBondCreep) or new neighbours (neighbourDistance != 0) run the default order (docs/theory.md, 'In the engines: the order of a step'). Default False (True when CRYSTAL_DEM_SLIP_FUSED=1 is set in the environment, to run a test suite fused)"))
+		((bool,fused,true,,"fused slip step (the default since 2026-12-15; forces bit for bit those of the default order, 7-13 % less CPU): the slip step of step n (return mapping, hardening, re-forming) runs in the law's force pass of step n+1, on each bond just before its force, with the particles' stresses and orientations of step n kept by this engine, instead of in a second pass over the bonds. So between steps the bonds' plasticDisp, slipGamma, tauC, slipping and reformCount (and slippingCount, reformedCount, O.energy's reformDissip) may be those of step n-1: a step is deferred only inside O.run(n) (not its last step, not O.step(), not an unbounded O.run()), never before a periodic engine (PyRunner ...) placed after this engine or before the InteractionLoop runs (one between the two sees the same state in either order), and O.save flushes; otherwise call :yref:`flush<AnisoBondSlip.flush>`. Scenes with creep (AnisoBondCreep) or new neighbours (neighbourDistance != 0) run the default order (docs/theory.md, 'In the engines: the order of a step'). Default True; False when CRYSTAL_DEM_SLIP_FUSED=0 is set in the environment (to run a test suite in the default order; =1 forces True, as the default)"))
 		((long,deferredCount,0,Attr::readonly,"steps whose slip steps were deferred to the next force pass (fused) since the engine was created"))
 		,
 		fused = aniso_bond::fusedSlipDefault();

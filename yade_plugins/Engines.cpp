@@ -21,6 +21,8 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstdlib>
+#include <iostream>
+#include <mutex>
 #include <sstream>
 #include <map>
 #include <tuple>
@@ -551,10 +553,23 @@ void aniso_bond::runPendingSlip(Scene* scene, Interaction& I, AnisoPlasticBondPh
 	}
 }
 
+// fused is the default (2026-12-15, ninth session: the whole suite passes fused);
+// CRYSTAL_DEM_SLIP_FUSED=0 in the environment makes the default order the default (to run a
+// test suite unfused), 1 (or unset) the fused order; any other value is reported on stderr
+// (once) and ignored (the ctor runs at plugin registration too, where it must not throw)
 bool aniso_bond::fusedSlipDefault()
 {
 	const char* v = std::getenv("CRYSTAL_DEM_SLIP_FUSED");
-	return v && std::string(v) == "1";
+	if (!v || !*v) return true;
+	const std::string s(v);
+	if (s == "0") return false;
+	if (s != "1") {
+		static std::once_flag warned;
+		std::call_once(warned, [&s] {
+			std::cerr << "crystal-dem: CRYSTAL_DEM_SLIP_FUSED='" << s << "' is neither 0 nor 1: ignored (AnisoBondSlip.fused defaults to True)" << std::endl;
+		});
+	}
+	return true;
 }
 
 AnisoBondSlip::~AnisoBondSlip() = default;
