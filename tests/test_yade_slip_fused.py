@@ -75,3 +75,19 @@ def test_fused_with_two_threads_agrees_to_round_off(tmp_path):
                 assert b["diff"][k] == 0.0, (b["steps"], k, b["diff"][k])
             else:
                 assert b["diff"][k] < 1e-10, (b["steps"], k, b["diff"][k], b["noise"][k])
+
+
+@pytest.mark.parametrize("env,fused", [(None, True), ("0", False)])
+def test_fused_is_the_default_and_the_environment_can_turn_it_off(tmp_path, monkeypatch, env, fused):
+    """AnisoBondSlip() as a user writes it runs the fused order (the default since 2026-12-15):
+    in O.run(20) every step but the last is deferred to the next force pass (19), and nothing
+    with CRYSTAL_DEM_SLIP_FUSED=0 in the environment (the default order everywhere). The scene
+    slips (most bonds), so the order matters there."""
+    if env is None:
+        monkeypatch.delenv("CRYSTAL_DEM_SLIP_FUSED", raising=False)
+    else:
+        monkeypatch.setenv("CRYSTAL_DEM_SLIP_FUSED", env)
+    r = run_yade("tests/yade/case_slip_fused_default.py", tmp_path)
+    assert r["fused"] is fused
+    assert r["deferred"] == (19 if fused else 0), r
+    assert r["slipped"] > r["bonds"] // 2, r
