@@ -253,7 +253,7 @@ class Specimen:
 
 def run_tension(spec, strain=0.45, dstrain=2e-6, block=10, record_every=None, progress_every=30.0, vtk_dir=None,
                 vtk_strains=(0.002, 0.01, 0.05, 0.1, 0.2, 0.3, 0.45), fail_fraction=0.05, count_every=20, sphere_data=None,
-                log=print, dstrain_late=None, late_from=None):
+                log=print, dstrain_late=None, late_from=None, dense_to=0.01):
     """Pull the specimen along z at the constant true strain rate dstrain / dt to the true
     strain ln(1 + strain) (strain is engineering). Returns the recorded curve (dict of lists).
 
@@ -282,6 +282,13 @@ def run_tension(spec, strain=0.45, dstrain=2e-6, block=10, record_every=None, pr
     else:
         steps_early = total_steps = int(math.ceil(eps_end / dstrain))
     record_every = record_every or max(block, (total_steps // 400) // block * block)
+    # Up to the engineering strain dense_to every servo call is recorded (every `block` steps),
+    # whatever the run's length: E is fitted on the records before the first slip and Rp0.2 /
+    # Rp0.5 are read off them, so with the spacing of a long run (about 400 records, one every
+    # 0.1 % of strain on a 45 % run) E came from two points past the onset of slip and the yields
+    # of a 30 % run lay about +0.5 % above those of a 0.8 % run of the same RVE (docs/validation.md,
+    # "Room temperature at a converged rate"; the trajectory is the same: recording does not act on it).
+    dense_to = float(dense_to or 0.0)
     M = 0.7 * spec.crystal[0]  # servo modulus scale (case_slip.py: 150 GPa for Ni 600 C)
     state = dict(integral=np.zeros((3, 3)), calls=0, rate=rate)
     rec = {k: [] for k in ("step", "eps_true", "sigma_true", "e_eng", "s_eng", "lateral", "slipping", "reformed")}
@@ -374,7 +381,7 @@ def run_tension(spec, strain=0.45, dstrain=2e-6, block=10, record_every=None, pr
         L = 0.5 * (L + L.T)
         O.cell.velGrad = _m3(L)
         state["calls"] += 1
-        if (state["calls"] * block) % record_every == 0:
+        if (state["calls"] * block) % record_every == 0 or O.cell.hSize[2, 2] < spec.l0 * (1 + dense_to):
             gamma_cache.clear()
             record(s)
 
