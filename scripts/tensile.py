@@ -2,7 +2,7 @@
 #   scripts/yade scripts/tensile.py [--material ni_600C|ni_rt] [--axis 001|011|111|123|h,k,l]
 #        [--orientation w,x,y,z] [--grains N|spheres] [--specimen lattice|packing] [--cells 3] [--n 1000]
 #        [--seed S] [--plastic FILE] [--tau0 MPa] [--hardening perfect|linear|voce] [--h0 MPa] [--tauSat MPa]
-#        [--reform F] [--neighbours D] [--no-volumetric] [--tensile-strength MPa] [--strain 0.45] [--dstrain 2e-6] [--dstrain-late 0] [--late-from 0.01] [--damping 0.2]
+#        [--reform F] [--neighbours D] [--no-volumetric] [--tensile-strength MPa] [--strain 0.45] [--dstrain D] [--dstrain-late 0] [--late-from 0.01] [--damping G]
 #        [--collider-every-step]
 #        [--vtk DIR] [--out results/tensile.json] [--no-plot]
 # Library and procedure: python/crystal_dem/tensile.py; usage: docs/usage.md ("Tensile virtual test").
@@ -45,7 +45,8 @@ ap.add_argument("--neighbours", type=float, default=0.0,
                      "-1 = within the detection factor the first bonds were formed with, F > 0 = within F (r1+r2), "
                      "0 = off (default; docs/validation.md 'Rm with new neighbours')")
 ap.add_argument("--dt-estimate", choices=["lanczos", "gershgorin"],
-                help="critical-step estimate of the guard (default: the guard's, lanczos since 2026-12-15; the Rm runs "
+                help="critical-step estimate of the guard (default: gershgorin for a re-forming polycrystal, the "
+                     "calibration's; else the guard's, lanczos since 2026-12-15; the Rm runs "
                      "of docs/validation.md before that used gershgorin, and re-forming runs recompute it every step)")
 ap.add_argument("--no-volumetric", action="store_true",
                 help="packing: leave the volumetric term out (lambdaV = 0), as re-forming runs did before 2026-12-15")
@@ -57,16 +58,18 @@ ap.add_argument("--grain-seed", type=int, help="seed of the Voronoi grain seeds 
 ap.add_argument("--untextured", action="store_true",
                 help="polycrystal: remove the degree-4 texture of the random orientation set (crystal_dem.polycrystal.untextured)")
 ap.add_argument("--strain", type=float, default=0.45, help="final engineering strain")
-ap.add_argument("--dstrain", type=float, default=2e-6,
-                help="true-strain increment per time step up to --late-from (rate = dstrain/dt); quasi-static check: "
-                     "docs/validation.md (4e-6: Rp0.2 and the first maximum within 0.7 %% of the slow limit on 500 spheres)")
+ap.add_argument("--dstrain", type=float, default=None,
+                help="true-strain increment per time step up to --late-from (rate = dstrain/dt); default 4e-6 for a "
+                     "re-forming polycrystal (the setting its parameters were calibrated at, with --damping 0.8 and the "
+                     "gershgorin step), else 2e-6; quasi-static check: docs/validation.md (4e-6: Rp0.2 and the first "
+                     "maximum within 0.7 %% of the slow limit on 500 spheres)")
 ap.add_argument("--dstrain-late", type=float, default=0.0,
                 help="true-strain increment per step from --late-from on (default 0 = --dstrain throughout); the cheap "
                      "large-strain setting of docs/validation.md 'The tensile test at a converged rate': --dstrain 4e-6 "
                      "--dstrain-late 8e-6 --damping 0.8, first maximum +0.3 to +2.1 %% of the slow limit at 1.9x fewer steps")
 ap.add_argument("--late-from", type=float, default=0.01, help="engineering strain where --dstrain-late takes over (default 0.01)")
-ap.add_argument("--damping", type=float, default=0.2,
-                help="NewtonIntegrator local damping (default 0.2; 0.8 shortens the flow-stress transient, the slow limit "
+ap.add_argument("--damping", type=float, default=None,
+                help="NewtonIntegrator local damping (default 0.8 for a re-forming polycrystal, else 0.2; 0.8 shortens the flow-stress transient, the slow limit "
                      "is the same within 0.5 %%: docs/validation.md)")
 ap.add_argument("--collider-every-step", action="store_true",
                 help="YADE's own collider test (every step while the cell is pulled) instead of PeriCollideTrigger "
@@ -118,14 +121,10 @@ except KeyError as e:
     fail(e.args[0])
 if args.strain <= 0 or not math.isfinite(args.strain):
     fail(f"--strain {args.strain}: must be > 0")
-if not 0 < args.dstrain < 1e-3:
-    fail(f"--dstrain {args.dstrain}: must be in (0, 1e-3)")
 if not 0 <= args.dstrain_late < 1e-3 or not math.isfinite(args.dstrain_late):
     fail(f"--dstrain-late {args.dstrain_late}: must be in [0, 1e-3) (0 = --dstrain throughout)")
 if not args.late_from > 0 or not math.isfinite(args.late_from):
     fail(f"--late-from {args.late_from}: must be > 0")
-if not 0 <= args.damping < 1:
-    fail(f"--damping {args.damping}: must be in [0, 1)")
 if args.n < 8:
     fail(f"--n {args.n}: a packing needs at least 8 spheres")
 if args.cells < 1:
@@ -152,6 +151,25 @@ try:
     tensile.check_plastic(plastic)
 except ValueError as e:
     fail(e.args[0])
+
+# Defaults of the loading setting. A re-forming polycrystal (the large-strain model: the ni_rt
+# file's, and every Rm calibration of docs/validation.md) runs by default at the setting its
+# plastic parameters were calibrated at: 4e-6 per step, damping 0.8, the Gershgorin step (Rp0.2
+# and the first Considere maximum within 0.7 % of the slow limit; 93,000 steps to 45 %). Why not
+# the old defaults (2e-6, damping 0.2, the Lanczos step): twice the steps, and a run that differs
+# in any detail from the calibration's follows another trajectory of the network, so it does not
+# reproduce the calibrated figures (docs/validation.md, "The issue's command"). Everything else
+# (single crystals, the main job's elastic-plastic row without re-forming) keeps 2e-6 / 0.2 / the
+# guard's estimate.
+CALIBRATED_SETTING = dict(dstrain=4e-6, damping=0.8, dt_estimate="gershgorin")
+calibrated_setting = args.grains is not None and plastic.get("reformDistance", 0) > 0
+for k, v in (CALIBRATED_SETTING if calibrated_setting else dict(dstrain=2e-6, damping=0.2, dt_estimate=None)).items():
+    if getattr(args, k) is None:
+        setattr(args, k, v)
+if not 0 < args.dstrain < 1e-3:
+    fail(f"--dstrain {args.dstrain}: must be in (0, 1e-3)")
+if not 0 <= args.damping < 1:
+    fail(f"--damping {args.damping}: must be in [0, 1)")
 
 poly = None
 if args.grains is not None:
@@ -235,6 +253,11 @@ print(f"material {args.material}: crystal C11={crystal[0]/1e9:.1f} C12={crystal[
 print(f"plastic parameters ({psource}): " + ", ".join(
     f"{k}={v / 1e6:.1f} MPa" if k in ("tau0", "h0", "tauSat", "tensileStrength", "bendingStrength", "twistingStrength")
     else f"{k}={v}" for k, v in plastic.items()))
+setting_is_calibrated = calibrated_setting and all(getattr(args, k) == v for k, v in CALIBRATED_SETTING.items())
+print(f"loading: {args.dstrain:g} true strain per step" + (f" ({args.dstrain_late:g} from {args.late_from:g} on)"
+                                                          if args.dstrain_late else "")
+      + f", damping {args.damping:g}, {args.dt_estimate or 'the guard default'} step estimate"
+      + ("  (the setting the re-forming polycrystal's parameters were calibrated at)" if setting_is_calibrated else ""))
 try:
     spec = tensile.Specimen(crystal, plastic, kind=kind, axis=axis, cells=args.cells, n=args.n, seed=args.seed,
                             contact=contact, orientations=orientations, damping=args.damping, gb_rule=args.gb_rule,
@@ -321,7 +344,8 @@ out = dict(material=args.material, crystal=crystal.tolist(), specimen=kind, orie
            **res, curve={k: v for k, v in rec.items()
                                                                             if isinstance(v, (list, dict))},
            failed=rec["failed"], steps=rec["steps"], wall_s=rec["wall_s"], cpu_s=rec["cpu_s"], rate=rec["rate"], dstrain=rec["dstrain"], late=rec.get("late"),
-           schmid_factor=tensile.schmid_factor(axis) if args.grains is None else None)
+           schmid_factor=tensile.schmid_factor(axis) if args.grains is None else None,
+           calibrated_setting=bool(setting_is_calibrated))
 os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
 json.dump(out, open(args.out, "w"), indent=1)
 print(f"wrote {args.out}")
