@@ -263,3 +263,51 @@ def test_rm_is_the_first_considere_maximum_not_the_late_rise():
         assert abs(fm["Rm_first"] / (1.2e9 * n ** n * math.exp(-n)) - 1) < 2e-5 and abs(fm["Rm_first_at"] - math.expm1(n)) < 2e-3
     # a curve that keeps hardening faster than the stress has no Rm: None, not its last point
     assert c.first_maximum(eps, 3e8 * np.exp(1.5 * eps))["Rm_first"] is None
+
+
+def test_issue_command_runs_at_the_calibrated_setting_and_yield_is_converged_in_record_spacing(tmp_path):
+    # `tensile.py --grains 50 --material ni_rt` (the issue's command) to 0.8 %, on the 500-sphere
+    # RVE of the calibration: the ni_rt file re-forms, so the defaults are the setting its plastic
+    # parameters were calibrated at (4e-6 per step, damping 0.8, the Gershgorin step; before
+    # 2026-12-15 ninth session: 2e-6, 0.2, Lanczos, a different trajectory of the network).
+    # Records: every servo call (10 steps) up to 1 % strain, whatever the run's length; the offset
+    # yields are converged in that spacing (every 2nd record: measured below 0.05 %), while the
+    # spacing of a 30 % run (every 160 steps) put E and the yields off (measured +0.4 to +0.6 %).
+    import numpy as np
+    stdout, r = _tensile_cli(tmp_path, "--grains", "50", "--material", "ni_rt", "--n", "500", "--strain", "0.008",
+                             "--no-plot")
+    assert r["dstrain"] == 4e-6 and r["damping"] == 0.8 and r["dt_estimate"] == "gershgorin" and r["calibrated_setting"]
+    assert r["plastic"]["reformDistance"] > 0 and "calibrated at" in stdout
+    c = r["curve"]
+    assert np.all(np.diff(c["step"])[:-1] == 10)  # every servo call recorded (the last record: after the last step)
+    e, s = np.array(c["e_eng"]), np.array(c["s_eng"])
+    slip = np.array(c["slipping"])
+
+    def analyse(k):
+        # crystal_dem.tensile.analyse (which imports YADE) on every k-th record, written out: E
+        # through the origin on the records before the first slip, the offset lines at 0.2 and 0.5 %
+        ee, ss, sl = e[::k], s[::k], slip[::k]
+        first = np.nonzero(sl > 0)[0]
+        kel = max(first[0] if len(first) else len(ee), 3)
+        E = float(np.sum(ee[1:kel] * ss[1:kel]) / np.sum(ee[1:kel] ** 2))
+        out = [E]
+        for off in (0.002, 0.005):
+            g = ss - E * (ee - off)
+            j = np.nonzero((g[:-1] > 0) & (g[1:] <= 0))[0][0]
+            t = g[j] / (g[j] - g[j + 1])
+            out.append(ss[j] + t * (ss[j + 1] - ss[j]))
+        return np.array(out)
+    a1 = analyse(1)
+    assert abs(a1[1] / r["Rp02"] - 1) < 1e-12 and abs(a1[2] / r["Rp05"] - 1) < 1e-12  # the same analysis as the script's
+    # every 2nd record: E -0.06 %, Rp0.2 +0.003 %, Rp0.5 +0.002 % (measured)
+    assert np.all(np.abs(analyse(2)[1:] / a1[1:] - 1) < 3e-4), (analyse(2), a1)
+    # every 16th (a 30 % run's spacing before): E -9.3 %, Rp0.2 +0.42 %, Rp0.5 +0.33 % (measured)
+    coarse = analyse(16)
+    assert coarse[0] < 0.95 * a1[0] and coarse[1] > 1.002 * a1[1] and coarse[2] > 1.002 * a1[2], (coarse, a1)
+    # the user's command reproduces the calibration's in-sample run of this RVE (seed 1, the file's
+    # result, 0.1 MPa rounding): the same setting, the same trajectory (measured: every digit of E,
+    # Rp0.2 and Rp0.5 equal to the calibration's 30 % run, whose records are as dense to 1 %)
+    cal = json.load(open(os.path.join(ROOT, "calibration", "params", "ni_rt_plastic.json")))
+    s1 = next(x for x in cal["result"]["seeds"] if x["seed"] == 1)
+    assert r["plastic"]["tau0"] == cal["tau0"] and r["plastic"]["h0"] == cal["h0"], r["plastic"]
+    assert abs(r["Rp02"] / 1e6 - s1["Rp02"]) < 0.06 and abs(r["Rp05"] / 1e6 - s1["Rp05"]) < 0.06, (r["Rp02"], r["Rp05"], s1)
