@@ -309,7 +309,7 @@ elif args.material == "ni_600C" and args.grains is not None:
     for k, rng in (("Rp02", c["Rp02_range"]), ("Rm", c["Rm_range"])):
         v = res["Rm_first"] if k == "Rm" else res[k]
         inside = v is not None and rng[0] <= v / 1e6 <= rng[1]
-        verdict = "inside" if inside else "OUTSIDE"
+        verdict = "inside" if inside else ("OUTSIDE" if v is not None else "not reached")
         if k == "Rm":
             verdict += " (the first Considere maximum)" if v else " (no Considere maximum before the end: run to larger strain)"
         lines.append(f"  {k:5s} {('%.1f' % (v / 1e6)) if v else '  n/a':>8s} MPa   600 C band {rng[0]:.0f}-{rng[1]:.0f} MPa "
