@@ -158,7 +158,7 @@ except ValueError as e:
 # and the first Considere maximum within 0.7 % of the slow limit; 93,000 steps to 45 %). Why not
 # the old defaults (2e-6, damping 0.2, the Lanczos step): twice the steps, and a run that differs
 # in any detail from the calibration's follows another trajectory of the network, so it does not
-# reproduce the calibrated figures (docs/validation.md, "The command"). Everything else
+# reproduce the calibrated figures (docs/validation.md, "Room temperature: a smaller h0 ...", item 1). Everything else
 # (single crystals, the main job's elastic-plastic row without re-forming) keeps 2e-6 / 0.2 / the
 # guard's estimate.
 CALIBRATED_SETTING = dict(dstrain=4e-6, damping=0.8, dt_estimate="gershgorin")
