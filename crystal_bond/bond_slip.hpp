@@ -186,11 +186,14 @@ inline SlipProjection crystalFrameSlipStep(SlipBondState& st, const Vec6& sc, co
 	resolveTrial(basis, sc, tr);
 	const SlipProjection r = slipReturn(tr, basis, h, st.Gamma, false, warm);
 	if (r.elastic) return r;
-	double e[6] = { 0, 0, 0, 0, 0, 0 }; // eps_p, engineering Voigt
-	for (int j = 0; j < basis.set.n; ++j) {
-		const double g = r.dGamma[j];
-		if (g == 0) continue;
-		const double* p = basis.P[j];
+	// eps_p, engineering Voigt, over the systems that slipped (listed without branches: which
+	// ones differs from bond to bond; the same sums in the same order as skipping the others)
+	int nz[SlipSet::kMax], k = 0;
+	for (int j = 0; j < basis.set.n; ++j) nz[k] = j, k += r.dGamma[j] != 0;
+	double e[6] = { 0, 0, 0, 0, 0, 0 };
+	for (int q = 0; q < k; ++q) {
+		const double  g = r.dGamma[nz[q]];
+		const double* p = basis.P[nz[q]];
 		for (int i = 0; i < 6; ++i) e[i] += g * p[i];
 	}
 	// lc = Qa^T l0, v = eps_p lc, dp += Qa v

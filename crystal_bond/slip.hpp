@@ -32,7 +32,9 @@
 #include <Eigen/Cholesky>
 #include <Eigen/QR>
 
+#include <algorithm>
 #include <cstdint>
+#include <deque>
 #include <limits>
 #include <unordered_map>
 #include <vector>
@@ -196,64 +198,110 @@ namespace detail {
 	// becomes k x k multiply-adds; the sets used last are checked before the hash table.
 	class FaceOperators {
 	public:
+		// A set of systems (by its mask; the operator does not depend on the signs): H_set^+ and,
+		// for the Kuhn-Tucker check, the rows of H of the systems outside the set restricted to
+		// the set's columns, both column-major so that the slips and the outside shears are
+		// column updates (the same sums in the same order as row-by-row dot products: the same
+		// bits). Whether a set's faces are all reached depends on the signs too: decided when a
+		// (set, signs) pair is met first and remembered with the set (a few sign patterns per set).
 		struct Op {
-			int                 m         = 0;
-			bool                reachable = true;
-			std::vector<double> S; // H_set^+, m x m row-major
+			int                 m    = 0; // systems in the set
+			int                 nOut = 0; // systems outside it
+			uint32_t            mask = 0;
+			int                 idx[SlipSet::kMax]; // the set's systems, increasing
+			int                 out[SlipSet::kMax]; // the others, increasing
+			std::vector<double> S;                  // H_set^+, m x m, column-major (symmetric)
+			std::vector<double> Hc;                 // H(out, set), nOut x m, column-major
+			// reachability by sign pattern (bit j: system j of the set negative)
+			static constexpr int kSigns = 8;
+			mutable int          nSigns = 0;
+			mutable uint32_t     signs[kSigns];
+			mutable bool         reach[kSigns];
 		};
-		static constexpr size_t kMaxEntries = 4096; // a few MB per thread at most; cleared beyond
-		// idx[0..m): systems in the set (increasing), sgn: their signs (indexed by system);
-		// H: p_i . C p_j of all the list's systems (row-major, leading dimension ld)
-		const Op& get(const int* idx, int m, const double* sgn, const double* H, int ld)
+		static constexpr size_t kMaxEntries = 4096; // sets kept per basis; cleared beyond (24-system bases)
+		static constexpr int    kDirectBits = kFccSystems; // one grain: every mask has its slot
+
+		// idx[0..m): systems in the set (increasing); H: p_i . C p_j of all the list's systems
+		// (row-major, leading dimension ld = the list's n)
+		const Op& get(const int* idx, int m, const double* H, int ld)
 		{
-			uint64_t key = 0;
-			for (int i = 0; i < m; ++i) key |= (uint64_t(1) << idx[i]) | (uint64_t(sgn[idx[i]] < 0) << (32 + idx[i]));
-			Recent& r = recent_[(key * 0x9E3779B97F4A7C15ull) >> (64 - kRecentBits)];
-			if (r.op && r.key == key) return *r.op;
-			auto it = ops_.find(key);
-			r.op    = it != ops_.end() ? &it->second : &make(key, idx, m, sgn, H, ld);
-			r.key   = key;
-			return *r.op;
+			uint32_t mask = 0;
+			for (int i = 0; i < m; ++i) mask |= uint32_t(1) << idx[i];
+			return get(mask, idx, m, H, ld);
 		}
-		size_t size() const { return ops_.size(); }
+		const Op& get(uint32_t mask, const int* idx, int m, const double* H, int ld)
+		{
+			if (ld <= kDirectBits) {
+				if (direct_.empty()) direct_.assign(size_t(1) << kDirectBits, nullptr);
+				const Op* op = direct_[mask];
+				return op ? *op : make(mask, idx, m, H, ld);
+			}
+			auto it = hashed_.find(mask);
+			return it != hashed_.end() ? *it->second : make(mask, idx, m, H, ld);
+		}
+		// whether the minimum-norm point of the set with these signs lies on all its faces:
+		// (I - H_set H_set^+) sgn = 0 (to round-off), remembered per sign pattern
+		bool reachable(const Op& op, const double* sgn, const double* H, int ld) const
+		{
+			uint32_t s = 0;
+			for (int i = 0; i < op.m; ++i) s |= uint32_t(sgn[op.idx[i]] < 0) << op.idx[i];
+			for (int k = 0; k < op.nSigns; ++k)
+				if (op.signs[k] == s) return op.reach[k];
+			return newSigns(op, s, sgn, H, ld);
+		}
+		size_t size() const { return pool_.size(); }
 
 	private:
-		std::unordered_map<uint64_t, Op> ops_;
-		// the sets used last, direct-mapped by key (elements of ops_ keep their address): a
-		// homogeneously loaded crystal meets the same one or two sets bond after bond
-		static constexpr int kRecentBits = 4;
-		struct Recent {
-			uint64_t  key = 0;
-			const Op* op  = nullptr;
-		};
-		Recent recent_[1 << kRecentBits];
+		std::deque<Op>                          pool_;   // elements keep their address
+		std::vector<const Op*>                  direct_; // by mask (lists of up to 12 systems)
+		std::unordered_map<uint32_t, const Op*> hashed_; // longer lists (two grains' 24 systems)
 		// a set met for the first time: factorise and keep it
-		CRYSTAL_BOND_COLD const Op& make(uint64_t key, const int* idx, int m, const double* sgn, const double* H, int ld)
+		CRYSTAL_BOND_COLD const Op& make(uint32_t mask, const int* idx, int m, const double* H, int ld)
 		{
-			if (ops_.size() >= kMaxEntries) {
-				ops_.clear();
-				for (Recent& r : recent_) r = Recent{};
+			if (pool_.size() >= kMaxEntries) {
+				pool_.clear(), hashed_.clear();
+				std::fill(direct_.begin(), direct_.end(), nullptr);
 			}
-			Op& op = ops_[key];
+			pool_.emplace_back();
+			Op& op  = pool_.back();
+			op.m    = m;
+			op.mask = mask;
+			for (int i = 0; i < m; ++i) op.idx[i] = idx[i];
+			for (int j = 0; j < ld; ++j)
+				if (!((mask >> j) & 1)) op.out[op.nOut++] = j;
 			using MatK = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, SlipSet::kMax, SlipSet::kMax>;
-			using VecK = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, SlipSet::kMax, 1>;
 			MatK Hs(m, m);
-			VecK sg(m);
-			for (int i = 0; i < m; ++i) {
-				sg[i] = sgn[idx[i]];
+			for (int i = 0; i < m; ++i)
 				for (int k = 0; k < m; ++k) Hs(i, k) = H[idx[i] * ld + idx[k]];
-			}
 			MatK Sp(m, m);
 			if (m == 1) Sp(0, 0) = 1 / Hs(0, 0);
 			else Sp = Hs.completeOrthogonalDecomposition().pseudoInverse();
-			const VecK Ss = Sp * sg;
-			// faces reached by the minimum-norm point: (I - H H^+) sgn = 0 (to round-off)
-			op.reachable = (sg - Hs * Ss).cwiseAbs().maxCoeff() <= 1e-11;
-			op.m         = m;
 			op.S.resize(static_cast<size_t>(m) * m);
 			for (int i = 0; i < m; ++i)
-				for (int k = 0; k < m; ++k) op.S[i * m + k] = Sp(i, k);
+				for (int k = 0; k < m; ++k) op.S[k * m + i] = Sp(i, k);
+			op.Hc.resize(static_cast<size_t>(op.nOut) * m);
+			for (int r = 0; r < op.nOut; ++r)
+				for (int i = 0; i < m; ++i) op.Hc[i * op.nOut + r] = H[op.out[r] * ld + idx[i]];
+			if (ld <= kDirectBits) direct_[mask] = &op;
+			else hashed_[mask] = &op;
 			return op;
+		}
+		CRYSTAL_BOND_COLD bool newSigns(const Op& op, uint32_t s, const double* sgn, const double* H, int ld) const
+		{
+			using MatK = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, SlipSet::kMax, SlipSet::kMax>;
+			using VecK = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, SlipSet::kMax, 1>;
+			const int m = op.m;
+			MatK      Hs(m, m), Sp(m, m);
+			VecK      sg(m);
+			for (int i = 0; i < m; ++i) {
+				sg[i] = sgn[op.idx[i]];
+				for (int k = 0; k < m; ++k) Hs(i, k) = H[op.idx[i] * ld + op.idx[k]], Sp(i, k) = op.S[k * m + i];
+			}
+			const VecK Ss = Sp * sg;
+			// faces reached by the minimum-norm point: (I - H H^+) sgn = 0 (to round-off)
+			const bool r = (sg - Hs * Ss).cwiseAbs().maxCoeff() <= 1e-11;
+			if (op.nSigns < Op::kSigns) op.signs[op.nSigns] = s, op.reach[op.nSigns] = r, ++op.nSigns;
+			return r;
 		}
 	};
 
@@ -298,8 +346,9 @@ namespace detail {
 	// slip_box scene ran 1.6x slower than the cold start, docs/performance.md "Fused slip step":
 	// the corrections from a stale set visit sets no cold start meets, each a new factorisation.)
 	// Faces: solve(idx, m, sgn, v) the signed slips v of the set; prepareCheck(idx, m, v) then
-	// shear(j) the resolved shear of system j at that point; reachable(idx, m, sgn) whether the
-	// point lies on every face of the set. tau: the trial's resolved shears, T the strength (the
+	// worstOutside(in, n, over, worst, tw) the system outside the set whose resolved shear at that
+	// point is the largest in size above over (systems in increasing order, the first of equals);
+	// reachable(idx, m, sgn) whether the point lies on every face of the set. tau: the trial's resolved shears, T the strength (the
 	// faces' units).
 	template <class Faces>
 	inline bool guessActiveSet(Faces& f, const double* tau, int n, double T, uint64_t warm, GuessedSet& out)
@@ -307,22 +356,31 @@ namespace detail {
 		double* const sgn = out.sgn;
 		bool          in[SlipSet::kMax];
 		for (int pass = warm ? 0 : 1; pass < 2; ++pass) {
-			int k = 0;
-			for (int j = 0; j < n; ++j) {
-				sgn[j] = tau[j] > 0 ? 1.0 : -1.0;
-				if (pass == 0) {
-					in[j] = (warm >> j) & 1;
-					if (in[j]) sgn[j] = (warm >> (SlipSet::kMax + j)) & 1 ? -1.0 : 1.0;
-				} else
-					in[j] = std::abs(tau[j]) > T;
-				k += in[j];
-			}
+			// written without data-dependent branches (the signs and the violated systems differ
+			// from bond to bond: branches here were mispredicted, perf: the largest part of a
+			// single-slip projection); sgn = +1 for tau > 0, else -1, as a comparison
+			static constexpr double kSign[2] = { -1.0, 1.0 };
+			int                     k        = 0;
+			if (pass == 0)
+				for (int j = 0; j < n; ++j) {
+					const bool w = (warm >> j) & 1, neg = (warm >> (SlipSet::kMax + j)) & 1;
+					sgn[j]       = w ? kSign[!neg] : kSign[tau[j] > 0];
+					in[j]        = w;
+					k += w;
+				}
+			else
+				for (int j = 0; j < n; ++j) {
+					const double tj = tau[j];
+					const bool   vi = std::abs(tj) > T;
+					sgn[j]          = kSign[tj > 0];
+					in[j]           = vi;
+					k += vi;
+				}
 			for (int attempt = 0; attempt < (pass == 0 ? 1 : Faces::kAttempts) && k > 0; ++attempt) {
 				int* const    idx = out.idx;
 				double* const v   = out.v;
 				int           m   = 0;
-				for (int j = 0; j < n; ++j)
-					if (in[j]) idx[m++] = j;
+				for (int j = 0; j < n; ++j) idx[m] = j, m += in[j];
 				f.solve(idx, m, sgn, v);
 				double vMax = 0;
 				for (int i = 0; i < m; ++i) vMax = std::max(vMax, std::abs(v[i]));
@@ -334,11 +392,7 @@ namespace detail {
 				f.prepareCheck(idx, m, v);
 				int    worst = -1;
 				double over = T * (1 + 1e-11), tw = 0;
-				for (int j = 0; j < n; ++j) {
-					if (in[j]) continue;
-					const double tj = f.shear(j);
-					if (std::abs(tj) > over) over = std::abs(tj), worst = j, tw = tj;
-				}
+				f.worstOutside(in, n, over, worst, tw);
 				if (worst >= 0) { // a system outside the set is now beyond the strength: add it
 					sgn[worst] = tw > 0 ? 1.0 : -1.0;
 					in[worst] = true, ++k;
@@ -407,6 +461,15 @@ namespace detail {
 			for (int i = 0; i < m; ++i) yh -= v[i] * a[idx[i]];
 		}
 		double shear(int j) const { return a[j].dot(yh); }
+		// the system outside the set (in) with the largest |shear| above over (worst, its shear tw)
+		void worstOutside(const bool* in, int n, double& over, int& worst, double& tw) const
+		{
+			for (int j = 0; j < n; ++j) {
+				if (in[j]) continue;
+				const double tj = shear(j);
+				if (std::abs(tj) > over) over = std::abs(tj), worst = j, tw = tj;
+			}
+		}
 		bool   reachable(const int* idx, int m, const double* sgn) const
 		{
 			for (int i = 0; i < m; ++i)
@@ -585,31 +648,39 @@ namespace detail {
 		const double*              tau;
 		double                     t;
 		const FaceOperators::Op*   op = nullptr;
-		const int*                 idx = nullptr;
 		const double*              dg  = nullptr;
-		int                        m   = 0;
 		void solve(const int* idx_, int m_, const double* sgn, double* v)
 		{
-			const int n = b.set.n;
-			op          = &b.ops.get(idx_, m_, sgn, b.H.data(), n);
+			op = &b.ops.get(idx_, m_, b.H.data(), b.set.n);
 			double r[SlipSet::kMax];
-			for (int i = 0; i < m_; ++i) r[i] = tau[idx_[i]] - t * sgn[idx_[i]];
+			for (int i = 0; i < m_; ++i) r[i] = tau[idx_[i]] - t * sgn[idx_[i]], v[i] = 0;
+			// v = H_set^+ r by columns: each v_i the same sum in the same order as a row's dot product
 			const double* S = op->S.data();
-			for (int i = 0; i < m_; ++i) {
-				double x = 0;
-				for (int c = 0; c < m_; ++c) x += S[i * m_ + c] * r[c];
-				v[i] = x;
+			for (int c = 0; c < m_; ++c) {
+				const double  rc  = r[c];
+				const double* col = S + c * m_;
+				for (int i = 0; i < m_; ++i) v[i] += col[i] * rc;
 			}
 		}
-		void prepareCheck(const int* idx_, int m_, const double* v) { idx = idx_, m = m_, dg = v; }
-		double shear(int j) const
+		void prepareCheck(const int*, int, const double* v) { dg = v; }
+		// the Kuhn-Tucker check of the systems outside the set: tau'_j = tau_j - H(j, set) dgamma,
+		// one (n - m) x m column update (in is the set op was made for)
+		void worstOutside(const bool*, int, double& over, int& worst, double& tw) const
 		{
-			const double* Hj = b.H.data() + j * b.set.n;
-			double        x  = tau[j];
-			for (int i = 0; i < m; ++i) x -= Hj[idx[i]] * dg[i];
-			return x;
+			const int     m = op->m, no = op->nOut;
+			const int*    out = op->out;
+			const double* Hc  = op->Hc.data();
+			double        x[SlipSet::kMax];
+			for (int q = 0; q < no; ++q) x[q] = tau[out[q]];
+			for (int i = 0; i < m; ++i) {
+				const double  d   = dg[i];
+				const double* col = Hc + i * no;
+				for (int q = 0; q < no; ++q) x[q] -= col[q] * d;
+			}
+			for (int q = 0; q < no; ++q)
+				if (std::abs(x[q]) > over) over = std::abs(x[q]), worst = out[q], tw = x[q];
 		}
-		bool reachable(const int*, int, const double*) const { return op->reachable; }
+		bool reachable(const int*, int, const double* sgn) const { return b.ops.reachable(*op, sgn, b.H.data(), b.set.n); }
 		// hardening on a set (detail::hardenOnSet): the faces at another strength t, the shears
 		// (which do not depend on it), the strength in the faces' units (t), the factor from
 		// solve's slips to absolute ones (1); a set's slips at any strength t, v0 - t w with
@@ -620,11 +691,11 @@ namespace detail {
 		static double slipScale(double) { return 1.0; }
 		void          slopes(const int* idx_, int m_, const double* sgn, double* v0, double* w)
 		{
-			const FaceOperators::Op& o = b.ops.get(idx_, m_, sgn, b.H.data(), b.set.n);
+			const FaceOperators::Op& o = b.ops.get(idx_, m_, b.H.data(), b.set.n);
 			const double*            S = o.S.data();
 			for (int i = 0; i < m_; ++i) {
 				double x = 0, y = 0;
-				for (int c = 0; c < m_; ++c) x += S[i * m_ + c] * tau[idx_[c]], y += S[i * m_ + c] * sgn[idx_[c]];
+				for (int c = 0; c < m_; ++c) x += S[c * m_ + i] * tau[idx_[c]], y += S[c * m_ + i] * sgn[idx_[c]];
 				v0[i] = x, w[i] = y;
 			}
 		}

@@ -10,8 +10,8 @@
 // stress does). Two hardening laws: perfect (tau0 86.4 MPa) and Voce with the 600 C polycrystal's
 // parameters (86.4 / 1080 / 358 MPa, calibration/params/ni_600C_plastic.json), accumulated slip
 // Gamma0 uniform in [0, 0.5].
-// Timed per bond (ns), the current core against main's (tests/bench/slip_main_ref.hpp, the same
-// code as main at dd43865, compiled into this process), interleaved block by block with the
+// Timed per bond (ns), the current core against main's (tests/bench/slip_head_ref.hpp, the same
+// code as main at 86553cc, compiled into this process), interleaved block by block with the
 // order alternating, so the load of a shared machine cancels in the ratios (thread CPU time):
 //   screen      belowAnySchmidLimit (the frame-free elastic screen: unchanged, for scale)
 //   resolution  the stress into the crystal frame and its 12 resolved shears
@@ -23,7 +23,7 @@
 // the per-round new/old ratios; the path counts (systems active, full Lawson-Hanson solves); the
 // largest difference of the new step's d_p and Gamma from main's, relative to the step's elastic
 // strain |sigma|/C44 (times |l0| for d_p), as the core test asserts.
-#include "slip_main_ref.hpp"
+#include "slip_head_ref.hpp"
 
 #include <crystal_bond/bond_slip.hpp>
 
@@ -36,7 +36,7 @@
 #include <vector>
 
 using namespace crystal_bond;
-namespace mr = crystal_bond::main_ref;
+namespace mr = crystal_bond::head_ref;
 
 namespace {
 const CubicConstants kNi{ 221e9, 145e9, 102e9 }; // Ni 600 C (data/reference.toml), the core tests' constants
@@ -110,7 +110,7 @@ int main(int argc, char** argv)
 	voce.tau0   = 86.4e6;
 	voce.h0     = 1080e6;
 	voce.tauSat = 358e6;
-	std::printf("bench_slip_core: %d bonds per case, %d interleaved rounds; ns per bond, old (main dd43865) / new; new/old per round, median [min-max]\n",
+	std::printf("bench_slip_core: %d bonds per case, %d interleaved rounds; ns per bond, old (main 86553cc) / new; new/old per round, median [min-max]\n",
 	            n, rounds);
 	for (const Hardening* hp : { &perfect, &voce }) {
 		const Hardening& h = *hp;
