@@ -611,6 +611,42 @@ struct SlipBasis {
 		H.resize(static_cast<size_t>(n) * n);
 		for (int i = 0; i < n; ++i)
 			for (int j = 0; j < n; ++j) H[i * n + j] = a[i].dot(a[j]); // = p_i . C p_j, symmetric
+		findSchmidPattern();
+	}
+
+	// The FCC Schmid rows in the crystal frame have four non-zero entries each, all of one size
+	// a = (1/sqrt 2)(1/sqrt 3) rounded, with signs: p_j . sigma is then the sum, in the order of
+	// the row, of four of the twelve numbers +-(a sigma_i), which are six products shared by all
+	// twelve systems. The same products and the same sums as the full dot product (the skipped
+	// terms are exact zeros), so the same bits, with 6 multiplications and 36 additions instead
+	// of 72 multiply-adds. resolveTrial writes those sums out for the list of slip_systems.hpp in
+	// the crystal frame; used when the list's rows have exactly that pattern (checked here),
+	// else the plain product. (A table-driven form of the same sums, indices looked up per term,
+	// measured slower than the plain product: 35 against 29 ns.)
+	bool patterned = false;
+	int  pat[SlipSet::kMax][4]; // index into (+a sigma_0..5, -a sigma_0..5)
+	double patA = 0;
+	void findSchmidPattern()
+	{
+		patterned = set.n > 0;
+		patA      = 0;
+		for (int j = 0; patterned && j < set.n; ++j) {
+			int k = 0;
+			for (int i = 0; i < 6 && patterned; ++i) {
+				const double v = P[j][i];
+				if (v == 0) continue;
+				if (patA == 0) patA = std::abs(v);
+				if (std::abs(v) != patA || k == 4) patterned = false;
+				else pat[j][k++] = i + (v < 0 ? 6 : 0);
+			}
+			if (k != 4) patterned = false;
+		}
+		// resolveTrial writes the sums out for the FCC list in its order (slip_systems.hpp)
+		static constexpr int kFcc[kFccSystems][4] = { { 1, 8, 10, 5 }, { 6, 2, 3, 11 }, { 0, 7, 9, 4 }, { 1, 8, 4, 11 }, { 6, 2, 3, 5 }, { 6, 1, 3, 4 },
+			                                          { 7, 2, 4, 5 }, { 0, 8, 3, 11 }, { 0, 7, 3, 4 }, { 1, 8, 4, 5 },  { 0, 8, 3, 5 }, { 0, 7, 3, 10 } };
+		patterned = patterned && set.n == kFccSystems;
+		for (int j = 0; patterned && j < kFccSystems; ++j)
+			for (int k = 0; k < 4; ++k) patterned = patterned && pat[j][k] == kFcc[j][k];
 	}
 };
 
@@ -627,6 +663,26 @@ inline void resolveTrial(const SlipBasis& b, const Vec6& s, BasisTrial& tr)
 	tr.stress = s;
 	const double s0 = s[0], s1 = s[1], s2 = s[2], s3 = s[3], s4 = s[4], s5 = s[5];
 	double       tmax = 0;
+	if (b.patterned) { // the FCC rows in the crystal frame (SlipBasis::findSchmidPattern): the same bits
+		const double a = b.patA;
+		const double q0 = a * s0, q1 = a * s1, q2 = a * s2, q3 = a * s3, q4 = a * s4, q5 = a * s5;
+		double* const t = tr.tau;
+		t[0] = q1 + (-q2) + (-q4) + q5;
+		t[1] = (-q0) + q2 + q3 + (-q5);
+		t[2] = q0 + (-q1) + (-q3) + q4;
+		t[3] = q1 + (-q2) + q4 + (-q5);
+		t[4] = (-q0) + q2 + q3 + q5;
+		t[5] = (-q0) + q1 + q3 + q4;
+		t[6] = (-q1) + q2 + q4 + q5;
+		t[7] = q0 + (-q2) + q3 + (-q5);
+		t[8] = q0 + (-q1) + q3 + q4;
+		t[9] = q1 + (-q2) + q4 + q5;
+		t[10] = q0 + (-q2) + q3 + q5;
+		t[11] = q0 + (-q1) + q3 + (-q4);
+		for (int j = 0; j < kFccSystems; ++j) tmax = std::max(tmax, std::abs(t[j]));
+		tr.tmax = tmax;
+		return;
+	}
 	for (int j = 0; j < b.set.n; ++j) {
 		const double* p = b.P[j];
 		const double  t = p[0] * s0 + p[1] * s1 + p[2] * s2 + p[3] * s3 + p[4] * s4 + p[5] * s5;
@@ -804,12 +860,19 @@ namespace detail {
 
 	// projection at a fixed strength t of a resolved trial; wantStress: also the returned
 	// stress (else out.stress is left at the trial: the slip step of a bond needs only the slips)
+	inline void projectBasisInto(const BasisTrial& tr, SlipBasis& b, double t, bool wantStress, uint64_t warm, SlipProjection& out);
 	inline SlipProjection projectBasis(const BasisTrial& tr, SlipBasis& b, double t, bool wantStress, uint64_t warm = 0)
 	{
 		SlipProjection out;
+		projectBasisInto(tr, b, t, wantStress, warm, out);
+		return out;
+	}
+	// the same into out (a default SlipProjection)
+	inline void projectBasisInto(const BasisTrial& tr, SlipBasis& b, double t, bool wantStress, uint64_t warm, SlipProjection& out)
+	{
 		out.tauC   = t;
 		out.stress = tr.stress;
-		if (tr.tmax <= t) return out; // elastic
+		if (tr.tmax <= t) return; // elastic
 		out.elastic = false;
 		if (projectBasisGuessed(tr, b, t, out, warm)) {
 			if (wantStress)
@@ -820,7 +883,6 @@ namespace detail {
 			projectBasisFull(tr, b, t, out);
 		out.dGammaSum = 0;
 		for (int j = 0; j < b.set.n; ++j) out.dGammaSum += std::abs(out.dGamma[j]);
-		return out;
 	}
 } // namespace detail
 

@@ -19,6 +19,8 @@
 //   step        the engines' whole slip step of a bond: the one of state.hpp slipStep (LIGGGHTS)
 //               after the screen, i.e. rotation + crystalFrameSlipStep, or grainBoundarySlipStep
 //   yade step   bondSlipStep on the reference-frame stress (what YADE's AnisoBondSlip calls)
+//   warm        step, warm-started on the set the bond's step ended on at 0.999 of its load (its
+//               previous step; LIGGGHTS slip_warm_start), each core with its own keys
 // Printed: per case, ns per bond old / new (the best of the rounds) and the median [min-max] of
 // the per-round new/old ratios; the path counts (systems active, full Lawson-Hanson solves); the
 // largest difference of the new step's d_p and Gamma from main's, relative to the step's elastic
@@ -130,6 +132,16 @@ int main(int argc, char** argv)
 				resolveTrial(nb, sc[i], tn[i]);
 				mr::resolveTrial(ob, sc[i], to[i]);
 			}
+			// the warm start (LIGGGHTS slip_warm_start): the set each bond's step ended on at 0.999
+			// of its load, as its previous step would have left it
+			std::vector<uint64_t> warmN(n), warmO(n);
+			if (!gb)
+				for (int i = 0; i < n; ++i) {
+					SlipBondState     sn{ Vec3::Zero(), b[i].Gamma0 };
+					mr::SlipBondState so{ Vec3::Zero(), b[i].Gamma0 };
+					warmN[i] = crystalFrameSlipStep(sn, 0.999 * sc[i], b[i].Qa, nb, h, b[i].l0).set;
+					warmO[i] = mr::crystalFrameSlipStep(so, 0.999 * sc[i], b[i].Qa, ob, h, b[i].l0).set;
+				}
 			// correctness of the whole step against main's, and the path counts
 			double dDp = 0, dG = 0, act = 0;
 			long   lhOld = 0, lhNew = 0, plastic = 0;
@@ -155,9 +167,9 @@ int main(int argc, char** argv)
 				dG               = std::max(dG, std::abs(sn.Gamma - so.Gamma) / eel);
 			}
 			// the timed phases: 0 resolution, 1 projection, 2 step, 3 yade step (screen separately)
-			const char* phase[5] = { "screen", "resolve", "project", "step", "yade" };
-			for (int ph = 0; ph < 5; ++ph) {
-				if (gb && (ph == 1 || ph == 2)) continue; // grain-boundary bonds: no prepared basis (step only)
+			const char* phase[6] = { "screen", "resolve", "project", "step", "yade", "warm" };
+			for (int ph = 0; ph < 6; ++ph) {
+				if (gb && (ph == 1 || ph == 2 || ph == 5)) continue; // grain-boundary bonds: no prepared basis (step only)
 				std::vector<double> tOld, tNew, ratio;
 				for (int r = 0; r < rounds; ++r) {
 					double t[2];
@@ -197,6 +209,18 @@ int main(int argc, char** argv)
 										if (gb) mr::grainBoundarySlipStep(st, x.R.transpose() * x.sigma * x.R, x.Qa, x.Qb, kNi, h, x.l0);
 										else
 											mr::crystalFrameSlipStep(st, mr::rotatedStressVoigt(x.sigma, x.R * x.Qa), x.Qa, ob, h, x.l0);
+										sink += st.plasticDisp[0] + st.Gamma;
+									}
+									break;
+								}
+								case 5: { // step, warm-started on the previous step's set (both cores)
+									if (newCore) {
+										SlipBondState st{ Vec3::Zero(), x.Gamma0 };
+										crystalFrameSlipStep(st, rotatedStressVoigt(x.sigma, x.R * x.Qa), x.Qa, nb, h, x.l0, warmN[i]);
+										sink += st.plasticDisp[0] + st.Gamma;
+									} else {
+										mr::SlipBondState st{ Vec3::Zero(), x.Gamma0 };
+										mr::crystalFrameSlipStep(st, mr::rotatedStressVoigt(x.sigma, x.R * x.Qa), x.Qa, ob, h, x.l0, warmO[i]);
 										sink += st.plasticDisp[0] + st.Gamma;
 									}
 									break;

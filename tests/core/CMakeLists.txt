@@ -52,3 +52,9 @@ target_link_libraries(test_slip_fast PRIVATE crystal_bond GTest::gtest GTest::gt
 gtest_discover_tests(test_slip_fast)
 add_executable(bench_slip_core ${CMAKE_SOURCE_DIR}/tests/bench/bench_slip_core.cpp)
 target_link_libraries(bench_slip_core PRIVATE crystal_bond)
+
+# the leaner one-grain slip arithmetic (issue 8 "Speed", helper sfast): the one-grain step bit for
+# bit main's at 86553cc (tests/bench/slip_head_ref.hpp, a frozen copy), cold and warm-started
+add_executable(test_slip_lean test_slip_lean.cpp)
+target_link_libraries(test_slip_lean PRIVATE crystal_bond GTest::gtest GTest::gtest_main)
+gtest_discover_tests(test_slip_lean)
