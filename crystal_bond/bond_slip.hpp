@@ -184,11 +184,10 @@ inline SlipProjection crystalFrameSlipStep(SlipBondState& st, const Vec6& sc, co
 {
 	BasisTrial tr;
 	resolveTrial(basis, sc, tr);
-	// perfect plasticity: slipReturn's one projection (slipReturnWith's first), written into the
-	// returned object (no copies of the 24-system projection on the way)
-	SlipProjection r;
-	if (h.law == HardeningLaw::Perfect || h.h0 == 0) detail::projectBasisInto(tr, basis, h.tauC(st.Gamma), false, warm, r);
-	else r = slipReturn(tr, basis, h, st.Gamma, false, warm);
+	// perfect plasticity: slipReturn's one projection (slipReturnWith's first) directly (no copies
+	// of the 24-system projection on the way; either branch initialises r in place)
+	SlipProjection r = h.law == HardeningLaw::Perfect || h.h0 == 0 ? detail::projectBasis(tr, basis, h.tauC(st.Gamma), false, warm)
+	                                                                 : slipReturn(tr, basis, h, st.Gamma, false, warm);
 	if (r.elastic) return r;
 	// eps_p, engineering Voigt, over the systems that slipped (listed without branches: which
 	// ones differs from bond to bond; the same sums in the same order as skipping the others)
