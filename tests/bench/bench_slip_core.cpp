@@ -19,6 +19,8 @@
 //   step        the engines' whole slip step of a bond: the one of state.hpp slipStep (LIGGGHTS)
 //               after the screen, i.e. rotation + crystalFrameSlipStep, or grainBoundarySlipStep
 //   yade step   bondSlipStep on the reference-frame stress (what YADE's AnisoBondSlip calls)
+//   yade1       the yade step from the global stress with the rotation in one sandwich
+//               (bondSlipStepGlobal, slip_pending.hpp) against 86553cc's two-stage rotation
 //   warm        step, warm-started on the set the bond's step ended on at 0.999 of its load (its
 //               previous step; LIGGGHTS slip_warm_start), each core with its own keys
 // Printed: per case, ns per bond old / new (the best of the rounds) and the median [min-max] of
@@ -27,7 +29,7 @@
 // strain |sigma|/C44 (times |l0| for d_p), as the core test asserts.
 #include "slip_head_ref.hpp"
 
-#include <crystal_bond/bond_slip.hpp>
+#include <crystal_bond/slip_pending.hpp>
 
 #include <algorithm>
 #include <ctime>
@@ -167,8 +169,8 @@ int main(int argc, char** argv)
 				dG               = std::max(dG, std::abs(sn.Gamma - so.Gamma) / eel);
 			}
 			// the timed phases: 0 resolution, 1 projection, 2 step, 3 yade step (screen separately)
-			const char* phase[6] = { "screen", "resolve", "project", "step", "yade", "warm" };
-			for (int ph = 0; ph < 6; ++ph) {
+			const char* phase[7] = { "screen", "resolve", "project", "step", "yade", "warm", "yade1" };
+			for (int ph = 0; ph < 7; ++ph) {
 				if (gb && (ph == 1 || ph == 2 || ph == 5)) continue; // grain-boundary bonds: no prepared basis (step only)
 				std::vector<double> tOld, tNew, ratio;
 				for (int r = 0; r < rounds; ++r) {
@@ -221,6 +223,19 @@ int main(int argc, char** argv)
 									} else {
 										mr::SlipBondState st{ Vec3::Zero(), x.Gamma0 };
 										mr::crystalFrameSlipStep(st, mr::rotatedStressVoigt(x.sigma, x.R * x.Qa), x.Qa, ob, h, x.l0, warmO[i]);
+										sink += st.plasticDisp[0] + st.Gamma;
+									}
+									break;
+								}
+								case 6: { // YADE's step with the rotation in one sandwich (new: bondSlipStepGlobal) against 86553cc's two-stage one
+									if (newCore) {
+										SlipBondState st{ Vec3::Zero(), x.Gamma0 };
+										bondSlipStepGlobal(st, x.sigma, x.R, x.Qa, x.Qb, !gb, kNi, h, x.l0);
+										sink += st.plasticDisp[0] + st.Gamma;
+									} else {
+										const Mat3        sr = x.R.transpose() * x.sigma * x.R;
+										mr::SlipBondState st{ Vec3::Zero(), x.Gamma0 };
+										mr::bondSlipStep(st, sr, x.Qa, x.Qb, !gb, kNi, h, x.l0);
 										sink += st.plasticDisp[0] + st.Gamma;
 									}
 									break;

@@ -137,3 +137,39 @@ TEST(SlipLean, PatternedResolutionIsThePlainProduct)
 	s.addFcc(randomRotation(g));
 	EXPECT_FALSE(SlipBasis(s, voigt(kNi)).patterned);
 }
+
+// bondSlipStepGlobal (slip_pending.hpp: the one-grain stress rotated into the crystal in one
+// sandwich, W = R Qa) against bondSlipStep on R^T sigma R: the same step to round-off, for one-
+// grain and grain-boundary bonds, small and large mid-rotations, every law. d_p in units of the
+// step's elastic displacement |sigma|/C44 |l0|, Gamma in units of |sigma|/C44 (as test_slip_fast).
+TEST(SlipLean, RotationInOneStepIsTheTwoStageOneToRoundOff)
+{
+	double worstDp = 0, worstG = 0;
+	int    plastic = 0;
+	for (int k = 0; k < 3; ++k) {
+		const Hardening                        h = law(k);
+		std::mt19937                           g(300 + k);
+		std::normal_distribution<double>       N;
+		std::uniform_real_distribution<double> U(0, 1);
+		for (int t = 0; t < 1500; ++t) {
+			const Mat3   Qa = randomRotation(g), Qb = t % 3 == 2 ? randomRotation(g) : Qa;
+			const Mat3   R  = t % 2 ? randomRotation(g) : Mat3(Eigen::AngleAxisd(1e-3 * U(g), Vec3(N(g), N(g), N(g)).normalized()));
+			const Vec3   l0 = 2e-4 * Vec3(N(g), N(g), N(g)).normalized();
+			const double G0 = k ? 0.5 * U(g) : 0.0;
+			const Mat3   s  = R * trialStress(t, Qa, h.tauC(G0), g) * R.transpose(); // global frame
+			SlipBondState a{ Vec3::Zero(), G0 }, b = a;
+			const bool    one = oneGrainBond(Qa, Qb);
+			const SlipProjection ra = bondSlipStepGlobal(a, s, R, Qa, Qb, one, kNi, h, l0);
+			const SlipProjection rb = bondSlipStep(b, R.transpose() * s * R, Qa, Qb, one, kNi, h, l0);
+			plastic += !rb.elastic;
+			const double eel = s.norm() / kNi.C44;
+			worstDp          = std::max(worstDp, (a.plasticDisp - b.plasticDisp).norm() / (eel * l0.norm()));
+			worstG           = std::max(worstG, std::abs(a.Gamma - b.Gamma) / eel);
+			(void)ra;
+		}
+	}
+	std::printf("one-sandwich rotation against the two-stage one, %d plastic of 4500: d_p %.1e, Gamma %.1e of the elastic strain\n", plastic, worstDp, worstG);
+	EXPECT_GT(plastic, 3800);
+	EXPECT_LT(worstDp, 1e-14); // measured 7.8e-16
+	EXPECT_LT(worstG, 1e-13);  // measured 7.1e-15; the hardening fallback's own tolerance is 1e-13 of the strength
+}
