@@ -191,11 +191,12 @@ namespace detail {
 	// degenerate sets (8 systems of rank 5 under <001> tension) get the minimum-norm slips, as the
 	// y-space form. Whether the minimum-norm point lies on every face of the set does not depend
 	// on the trial: the face residual is -(I - H_set H_set^+) t sgn (tau_set is in the range of
-	// H_set), so it is decided once per (set, signs) ('reachable'). The operators depend only on
-	// the set and its signs, so they are factorised once and kept (per thread, in the caller's
-	// cache): a slipping crystal visits a few tens of sets, step after step, and the k x k
-	// factorisation that was a quarter of a slipping YADE step (perf, docs/performance.md)
-	// becomes k x k multiply-adds; the sets used last are checked before the hash table.
+	// H_set), so it is decided once per (set, signs) ('reachable'). H_set^+ depends only on the
+	// set, so it is factorised once and kept (per thread, in the caller's cache): a slipping
+	// crystal visits a few tens of sets, step after step, and the k x k factorisation that was a
+	// quarter of a slipping YADE step (perf, docs/performance.md) becomes k x k multiply-adds.
+	// A list of up to 12 systems (one grain) finds a set's operator in a direct table by its
+	// mask (4096 slots, no hashing); longer lists in a hash table.
 	class FaceOperators {
 	public:
 		// A set of systems (by its mask; the operator does not depend on the signs): H_set^+ and,
