@@ -10,8 +10,8 @@
 // stress does). Two hardening laws: perfect (tau0 86.4 MPa) and Voce with the 600 C polycrystal's
 // parameters (86.4 / 1080 / 358 MPa, calibration/params/ni_600C_plastic.json), accumulated slip
 // Gamma0 uniform in [0, 0.5].
-// Timed per bond (ns), the current core against main's (tests/bench/slip_main_ref.hpp, the same
-// code as main at dd43865, compiled into this process), interleaved block by block with the
+// Timed per bond (ns), the current core against main's (tests/bench/slip_head_ref.hpp, the same
+// code as main at 86553cc, compiled into this process), interleaved block by block with the
 // order alternating, so the load of a shared machine cancels in the ratios (thread CPU time):
 //   screen      belowAnySchmidLimit (the frame-free elastic screen: unchanged, for scale)
 //   resolution  the stress into the crystal frame and its 12 resolved shears
@@ -19,13 +19,17 @@
 //   step        the engines' whole slip step of a bond: the one of state.hpp slipStep (LIGGGHTS)
 //               after the screen, i.e. rotation + crystalFrameSlipStep, or grainBoundarySlipStep
 //   yade step   bondSlipStep on the reference-frame stress (what YADE's AnisoBondSlip calls)
+//   yade1       the yade step from the global stress with the rotation in one sandwich
+//               (bondSlipStepGlobal, slip_pending.hpp) against 86553cc's two-stage rotation
+//   warm        step, warm-started on the set the bond's step ended on at 0.999 of its load (its
+//               previous step; LIGGGHTS slip_warm_start), each core with its own keys
 // Printed: per case, ns per bond old / new (the best of the rounds) and the median [min-max] of
 // the per-round new/old ratios; the path counts (systems active, full Lawson-Hanson solves); the
 // largest difference of the new step's d_p and Gamma from main's, relative to the step's elastic
 // strain |sigma|/C44 (times |l0| for d_p), as the core test asserts.
-#include "slip_main_ref.hpp"
+#include "slip_head_ref.hpp"
 
-#include <crystal_bond/bond_slip.hpp>
+#include <crystal_bond/slip_pending.hpp>
 
 #include <algorithm>
 #include <ctime>
@@ -36,7 +40,7 @@
 #include <vector>
 
 using namespace crystal_bond;
-namespace mr = crystal_bond::main_ref;
+namespace mr = crystal_bond::head_ref;
 
 namespace {
 const CubicConstants kNi{ 221e9, 145e9, 102e9 }; // Ni 600 C (data/reference.toml), the core tests' constants
@@ -110,7 +114,7 @@ int main(int argc, char** argv)
 	voce.tau0   = 86.4e6;
 	voce.h0     = 1080e6;
 	voce.tauSat = 358e6;
-	std::printf("bench_slip_core: %d bonds per case, %d interleaved rounds; ns per bond, old (main dd43865) / new; new/old per round, median [min-max]\n",
+	std::printf("bench_slip_core: %d bonds per case, %d interleaved rounds; ns per bond, old (main 86553cc) / new; new/old per round, median [min-max]\n",
 	            n, rounds);
 	for (const Hardening* hp : { &perfect, &voce }) {
 		const Hardening& h = *hp;
@@ -130,6 +134,16 @@ int main(int argc, char** argv)
 				resolveTrial(nb, sc[i], tn[i]);
 				mr::resolveTrial(ob, sc[i], to[i]);
 			}
+			// the warm start (LIGGGHTS slip_warm_start): the set each bond's step ended on at 0.999
+			// of its load, as its previous step would have left it
+			std::vector<uint64_t> warmN(n), warmO(n);
+			if (!gb)
+				for (int i = 0; i < n; ++i) {
+					SlipBondState     sn{ Vec3::Zero(), b[i].Gamma0 };
+					mr::SlipBondState so{ Vec3::Zero(), b[i].Gamma0 };
+					warmN[i] = crystalFrameSlipStep(sn, 0.999 * sc[i], b[i].Qa, nb, h, b[i].l0).set;
+					warmO[i] = mr::crystalFrameSlipStep(so, 0.999 * sc[i], b[i].Qa, ob, h, b[i].l0).set;
+				}
 			// correctness of the whole step against main's, and the path counts
 			double dDp = 0, dG = 0, act = 0;
 			long   lhOld = 0, lhNew = 0, plastic = 0;
@@ -155,9 +169,9 @@ int main(int argc, char** argv)
 				dG               = std::max(dG, std::abs(sn.Gamma - so.Gamma) / eel);
 			}
 			// the timed phases: 0 resolution, 1 projection, 2 step, 3 yade step (screen separately)
-			const char* phase[5] = { "screen", "resolve", "project", "step", "yade" };
-			for (int ph = 0; ph < 5; ++ph) {
-				if (gb && (ph == 1 || ph == 2)) continue; // grain-boundary bonds: no prepared basis (step only)
+			const char* phase[7] = { "screen", "resolve", "project", "step", "yade", "warm", "yade1" };
+			for (int ph = 0; ph < 7; ++ph) {
+				if (gb && (ph == 1 || ph == 2 || ph == 5)) continue; // grain-boundary bonds: no prepared basis (step only)
 				std::vector<double> tOld, tNew, ratio;
 				for (int r = 0; r < rounds; ++r) {
 					double t[2];
@@ -197,6 +211,31 @@ int main(int argc, char** argv)
 										if (gb) mr::grainBoundarySlipStep(st, x.R.transpose() * x.sigma * x.R, x.Qa, x.Qb, kNi, h, x.l0);
 										else
 											mr::crystalFrameSlipStep(st, mr::rotatedStressVoigt(x.sigma, x.R * x.Qa), x.Qa, ob, h, x.l0);
+										sink += st.plasticDisp[0] + st.Gamma;
+									}
+									break;
+								}
+								case 5: { // step, warm-started on the previous step's set (both cores)
+									if (newCore) {
+										SlipBondState st{ Vec3::Zero(), x.Gamma0 };
+										crystalFrameSlipStep(st, rotatedStressVoigt(x.sigma, x.R * x.Qa), x.Qa, nb, h, x.l0, warmN[i]);
+										sink += st.plasticDisp[0] + st.Gamma;
+									} else {
+										mr::SlipBondState st{ Vec3::Zero(), x.Gamma0 };
+										mr::crystalFrameSlipStep(st, mr::rotatedStressVoigt(x.sigma, x.R * x.Qa), x.Qa, ob, h, x.l0, warmO[i]);
+										sink += st.plasticDisp[0] + st.Gamma;
+									}
+									break;
+								}
+								case 6: { // YADE's step with the rotation in one sandwich (new: bondSlipStepGlobal) against 86553cc's two-stage one
+									if (newCore) {
+										SlipBondState st{ Vec3::Zero(), x.Gamma0 };
+										bondSlipStepGlobal(st, x.sigma, x.R, x.Qa, x.Qb, !gb, kNi, h, x.l0);
+										sink += st.plasticDisp[0] + st.Gamma;
+									} else {
+										const Mat3        sr = x.R.transpose() * x.sigma * x.R;
+										mr::SlipBondState st{ Vec3::Zero(), x.Gamma0 };
+										mr::bondSlipStep(st, sr, x.Qa, x.Qb, !gb, kNi, h, x.l0);
 										sink += st.plasticDisp[0] + st.Gamma;
 									}
 									break;
