@@ -158,7 +158,8 @@ def test_bad_input_gets_clear_errors(tmp_path):
                       (["--hardening", "voce", "--tau0", "100", "--tauSat", "50"], "tauSat >= tau0"),
                       (["--material", "unobtainium"], "unknown material"),
                       # new neighbours act in re-forming steps only: asked for without re-forming
-                      (["--neighbours", "-1"], "act only when bonds re-form")):
+                      # (the material files re-form at 0.1, so re-forming is switched off here)
+                      (["--reform", "0", "--neighbours", "-1"], "act only when bonds re-form")):
         p = subprocess.run([os.path.join(ROOT, "scripts", "yade"), os.path.join(ROOT, "scripts", "tensile.py"),
                             "--tau0", "100", *args, "--out", str(tmp_path / "x.json")], env=env, capture_output=True,
                            text=True, timeout=600, stdin=subprocess.DEVNULL)
