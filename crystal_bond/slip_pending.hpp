@@ -20,18 +20,18 @@ inline SlipProjection bondSlipStep(SlipBondState& st, const Mat3& sigmaRef, cons
 
 // The same step from the global-frame stress sigma (the mean of the two particles' Love-Weber
 // stresses, any 3x3: its symmetric part is used) and the bond's mid-rotation R (reference ->
-// global frame), for an engine that would otherwise form R^T sigma R first: a one-grain bond
-// rotates sigma into its crystal frame in one sandwich, W = R Qa, as LIGGGHTS' slipStep
-// (state.hpp) does; a grain-boundary bond gets R^T sigma R as before. Not bit for bit the
-// two-stage rotation (another order of the same products: round-off, test_slip_lean
-// RotationInOneStepIsTheTwoStageOneToRoundOff); an entry point for YADE's slipBond
-// (yade_plugins/Engines.cpp), which does not call it yet (docs/performance.md "Leaner one-grain
-// slip arithmetic").
+// global frame): a one-grain bond rotates sigma into its crystal frame in one sandwich,
+// W = R Qa; a grain-boundary bond gets R^T sigma R (Qb is read only there). Not bit for bit the
+// two-stage rotation of bondSlipStep (another order of the same products: round-off,
+// test_slip_lean RotationInOneStepIsTheTwoStageOneToRoundOff). LIGGGHTS' slip steps
+// (state.hpp slipStep, slipStepPacked) run it; YADE's slipBond keeps the two-stage rotation
+// (switching measured no gain: docs/performance.md "YADE through bondSlipStepGlobal").
+// warm: the guessed-set warm start (crystalFrameSlipStep, grainBoundarySlipStep).
 inline SlipProjection bondSlipStepGlobal(SlipBondState& st, const Mat3& sigma, const Mat3& R, const Mat3& Qa, const Mat3& Qb, bool oneGrain,
-                                         const CubicConstants& crystal, const Hardening& h, const Vec3& l0)
+                                         const CubicConstants& crystal, const Hardening& h, const Vec3& l0, uint64_t warm = 0)
 {
-	if (oneGrain) return crystalFrameSlipStep(st, rotatedStressVoigt(sigma, R * Qa), Qa, crystalSlipBasis(crystal), h, l0);
-	return grainBoundarySlipStep(st, R.transpose() * sigma * R, Qa, Qb, crystal, h, l0);
+	if (oneGrain) return crystalFrameSlipStep(st, rotatedStressVoigt(sigma, R * Qa), Qa, crystalSlipBasis(crystal), h, l0, warm);
+	return grainBoundarySlipStep(st, R.transpose() * sigma * R, Qa, Qb, crystal, h, l0, warm);
 }
 
 } // namespace crystal_bond

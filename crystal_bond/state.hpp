@@ -29,6 +29,7 @@
 
 #include "bond.hpp"
 #include "bond_slip.hpp"
+#include "slip_pending.hpp" // bondSlipStepGlobal
 #include "failure.hpp"
 
 #include <type_traits>
@@ -380,8 +381,7 @@ CRYSTAL_BOND_FLATTEN inline SlipProjection slipStep(BondRecord& r, const Mat3& s
 	const Vec3           l0 = r.armA - r.armB;
 	const Mat3           Qa = r.grainA.toRotationMatrix(), Qb = r.grainB.toRotationMatrix();
 	// bondSlipStep's two branches, the one-grain one with its stress rotated in one step
-	const SlipProjection p  = oneGrainBond(Qa, Qb) ? crystalFrameSlipStep(st, rotatedStressVoigt(sigmaMean, R * Qa), Qa, crystalSlipBasis(cc), h, l0)
-	                                               : grainBoundarySlipStep(st, R.transpose() * sigmaMean * R, Qa, Qb, cc, h, l0);
+	const SlipProjection p  = bondSlipStepGlobal(st, sigmaMean, R, Qa, Qb, oneGrainBond(Qa, Qb), cc, h, l0);
 	r.plasticDisp           = st.plasticDisp;
 	r.slipGamma             = st.Gamma;
 	return p;
@@ -429,10 +429,10 @@ CRYSTAL_BOND_FLATTEN inline SlipProjection slipStepPacked(double* hc, double* fc
 	} else
 		history::detail::get(fc + fusedslip::Qa, Qa);
 	const uint64_t       warm = warmStart ? static_cast<uint64_t>(fc[fusedslip::set]) : 0;
-	const SlipProjection p    = fc[fusedslip::grain] > 0
-	                                ? crystalFrameSlipStep(st, rotatedStressVoigt(sigmaMean, R * Qa), Qa, crystalSlipBasis(cc), h, l0, warm)
-	                                : grainBoundarySlipStep(st, R.transpose() * sigmaMean * R, Qa, qb.toRotationMatrix(), cc,
-	                                                        h, l0, warm);
+	const bool           one  = fc[fusedslip::grain] > 0;
+	Mat3                 Qb; // read by a grain-boundary bond only
+	if (!one) Qb = qb.toRotationMatrix();
+	const SlipProjection p = bondSlipStepGlobal(st, sigmaMean, R, Qa, Qb, one, cc, h, l0, warm);
 	history::detail::put(st.plasticDisp, hc + o::plasticDisp);
 	hc[o::slipGamma] = st.Gamma;
 	if (warmStart && !p.elastic) fc[fusedslip::set] = static_cast<double>(p.set);
